@@ -1,0 +1,91 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+cmake_minimum_required(VERSION 3.22)
+
+# nvcc lives outside PATH on the machines we build on; point CMake at it before the project
+# call so that check_language(CUDA) can find it.
+if(NOT DEFINED CMAKE_CUDA_COMPILER AND NOT DEFINED ENV{CUDACXX} AND EXISTS /usr/local/cuda/bin/nvcc)
+  set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc CACHE FILEPATH "CUDA compiler")
+endif()
+
+# C is enabled because ITK's CMake configuration probes HDF5 with the C compiler.
+project(Trephine VERSION 0.1.0 DESCRIPTION "Neurosurgery planning and simulation" LANGUAGES C CXX)
+
+option(TREPHINE_CORE_ONLY "Build only the std+GLM(+CUDA) cores, their tests and benchmarks" OFF)
+option(TREPHINE_ENABLE_CUDA "Build the CUDA backends when nvcc is found" ON)
+option(TREPHINE_BUILD_TESTS "Build the test suite" ON)
+option(TREPHINE_BUILD_BENCH "Build the benchmarks" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(TrephineHelpers)
+
+# ---- GLM: the one dependency every core has -------------------------------------------------
+find_path(GLM_INCLUDE_DIR glm/glm.hpp DOC "folder holding glm/glm.hpp")
+if(NOT GLM_INCLUDE_DIR)
+  message(FATAL_ERROR "GLM not found: install libglm-dev (scripts/setup) or pass -DGLM_INCLUDE_DIR=")
+endif()
+add_library(trephine_glm INTERFACE)
+target_include_directories(trephine_glm SYSTEM INTERFACE ${GLM_INCLUDE_DIR})
+# No GLM_FORCE_CUDA: with nvcc 13 it makes GLM stop (see shared/GPU.md).
+target_compile_definitions(trephine_glm INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+
+# ---- CUDA (optional) --------------------------------------------------------------------------
+set(TREPHINE_HAVE_CUDA OFF)
+if(TREPHINE_ENABLE_CUDA)
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90 CACHE STRING "CUDA architectures (default: Hopper, sm_90)")
+    endif()
+    enable_language(CUDA)
+    set(CMAKE_CUDA_STANDARD 20)
+    set(CMAKE_CUDA_STANDARD_REQUIRED ON)
+    set(TREPHINE_HAVE_CUDA ON)
+    message(STATUS "Trephine: CUDA backends on (${CMAKE_CUDA_COMPILER}, arch ${CMAKE_CUDA_ARCHITECTURES})")
+  else()
+    message(STATUS "Trephine: nvcc not found, CPU paths only")
+  endif()
+endif()
+
+find_package(Threads REQUIRED)
+
+if(TREPHINE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+
+# ---- The layers, dependencies pointing one way: simulation <- viewer <- planning/stylefx <- app --
+add_subdirectory(simulation)
+if(NOT TREPHINE_CORE_ONLY)
+  find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets Test)
+  find_package(VTK 9.1 REQUIRED COMPONENTS
+    CommonCore CommonDataModel CommonExecutionModel CommonMath CommonTransforms
+    ImagingCore IOImage InteractionStyle
+    RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
+    RenderingFreeType RenderingAnnotation)
+  find_package(ITK 5.2 REQUIRED COMPONENTS
+    ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKGDCM)
+  find_package(PkgConfig REQUIRED)
+  find_package(LibArchive REQUIRED)
+  find_package(pugixml REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_subdirectory(resources)
+  add_subdirectory(viewer)
+  add_subdirectory(planning)
+  add_subdirectory(stylefx)
+  add_subdirectory(app)
+endif()
+
+if(TREPHINE_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(TREPHINE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

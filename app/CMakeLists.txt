@@ -1,0 +1,10 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+add_library(trephine_app STATIC main_window.cpp main_window.h cli.cpp)
+set_target_properties(trephine_app PROPERTIES AUTOMOC ON)
+target_compile_definitions(trephine_app PUBLIC TREPHINE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(trephine_app PUBLIC trephine_case trephine_viewer_qt Qt6::Widgets)
+trephine_warnings(trephine_app)
+
+add_executable(trephine main.cpp)
+target_link_libraries(trephine PRIVATE trephine_app)
+trephine_warnings(trephine)

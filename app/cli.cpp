@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "app/cli.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include "planning/case/patient_case.h"
+#include "viewer/core/offscreen.h"
+
+namespace trephine::app {
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Progress on stderr: a rewritten line on a terminal, whole-percent lines otherwise.
+ProgressFn stderrProgress() {
+    const bool tty = ::isatty(2);
+    auto last = std::make_shared<int>(-1);
+    auto lastStage = std::make_shared<std::string>();
+    return [tty, last, lastStage](double f, const std::string& stage) {
+        const int pct = int(std::floor(f * 100.0));
+        if (pct == *last && stage == *lastStage) return;
+        if (!tty && stage == *lastStage && pct / 10 == *last / 10 && pct != 100) return;
+        *last = pct;
+        *lastStage = stage;
+        std::fprintf(stderr, tty ? "\r[%3d%%] %-70.70s" : "[%3d%%] %s\n", pct, stage.c_str());
+        if (tty && pct >= 100) std::fprintf(stderr, "\n");
+        std::fflush(stderr);
+    };
+}
+
+void printInfo(const std::string& path) {
+    LoadedImage li = readImage(path);
+    const Image& im = li.image;
+    const ImageGeometry& g = im.geometry();
+    auto [lo, hi] = im.valueRange();
+    auto [blo, bhi] = g.patientBounds();
+    std::printf("file:        %s\n", path.c_str());
+    std::printf("format:      %s\n", li.meta.format.c_str());
+    if (!li.meta.description.empty()) std::printf("description: %s\n", li.meta.description.c_str());
+    std::printf("modality:    %s\n", toString(im.modality()));
+    std::printf("dimensions:  %d x %d x %d voxels\n", g.dims.x, g.dims.y, g.dims.z);
+    std::printf("spacing:     %.6g x %.6g x %.6g mm\n", g.spacing.x, g.spacing.y, g.spacing.z);
+    std::printf("origin:      (%.3f, %.3f, %.3f) mm, LPS\n", g.origin.x, g.origin.y, g.origin.z);
+    const char* axes[3] = {"i", "j", "k"};
+    for (int c = 0; c < 3; ++c) {
+        const glm::dvec3 d = g.direction[c];
+        std::printf("direction %s: (%+.4f, %+.4f, %+.4f) toward %c\n", axes[c], d.x, d.y, d.z, orientationLetter(d));
+    }
+    std::printf("extent:      x %.1f..%.1f, y %.1f..%.1f, z %.1f..%.1f mm (voxel centres, LPS)\n", blo.x, bhi.x,
+                blo.y, bhi.y, blo.z, bhi.z);
+    std::printf("pixel type:  %s\n", toString(im.pixelType()));
+    std::printf("value range: %g .. %g (voxels)\n", lo, hi);
+    if (li.meta.statedRange)
+        std::printf("stated range: %g .. %g (as the file's header states it)\n", li.meta.statedRange->first,
+                    li.meta.statedRange->second);
+    if (li.meta.windowLevel && li.meta.windowWidth)
+        std::printf("window:      level %g, width %g\n", *li.meta.windowLevel, *li.meta.windowWidth);
+    if (!li.meta.seriesUid.empty()) std::printf("series UID:  %s\n", li.meta.seriesUid.c_str());
+}
+
+std::pair<int, int> parseSize(const std::string& s) {
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
+        throw Error("--size '" + s + "': expected WIDTHxHEIGHT, e.g. 800x600");
+    return {w, h};
+}
+
+} // namespace
+
+int runCli(int argc, char** argv, GuiRequest& gui) {
+    CLI::App app{"Trephine: neurosurgery planning and simulation.\n"
+                 "Without a verb, opens the GUI."};
+    app.set_version_flag("--version", std::string(TREPHINE_VERSION));
+    app.require_subcommand(0, 1);
+    app.add_option("--case", gui.caseFolder, "GUI: open this case folder");
+    app.add_option("--screenshot", gui.screenshot, "GUI: save a screenshot of the window once shown, then quit");
+
+    CLI::App* caseCmd = app.add_subcommand("case", "Patient cases");
+    caseCmd->require_subcommand(1);
+    CLI::App* build = caseCmd->add_subcommand("build", "Build a case folder (case.json + NRRD volumes) from scans");
+    bool useDefault = false, force = false;
+    CaseBuildOptions opts;
+    std::string out;
+    auto* optDefault = build->add_flag("--default", useDefault,
+                                       "The default case from the packaged scans (Cranium.inv3 CT, Colin27 MRI, ch2bet mask)");
+    auto* optCt = build->add_option("--ct", opts.ct, "CT: .inv3, NIfTI, NRRD, MetaImage or a DICOM folder");
+    build->add_option("--mri", opts.mri, "MRI (any supported format)");
+    build->add_option("--brain-mask", opts.brainMask, "Brain mask on the MRI grid (voxels > 0 are brain)");
+    build->add_option("--name", opts.name, "Case name");
+    build->add_flag("--force", force, "Rebuild even if an up-to-date case exists");
+    build->add_option("--out", out, "Case folder to write")->required();
+    optDefault->excludes(optCt);
+
+    CLI::App* info = app.add_subcommand("info", "Print a scan's geometry, value range and modality");
+    std::string infoFile;
+    info->add_option("FILE", infoFile, "Scan file or DICOM folder")->required();
+
+    CLI::App* render = app.add_subcommand("render", "Render a view of a case headless to PNG");
+    std::string renderCase, view = "3d", size = "512x512", renderOut, preset = "CT-Bone";
+    std::vector<double> window;
+    render->add_option("--case", renderCase, "Case folder")->required();
+    render->add_option("--view", view, "3d | axial | sagittal | coronal")
+        ->check(CLI::IsMember({"3d", "axial", "sagittal", "coronal"}));
+    render->add_option("--size", size, "WIDTHxHEIGHT in pixels (default 512x512)");
+    render->add_option("--preset", preset, "3D transfer-function preset (CT-Bone, CT-Skin)");
+    render->add_option("--window", window, "Slice window LEVEL WIDTH in HU")->expected(2);
+    render->add_option("--out", renderOut, "PNG to write")->required();
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+
+    try {
+        if (*build) {
+            if (!useDefault && opts.ct.empty()) throw Error("case build: give --default or --ct FILE");
+            if (useDefault) {
+                const std::string name = opts.name;
+                CaseBuildOptions d = defaultCaseOptions();
+                if (!opts.mri.empty() || !opts.brainMask.empty())
+                    throw Error("case build: --default takes no --mri/--brain-mask");
+                opts = d;
+                if (name != "case") opts.name = name;
+            }
+            opts.force = force;
+            CaseBuildResult r = buildCase(opts, out, stderrProgress());
+            std::printf("%s case %s\n", r.reused ? "reused up-to-date" : "built", r.folder.c_str());
+            return 0;
+        }
+        if (*info) {
+            printInfo(infoFile);
+            return 0;
+        }
+        if (*render) {
+            PatientCase c = PatientCase::open(renderCase);
+            viewer::RenderOptions ro;
+            std::tie(ro.width, ro.height) = parseSize(size);
+            ro.preset = preset;
+            if (window.size() == 2) {
+                ro.level = window[0];
+                ro.width_ = window[1];
+            }
+            const viewer::RgbImage img = viewer::renderView(c.ct(), viewer::viewKindFromString(view), ro);
+            viewer::writePng(img, renderOut);
+            std::printf("%s\n", renderOut.c_str());
+            return 0;
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "trephine: error: %s\n", e.what());
+        return 1;
+    }
+    return -1; // no verb: the GUI
+}
+
+} // namespace trephine::app

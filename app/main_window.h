@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The main window: three modes (Planning, Simulation, Style designer), menus, status bar, and
+/// the four planning panes (axial, 3D, sagittal, coronal as in 3D Slicer's four-up layout).
+#include <array>
+#include <memory>
+#include <optional>
+
+#include <QMainWindow>
+#include <QString>
+
+#include "simulation/image/image.h"
+
+class QStackedWidget;
+class QActionGroup;
+class QAction;
+
+namespace trephine::viewer {
+class VtkViewWidget;
+class VolumeScene;
+class SliceScene;
+} // namespace trephine::viewer
+
+namespace trephine::app {
+
+enum class Mode { Planning = 0, Simulation = 1, StyleDesigner = 2 };
+
+class MainWindow : public QMainWindow {
+    Q_OBJECT
+  public:
+    explicit MainWindow(QWidget* parent = nullptr);
+    ~MainWindow() override;
+
+    /// Each returns false on failure, shows the error in a dialog (non-blocking) and keeps what
+    /// was loaded before. `lastError()` holds the message.
+    bool openCase(const QString& folder);
+    bool openCt(const QString& file);
+    bool openMri(const QString& file);
+    bool saveScreenshot(const QString& file);
+    QString lastError() const { return m_lastError; }
+
+    void setMode(Mode m);
+    Mode mode() const;
+    QStringList modeNames() const;
+    viewer::VtkViewWidget* view3d() const { return m_view3d; }
+    viewer::VtkViewWidget* sliceView(int i) const { return m_sliceViews[std::size_t(i)]; }
+    const Image* ct() const { return m_ct ? &*m_ct : nullptr; }
+
+  private:
+    void buildMenus();
+    QWidget* buildPlanningPage();
+    void showCt();
+    void showSlices(const Image* image, bool ctWindow);
+    void fail(const QString& message);
+
+    QStackedWidget* m_stack = nullptr;
+    QActionGroup* m_modeGroup = nullptr;
+    std::array<QAction*, 3> m_modeActions{};
+    viewer::VtkViewWidget* m_view3d = nullptr;
+    std::array<viewer::VtkViewWidget*, 3> m_sliceViews{};
+    std::unique_ptr<viewer::VolumeScene> m_volumeScene;
+    std::array<std::unique_ptr<viewer::SliceScene>, 3> m_sliceScenes;
+    std::optional<Image> m_ct, m_mri;
+    QString m_caseName, m_lastError;
+};
+
+} // namespace trephine::app

@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+include(GoogleTest)
+
+# Pure cores (no display, no Qt/VTK/ITK): these run everywhere, also on the GPU machine.
+add_executable(test_simulation_image simulation/test_image.cpp)
+target_link_libraries(test_simulation_image PRIVATE trephine_image GTest::gtest_main)
+gtest_discover_tests(test_simulation_image DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
+
+if(NOT TREPHINE_CORE_ONLY)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/desktop_tests.cmake)
+endif()

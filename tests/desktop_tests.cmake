@@ -1,0 +1,48 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+# Tests of the desktop layers (ITK, VTK, Qt). OpenGL/GUI tests need an X server: scripts/test
+# runs ctest under Xvfb (Mesa llvmpipe).
+
+add_library(trephine_test_support STATIC support/test_data.cpp)
+target_include_directories(trephine_test_support PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(trephine_test_support PUBLIC LibArchive::LibArchive)
+
+set(TREPHINE_TEST_CASE_DIR ${CMAKE_BINARY_DIR}/test-cases/default)
+set(TREPHINE_TEST_ENV "TREPHINE_TEST_CASE=${TREPHINE_TEST_CASE_DIR}")
+
+# Fixture: the default case, built once from the packaged scans (reused while up to date).
+add_test(NAME default_case_build
+  COMMAND trephine case build --default --out ${TREPHINE_TEST_CASE_DIR})
+set_tests_properties(default_case_build PROPERTIES FIXTURES_SETUP default_case LABELS "case")
+
+function(trephine_gtest name)
+  cmake_parse_arguments(T "NEEDS_CASE;NEEDS_DISPLAY" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} trephine_test_support GTest::gtest_main)
+  set(props ENVIRONMENT "${TREPHINE_TEST_ENV}")
+  set(labels "desktop")
+  if(T_NEEDS_DISPLAY)
+    list(APPEND labels "display")
+  endif()
+  if(T_NEEDS_CASE)
+    list(APPEND props FIXTURES_REQUIRED default_case)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props} LABELS "${labels}")
+endfunction()
+
+trephine_gtest(test_planning_readers SOURCES planning/test_readers.cpp LIBS trephine_case)
+trephine_gtest(test_planning_case SOURCES planning/test_case.cpp NEEDS_CASE
+  LIBS trephine_case nlohmann_json::nlohmann_json)
+trephine_gtest(test_viewer_render SOURCES viewer/test_render.cpp NEEDS_CASE NEEDS_DISPLAY
+  LIBS trephine_case trephine_viewer_vtk)
+trephine_gtest(test_app_cli SOURCES app/test_cli.cpp NEEDS_CASE NEEDS_DISPLAY
+  LIBS trephine_viewer_vtk)
+target_compile_definitions(test_app_cli PRIVATE TREPHINE_BINARY="$<TARGET_FILE:trephine>")
+add_dependencies(test_app_cli trephine)
+
+# Qt Test: the real main window.
+add_executable(test_app_gui app/test_gui.cpp)
+set_target_properties(test_app_gui PROPERTIES AUTOMOC ON)
+target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt6::Test)
+add_test(NAME gui.MainWindow COMMAND test_app_gui)
+set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV}"
+  FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 300)

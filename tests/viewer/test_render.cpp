@@ -1,0 +1,166 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// Headless renders (VTK off-screen under Xvfb/llvmpipe). Pixels are judged against what must be
+// there: the skull in the default case, and an analytic sphere placed in an oblique volume.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "planning/case/patient_case.h"
+#include "tests/support/test_data.h"
+#include "viewer/core/offscreen.h"
+#include "viewer/core/scenes.h"
+
+using namespace trephine;
+using namespace trephine::viewer;
+
+namespace {
+
+double luminance(const std::uint8_t* p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; }
+bool grey(const std::uint8_t* p) { return std::abs(int(p[0]) - int(p[1])) < 12 && std::abs(int(p[1]) - int(p[2])) < 12; }
+
+double fraction(const RgbImage& im, int x0, int y0, int x1, int y1, double minLum) {
+    int n = 0, all = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x, ++all) n += luminance(im.px(x, y)) > minLum ? 1 : 0;
+    return all ? double(n) / all : 0.0;
+}
+
+const PatientCase& defaultCase() {
+    static PatientCase c = PatientCase::open(test::defaultCaseDir());
+    return c;
+}
+
+std::string outPath(const std::string& name) {
+    static const std::string dir = test::scratchDir("render-out");
+    return dir + "/" + name;
+}
+
+} // namespace
+
+TEST(Render, ThreeDViewShowsTheSkull) {
+    RenderOptions o;
+    o.width = o.height = 200;
+    const RgbImage im = renderView(defaultCase().ct(), ViewKind::ThreeD, o);
+    ASSERT_EQ(im.width, 200);
+    // The skull (bright, ivory) covers a good part of the view; the background is dark.
+    const double fg = fraction(im, 0, 0, 200, 200, 90);
+    EXPECT_GT(fg, 0.20) << "foreground fraction";
+    EXPECT_LT(fg, 0.90);
+    // Bone in the centre third (the face and forehead), background in the corners.
+    EXPECT_GT(fraction(im, 67, 67, 133, 133, 90), 0.4);
+    EXPECT_LT(fraction(im, 0, 0, 15, 15, 90), 0.05);
+    writePng(im, outPath("3d.png"));
+    const RgbImage back = readPng(outPath("3d.png"));
+    EXPECT_EQ(back.rgb, im.rgb);
+}
+
+TEST(Render, AxialSliceShowsTheSkullRingAroundTheBrain) {
+    RenderOptions o;
+    o.width = o.height = 200;
+    const Image& ct = defaultCase().ct();
+    o.cursor = ct.geometry().indexToPatient({127.5, 127.5, 70});
+    const RgbImage im = renderView(ct, ViewKind::Axial, o);
+    // Along the horizontal line through the centre: dark air, bright bone, grey brain, bright
+    // bone, dark air.
+    const int y = 100;
+    std::string runs;
+    char last = 0;
+    for (int x = 0; x < 200; ++x) {
+        const double l = luminance(im.px(x, y));
+        const char c = l > 170 ? 'B' : l > 40 ? 'g' : '.';
+        if (c != last) runs += c;
+        last = c;
+    }
+    EXPECT_NE(runs.find("BgB"), std::string::npos) << runs;
+    EXPECT_EQ(runs.front(), '.') << runs;
+    EXPECT_EQ(runs.back(), '.') << runs;
+    const double lc = luminance(im.px(100, 100));
+    EXPECT_GT(lc, 40);
+    EXPECT_LT(lc, 140) << "brain at the centre, not bone";
+    writePng(im, outPath("axial.png"));
+}
+
+TEST(Render, SagittalAndCoronalHaveTrueAspect) {
+    // The CT's slab is 108 slices 1.5 mm apart (160.5 mm). Tissue spans nearly all of it at the
+    // centre column, so with true aspect the tissue's vertical extent is ~150–161 mm; drawn one
+    // row per slice at the in-plane pixel size it would be ~100 mm.
+    RenderOptions o;
+    o.width = o.height = 200;
+    const Image& ct = defaultCase().ct();
+    for (ViewKind v : {ViewKind::Sagittal, ViewKind::Coronal}) {
+        const RgbImage im = renderView(ct, v, o);
+        int y0 = 200, y1 = -1;
+        for (int y = 24; y < 176; ++y) // rows clear of the orientation letters
+            for (int x = 95; x < 105; ++x)
+                if (grey(im.px(x, y)) && luminance(im.px(x, y)) > 40) y0 = std::min(y0, y), y1 = std::max(y1, y);
+        ASSERT_GT(y1, y0) << toString(v);
+        const SlicePlane plane = standardPlane(v == ViewKind::Sagittal ? SliceOrientation::Sagittal : SliceOrientation::Coronal,
+                                               ct.geometry().centre());
+        const double mm = (y1 - y0 + 1) * fitPixelSize(ct, plane, o.width, o.height);
+        EXPECT_GT(mm, 135.0) << toString(v);
+        EXPECT_LT(mm, 163.0) << toString(v);
+        writePng(im, outPath(std::string(toString(v)) + ".png"));
+    }
+}
+
+TEST(Render, SphereInAnObliqueVolumeAppearsWhereThePatientFrameSaysItIs) {
+    // Analytic oracle: a bright ball at a known patient point, stored in an oblique, flipped
+    // volume. The axial slice through it must show it at the pixel the radiological convention
+    // gives (patient left on screen right, anterior up), whatever the array order.
+    ImageGeometry g;
+    g.dims = {64, 64, 48};
+    g.spacing = {1.0, 1.0, 1.5};
+    const double c = std::cos(0.5), s = std::sin(0.5);
+    g.direction = directionFromColumns({c, 0, s}, {0, -1, 0}, {-s, 0, c});
+    g.origin = {0, 0, 0};
+    g.origin = -g.centre();
+    Image im(g, PixelType::Int16, Modality::CT);
+    const glm::dvec3 ball(18.0, -12.0, 4.0); // LPS: 18 mm left, 12 mm anterior
+    for (int k = 0; k < g.dims.z; ++k)
+        for (int j = 0; j < g.dims.y; ++j)
+            for (int i = 0; i < g.dims.x; ++i)
+                im.pixels<std::int16_t>()[g.linearIndex(i, j, k)] =
+                    glm::length(g.indexToPatient({i, j, k}) - ball) < 6.0 ? 1500 : -1000;
+    RenderOptions o;
+    o.width = o.height = 160;
+    o.cursor = glm::dvec3(0.0, 0.0, ball.z);
+    const RgbImage out = renderView(im, ViewKind::Axial, o);
+    double sx = 0, sy = 0, n = 0;
+    for (int y = 0; y < o.height; ++y)
+        for (int x = 0; x < o.width; ++x)
+            if (grey(out.px(x, y)) && luminance(out.px(x, y)) > 150) sx += x, sy += y, n += 1;
+    ASSERT_GT(n, 20);
+    const SlicePlane plane = standardPlane(SliceOrientation::Axial, *o.cursor);
+    const double ps = fitPixelSize(im, plane, o.width, o.height);
+    const double ex = 0.5 * (o.width - 1) + glm::dot(ball - plane.centre, plane.u) / ps;
+    const double ey = 0.5 * (o.height - 1) - glm::dot(ball - plane.centre, plane.v) / ps; // PNG rows go down
+    EXPECT_NEAR(sx / n, ex, 1.5);
+    EXPECT_NEAR(sy / n, ey, 1.5);
+    EXPECT_GT(ex, 0.5 * o.width) << "patient left is on screen right";
+    EXPECT_LT(ey, 0.5 * o.height) << "anterior is up";
+}
+
+TEST(Render, BadRequestsGiveClearErrors) {
+    RenderOptions o;
+    o.width = 4;
+    EXPECT_THROW(renderView(defaultCase().ct(), ViewKind::Axial, o), Error);
+    EXPECT_THROW(viewKindFromString("oblique"), Error);
+    o.width = 64;
+    o.height = 64;
+    o.preset = "CT-Nonexistent";
+    EXPECT_THROW(renderView(defaultCase().ct(), ViewKind::ThreeD, o), Error);
+    EXPECT_THROW(readPng("/nonexistent.png"), Error);
+}
+
+TEST(Presets, EmbeddedPresetsParseAndBadOnesAreRejected) {
+    const auto names = builtinPresetNames();
+    EXPECT_NE(std::find(names.begin(), names.end(), "CT-Bone"), names.end());
+    EXPECT_NE(std::find(names.begin(), names.end(), "CT-Skin"), names.end());
+    const VolumePreset bone = builtinPreset("CT-Bone");
+    EXPECT_GE(bone.scalarOpacity.size(), 3u);
+    EXPECT_THROW(parseVolumePreset("{", "x.json"), Error);
+    EXPECT_THROW(parseVolumePreset(R"({"color": [[0,1,1,1]]})", "x.json"), Error);
+    EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[10, 0.5], [0, 0.2]], "color": [[0,1,1,1]]})", "x.json"), Error);
+    EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[0, 1.5]], "color": [[0,1,1,1]]})", "x.json"), Error);
+}

@@ -1,0 +1,16 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+# viewer/core: scenes and off-screen rendering on VTK (no Qt).
+add_library(trephine_viewer_vtk STATIC
+  core/vtk_image.cpp core/volume_preset.cpp core/scenes.cpp core/offscreen.cpp)
+target_include_directories(trephine_viewer_vtk PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(trephine_viewer_vtk
+  PUBLIC trephine_image ${VTK_LIBRARIES}
+  PRIVATE trephine_resources nlohmann_json::nlohmann_json)
+trephine_warnings(trephine_viewer_vtk)
+vtk_module_autoinit(TARGETS trephine_viewer_vtk MODULES ${VTK_LIBRARIES})
+
+# viewer/qt: the Qt6 widget that hosts VTK (never VTK::GUISupportQt, which Debian builds for Qt5).
+add_library(trephine_viewer_qt STATIC qt/vtk_view_widget.cpp qt/vtk_view_widget.h)
+set_target_properties(trephine_viewer_qt PROPERTIES AUTOMOC ON)
+target_link_libraries(trephine_viewer_qt PUBLIC trephine_viewer_vtk Qt6::Widgets Qt6::OpenGLWidgets)
+trephine_warnings(trephine_viewer_qt)

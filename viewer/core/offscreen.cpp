@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "viewer/core/offscreen.h"
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+
+#include <vtkImageData.h>
+#include <vtkPNGReader.h>
+#include <vtkPNGWriter.h>
+#include <vtkPointData.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkWindowToImageFilter.h>
+
+#include "simulation/common/atomic_file.h"
+#include "simulation/common/error.h"
+#include "viewer/core/scenes.h"
+
+namespace trephine::viewer {
+
+ViewKind viewKindFromString(const std::string& s) {
+    if (s == "3d" || s == "3D") return ViewKind::ThreeD;
+    if (s == "axial") return ViewKind::Axial;
+    if (s == "sagittal") return ViewKind::Sagittal;
+    if (s == "coronal") return ViewKind::Coronal;
+    throw Error("unknown view '" + s + "' (expected 3d, axial, sagittal or coronal)");
+}
+
+const char* toString(ViewKind v) {
+    switch (v) {
+    case ViewKind::ThreeD: return "3d";
+    case ViewKind::Axial: return "axial";
+    case ViewKind::Sagittal: return "sagittal";
+    case ViewKind::Coronal: return "coronal";
+    }
+    return "?";
+}
+
+bool haveDisplay() {
+    const char* d = std::getenv("DISPLAY");
+    return d && *d;
+}
+
+RgbImage capture(vtkRenderWindow* window) {
+    auto w2i = vtkSmartPointer<vtkWindowToImageFilter>::New();
+    w2i->SetInput(window);
+    w2i->SetInputBufferTypeToRGB();
+    w2i->ReadFrontBufferOff();
+    w2i->Update();
+    vtkImageData* im = w2i->GetOutput();
+    int dims[3];
+    im->GetDimensions(dims);
+    RgbImage out;
+    out.width = dims[0];
+    out.height = dims[1];
+    out.rgb.resize(std::size_t(dims[0]) * dims[1] * 3);
+    const auto* src = static_cast<const std::uint8_t*>(im->GetScalarPointer());
+    const int nc = im->GetNumberOfScalarComponents();
+    for (int y = 0; y < dims[1]; ++y) // VTK's row 0 is the bottom
+        for (int x = 0; x < dims[0]; ++x)
+            for (int c = 0; c < 3; ++c)
+                out.rgb[(std::size_t(dims[1] - 1 - y) * dims[0] + x) * 3 + c] =
+                    src[(std::size_t(y) * dims[0] + x) * nc + c];
+    return out;
+}
+
+RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts) {
+    if (!haveDisplay())
+        throw Error("no X display for OpenGL: run under Xvfb (scripts/run does: xvfb-run -a trephine render …)");
+    if (opts.width < 16 || opts.height < 16 || opts.width > 8192 || opts.height > 8192)
+        throw Error("render size " + std::to_string(opts.width) + "x" + std::to_string(opts.height) +
+                    " is out of range (16..8192)");
+    auto window = vtkSmartPointer<vtkRenderWindow>::New();
+    window->SetOffScreenRendering(1);
+    window->SetSize(opts.width, opts.height);
+    window->SetMultiSamples(0);
+    auto renderer = vtkSmartPointer<vtkRenderer>::New();
+    window->AddRenderer(renderer);
+    std::unique_ptr<VolumeScene> volume;
+    std::unique_ptr<SliceScene> slice;
+    if (view == ViewKind::ThreeD) {
+        volume = std::make_unique<VolumeScene>(renderer);
+        volume->setImage(image, builtinPreset(opts.preset));
+        volume->resetCamera();
+    } else {
+        const SliceOrientation o = view == ViewKind::Axial      ? SliceOrientation::Axial
+                                   : view == ViewKind::Sagittal ? SliceOrientation::Sagittal
+                                                                : SliceOrientation::Coronal;
+        slice = std::make_unique<SliceScene>(renderer, o);
+        slice->setImage(&image);
+        if (opts.cursor) slice->setCursor(*opts.cursor);
+        slice->setWindow(opts.level.value_or(kCtWindowPresets[0].level), opts.width_.value_or(kCtWindowPresets[0].width));
+        slice->update(opts.width, opts.height);
+    }
+    window->Render();
+    RgbImage out = capture(window);
+    if (out.width != opts.width || out.height != opts.height)
+        throw Error("the OpenGL context rendered " + std::to_string(out.width) + "x" + std::to_string(out.height) +
+                    " instead of the requested size");
+    return out;
+}
+
+void writePng(const RgbImage& image, const std::string& path) {
+    auto im = vtkSmartPointer<vtkImageData>::New();
+    im->SetDimensions(image.width, image.height, 1);
+    im->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
+    auto* dst = static_cast<std::uint8_t*>(im->GetScalarPointer());
+    for (int y = 0; y < image.height; ++y)
+        std::memcpy(dst + std::size_t(image.height - 1 - y) * image.width * 3, image.px(0, y), std::size_t(image.width) * 3);
+    writeAtomically(path, [&](const std::string& tmp) {
+        auto w = vtkSmartPointer<vtkPNGWriter>::New();
+        w->SetInputData(im);
+        w->SetFileName(tmp.c_str());
+        w->Write();
+        std::error_code ec;
+        if (w->GetErrorCode() != 0 || std::filesystem::file_size(tmp, ec) == 0)
+            throw Error(path + ": cannot write the PNG (disk full or no permission?)");
+    });
+}
+
+RgbImage readPng(const std::string& path) {
+    auto r = vtkSmartPointer<vtkPNGReader>::New();
+    if (!r->CanReadFile(path.c_str())) throw Error(path + ": not a readable PNG");
+    r->SetFileName(path.c_str());
+    r->Update();
+    vtkImageData* im = r->GetOutput();
+    int dims[3];
+    im->GetDimensions(dims);
+    const int nc = im->GetNumberOfScalarComponents();
+    RgbImage out;
+    out.width = dims[0];
+    out.height = dims[1];
+    out.rgb.resize(std::size_t(dims[0]) * dims[1] * 3);
+    const auto* src = static_cast<const std::uint8_t*>(im->GetScalarPointer());
+    for (int y = 0; y < dims[1]; ++y)
+        for (int x = 0; x < dims[0]; ++x)
+            for (int c = 0; c < 3; ++c)
+                out.rgb[(std::size_t(dims[1] - 1 - y) * dims[0] + x) * 3 + c] =
+                    src[(std::size_t(y) * dims[0] + x) * nc + std::min(c, nc - 1)];
+    return out;
+}
+
+} // namespace trephine::viewer

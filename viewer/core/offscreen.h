@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// Rendering the views without a window on screen (VTK off-screen buffers; on Linux this still
+/// needs an X server, e.g. Xvfb, for the OpenGL context) and writing PNGs.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "simulation/image/reslice.h"
+
+class vtkRenderWindow;
+
+namespace trephine::viewer {
+
+/// 8-bit RGB pixels, row 0 at the *top* (as in a PNG).
+struct RgbImage {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> rgb;
+    const std::uint8_t* px(int x, int y) const { return &rgb[(std::size_t(y) * width + x) * 3]; }
+};
+
+enum class ViewKind { ThreeD, Axial, Sagittal, Coronal };
+ViewKind viewKindFromString(const std::string& s); ///< "3d", "axial", … ; throws Error otherwise
+const char* toString(ViewKind v);
+
+struct RenderOptions {
+    int width = 512, height = 512;
+    std::string preset = "CT-Bone";           ///< 3D transfer function
+    std::optional<double> level, width_;      ///< slice window (HU); default: the bone window
+    std::optional<glm::dvec3> cursor;         ///< slice position (LPS mm); default: volume centre
+};
+
+/// Renders one view of `image` off-screen. Throws Error when no OpenGL context can be made.
+RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts);
+
+/// Reads back the colour buffer of a render window (after Render()).
+RgbImage capture(vtkRenderWindow* window);
+
+/// Writes a PNG atomically (temporary name, then rename); throws Error naming the path.
+void writePng(const RgbImage& image, const std::string& path);
+/// Reads a PNG (for tests and checks); throws Error naming the path.
+RgbImage readPng(const std::string& path);
+
+/// True when an X display is reachable (VTK's OpenGL on Linux needs one, real or Xvfb).
+bool haveDisplay();
+
+} // namespace trephine::viewer

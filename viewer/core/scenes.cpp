@@ -1,0 +1,231 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "viewer/core/scenes.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include <vtkActor2D.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkFloatArray.h>
+#include <vtkGPUVolumeRayCastMapper.h>
+#include <vtkImageActor.h>
+#include <vtkImageData.h>
+#include <vtkImageMapper3D.h>
+#include <vtkImageProperty.h>
+#include <vtkMatrix4x4.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper2D.h>
+#include <vtkProperty2D.h>
+#include <vtkRenderer.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+
+#include "viewer/core/vtk_image.h"
+
+namespace trephine::viewer {
+
+std::array<double, 3> paneColour(SliceOrientation o) {
+    switch (o) {
+    case SliceOrientation::Axial: return {0.95, 0.33, 0.28};
+    case SliceOrientation::Sagittal: return {0.93, 0.84, 0.29};
+    case SliceOrientation::Coronal: return {0.43, 0.69, 0.34};
+    }
+    return {1, 1, 1};
+}
+
+// ---- VolumeScene --------------------------------------------------------------------------------
+
+struct VolumeScene::Impl {
+    vtkSmartPointer<vtkGPUVolumeRayCastMapper> mapper = vtkSmartPointer<vtkGPUVolumeRayCastMapper>::New();
+    vtkSmartPointer<vtkVolume> volume = vtkSmartPointer<vtkVolume>::New();
+    vtkSmartPointer<vtkVolumeProperty> property = vtkSmartPointer<vtkVolumeProperty>::New();
+    vtkSmartPointer<vtkImageData> data;
+    ImageGeometry geometry;
+};
+
+VolumeScene::VolumeScene(vtkRenderer* renderer) : m_impl(std::make_unique<Impl>()), m_renderer(renderer) {
+    m_impl->mapper->SetAutoAdjustSampleDistances(false);
+    m_impl->mapper->SetSampleDistance(0.5);
+    m_impl->mapper->SetBlendModeToComposite();
+    m_impl->volume->SetMapper(m_impl->mapper);
+    m_impl->volume->SetProperty(m_impl->property);
+    m_renderer->SetBackground(0.08, 0.09, 0.11);
+    m_renderer->SetBackground2(0.20, 0.22, 0.26);
+    m_renderer->GradientBackgroundOn();
+}
+
+VolumeScene::~VolumeScene() {
+    if (m_renderer) m_renderer->RemoveVolume(m_impl->volume);
+}
+
+void VolumeScene::setImage(const Image& image, const VolumePreset& preset) {
+    m_impl->data = toVtkImage(image);
+    m_impl->geometry = image.geometry();
+    m_impl->mapper->SetInputData(m_impl->data);
+    m_impl->volume->SetUserMatrix(patientMatrix(image.geometry()));
+    applyPreset(preset, m_impl->property);
+    if (!m_renderer->HasViewProp(m_impl->volume)) m_renderer->AddVolume(m_impl->volume);
+}
+
+void VolumeScene::resetCamera() {
+    vtkCamera* cam = m_renderer->GetActiveCamera();
+    const glm::dvec3 c = m_impl->geometry.centre();
+    // Anterior is −y in LPS: the camera sits in front of the face, superior (+z) up.
+    cam->SetFocalPoint(c.x, c.y, c.z);
+    cam->SetPosition(c.x, c.y - 500.0, c.z);
+    cam->SetViewUp(0, 0, 1);
+    cam->SetViewAngle(30);
+    m_renderer->ResetCamera();
+    cam->Dolly(1.15);
+    m_renderer->ResetCameraClippingRange();
+}
+
+void VolumeScene::setSampleDistance(double mm) { m_impl->mapper->SetSampleDistance(float(mm)); }
+
+vtkVolume* VolumeScene::volume() const { return m_impl->volume; }
+
+// ---- SliceScene ---------------------------------------------------------------------------------
+
+struct SliceScene::Impl {
+    vtkRenderer* renderer = nullptr;
+    SliceOrientation orientation{};
+    const Image* image = nullptr;
+    glm::dvec3 cursor{0.0};
+    double level = 400, width = 1800;
+    Slice slice;
+    vtkSmartPointer<vtkImageData> data = vtkSmartPointer<vtkImageData>::New();
+    vtkSmartPointer<vtkImageActor> actor = vtkSmartPointer<vtkImageActor>::New();
+    std::array<vtkSmartPointer<vtkTextActor>, 4> letters; // left, right, top, bottom
+    vtkSmartPointer<vtkTextActor> position = vtkSmartPointer<vtkTextActor>::New();
+    vtkSmartPointer<vtkTextActor> scaleText = vtkSmartPointer<vtkTextActor>::New();
+    vtkSmartPointer<vtkPolyData> scaleBar = vtkSmartPointer<vtkPolyData>::New();
+    vtkSmartPointer<vtkActor2D> scaleActor = vtkSmartPointer<vtkActor2D>::New();
+
+    void text(vtkTextActor* t, double x, double y, int hjust, int vjust, int size) {
+        t->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+        t->SetPosition(x, y);
+        vtkTextProperty* p = t->GetTextProperty();
+        p->SetFontSize(size);
+        p->SetJustification(hjust);
+        p->SetVerticalJustification(vjust);
+        p->BoldOn();
+        p->ShadowOn();
+        const auto c = paneColour(orientation);
+        p->SetColor(c[0], c[1], c[2]);
+        renderer->AddActor2D(t);
+    }
+};
+
+SliceScene::SliceScene(vtkRenderer* renderer, SliceOrientation orientation) : m_impl(std::make_unique<Impl>()) {
+    Impl& d = *m_impl;
+    d.renderer = renderer;
+    d.orientation = orientation;
+    renderer->SetBackground(0, 0, 0);
+    renderer->GradientBackgroundOff();
+    d.actor->GetProperty()->SetInterpolationTypeToLinear();
+    d.actor->GetMapper()->SetInputData(d.data);
+    renderer->AddViewProp(d.actor);
+    for (int i = 0; i < 4; ++i) d.letters[std::size_t(i)] = vtkSmartPointer<vtkTextActor>::New();
+    d.text(d.letters[0], 0.01, 0.5, VTK_TEXT_LEFT, VTK_TEXT_CENTERED, 16);
+    d.text(d.letters[1], 0.99, 0.5, VTK_TEXT_RIGHT, VTK_TEXT_CENTERED, 16);
+    d.text(d.letters[2], 0.5, 0.99, VTK_TEXT_CENTERED, VTK_TEXT_TOP, 16);
+    d.text(d.letters[3], 0.5, 0.01, VTK_TEXT_CENTERED, VTK_TEXT_BOTTOM, 16);
+    d.text(d.position, 0.01, 0.99, VTK_TEXT_LEFT, VTK_TEXT_TOP, 13);
+    d.text(d.scaleText, 0.97, 0.06, VTK_TEXT_RIGHT, VTK_TEXT_BOTTOM, 12);
+    auto m = vtkSmartPointer<vtkPolyDataMapper2D>::New();
+    m->SetInputData(d.scaleBar);
+    d.scaleActor->SetMapper(m);
+    const auto c = paneColour(orientation);
+    d.scaleActor->GetProperty()->SetColor(c[0], c[1], c[2]);
+    d.scaleActor->GetProperty()->SetLineWidth(2);
+    renderer->AddActor2D(d.scaleActor);
+    const SlicePlane p = standardPlane(orientation, {0, 0, 0});
+    d.letters[0]->SetInput(std::string(1, orientationLetter(-p.u)).c_str());
+    d.letters[1]->SetInput(std::string(1, orientationLetter(p.u)).c_str());
+    d.letters[2]->SetInput(std::string(1, orientationLetter(p.v)).c_str());
+    d.letters[3]->SetInput(std::string(1, orientationLetter(-p.v)).c_str());
+}
+
+SliceScene::~SliceScene() = default;
+
+void SliceScene::setImage(const Image* image) {
+    m_impl->image = image;
+    if (image) m_impl->cursor = image->geometry().centre();
+}
+void SliceScene::setCursor(const glm::dvec3& p) { m_impl->cursor = p; }
+glm::dvec3 SliceScene::cursor() const { return m_impl->cursor; }
+void SliceScene::setWindow(double level, double width) {
+    m_impl->level = level;
+    m_impl->width = std::max(width, 1.0);
+    m_impl->actor->GetProperty()->SetColorLevel(m_impl->level);
+    m_impl->actor->GetProperty()->SetColorWindow(m_impl->width);
+}
+SliceOrientation SliceScene::orientation() const { return m_impl->orientation; }
+const Slice& SliceScene::slice() const { return m_impl->slice; }
+
+std::string SliceScene::positionLabel() const {
+    const SlicePlane p = standardPlane(m_impl->orientation, m_impl->cursor);
+    const glm::dvec3 n = p.normal();
+    // The patient coordinate along the normal, named by the letter of its positive direction
+    // (LPS: L, P, S positive), as scanners label slice positions.
+    const double along = glm::dot(m_impl->cursor, glm::abs(n));
+    const char letter = orientationLetter(glm::abs(n) * (along >= 0 ? 1.0 : -1.0));
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s  %c %.1f mm", toString(m_impl->orientation), letter, std::abs(along));
+    return buf;
+}
+
+void SliceScene::update(int width, int height) {
+    Impl& d = *m_impl;
+    if (!d.image || width <= 0 || height <= 0) {
+        d.actor->SetVisibility(false);
+        return;
+    }
+    const SlicePlane plane = standardPlane(d.orientation, d.cursor);
+    const double ps = fitPixelSize(*d.image, plane, width, height);
+    const double lowest = d.image->valueRange().first;
+    d.slice = reslice(*d.image, plane, width, height, ps, lowest);
+    d.data->SetDimensions(width, height, 1);
+    d.data->SetSpacing(ps, ps, 1);
+    d.data->SetOrigin(-0.5 * (width - 1) * ps, -0.5 * (height - 1) * ps, 0);
+    d.data->AllocateScalars(VTK_FLOAT, 1);
+    std::memcpy(d.data->GetScalarPointer(), d.slice.values.data(), d.slice.values.size() * sizeof(float));
+    d.data->Modified();
+    d.actor->SetVisibility(true);
+    setWindow(d.level, d.width);
+
+    vtkCamera* cam = d.renderer->GetActiveCamera();
+    cam->ParallelProjectionOn();
+    cam->SetFocalPoint(0, 0, 0);
+    cam->SetPosition(0, 0, 1000);
+    cam->SetViewUp(0, 1, 0);
+    cam->SetParallelScale(0.5 * height * ps);
+    d.renderer->ResetCameraClippingRange();
+
+    // Scale bar: the largest of 10/20/50/100 mm that fits in a quarter of the width.
+    double mm = 10;
+    for (double c : {20.0, 50.0, 100.0})
+        if (c / ps <= 0.25 * width) mm = c;
+    const double px = mm / ps, x1 = 0.97 * width, x0 = x1 - px, y = 0.05 * height;
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    pts->InsertNextPoint(x0, y, 0);
+    pts->InsertNextPoint(x1, y, 0);
+    pts->InsertNextPoint(x0, y + 5, 0);
+    pts->InsertNextPoint(x1, y + 5, 0);
+    auto lines = vtkSmartPointer<vtkCellArray>::New();
+    const vtkIdType seg[3][2] = {{0, 1}, {0, 2}, {1, 3}};
+    for (const auto& s : seg) lines->InsertNextCell(2, s);
+    d.scaleBar->SetPoints(pts);
+    d.scaleBar->SetLines(lines);
+    d.scaleBar->Modified();
+    d.scaleText->SetInput((std::to_string(int(mm)) + " mm").c_str());
+    d.position->SetInput(positionLabel().c_str());
+}
+
+} // namespace trephine::viewer

@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The views' scenes, independent of any window: the 3D volume view and the slice views. The
+/// Qt widgets and the headless renderer (`trephine render`) both drive these, so what the GUI
+/// shows and what the CLI writes are the same pictures.
+#include <array>
+#include <memory>
+#include <string>
+
+#include <vtkSmartPointer.h>
+
+#include "simulation/image/reslice.h"
+#include "viewer/core/volume_preset.h"
+
+class vtkRenderer;
+class vtkVolume;
+class vtkImageActor;
+class vtkImageData;
+class vtkTextActor;
+class vtkActor2D;
+class vtkPoints;
+
+namespace trephine::viewer {
+
+/// A volume rendered by VTK's GPU ray caster in the patient frame.
+class VolumeScene {
+  public:
+    explicit VolumeScene(vtkRenderer* renderer);
+    ~VolumeScene();
+    /// Shows `image` with `preset`; the image is copied into VTK.
+    void setImage(const Image& image, const VolumePreset& preset);
+    /// Camera looking at the patient's face (from anterior), superior up, whole volume in view.
+    void resetCamera();
+    /// Sample distance of the ray caster, mm (smaller: slower, finer).
+    void setSampleDistance(double mm);
+    vtkVolume* volume() const;
+    vtkRenderer* renderer() const { return m_renderer; }
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+    vtkRenderer* m_renderer;
+};
+
+/// A slice view: the volume resliced on a patient-frame plane at true aspect, window/level,
+/// orientation letters, a scale bar and the slice position in mm.
+class SliceScene {
+  public:
+    SliceScene(vtkRenderer* renderer, SliceOrientation orientation);
+    ~SliceScene();
+    void setImage(const Image* image); ///< not owned; must outlive the scene or be reset
+    void setCursor(const glm::dvec3& patientLps); ///< the slice passes through this point
+    glm::dvec3 cursor() const;
+    void setWindow(double level, double width);
+    /// Reslices for a viewport of `width`×`height` device pixels (call on resize and changes).
+    void update(int width, int height);
+    SliceOrientation orientation() const;
+    const Slice& slice() const; ///< the last resliced image (values in image units, e.g. HU)
+    /// Text shown for the slice position, e.g. "S 12.0 mm".
+    std::string positionLabel() const;
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+/// Colours of the panes, as 3D Slicer uses them (red axial, yellow sagittal, green coronal).
+std::array<double, 3> paneColour(SliceOrientation o);
+
+} // namespace trephine::viewer
