@@ -45,7 +45,7 @@ if(TREPHINE_ENABLE_CUDA)
       set(CMAKE_CUDA_ARCHITECTURES 90 CACHE STRING "CUDA architectures (default: Hopper, sm_90)")
     endif()
     enable_language(CUDA)
-    set(CMAKE_CUDA_STANDARD 20)
+    set(CMAKE_CUDA_STANDARD 17) # CMake 3.25 does not know nvcc 13's C++20 flag; kernels are C++17
     set(CMAKE_CUDA_STANDARD_REQUIRED ON)
     set(TREPHINE_HAVE_CUDA ON)
     message(STATUS "Trephine: CUDA backends on (${CMAKE_CUDA_COMPILER}, arch ${CMAKE_CUDA_ARCHITECTURES})")

@@ -5,3 +5,5 @@ target_include_directories(trephine_common PUBLIC ${CMAKE_SOURCE_DIR})
 trephine_warnings(trephine_common)
 
 add_subdirectory(image)
+add_subdirectory(mesh)
+add_subdirectory(fem)

@@ -9,3 +9,7 @@ gtest_discover_tests(test_simulation_image DISCOVERY_TIMEOUT 60 PROPERTIES LABEL
 if(NOT TREPHINE_CORE_ONLY)
   include(${CMAKE_CURRENT_SOURCE_DIR}/desktop_tests.cmake)
 endif()
+
+add_executable(test_simulation_fem simulation/test_fem.cpp)
+target_link_libraries(test_simulation_fem PRIVATE trephine_fem GTest::gtest_main)
+gtest_discover_tests(test_simulation_fem DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")

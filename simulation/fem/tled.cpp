@@ -1,0 +1,519 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "simulation/fem/tled.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace trephine::fem {
+
+const char* toString(Assembly a) {
+    switch (a) {
+    case Assembly::Atomic: return "atomic";
+    case Assembly::Gather: return "gather";
+    case Assembly::Ell: return "ell";
+    case Assembly::SlicedEll: return "sliced-ell";
+    }
+    return "?";
+}
+
+Assembly assemblyFromString(const std::string& s) {
+    for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll})
+        if (s == toString(a)) return a;
+    throw Error("unknown assembly '" + s + "' (atomic, gather, ell, sliced-ell)");
+}
+
+std::size_t TledModel::slotCount(Assembly a) const {
+    switch (a) {
+    case Assembly::Atomic: return restPositions.size();
+    case Assembly::Gather: return tets.size() * 4;
+    case Assembly::Ell: return std::size_t(ellWidth) * restPositions.size();
+    case Assembly::SlicedEll: return sliceOffset.empty() ? 0 : std::size_t(sliceOffset.back());
+    }
+    return 0;
+}
+
+double TledModel::bytesPerElement(Assembly a) const {
+    const double E = double(tets.size()), N = double(restPositions.size());
+    double bytes = E * (16 + 36 + 4 + 8) + N * (12 * 2 + 4 + 4 + 12 + 12); // elements; x, aux, mass, flags, ext, target
+    switch (a) {
+    case Assembly::Atomic: bytes += N * 12; break;
+    case Assembly::Gather: bytes += E * 4 * 12 + (N + 1) * 4 + E * 4 * 4; break;
+    case Assembly::Ell: bytes += double(slotCount(a)) * 12 + E * 4 * 4; break;
+    case Assembly::SlicedEll: bytes += double(slotCount(a)) * 12 + E * 4 * 4 + double(sliceOffset.size() + sliceWidth.size()) * 4; break;
+    }
+    return bytes / E;
+}
+
+double TledModel::bytesPerStep(Assembly a) const {
+    const double E = double(tets.size()), N = double(restPositions.size());
+    // Element phase: connectivity, Dm⁻¹, V0, Lamé (64 B) + four positions (48 B) + four forces out.
+    double bytes = E * (64 + 48 + 48);
+    // Node phase: x, aux, mass, flags, external force in; x, aux out.
+    bytes += N * (12 + 12 + 4 + 4 + 12 + 12 + 12);
+    switch (a) {
+    case Assembly::Atomic: bytes += E * 48 /* read half of the RMW */ + N * (12 + 12); break;
+    case Assembly::Gather: bytes += E * 4 * (12 + 4) + N * 4; break;
+    case Assembly::Ell: bytes += double(slotCount(a)) * 12 + E * 4 * 4; break;
+    case Assembly::SlicedEll: bytes += double(slotCount(a)) * 12 + E * 4 * 4 + N / 32 * 8; break;
+    }
+    return bytes;
+}
+
+TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues) {
+    if (tissues.empty()) throw Error("FEM: no tissue parameters");
+    for (const Tissue& t : tissues) {
+        if (!(t.youngsModulus > 0) || !(t.density > 0))
+            throw Error("FEM: Young's modulus and density must be positive");
+        if (!(t.poissonRatio > -1.0f && t.poissonRatio < 0.5f))
+            throw Error("FEM: Poisson ratio " + std::to_string(t.poissonRatio) + " outside (-1, 0.5)");
+    }
+    mesh.validate("FEM mesh", 0.0);
+    TledModel m;
+    const std::size_t E = mesh.tets.size(), N = mesh.positions.size();
+    m.tets = mesh.tets;
+    m.restPositions.resize(N);
+    for (std::size_t i = 0; i < N; ++i) m.restPositions[i] = mesh.positions[i] * 1e-3f; // mm → m
+    m.DmInv.resize(E);
+    m.volume.resize(E);
+    m.lame.resize(E);
+    m.mass.assign(N, 0.0f);
+    float dtCrit = std::numeric_limits<float>::max(), minEdge = std::numeric_limits<float>::max();
+    for (std::size_t e = 0; e < E; ++e) {
+        const glm::ivec4 t = m.tets[e];
+        const glm::dvec3 X0(m.restPositions[std::size_t(t.x)]), X1(m.restPositions[std::size_t(t.y)]),
+            X2(m.restPositions[std::size_t(t.z)]), X3(m.restPositions[std::size_t(t.w)]);
+        const glm::dmat3 Dm(X1 - X0, X2 - X0, X3 - X0);
+        const double V0 = glm::determinant(Dm) / 6.0;
+        if (!(V0 > 0)) throw Error("FEM: element " + std::to_string(e) + " is inverted or degenerate");
+        m.DmInv[e] = glm::mat3(glm::inverse(Dm));
+        m.volume[e] = float(V0);
+        const std::size_t label = mesh.labels.empty() ? 0 : mesh.labels[e];
+        const Tissue& tis = tissues[std::min(label, tissues.size() - 1)];
+        m.lame[e] = lameFromYoung(tis.youngsModulus, tis.poissonRatio);
+        for (int a = 0; a < 4; ++a) m.mass[std::size_t(t[a])] += float(tis.density * V0 / 4.0);
+        // Stable step: smallest altitude / dilatational wave speed.
+        const glm::dvec3 P[4] = {X0, X1, X2, X3};
+        double maxArea = 0;
+        for (const auto& f : kTetFaces) {
+            maxArea = std::max(maxArea, 0.5 * glm::length(glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]])));
+            for (int i = 0; i < 3; ++i)
+                minEdge = std::min(minEdge, float(glm::length(P[f[(i + 1) % 3]] - P[f[i]])));
+        }
+        const double h = 3.0 * V0 / maxArea;
+        const double c = std::sqrt((m.lame[e].lambda + 2.0 * m.lame[e].mu) / tis.density);
+        m.elementCriticalStep.push_back(float(h / c));
+        dtCrit = std::min(dtCrit, float(h / c));
+    }
+    m.criticalTimeStep = dtCrit;
+    m.minEdge = minEdge;
+
+    // CSR incidence (node → element corners), in element order.
+    m.incidenceOffset.assign(N + 1, 0);
+    for (const glm::ivec4& t : m.tets)
+        for (int a = 0; a < 4; ++a) ++m.incidenceOffset[std::size_t(t[a]) + 1];
+    for (std::size_t n = 0; n < N; ++n) m.incidenceOffset[n + 1] += m.incidenceOffset[n];
+    m.incidence.resize(E * 4);
+    std::vector<std::int32_t> fill(m.incidenceOffset.begin(), m.incidenceOffset.end() - 1);
+    std::vector<std::int32_t> rank(E * 4); // position of corner e*4+a within its node's list
+    for (std::size_t e = 0; e < E; ++e)
+        for (int a = 0; a < 4; ++a) {
+            const auto n = std::size_t(m.tets[e][a]);
+            rank[e * 4 + std::size_t(a)] = fill[n] - m.incidenceOffset[n];
+            m.incidence[std::size_t(fill[n]++)] = std::int32_t(e * 4 + std::size_t(a));
+        }
+    for (std::size_t n = 0; n < N; ++n) {
+        const int val = m.incidenceOffset[n + 1] - m.incidenceOffset[n];
+        if (val == 0) throw Error("FEM mesh: vertex " + std::to_string(n) + " belongs to no tetrahedron");
+        m.ellWidth = std::max(m.ellWidth, val);
+    }
+    // ELL (reference Fig. 5.9): slot k of node n at k*N + n, so node threads read coalesced.
+    m.ellSlot.resize(E * 4);
+    for (std::size_t c = 0; c < E * 4; ++c) m.ellSlot[c] = rank[c] * std::int32_t(N) + m.tets[c / 4][int(c % 4)];
+    // Sliced ELL: 32-node slices, each as wide as its own largest valence.
+    const std::size_t slices = (N + 31) / 32;
+    m.sliceWidth.assign(slices, 0);
+    m.sliceOffset.assign(slices + 1, 0);
+    for (std::size_t n = 0; n < N; ++n)
+        m.sliceWidth[n / 32] = std::max(m.sliceWidth[n / 32], m.incidenceOffset[n + 1] - m.incidenceOffset[n]);
+    for (std::size_t s = 0; s < slices; ++s) m.sliceOffset[s + 1] = m.sliceOffset[s] + m.sliceWidth[s] * 32;
+    m.slicedSlot.resize(E * 4);
+    for (std::size_t c = 0; c < E * 4; ++c) {
+        const auto n = std::size_t(m.tets[c / 4][int(c % 4)]);
+        m.slicedSlot[c] = m.sliceOffset[n / 32] + rank[c] * 32 + std::int32_t(n % 32);
+    }
+    return m;
+}
+
+// ---- CPU backend ------------------------------------------------------------------------------
+
+namespace {
+
+class CpuBackend final : public FemBackend {
+  public:
+    const char* name() const override { return "cpu"; }
+    void upload(const TledModel& model, const FemOptions& opt) override {
+        m = &model;
+        o = opt;
+        const std::size_t N = model.restPositions.size(), E = model.tets.size();
+        nodeForce.assign(N, glm::vec3(0));
+        elemForce.assign(opt.assembly == Assembly::Gather ? E * 4 : 0, glm::vec3(0));
+        slots.assign(opt.assembly == Assembly::Ell || opt.assembly == Assembly::SlicedEll ? model.slotCount(opt.assembly) : 0,
+                     glm::vec3(0));
+        flags.assign(N, kNodeFree);
+        targets = model.restPositions;
+        ext.assign(N, glm::vec3(0));
+#ifdef _OPENMP
+        if (opt.threads > 0) omp_set_num_threads(opt.threads);
+#endif
+    }
+    void setState(const FemState& st) override { s = st; }
+    void getState(FemState& st) override { st = s; }
+    void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::vec3>& t,
+                     const std::vector<glm::vec3>& e) override {
+        flags = f;
+        targets = t;
+        ext = e;
+    }
+    void step(int n, const StepCoefficients& c) override {
+        for (int i = 0; i < n; ++i) {
+            elementPhase(o.assembly);
+            nodePhase(c);
+        }
+    }
+    void elasticForces(std::vector<glm::vec3>& out) override {
+        const std::size_t N = m->restPositions.size();
+        out.assign(N, glm::vec3(0));
+        for (std::size_t e = 0; e < m->tets.size(); ++e) {
+            const ElementForces f = forcesOf(e);
+            for (int a = 0; a < 4; ++a) out[std::size_t(m->tets[e][a])] += f.f[a];
+        }
+    }
+
+  private:
+    ElementForces forcesOf(std::size_t e) const {
+        const glm::ivec4 t = m->tets[e];
+        return elementForces(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)], s.x[std::size_t(t.w)],
+                             m->DmInv[e], m->volume[e], m->lame[e], o.stress);
+    }
+    void elementPhase(Assembly a) {
+        const auto E = std::int64_t(m->tets.size());
+#pragma omp parallel for schedule(static)
+        for (std::int64_t e = 0; e < E; ++e) {
+            const ElementForces f = forcesOf(std::size_t(e));
+            const glm::ivec4 t = m->tets[std::size_t(e)];
+            for (int k = 0; k < 4; ++k) {
+                const std::size_t c = std::size_t(e) * 4 + std::size_t(k);
+                switch (a) {
+                case Assembly::Atomic: {
+                    glm::vec3& dst = nodeForce[std::size_t(t[k])];
+#pragma omp atomic
+                    dst.x += f.f[k].x;
+#pragma omp atomic
+                    dst.y += f.f[k].y;
+#pragma omp atomic
+                    dst.z += f.f[k].z;
+                    break;
+                }
+                case Assembly::Gather: elemForce[c] = f.f[k]; break;
+                case Assembly::Ell: slots[std::size_t(m->ellSlot[c])] = f.f[k]; break;
+                case Assembly::SlicedEll: slots[std::size_t(m->slicedSlot[c])] = f.f[k]; break;
+                }
+            }
+        }
+    }
+    void nodePhase(const StepCoefficients& c) {
+        const auto N = std::int64_t(m->restPositions.size());
+        const std::size_t NN = std::size_t(N);
+#pragma omp parallel for schedule(static)
+        for (std::int64_t ni = 0; ni < N; ++ni) {
+            const auto n = std::size_t(ni);
+            glm::vec3 f(0);
+            switch (o.assembly) {
+            case Assembly::Atomic:
+                f = nodeForce[n];
+                nodeForce[n] = glm::vec3(0);
+                break;
+            case Assembly::Gather:
+                for (int k = m->incidenceOffset[n]; k < m->incidenceOffset[n + 1]; ++k) f += elemForce[std::size_t(m->incidence[std::size_t(k)])];
+                break;
+            case Assembly::Ell:
+                for (int k = 0; k < m->ellWidth; ++k) f += slots[std::size_t(k) * NN + n];
+                break;
+            case Assembly::SlicedEll: {
+                const std::size_t sl = n / 32, base = std::size_t(m->sliceOffset[sl]) + n % 32;
+                for (int k = 0; k < m->sliceWidth[sl]; ++k) f += slots[base + std::size_t(k) * 32];
+                break;
+            }
+            }
+            nodeUpdate(s.x[n], s.aux[n], f + ext[n], m->mass[n], flags[n], targets[n], c, o.integrator);
+        }
+    }
+
+    const TledModel* m = nullptr;
+    FemOptions o;
+    FemState s;
+    std::vector<glm::vec3> nodeForce, elemForce, slots, targets, ext;
+    std::vector<unsigned> flags;
+};
+
+} // namespace
+
+std::unique_ptr<FemBackend> makeCpuBackend() { return std::make_unique<CpuBackend>(); }
+
+// ---- Solver -----------------------------------------------------------------------------------
+
+TledSolver::TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOptions opt, std::unique_ptr<FemBackend> backend)
+    : m_model(buildTledModel(mesh, tissues)), m_opt(opt), m_backend(backend ? std::move(backend) : makeCpuBackend()) {
+    m_dtBase = m_dt = opt.timeStep > 0 ? opt.timeStep : opt.safety * m_model.criticalTimeStep;
+    if (!(m_dt > 0) || !std::isfinite(m_dt)) throw Error("FEM: invalid time step");
+    const std::size_t N = m_model.restPositions.size();
+    m_flags.assign(N, kNodeFree);
+    m_targets = m_model.restPositions;
+    m_external.assign(N, glm::vec3(0));
+    m_backend->upload(m_model, m_opt);
+    FemState s;
+    s.x = m_model.restPositions;
+    s.aux = opt.integrator == Integrator::CentralDifference ? m_model.restPositions : std::vector<glm::vec3>(N, glm::vec3(0));
+    m_backend->setState(s);
+    double vol = 0, mu = 0;
+    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
+        vol += m_model.volume[e];
+        mu = std::max(mu, double(m_model.lame[e].mu));
+    }
+    // Energy floor: a body strained by 1e-3 everywhere.
+    m_energyScale = mu * vol * 1e-6;
+    glm::vec3 lo(1e30f), hi(-1e30f);
+    for (const glm::vec3& p : m_model.restPositions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    m_bodyDiagonal = glm::length(hi - lo);
+}
+
+TledSolver::~TledSolver() = default;
+
+int TledSolver::substepsFor(double period) const { return std::max(1, int(std::ceil(period / m_dt - 1e-9))); }
+
+void TledSolver::fixNodes(const std::vector<int>& nodes) {
+    for (int n : nodes) {
+        if (n < 0 || std::size_t(n) >= m_flags.size()) throw Error("FEM: node index " + std::to_string(n) + " out of range");
+        m_flags[std::size_t(n)] = kNodeConstrained;
+        m_targets[std::size_t(n)] = m_model.restPositions[std::size_t(n)];
+    }
+    m_boundaryDirty = true;
+}
+
+void TledSolver::prescribe(int node, const glm::vec3& posMm, unsigned mask) {
+    if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
+    m_flags[std::size_t(node)] = mask & kNodeConstrained;
+    for (int k = 0; k < 3; ++k)
+        if (mask & (1u << k)) m_targets[std::size_t(node)][k] = posMm[k] * 1e-3f;
+    m_boundaryDirty = true;
+}
+
+void TledSolver::release(int node) {
+    if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
+    m_flags[std::size_t(node)] = kNodeFree;
+    m_boundaryDirty = true;
+}
+
+void TledSolver::setExternalForce(int node, const glm::vec3& f) {
+    if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
+    m_external[std::size_t(node)] = f;
+    m_boundaryDirty = true;
+}
+
+void TledSolver::clearExternalForces() {
+    std::fill(m_external.begin(), m_external.end(), glm::vec3(0));
+    m_boundaryDirty = true;
+}
+
+void TledSolver::pushBoundary() {
+    if (!m_boundaryDirty) return;
+    m_backend->setBoundary(m_flags, m_targets, m_external);
+    m_boundaryDirty = false;
+}
+
+TledSolver::Scan TledSolver::scan(const FemState& st) const {
+    // Energy, and the stable step of the *current* configuration: an element compressed to a
+    // smallest stretch σ is σ times shorter and, for neo-Hookean tissue, its tangent stiffness
+    // along that axis grows like 1/σ², so its critical step shrinks roughly like σ².
+    Scan out;
+    out.energy = energyOf(st);
+    out.criticalStep = std::numeric_limits<float>::max();
+    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
+        const glm::ivec4 t = m_model.tets[e];
+        const glm::mat3 F = deformationGradient(st.x[std::size_t(t.x)], st.x[std::size_t(t.y)], st.x[std::size_t(t.z)],
+                                                st.x[std::size_t(t.w)], m_model.DmInv[e]);
+        const float J = glm::determinant(F);
+        float factor = 1.0f;
+        if (J < 0.95f || J > 1.05f || glm::length(F[0]) < 0.95f || glm::length(F[1]) < 0.95f || glm::length(F[2]) < 0.95f) {
+            glm::mat3 V;
+            glm::vec3 w;
+            symmetricEigen(glm::transpose(F) * F, V, w);
+            const float smin = std::max(std::sqrt(std::max(std::min({w.x, w.y, w.z}), 0.0f)), m_opt.stress.clampSigma);
+            const float Jc = std::max(J, smin * smin * smin);
+            const Lame& l = m_model.lame[e];
+            const float tangent = l.mu * (1 + 1 / (smin * smin)) + l.lambda * (1 - std::log(Jc)) / (smin * smin);
+            factor = std::min(1.0f, smin / std::sqrt(std::max(tangent / (l.lambda + 2 * l.mu), 1e-6f)));
+        }
+        out.criticalStep = std::min(out.criticalStep, m_model.elementCriticalStep[e] * factor);
+    }
+    return out;
+}
+
+bool TledSolver::step(int steps) {
+    if (steps <= 0) return true;
+    return advance(double(steps) * m_dt * (1.0 - 1e-6));
+}
+
+bool TledSolver::advance(double seconds) {
+    double remaining = seconds;
+    while (remaining > 1e-12) {
+        FemState before;
+        m_backend->getState(before);
+        const Scan sc = scan(before);
+        // Keep the chosen step while it stays below 90 % of the current critical step; else
+        // sub-step at `safety` × the current one (and grow back as the tissue relaxes).
+        m_dt = m_dtBase <= 0.9f * sc.criticalStep ? m_dtBase : m_opt.safety * sc.criticalStep;
+        if (!m_opt.adaptiveStep) m_dt = m_dtBase;
+        const int n = std::max(1, std::min(m_rescanEvery, int(std::ceil(remaining / m_dt - 1e-6))));
+        bool ok = tryStep(n, before);
+        if (!ok && m_opt.adaptiveStep) {
+            const std::string first = m_status;
+            const float dt0 = m_dt;
+            for (int h = 1; h <= m_opt.maxHalvings && !ok; ++h) {
+                m_dt = dt0 / float(1 << h);
+                ok = tryStep(n << h, before);
+            }
+            if (!ok) {
+                m_dt = dt0;
+                m_status = "gave up after halving the time step " + std::to_string(m_opt.maxHalvings) + " times: " + first;
+                return false;
+            }
+            m_status = "ok (time step halved to " + std::to_string(m_dt) + " s after: " + first + ")";
+            remaining -= double(dt0) * n;
+            continue;
+        }
+        if (!ok) return false;
+        remaining -= double(m_dt) * n;
+    }
+    return true;
+}
+
+bool TledSolver::tryStep(int steps, const FemState& before) {
+    pushBoundary();
+    // What the boundary conditions may legitimately put in: the strain of the state with the
+    // constrained nodes moved to their targets, plus a bound on the external forces' work (each
+    // force pushing its node across the whole body).
+    FemState probe = before;
+    double extWork = 0;
+    for (std::size_t n = 0; n < probe.x.size(); ++n) {
+        for (int k = 0; k < 3; ++k)
+            if (m_flags[n] & (1u << k)) probe.x[n][k] = m_targets[n][k];
+        extWork += double(glm::length(m_external[n]));
+    }
+    extWork *= m_bodyDiagonal;
+    const double allowed = std::max(m_energyScale, energyOf(probe).total() + extWork);
+    m_backend->step(steps, stepCoefficients(m_dt, m_opt.dampingAlpha));
+    FemState after;
+    m_backend->getState(after);
+    bool finite = true;
+    for (std::size_t i = 0; i < after.x.size() && finite; ++i)
+        finite = std::isfinite(after.x[i].x) && std::isfinite(after.x[i].y) && std::isfinite(after.x[i].z);
+    const double e = finite ? energyOf(after).total() : std::numeric_limits<double>::infinity();
+    if (!finite || !std::isfinite(e) || e > m_opt.energyGrowthLimit * allowed) {
+        m_backend->setState(before);
+        std::ostringstream s;
+        s << "FEM step refused: ";
+        if (finite) s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
+        else s << "non-finite positions after " << steps << " steps";
+        s << " (time step " << m_dt << " s, critical at rest " << m_model.criticalTimeStep << " s); state rolled back";
+        m_status = s.str();
+        return false;
+    }
+    m_energyScale = std::max(m_energyScale, e);
+    m_time += double(steps) * m_dt;
+    m_status = "ok";
+    return true;
+}
+
+std::vector<glm::vec3> TledSolver::positionsMm() {
+    FemState s;
+    m_backend->getState(s);
+    for (glm::vec3& p : s.x) p *= 1e3f;
+    return s.x;
+}
+
+std::vector<glm::vec3> TledSolver::velocities() {
+    FemState s;
+    m_backend->getState(s);
+    if (m_opt.integrator == Integrator::SemiImplicitEuler) return s.aux;
+    std::vector<glm::vec3> v(s.x.size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = (s.x[i] - s.aux[i]) / m_dt;
+    return v;
+}
+
+std::vector<glm::mat3> TledSolver::deformationGradients() {
+    FemState s;
+    m_backend->getState(s);
+    std::vector<glm::mat3> F(m_model.tets.size());
+    for (std::size_t e = 0; e < F.size(); ++e) {
+        const glm::ivec4 t = m_model.tets[e];
+        F[e] = deformationGradient(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)], s.x[std::size_t(t.w)],
+                                   m_model.DmInv[e]);
+    }
+    return F;
+}
+
+glm::vec3 TledSolver::reactionForce(const std::vector<int>& nodes) {
+    std::vector<glm::vec3> f;
+    m_backend->elasticForces(f);
+    glm::dvec3 sum(0);
+    for (int n : nodes) sum += glm::dvec3(f.at(std::size_t(n)));
+    return glm::vec3(sum);
+}
+
+EnergyReport TledSolver::energyOf(const FemState& s) const {
+    EnergyReport r;
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+        const glm::vec3 v = m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.x[i] - s.aux[i]) / m_dt;
+        r.kinetic += 0.5 * m_model.mass[i] * double(glm::dot(v, v));
+    }
+    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
+        const glm::ivec4 t = m_model.tets[e];
+        const glm::mat3 F = deformationGradient(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)],
+                                                s.x[std::size_t(t.w)], m_model.DmInv[e]);
+        r.strain += double(strainEnergyDensity(F, m_model.lame[e], m_opt.stress)) * m_model.volume[e];
+    }
+    return r;
+}
+
+EnergyReport TledSolver::energy() {
+    FemState s;
+    m_backend->getState(s);
+    return energyOf(s);
+}
+
+std::pair<float, int> TledSolver::inversionReport() {
+    const auto F = deformationGradients();
+    float minJ = std::numeric_limits<float>::max();
+    int inverted = 0;
+    for (const glm::mat3& f : F) {
+        const float J = glm::determinant(f);
+        minJ = std::min(minJ, J);
+        inverted += J <= 0 ? 1 : 0;
+    }
+    return {minJ, inverted};
+}
+
+#ifndef TREPHINE_HAVE_CUDA
+std::unique_ptr<FemBackend> makeCudaBackend() { return nullptr; }
+bool cudaBackendAvailable() { return false; }
+std::string cudaDeviceName() { return "none (built without CUDA)"; }
+#endif
+
+} // namespace trephine::fem

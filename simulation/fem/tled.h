@@ -1,0 +1,180 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The TLED solver: precomputation from a TetMesh, boundary conditions, time stepping with
+/// automatic sub-steps, energies and the reaction force on the tool. The per-element/per-node
+/// work runs on a backend: the CPU (OpenMP threads) or CUDA; both run tled_kernels.h.
+///
+/// API units: positions in patient mm (as TetMesh), forces in N, times in s, moduli in Pa,
+/// densities in kg/m³. Internally SI (metres).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "simulation/fem/tled_kernels.h"
+#include "simulation/mesh/tet_mesh.h"
+
+namespace trephine::fem {
+
+/// Race-free ways to sum the elements' forces into the nodes (reference section 5.3.2).
+enum class Assembly : int {
+    Atomic = 0,    ///< elements add into node forces with atomic adds
+    Gather = 1,    ///< elements write per-element forces; nodes gather through a CSR incidence list (Fig. 5.8)
+    Ell = 2,       ///< the reference's coalesced per-node matrix, one global width (Fig. 5.9)
+    SlicedEll = 3, ///< the same with a width per slice of 32 nodes: far less wasted memory
+};
+const char* toString(Assembly a);
+Assembly assemblyFromString(const std::string& s);
+
+struct Tissue {
+    float youngsModulus = 3000.0f; ///< Pa (brain: ~1–3 kPa)
+    float poissonRatio = 0.45f;
+    float density = 1040.0f; ///< kg/m³
+};
+
+struct FemOptions {
+    StressSettings stress;
+    Integrator integrator = Integrator::CentralDifference;
+    Assembly assembly = Assembly::Gather;
+    float dampingAlpha = 0.0f; ///< mass-proportional damping (1/s)
+    float timeStep = 0.0f;     ///< s; 0: `safety` × the critical step
+    float safety = 0.5f;
+    /// Blow-up detection: a step whose total energy exceeds `energyGrowthLimit` × the largest
+    /// energy put in so far (plus a floor) is refused and rolled back.
+    float energyGrowthLimit = 50.0f;
+    /// On a refused step, halve the time step and retry (up to `maxHalvings` times): a body
+    /// stiffening under large compression needs a smaller step than its rest state.
+    bool adaptiveStep = true;
+    int maxHalvings = 6;
+    int threads = 0; ///< CPU backend: 0 = all cores
+};
+
+/// Flat arrays the backends consume (SI units). Built once per mesh.
+struct TledModel {
+    std::vector<glm::ivec4> tets;
+    std::vector<glm::mat3> DmInv;
+    std::vector<float> volume; ///< V0, m³
+    std::vector<Lame> lame;
+    std::vector<glm::vec3> restPositions; ///< m
+    std::vector<float> mass;              ///< lumped, kg
+    // Gather: node n's contributions are elemForce[incidence[k]] for k in [offset[n], offset[n+1]).
+    std::vector<std::int32_t> incidenceOffset, incidence;
+    // ELL (reference) and sliced ELL: slot of element-corner e*4+a, and the per-node layout.
+    int ellWidth = 0;
+    std::vector<std::int32_t> ellSlot;       ///< Ell: slot index into a [width][nodes] matrix
+    std::vector<std::int32_t> slicedSlot;    ///< SlicedEll: absolute slot index
+    std::vector<std::int32_t> sliceOffset;   ///< SlicedEll: start of slice s (32 nodes)
+    std::vector<std::int32_t> sliceWidth;    ///< SlicedEll: width of slice s
+    float criticalTimeStep = 0.0f;           ///< s, the smallest element's stable step
+    std::vector<float> elementCriticalStep;  ///< s, per element, at rest
+    float minEdge = 0.0f;                    ///< m
+    /// Device bytes per element for each assembly method (the layout's own arrays included).
+    double bytesPerElement(Assembly a) const;
+    /// Bytes moved per time step (element + node phases), counting each array once.
+    double bytesPerStep(Assembly a) const;
+    std::size_t slotCount(Assembly a) const;
+};
+
+/// Builds the model; throws Error for inverted/degenerate elements or bad materials.
+/// `tissues[label]` gives each element's material (one entry: homogeneous).
+TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues);
+
+/// The state a backend advances (SI).
+struct FemState {
+    std::vector<glm::vec3> x, aux;
+};
+
+/// Where the work runs.
+class FemBackend {
+  public:
+    virtual ~FemBackend() = default;
+    virtual const char* name() const = 0;
+    virtual void upload(const TledModel& model, const FemOptions& opt) = 0;
+    virtual void setState(const FemState& s) = 0;
+    virtual void getState(FemState& s) = 0;
+    virtual void setBoundary(const std::vector<unsigned>& flags, const std::vector<glm::vec3>& targets,
+                             const std::vector<glm::vec3>& externalForces) = 0;
+    /// `n` steps of the element and node phases with fixed coefficients.
+    virtual void step(int n, const StepCoefficients& c) = 0;
+    /// Elastic force per node from the current state (N), for reactions and tests.
+    virtual void elasticForces(std::vector<glm::vec3>& out) = 0;
+    /// Blocks until queued work is done (GPU); no-op on the CPU.
+    virtual void synchronize() {}
+};
+
+std::unique_ptr<FemBackend> makeCpuBackend();
+/// The CUDA backend, or nullptr when this build has none or no GPU is present.
+std::unique_ptr<FemBackend> makeCudaBackend();
+bool cudaBackendAvailable();
+std::string cudaDeviceName();
+
+struct EnergyReport {
+    double kinetic = 0, strain = 0, external = 0;
+    double total() const { return kinetic + strain; }
+};
+
+/// The solver a scene uses.
+class TledSolver {
+  public:
+    TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOptions opt, std::unique_ptr<FemBackend> backend = {});
+    ~TledSolver();
+
+    const TledModel& model() const { return m_model; }
+    const FemOptions& options() const { return m_opt; }
+    float timeStep() const { return m_dt; }
+    /// Sub-steps needed to cover `period` seconds at the solver's step.
+    int substepsFor(double period) const;
+
+    /// Boundary conditions (node indices of the mesh).
+    void fixNodes(const std::vector<int>& nodes);
+    /// Prescribes the components in `mask` (kConstrainX|Y|Z) of a node's position (mm).
+    void prescribe(int node, const glm::vec3& positionMm, unsigned mask = kNodeConstrained);
+    void release(int node);
+    void setExternalForce(int node, const glm::vec3& forceN);
+    void clearExternalForces();
+
+    /// Advances by `seconds` in sub-steps. With adaptiveStep the sub-step follows the current
+    /// configuration's stable step (compressed tissue needs smaller steps), re-estimated every 64
+    /// steps; on a blow-up or NaN (energy check) the batch is rolled back and retried at half the
+    /// step. Returns false (state as before the failing batch, `status()` says why) when that fails.
+    bool advance(double seconds);
+    /// Advances `steps` steps' worth of time at the current step (same rules as advance()).
+    bool step(int steps = 1);
+
+    std::vector<glm::vec3> positionsMm();
+    std::vector<glm::vec3> velocities(); ///< m/s
+    /// Per-element deformation gradient F (for the renderer's illumination correction).
+    std::vector<glm::mat3> deformationGradients();
+    /// Sum of the elastic forces on `nodes` (N): the force the tissue exerts on a tool holding them.
+    glm::vec3 reactionForce(const std::vector<int>& nodes);
+    EnergyReport energy();
+    /// Smallest det F over the elements, and the number of inverted elements.
+    std::pair<float, int> inversionReport();
+    const std::string& status() const { return m_status; }
+    const char* backendName() const { return m_backend->name(); }
+    FemBackend& backend() { return *m_backend; }
+    double simulatedTime() const { return m_time; }
+
+  private:
+    struct Scan {
+        EnergyReport energy;
+        float criticalStep; ///< of the current configuration
+    };
+    Scan scan(const FemState& s) const;
+    bool tryStep(int steps, const FemState& before);
+    void pushBoundary();
+    EnergyReport energyOf(const FemState& s) const;
+    TledModel m_model;
+    FemOptions m_opt;
+    std::unique_ptr<FemBackend> m_backend;
+    float m_dt = 0, m_dtBase = 0;
+    int m_rescanEvery = 64; ///< steps between re-estimates of the stable step
+    std::vector<unsigned> m_flags;
+    std::vector<glm::vec3> m_targets, m_external;
+    bool m_boundaryDirty = true;
+    double m_time = 0, m_energyScale = 0, m_bodyDiagonal = 0;
+    std::string m_status = "ok";
+};
+
+} // namespace trephine::fem

@@ -1,0 +1,281 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The CUDA backend of the TLED solver: the same tled_kernels.h functions the CPU backend runs,
+// one thread per element and one per node, with the four race-free assembly methods. Sub-steps
+// are batched into CUDA graphs so that small meshes are not dominated by launch overhead.
+#include <cuda_runtime.h>
+
+#include <map>
+#include <string>
+#include <tuple>
+
+#include "simulation/fem/tled.h"
+
+namespace trephine::fem {
+namespace {
+
+void check(cudaError_t e, const char* what) {
+    if (e != cudaSuccess) throw Error(std::string("CUDA: ") + what + ": " + cudaGetErrorString(e));
+}
+#define TREPHINE_CUDA(x) check((x), #x)
+
+template <class T> struct DeviceBuffer {
+    T* ptr = nullptr;
+    std::size_t count = 0;
+    DeviceBuffer() = default;
+    DeviceBuffer(const DeviceBuffer&) = delete;
+    DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+    ~DeviceBuffer() { cudaFree(ptr); }
+    void allocate(std::size_t n) {
+        if (n == count && ptr) return;
+        cudaFree(ptr);
+        ptr = nullptr;
+        count = n;
+        if (n) TREPHINE_CUDA(cudaMalloc(&ptr, n * sizeof(T)));
+    }
+    void upload(const std::vector<T>& v) {
+        allocate(v.size());
+        if (!v.empty()) TREPHINE_CUDA(cudaMemcpy(ptr, v.data(), v.size() * sizeof(T), cudaMemcpyHostToDevice));
+    }
+    void download(std::vector<T>& v) const {
+        v.resize(count);
+        if (count) TREPHINE_CUDA(cudaMemcpy(v.data(), ptr, count * sizeof(T), cudaMemcpyDeviceToHost));
+    }
+    void zero() {
+        if (count) TREPHINE_CUDA(cudaMemset(ptr, 0, count * sizeof(T)));
+    }
+};
+
+struct DeviceView {
+    const glm::ivec4* __restrict__ tets;
+    const glm::mat3* __restrict__ DmInv;
+    const float* __restrict__ volume;
+    const Lame* __restrict__ lame;
+    const float* __restrict__ mass;
+    const int* __restrict__ incOffset;
+    const int* __restrict__ incidence;
+    const int* __restrict__ ellSlot;
+    const int* __restrict__ slicedSlot;
+    const int* __restrict__ sliceOffset;
+    const int* __restrict__ sliceWidth;
+    const unsigned* __restrict__ flags;
+    const glm::vec3* __restrict__ targets;
+    const glm::vec3* __restrict__ ext;
+    glm::vec3* x;
+    glm::vec3* aux;
+    glm::vec3* nodeForce;
+    glm::vec3* elemForce;
+    glm::vec3* slots;
+    int ellWidth, E, N;
+};
+
+template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) {
+    const int e = blockIdx.x * blockDim.x + threadIdx.x;
+    if (e >= d.E) return;
+    const glm::ivec4 t = d.tets[e];
+    const ElementForces f = elementForces(d.x[t.x], d.x[t.y], d.x[t.z], d.x[t.w], d.DmInv[e], d.volume[e], d.lame[e], st);
+#pragma unroll
+    for (int k = 0; k < 4; ++k) {
+        const int c = e * 4 + k;
+        if constexpr (A == int(Assembly::Atomic)) {
+            glm::vec3* dst = &d.nodeForce[t[k]];
+            atomicAdd(&dst->x, f.f[k].x);
+            atomicAdd(&dst->y, f.f[k].y);
+            atomicAdd(&dst->z, f.f[k].z);
+        } else if constexpr (A == int(Assembly::Gather)) {
+            d.elemForce[c] = f.f[k];
+        } else if constexpr (A == int(Assembly::Ell)) {
+            d.slots[d.ellSlot[c]] = f.f[k];
+        } else {
+            d.slots[d.slicedSlot[c]] = f.f[k];
+        }
+    }
+}
+
+template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, Integrator integ) {
+    const int n = blockIdx.x * blockDim.x + threadIdx.x;
+    if (n >= d.N) return;
+    glm::vec3 f(0.0f);
+    if constexpr (A == int(Assembly::Atomic)) {
+        f = d.nodeForce[n];
+        d.nodeForce[n] = glm::vec3(0.0f);
+    } else if constexpr (A == int(Assembly::Gather)) {
+        for (int k = d.incOffset[n]; k < d.incOffset[n + 1]; ++k) f += d.elemForce[d.incidence[k]];
+    } else if constexpr (A == int(Assembly::Ell)) {
+        for (int k = 0; k < d.ellWidth; ++k) f += d.slots[k * d.N + n];
+    } else {
+        const int sl = n >> 5, base = d.sliceOffset[sl] + (n & 31), w = d.sliceWidth[sl];
+        for (int k = 0; k < w; ++k) f += d.slots[base + k * 32];
+    }
+    glm::vec3 x = d.x[n], aux = d.aux[n];
+    nodeUpdate(x, aux, f + d.ext[n], d.mass[n], d.flags[n], d.targets[n], c, integ);
+    d.x[n] = x;
+    d.aux[n] = aux;
+}
+
+class CudaBackend final : public FemBackend {
+  public:
+    CudaBackend() { TREPHINE_CUDA(cudaStreamCreateWithFlags(&m_stream, cudaStreamNonBlocking)); }
+    ~CudaBackend() override {
+        for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);
+        cudaStreamDestroy(m_stream);
+    }
+    const char* name() const override { return "cuda"; }
+
+    void upload(const TledModel& m, const FemOptions& o) override {
+        m_model = &m;
+        m_opt = o;
+        m_tets.upload(m.tets);
+        m_DmInv.upload(m.DmInv);
+        m_volume.upload(m.volume);
+        m_lame.upload(m.lame);
+        m_mass.upload(m.mass);
+        m_incOffset.upload(m.incidenceOffset);
+        m_incidence.upload(m.incidence);
+        m_ellSlot.upload(o.assembly == Assembly::Ell ? m.ellSlot : std::vector<std::int32_t>{});
+        m_slicedSlot.upload(o.assembly == Assembly::SlicedEll ? m.slicedSlot : std::vector<std::int32_t>{});
+        m_sliceOffset.upload(m.sliceOffset);
+        m_sliceWidth.upload(m.sliceWidth);
+        const std::size_t N = m.restPositions.size(), E = m.tets.size();
+        m_x.allocate(N);
+        m_aux.allocate(N);
+        m_nodeForce.allocate(o.assembly == Assembly::Atomic ? N : 0);
+        m_nodeForce.zero();
+        m_elemForce.allocate(o.assembly == Assembly::Gather ? E * 4 : 0);
+        m_slots.allocate(o.assembly == Assembly::Ell || o.assembly == Assembly::SlicedEll ? m.slotCount(o.assembly) : 0);
+        m_slots.zero(); // padding slots stay zero forever
+        m_flags.upload(std::vector<unsigned>(N, kNodeFree));
+        m_targets.upload(m.restPositions);
+        m_ext.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
+        clearGraphs();
+    }
+    void setState(const FemState& s) override {
+        m_x.upload(s.x);
+        m_aux.upload(s.aux);
+    }
+    void getState(FemState& s) override {
+        TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
+        m_x.download(s.x);
+        m_aux.download(s.aux);
+    }
+    void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::vec3>& t, const std::vector<glm::vec3>& e) override {
+        TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
+        m_flags.upload(f);
+        m_targets.upload(t);
+        m_ext.upload(e);
+    }
+    void step(int n, const StepCoefficients& c) override {
+        // Batches of up to 64 sub-steps per graph launch.
+        while (n > 0) {
+            const int batch = n >= 64 ? 64 : n;
+            launchGraph(batch, c);
+            n -= batch;
+        }
+    }
+    void synchronize() override { TREPHINE_CUDA(cudaStreamSynchronize(m_stream)); }
+    void elasticForces(std::vector<glm::vec3>& out) override {
+        FemState s;
+        getState(s);
+        out.assign(s.x.size(), glm::vec3(0));
+        for (std::size_t e = 0; e < m_model->tets.size(); ++e) {
+            const glm::ivec4 t = m_model->tets[e];
+            const ElementForces f = elementForces(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)],
+                                                  s.x[std::size_t(t.w)], m_model->DmInv[e], m_model->volume[e],
+                                                  m_model->lame[e], m_opt.stress);
+            for (int a = 0; a < 4; ++a) out[std::size_t(t[a])] += f.f[a];
+        }
+    }
+
+  private:
+    DeviceView view() {
+        DeviceView d;
+        d.tets = m_tets.ptr;
+        d.DmInv = m_DmInv.ptr;
+        d.volume = m_volume.ptr;
+        d.lame = m_lame.ptr;
+        d.mass = m_mass.ptr;
+        d.incOffset = m_incOffset.ptr;
+        d.incidence = m_incidence.ptr;
+        d.ellSlot = m_ellSlot.ptr;
+        d.slicedSlot = m_slicedSlot.ptr;
+        d.sliceOffset = m_sliceOffset.ptr;
+        d.sliceWidth = m_sliceWidth.ptr;
+        d.flags = m_flags.ptr;
+        d.targets = m_targets.ptr;
+        d.ext = m_ext.ptr;
+        d.x = m_x.ptr;
+        d.aux = m_aux.ptr;
+        d.nodeForce = m_nodeForce.ptr;
+        d.elemForce = m_elemForce.ptr;
+        d.slots = m_slots.ptr;
+        d.ellWidth = m_model->ellWidth;
+        d.E = int(m_model->tets.size());
+        d.N = int(m_model->restPositions.size());
+        return d;
+    }
+    template <int A> void launchStep(const DeviceView& d, const StepCoefficients& c) {
+        constexpr int B = 256;
+        elementKernel<A><<<(d.E + B - 1) / B, B, 0, m_stream>>>(d, m_opt.stress);
+        nodeKernel<A><<<(d.N + B - 1) / B, B, 0, m_stream>>>(d, c, m_opt.integrator);
+    }
+    void launchSteps(int n, const StepCoefficients& c) {
+        const DeviceView d = view();
+        for (int i = 0; i < n; ++i) switch (m_opt.assembly) {
+            case Assembly::Atomic: launchStep<0>(d, c); break;
+            case Assembly::Gather: launchStep<1>(d, c); break;
+            case Assembly::Ell: launchStep<2>(d, c); break;
+            case Assembly::SlicedEll: launchStep<3>(d, c); break;
+            }
+    }
+    void launchGraph(int n, const StepCoefficients& c) {
+        const auto key = std::make_tuple(n, c.dt, c.alpha);
+        auto it = m_graphs.find(key);
+        if (it == m_graphs.end()) {
+            cudaGraph_t g;
+            TREPHINE_CUDA(cudaStreamBeginCapture(m_stream, cudaStreamCaptureModeThreadLocal));
+            launchSteps(n, c);
+            TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
+            cudaGraphExec_t exec;
+            TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
+            cudaGraphDestroy(g);
+            it = m_graphs.emplace(key, exec).first;
+        }
+        TREPHINE_CUDA(cudaGraphLaunch(it->second, m_stream));
+    }
+    void clearGraphs() {
+        for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);
+        m_graphs.clear();
+    }
+
+    const TledModel* m_model = nullptr;
+    FemOptions m_opt;
+    cudaStream_t m_stream{};
+    std::map<std::tuple<int, float, float>, cudaGraphExec_t> m_graphs;
+    DeviceBuffer<glm::ivec4> m_tets;
+    DeviceBuffer<glm::mat3> m_DmInv;
+    DeviceBuffer<float> m_volume, m_mass;
+    DeviceBuffer<Lame> m_lame;
+    DeviceBuffer<std::int32_t> m_incOffset, m_incidence, m_ellSlot, m_slicedSlot, m_sliceOffset, m_sliceWidth;
+    DeviceBuffer<unsigned> m_flags;
+    DeviceBuffer<glm::vec3> m_targets, m_ext, m_x, m_aux, m_nodeForce, m_elemForce, m_slots;
+};
+
+} // namespace
+
+bool cudaBackendAvailable() {
+    int n = 0;
+    return cudaGetDeviceCount(&n) == cudaSuccess && n > 0;
+}
+
+std::string cudaDeviceName() {
+    if (!cudaBackendAvailable()) return "none (no CUDA device)";
+    cudaDeviceProp p{};
+    cudaGetDeviceProperties(&p, 0);
+    return p.name;
+}
+
+std::unique_ptr<FemBackend> makeCudaBackend() {
+    if (!cudaBackendAvailable()) return nullptr;
+    return std::make_unique<CudaBackend>();
+}
+
+} // namespace trephine::fem

@@ -1,0 +1,258 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// TLED (Total Lagrangian Explicit Dynamics) on linear tetrahedra: the per-element and per-node
+/// updates, shared verbatim by the CPU backend and the CUDA backend (reference section 5.3.2;
+/// Miller et al. 2007; Irving et al. 2004 for inverted elements).
+///
+/// Units inside the solver: SI (metres, seconds, kilograms, newtons, pascals). Rest positions X
+/// and current positions x are in metres; the solver's API converts from and to patient mm.
+///
+/// Per element, with Dm = [X1−X0, X2−X0, X3−X0] precomputed as Dm⁻¹ and V0 = det(Dm)/6:
+///   F = [x1−x0, x2−x0, x3−x0] · Dm⁻¹,   P = P(F) (first Piola–Kirchhoff stress),
+///   H = −V0 · P · Dm⁻ᵀ,   f1, f2, f3 = columns of H,   f0 = −(f1 + f2 + f3),
+/// which is reference Eq. 5.2 (−⅓ P Σ A_i N_i over the faces at node a) written with Dm⁻¹.
+/// These are the *elastic* forces on the nodes (minus the internal forces).
+#include "simulation/core/hd.h"
+
+namespace trephine::fem {
+
+enum class MaterialModel : int { StVenantKirchhoff = 0, NeoHookean = 1 };
+
+/// Lamé parameters (Pa) of one element.
+struct Lame {
+    float lambda, mu;
+};
+
+TREPHINE_HD Lame lameFromYoung(float E, float nu) {
+    return {E * nu / ((1.0f + nu) * (1.0f - 2.0f * nu)), E / (2.0f * (1.0f + nu))};
+}
+
+/// Settings of the stress evaluation, the same for every element.
+struct StressSettings {
+    MaterialModel model = MaterialModel::NeoHookean;
+    /// Irving et al. 2004: when J = det F falls below `invertJ`, F is diagonalised, its singular
+    /// values are clamped to at least `clampSigma` (the smallest may be negative: an inverted
+    /// element), and the stress of the clamped diagonal state is rotated back. This keeps a
+    /// restoring force through inversion instead of NaN (neo-Hookean) or collapse (StVK).
+    /// The clamp is small so that it only acts near inversion: above it both paths give the same
+    /// stress, and the switch at `invertJ` is continuous.
+    int invertible = 1;
+    float invertJ = 0.35f;
+    float clampSigma = 0.05f;
+};
+
+TREPHINE_HD glm::mat3 deformationGradient(const glm::vec3& x0, const glm::vec3& x1, const glm::vec3& x2,
+                                          const glm::vec3& x3, const glm::mat3& DmInv) {
+    return glm::mat3(x1 - x0, x2 - x0, x3 - x0) * DmInv;
+}
+
+/// Principal stresses of a diagonal state σ (first Piola–Kirchhoff, diagonal).
+TREPHINE_HD glm::vec3 diagonalStress(const glm::vec3& s, const Lame& m, MaterialModel model) {
+    if (model == MaterialModel::StVenantKirchhoff) {
+        const glm::vec3 e = 0.5f * (s * s - 1.0f);
+        const float tr = e.x + e.y + e.z;
+        return s * (m.lambda * tr + 2.0f * m.mu * e);
+    }
+    const float J = s.x * s.y * s.z;
+    const float lnJ = J > 0.0f ? logf(J) : -30.0f; // J > 0 after clamping; guard anyway
+    return m.mu * (s - 1.0f / s) + m.lambda * lnJ / s;
+}
+
+/// Cyclic Jacobi eigen-decomposition of a symmetric 3×3 matrix A = V diag(w) Vᵀ (V a rotation).
+TREPHINE_HD void symmetricEigen(glm::mat3 A, glm::mat3& V, glm::vec3& w) {
+    V = glm::mat3(1.0f);
+    for (int sweep = 0; sweep < 8; ++sweep) {
+        const float off = A[1][0] * A[1][0] + A[2][0] * A[2][0] + A[2][1] * A[2][1];
+        const float diag = A[0][0] * A[0][0] + A[1][1] * A[1][1] + A[2][2] * A[2][2];
+        if (off <= 1e-14f * diag) break;
+        for (int p = 0; p < 2; ++p)
+            for (int q = p + 1; q < 3; ++q) {
+                const float apq = A[q][p];
+                if (fabsf(apq) < 1e-30f) continue;
+                const float theta = (A[q][q] - A[p][p]) / (2.0f * apq);
+                const float t = (theta >= 0.0f ? 1.0f : -1.0f) / (fabsf(theta) + sqrtf(theta * theta + 1.0f));
+                const float c = 1.0f / sqrtf(t * t + 1.0f), s = t * c;
+                // A ← Jᵀ A J with the Givens rotation J in the (p, q) plane.
+                for (int k = 0; k < 3; ++k) {
+                    const float akp = A[p][k], akq = A[q][k];
+                    A[p][k] = c * akp - s * akq;
+                    A[q][k] = s * akp + c * akq;
+                }
+                for (int k = 0; k < 3; ++k) {
+                    const float apk = A[k][p], aqk = A[k][q];
+                    A[k][p] = c * apk - s * aqk;
+                    A[k][q] = s * apk + c * aqk;
+                }
+                for (int k = 0; k < 3; ++k) {
+                    const float vkp = V[p][k], vkq = V[q][k];
+                    V[p][k] = c * vkp - s * vkq;
+                    V[q][k] = s * vkp + c * vkq;
+                }
+            }
+    }
+    w = glm::vec3(A[0][0], A[1][1], A[2][2]);
+}
+
+/// F = U diag(σ) Vᵀ with U, V rotations, σ sorted descending, and only σ₂ possibly negative
+/// (an inverted element), as Irving et al. 2004 require. Robust to rank-deficient F.
+TREPHINE_HD void rotationVariantSvd(const glm::mat3& F, glm::mat3& U, glm::vec3& sigma, glm::mat3& V) {
+    glm::vec3 w;
+    symmetricEigen(glm::transpose(F) * F, V, w);
+    // Sort eigenpairs descending.
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2 - i; ++j)
+            if (w[j] < w[j + 1]) {
+                const float tw = w[j];
+                w[j] = w[j + 1];
+                w[j + 1] = tw;
+                const glm::vec3 tv = V[j];
+                V[j] = V[j + 1];
+                V[j + 1] = tv;
+            }
+    if (glm::determinant(V) < 0.0f) V[2] = -V[2];
+    const glm::vec3 s(sqrtf(fmaxf(w.x, 0.0f)), sqrtf(fmaxf(w.y, 0.0f)), sqrtf(fmaxf(w.z, 0.0f)));
+    const float eps = 1e-6f * fmaxf(s.x, 1e-30f);
+    glm::vec3 u0 = s.x > 1e-30f ? F * V[0] / s.x : glm::vec3(1, 0, 0);
+    glm::vec3 u1;
+    if (s.y > eps) {
+        u1 = F * V[1] / s.y;
+    } else { // any unit vector orthogonal to u0
+        u1 = fabsf(u0.x) < 0.9f ? glm::cross(u0, glm::vec3(1, 0, 0)) : glm::cross(u0, glm::vec3(0, 1, 0));
+    }
+    u1 -= glm::dot(u1, u0) * u0;
+    const float l1 = glm::length(u1);
+    if (l1 > 1e-6f) {
+        u1 /= l1;
+    } else { // F·v1 numerically parallel to u0: any unit vector orthogonal to u0
+        u1 = glm::normalize(fabsf(u0.x) < 0.9f ? glm::cross(u0, glm::vec3(1, 0, 0)) : glm::cross(u0, glm::vec3(0, 1, 0)));
+    }
+    const glm::vec3 u2 = glm::cross(u0, u1);
+    U = glm::mat3(u0, u1, u2);
+    sigma = glm::vec3(s.x, s.y, glm::dot(u2, F * V[2])); // negative when F inverts the element
+}
+
+/// First Piola–Kirchhoff stress P(F) of one element.
+TREPHINE_HD glm::mat3 firstPiola(const glm::mat3& F, const Lame& m, const StressSettings& st) {
+    const float J = glm::determinant(F);
+    if (st.invertible && !(J > st.invertJ)) {
+        glm::mat3 U, V;
+        glm::vec3 s;
+        rotationVariantSvd(F, U, s, V);
+        s = glm::max(s, glm::vec3(st.clampSigma));
+        const glm::vec3 p = diagonalStress(s, m, st.model);
+        return U * glm::mat3(p.x, 0, 0, 0, p.y, 0, 0, 0, p.z) * glm::transpose(V);
+    }
+    if (st.model == MaterialModel::StVenantKirchhoff) {
+        const glm::mat3 E = 0.5f * (glm::transpose(F) * F - glm::mat3(1.0f));
+        const float tr = E[0][0] + E[1][1] + E[2][2];
+        const glm::mat3 S = m.lambda * tr * glm::mat3(1.0f) + 2.0f * m.mu * E;
+        return F * S;
+    }
+    // Compressible neo-Hookean: P = μ(F − F⁻ᵀ) + λ ln J F⁻ᵀ.
+    const glm::mat3 FinvT = glm::transpose(glm::inverse(F));
+    const float lnJ = J > 0.0f ? logf(J) : -30.0f;
+    return m.mu * (F - FinvT) + m.lambda * lnJ * FinvT;
+}
+
+/// Strain energy density W(F) (J/m³), for energy checks (no clamping: the true energy).
+TREPHINE_HD float strainEnergyDensity(const glm::mat3& F, const Lame& m, MaterialModel model) {
+    if (model == MaterialModel::StVenantKirchhoff) {
+        const glm::mat3 E = 0.5f * (glm::transpose(F) * F - glm::mat3(1.0f));
+        const float tr = E[0][0] + E[1][1] + E[2][2];
+        float ee = 0.0f;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r) ee += E[c][r] * E[c][r];
+        return 0.5f * m.lambda * tr * tr + m.mu * ee;
+    }
+    const float J = glm::determinant(F);
+    if (!(J > 0.0f)) return 1e30f;
+    const glm::mat3 C = glm::transpose(F) * F;
+    const float I1 = C[0][0] + C[1][1] + C[2][2], lnJ = logf(J);
+    return 0.5f * m.mu * (I1 - 3.0f) - m.mu * lnJ + 0.5f * m.lambda * lnJ * lnJ;
+}
+
+/// Strain energy density consistent with firstPiola() under the invertible treatment: the
+/// energy of the clamped diagonal state where the forces use it (finite through inversion).
+TREPHINE_HD float strainEnergyDensity(const glm::mat3& F, const Lame& m, const StressSettings& st) {
+    const float J = glm::determinant(F);
+    if (st.invertible && !(J > st.invertJ)) {
+        glm::mat3 U, V;
+        glm::vec3 s;
+        rotationVariantSvd(F, U, s, V);
+        s = glm::max(s, glm::vec3(st.clampSigma));
+        return strainEnergyDensity(glm::mat3(s.x, 0, 0, 0, s.y, 0, 0, 0, s.z), m, st.model);
+    }
+    return strainEnergyDensity(F, m, st.model);
+}
+
+/// The four elastic nodal forces of one element (N).
+struct ElementForces {
+    glm::vec3 f[4];
+};
+
+TREPHINE_HD ElementForces elementForces(const glm::vec3& x0, const glm::vec3& x1, const glm::vec3& x2,
+                                        const glm::vec3& x3, const glm::mat3& DmInv, float V0, const Lame& m,
+                                        const StressSettings& st) {
+    const glm::mat3 F = deformationGradient(x0, x1, x2, x3, DmInv);
+    const glm::mat3 H = (-V0) * firstPiola(F, m, st) * glm::transpose(DmInv);
+    ElementForces out;
+    out.f[1] = H[0];
+    out.f[2] = H[1];
+    out.f[3] = H[2];
+    out.f[0] = -(H[0] + H[1] + H[2]);
+    return out;
+}
+
+enum class Integrator : int { CentralDifference = 0, SemiImplicitEuler = 1 };
+
+/// Per-node coefficients of the explicit update, fixed for a time step dt and mass damping α.
+/// Central difference with mass damping, M(x⁺ − 2x + x⁻)/dt² + αM(x⁺ − x⁻)/(2dt) = f, written
+/// in increment form  x⁺ = x + Bv·(x − x⁻) + (Cdt2 / m)·f  so that no term of the size of the
+/// coordinates is rounded (the textbook x⁺ = A x + B x⁻ + … loses A + B ≠ 1 in float and
+/// drifts every node toward the origin with a force of order m·ε·x/dt²).
+struct StepCoefficients {
+    float dt, alpha;
+    float Bv, Cdt2;
+};
+
+TREPHINE_HD StepCoefficients stepCoefficients(float dt, float alpha) {
+    StepCoefficients c;
+    c.dt = dt;
+    c.alpha = alpha;
+    const float d = 1.0f + 0.5f * alpha * dt;
+    c.Bv = (1.0f - 0.5f * alpha * dt) / d;
+    c.Cdt2 = dt * dt / d;
+    return c;
+}
+
+/// Node flags: which components of the position are prescribed (fixed nodes: all three, at
+/// their rest position; symmetry planes and sliding contacts: one or two).
+enum : unsigned { kNodeFree = 0u, kConstrainX = 1u, kConstrainY = 2u, kConstrainZ = 4u, kNodeConstrained = 7u };
+
+/// The explicit update of one node. `aux` is x⁻ (central difference) or v (semi-implicit Euler).
+/// Constrained components are moved to `target`, and their aux follows so that their velocity
+/// is the prescribed one.
+TREPHINE_HD void nodeUpdate(glm::vec3& x, glm::vec3& aux, const glm::vec3& force, float mass, unsigned flags,
+                            const glm::vec3& target, const StepCoefficients& c, Integrator integ) {
+    const glm::vec3 xo = x;
+    if (flags != kNodeConstrained) {
+        const float invm = 1.0f / mass;
+        if (integ == Integrator::CentralDifference) {
+            x = x + c.Bv * (x - aux) + (c.Cdt2 * invm) * force;
+            aux = xo;
+        } else {
+            aux = (aux + (c.dt * invm) * force) / (1.0f + c.alpha * c.dt); // damping taken implicitly
+            x += c.dt * aux;
+        }
+    }
+    if (flags) {
+        for (int k = 0; k < 3; ++k)
+            if (flags & (1u << k)) {
+                aux[k] = integ == Integrator::CentralDifference ? xo[k] : (target[k] - xo[k]) / c.dt;
+                x[k] = target[k];
+            }
+    }
+}
+
+} // namespace trephine::fem

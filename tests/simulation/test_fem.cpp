@@ -1,0 +1,471 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// TLED FEM on the CPU backend: kernel identities, validation against analytic mechanics, and the
+// extremes (time steps at/above critical, inverted elements, 90 % compression, ν = 0.49, slivers).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "simulation/fem/tled.h"
+#include "simulation/fem/validation.h"
+
+using namespace trephine;
+using namespace trephine::fem;
+
+namespace {
+
+glm::mat3 randomRotation(std::mt19937& rng) {
+    std::uniform_real_distribution<float> u(-1, 1);
+    glm::vec3 axis(u(rng), u(rng), u(rng));
+    return glm::mat3(glm::rotate(glm::mat4(1.0f), 3.0f * u(rng), glm::normalize(axis + glm::vec3(1e-3f))));
+}
+
+std::vector<int> nodesWhere(const TetMesh& m, auto pred) {
+    std::vector<int> out;
+    for (std::size_t i = 0; i < m.positions.size(); ++i)
+        if (pred(m.positions[i])) out.push_back(int(i));
+    return out;
+}
+
+/// Symmetry-plane constraints that leave a box free to expand laterally: x=0 plane fixed in x,
+/// y=0 in y, z=0 in z. With them, a uniaxial load gives an exactly homogeneous state.
+void symmetryPlanes(TledSolver& s, const TetMesh& m) {
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+        const glm::vec3 p = m.positions[i];
+        unsigned mask = 0;
+        if (std::abs(p.x) < 1e-4f) mask |= kConstrainX;
+        if (std::abs(p.y) < 1e-4f) mask |= kConstrainY;
+        if (std::abs(p.z) < 1e-4f) mask |= kConstrainZ;
+        if (mask) s.prescribe(int(i), p, mask);
+    }
+}
+
+FemOptions damped(MaterialModel model, float alpha) {
+    FemOptions o;
+    o.stress.model = model;
+    o.dampingAlpha = alpha;
+    return o;
+}
+
+} // namespace
+
+TEST(TledKernels, RotationVariantSvdReconstructsAnyF) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-2, 2);
+    for (int t = 0; t < 2000; ++t) {
+        glm::mat3 F;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r) F[c][r] = u(rng);
+        if (t % 7 == 0) F[2] = F[0] * 0.5f + F[1] * 0.25f; // rank 2
+        if (t % 11 == 0) F = glm::mat3(0.0f), F[0][0] = 1.0f; // rank 1
+        if (t % 13 == 0) F = glm::mat3(1.0f) * (1.0f + 1e-4f * u(rng)); // nearly identity: repeated σ
+        glm::mat3 U, V;
+        glm::vec3 s;
+        rotationVariantSvd(F, U, s, V);
+        const glm::mat3 R = U * glm::mat3(s.x, 0, 0, 0, s.y, 0, 0, 0, s.z) * glm::transpose(V);
+        float err = 0, norm = 1e-6f;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r) err = std::max(err, std::abs(R[c][r] - F[c][r])), norm = std::max(norm, std::abs(F[c][r]));
+        EXPECT_LT(err / norm, 2e-4f) << "trial " << t;
+        EXPECT_NEAR(glm::determinant(U), 1.0f, 1e-3f);
+        EXPECT_NEAR(glm::determinant(V), 1.0f, 1e-3f);
+        EXPECT_GE(s.x, s.y - 1e-5f);
+        EXPECT_GE(s.y, std::abs(s.z) - 1e-4f * norm);
+        if (glm::determinant(F) < -1e-3f) EXPECT_LT(s.z, 0.0f) << "inversion shows as a negative σ₃";
+    }
+}
+
+TEST(TledKernels, ForcesVanishAtRestUnderRigidMotionAndSumToZero) {
+    std::mt19937 rng(11);
+    const glm::vec3 X[4] = {{0, 0, 0}, {1e-3f, 0, 0}, {0, 1e-3f, 0}, {0, 0, 1e-3f}};
+    const glm::mat3 DmInv = glm::inverse(glm::mat3(X[1] - X[0], X[2] - X[0], X[3] - X[0]));
+    const float V0 = 1e-9f / 6.0f;
+    const Lame m = lameFromYoung(3000.0f, 0.45f);
+    for (MaterialModel model : {MaterialModel::StVenantKirchhoff, MaterialModel::NeoHookean}) {
+        StressSettings st;
+        st.model = model;
+        for (int t = 0; t < 50; ++t) {
+            const glm::mat3 R = randomRotation(rng);
+            const glm::vec3 d(1e-3f * float(t), -2e-3f, 5e-4f);
+            glm::vec3 x[4];
+            for (int a = 0; a < 4; ++a) x[a] = R * X[a] + d;
+            const ElementForces f = elementForces(x[0], x[1], x[2], x[3], DmInv, V0, m, st);
+            // Float rounding of the rotated positions alone is a strain of ~1e-7 (forces ~1e-9 N here);
+            // a strain of 1e-3 gives ~3e-6 N.
+            for (int a = 0; a < 4; ++a) EXPECT_LT(glm::length(f.f[a]), 1e-8f) << "rigid motion gives no force";
+            // A general deformation: forces sum to zero and their moment about the origin too.
+            std::uniform_real_distribution<float> u(-2e-4f, 2e-4f);
+            for (int a = 0; a < 4; ++a) x[a] += glm::vec3(u(rng), u(rng), u(rng));
+            const ElementForces g = elementForces(x[0], x[1], x[2], x[3], DmInv, V0, m, st);
+            glm::vec3 sum(0), moment(0);
+            float scale = 0;
+            for (int a = 0; a < 4; ++a) sum += g.f[a], moment += glm::cross(x[a], g.f[a]), scale += glm::length(g.f[a]);
+            EXPECT_LT(glm::length(sum), 1e-5f * scale);
+            EXPECT_LT(glm::length(moment), 1e-5f * scale * 1e-3f);
+        }
+    }
+}
+
+TEST(TledKernels, ForcesAreMinusTheEnergyGradient) {
+    // f_a = −∂(V0 W)/∂x_a, checked by central finite differences in double-checked float.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-0.15f, 0.15f);
+    const glm::vec3 X[4] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2f, 0.3f, 1}};
+    const glm::mat3 DmInv = glm::inverse(glm::mat3(X[1] - X[0], X[2] - X[0], X[3] - X[0]));
+    const float V0 = glm::determinant(glm::mat3(X[1] - X[0], X[2] - X[0], X[3] - X[0])) / 6.0f;
+    const Lame m = lameFromYoung(10.0f, 0.3f);
+    for (MaterialModel model : {MaterialModel::StVenantKirchhoff, MaterialModel::NeoHookean}) {
+        StressSettings st;
+        st.model = model;
+        st.invertible = 0;
+        for (int t = 0; t < 20; ++t) {
+            glm::vec3 x[4];
+            for (int a = 0; a < 4; ++a) x[a] = X[a] + glm::vec3(u(rng), u(rng), u(rng));
+            const ElementForces f = elementForces(x[0], x[1], x[2], x[3], DmInv, V0, m, st);
+            for (int a = 0; a < 4; ++a)
+                for (int k = 0; k < 3; ++k) {
+                    const float h = 1e-3f;
+                    glm::vec3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+                    xp[a][k] += h;
+                    xm[a][k] -= h;
+                    const float Wp = V0 * strainEnergyDensity(deformationGradient(xp[0], xp[1], xp[2], xp[3], DmInv), m, model);
+                    const float Wm = V0 * strainEnergyDensity(deformationGradient(xm[0], xm[1], xm[2], xm[3], DmInv), m, model);
+                    EXPECT_NEAR(f.f[a][k], -(Wp - Wm) / (2 * h), 2e-2f * (1.0f + std::abs(f.f[a][k])));
+                }
+        }
+    }
+}
+
+TEST(TledKernels, InvertibleStressMatchesTheDirectOneAwayFromInversion) {
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> u(-0.2f, 0.2f);
+    const Lame m = lameFromYoung(1000.0f, 0.4f);
+    for (MaterialModel model : {MaterialModel::StVenantKirchhoff, MaterialModel::NeoHookean}) {
+        for (int t = 0; t < 200; ++t) {
+            glm::mat3 F(1.0f);
+            for (int c = 0; c < 3; ++c)
+                for (int r = 0; r < 3; ++r) F[c][r] += u(rng);
+            StressSettings direct, svd;
+            direct.model = svd.model = model;
+            direct.invertible = 0;
+            svd.invertJ = 10.0f; // force the diagonalised path
+            svd.clampSigma = 0.0f;
+            const glm::mat3 a = firstPiola(F, m, direct), b = firstPiola(F, m, svd);
+            for (int c = 0; c < 3; ++c)
+                for (int r = 0; r < 3; ++r) EXPECT_NEAR(a[c][r], b[c][r], 2e-3f * (1.0f + std::abs(a[c][r])));
+        }
+    }
+}
+
+TEST(TledModel, LumpedMassCriticalStepAndLayouts) {
+    TetMesh mesh = makeBoxMesh(3, 2, 2, glm::vec3(30, 20, 20));
+    Tissue tis;
+    const TledModel m = buildTledModel(mesh, {tis});
+    double mass = 0;
+    for (float x : m.mass) mass += x;
+    EXPECT_NEAR(mass, tis.density * 30e-3 * 20e-3 * 20e-3, 1e-6 * mass);
+    EXPECT_GT(m.criticalTimeStep, 0.0f);
+    // Every corner has a slot; ELL wastes at least as much as sliced ELL.
+    EXPECT_EQ(m.incidence.size(), m.tets.size() * 4);
+    // On a mesh of realistic size the sliced layout wastes less than the reference's matrix (on
+    // a tiny one the last slice's padding lanes can dominate).
+    const TledModel big = buildTledModel(makeBoxMesh(12, 12, 12, glm::vec3(30)), {tis});
+    EXPECT_LT(big.slotCount(Assembly::SlicedEll), big.slotCount(Assembly::Ell));
+    EXPECT_GE(m.slotCount(Assembly::SlicedEll), m.tets.size() * 4);
+    std::vector<int> used(m.slotCount(Assembly::SlicedEll), 0);
+    for (int s : m.slicedSlot) ++used[std::size_t(s)];
+    EXPECT_EQ(*std::max_element(used.begin(), used.end()), 1) << "no two corners share a slot";
+    TetMesh bad = mesh;
+    std::swap(bad.tets[0].x, bad.tets[0].y);
+    EXPECT_THROW(buildTledModel(bad, {tis}), Error);
+    EXPECT_THROW(buildTledModel(mesh, {Tissue{3000, 0.5f, 1040}}), Error);
+}
+
+TEST(TledSolver, AllAssemblyMethodsAgree) {
+    TetMesh mesh = makeBoxMesh(4, 3, 3, glm::vec3(20, 15, 15));
+    std::vector<std::vector<glm::vec3>> results;
+    for (Assembly a : {Assembly::Gather, Assembly::Atomic, Assembly::Ell, Assembly::SlicedEll}) {
+        FemOptions o = damped(MaterialModel::NeoHookean, 20.0f);
+        o.assembly = a;
+        TledSolver s(mesh, {Tissue{}}, o);
+        s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.x < 1e-3f; }));
+        for (int n : nodesWhere(mesh, [](glm::vec3 p) { return p.x > 19.99f; })) s.setExternalForce(n, {0, 0, -2e-4f});
+        ASSERT_TRUE(s.step(300)) << s.status();
+        results.push_back(s.positionsMm());
+    }
+    float maxDisp = 0;
+    for (std::size_t i = 0; i < results[0].size(); ++i) maxDisp = std::max(maxDisp, glm::length(results[0][i] - mesh.positions[i]));
+    EXPECT_GT(maxDisp, 0.05f) << "the tip moved";
+    // Gather, ELL and sliced ELL sum in the same order: equal to rounding. Atomics sum in
+    // whatever order threads arrive: equal to a small fraction of the motion.
+    for (std::size_t r = 1; r < results.size(); ++r)
+        for (std::size_t i = 0; i < results[0].size(); ++i)
+            EXPECT_LT(glm::length(results[r][i] - results[0][i]), (r == 1 ? 1e-3f : 1e-5f) * maxDisp) << "method " << r << " node " << i;
+}
+
+TEST(TledValidation, SmallStrainUniaxialCompressionMatchesHookeWithin1Percent) {
+    const float L = 10.0f, eps = 1e-3f, E = 3000.0f, nu = 0.45f;
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(L));
+    for (MaterialModel model : {MaterialModel::StVenantKirchhoff, MaterialModel::NeoHookean}) {
+        TledSolver s(mesh, {Tissue{E, nu, 1040}}, damped(model, 400.0f));
+        symmetryPlanes(s, mesh);
+        const std::vector<int> top = nodesWhere(mesh, [&](glm::vec3 p) { return p.z > L - 1e-3f; });
+        for (int n : top) {
+            glm::vec3 p = mesh.positions[std::size_t(n)];
+            p.z = L * (1.0f - eps);
+            s.prescribe(n, p, kConstrainZ | (std::abs(p.x) < 1e-4f ? kConstrainX : 0u) | (std::abs(p.y) < 1e-4f ? kConstrainY : 0u));
+        }
+        ASSERT_TRUE(s.advance(0.3)) << s.status();
+        // The tissue pushes the held top nodes up (+z): that is the compressive stress × area.
+        const float stress = s.reactionForce(top).z / (L * L * 1e-6f); // Pa
+        EXPECT_NEAR(stress, E * eps, 0.01f * E * eps) << toString(Assembly::Gather) << " model " << int(model);
+        // Lateral expansion: −ν ε.
+        const auto p = s.positionsMm();
+        const int corner = nodesWhere(mesh, [&](glm::vec3 q) { return q.x > L - 1e-3f && q.y > L - 1e-3f && q.z > L - 1e-3f; })[0];
+        EXPECT_NEAR((p[std::size_t(corner)].x - L) / L, nu * eps, 0.02f * nu * eps);
+    }
+}
+
+TEST(TledValidation, HeterogeneousTissueStrainsInverselyToStiffness) {
+    // Two layers in series along z (labels 0 and 1, E ratio 4): under the same stress the soft
+    // layer strains four times more. ν = 0, so the layers' lateral expansions do not interact.
+    const float L = 10.0f;
+    TetMesh mesh = makeBoxMesh(2, 2, 4, glm::vec3(L, L, 2 * L));
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+        float zc = 0;
+        for (int a = 0; a < 4; ++a) zc += mesh.positions[std::size_t(mesh.tets[t][a])].z / 4;
+        mesh.labels[t] = zc > L ? 1 : 0;
+    }
+    TledSolver s(mesh, {Tissue{4000, 0.0f, 1040}, Tissue{1000, 0.0f, 1040}}, damped(MaterialModel::NeoHookean, 300.0f));
+    symmetryPlanes(s, mesh);
+    for (int n : nodesWhere(mesh, [&](glm::vec3 p) { return p.z > 2 * L - 1e-3f; })) {
+        glm::vec3 p = mesh.positions[std::size_t(n)];
+        p.z -= 0.02f;
+        s.prescribe(n, p, kConstrainZ);
+    }
+    ASSERT_TRUE(s.advance(0.4)) << s.status();
+    const auto p = s.positionsMm();
+    const int mid = nodesWhere(mesh, [&](glm::vec3 q) { return q.x < 1e-3f && q.y < 1e-3f && std::abs(q.z - L) < 1e-3f; })[0];
+    const float stiffStrain = -(p[std::size_t(mid)].z - L) / L;
+    const float softStrain = -((2 * L - 0.02f) - p[std::size_t(mid)].z - L) / L;
+    EXPECT_NEAR(softStrain / stiffStrain, 4.0f, 0.04f);
+}
+
+TEST(TledValidation, CantileverTipDeflectionConvergesToEulerBernoulli) {
+    // Linear tetrahedra are stiff in bending (shear locking): they converge to Euler–Bernoulli
+    // from below, slowly. On the CPU we check the convergence on 2, 4 and 6 elements through the
+    // thickness (error falling at an order ≥ 0.8 and under 15 % at 6); the fine-mesh check
+    // (within 5 % at 16 elements, 245k tets) runs on the GPU (bench_fem, `--validate`), where it
+    // takes seconds instead of the ~15 minutes it would take here.
+    std::vector<CantileverResult> r;
+    for (int n : {2, 4, 6}) {
+        r.push_back(solveCantilever(n));
+        ASSERT_TRUE(r.back().ok);
+        std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%\n",
+                    n, r.back().tets, r.back().tipDeflectionMm, r.back().eulerBernoulliMm, 100 * r.back().relativeError());
+    }
+    for (std::size_t i = 1; i < r.size(); ++i) {
+        EXPECT_LT(r[i].tipDeflectionMm, r[i].eulerBernoulliMm) << "converges from below";
+        EXPECT_GT(r[i].tipDeflectionMm, r[i - 1].tipDeflectionMm);
+        const double order = std::log(r[i - 1].relativeError() / r[i].relativeError()) /
+                             std::log(double(r[i].elementsThroughThickness) / r[i - 1].elementsThroughThickness);
+        EXPECT_GT(order, 0.8) << "observed convergence order between " << r[i - 1].elementsThroughThickness << " and "
+                              << r[i].elementsThroughThickness;
+    }
+    EXPECT_LT(r.back().relativeError(), 0.15);
+}
+
+/// Total energy at step n measured the way leapfrog-type integrators conserve it: strain energy
+/// at x_n plus ½ Σ m v_{n−½}·v_{n+½}. (The half-step velocity alone lags the positions by dt/2
+/// and shows a spurious oscillation of order ω·dt.) Advances the solver by one step.
+double centredEnergy(TledSolver& s) {
+    const double strain = s.energy().strain;
+    FemState a, b;
+    s.backend().getState(a);
+    const float dt = s.timeStep();
+    std::vector<glm::vec3> vMinus(a.x.size());
+    for (std::size_t i = 0; i < a.x.size(); ++i)
+        vMinus[i] = s.options().integrator == Integrator::SemiImplicitEuler ? a.aux[i] : (a.x[i] - a.aux[i]) / dt;
+    EXPECT_TRUE(s.step(1));
+    s.backend().getState(b);
+    double kinetic = 0;
+    for (std::size_t i = 0; i < a.x.size(); ++i)
+        kinetic += 0.5 * s.model().mass[i] * double(glm::dot(vMinus[i], (b.x[i] - a.x[i]) / dt));
+    return strain + kinetic;
+}
+
+TEST(TledValidation, EnergyIsConservedWithoutDamping) {
+    // A free cube released from a 2 % stretch: no damping, 10,000 steps at 0.3 × the critical
+    // step; kinetic + strain energy stays within 1 % of its initial value.
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(10));
+    for (Integrator integ : {Integrator::CentralDifference, Integrator::SemiImplicitEuler}) {
+        FemOptions o = damped(MaterialModel::NeoHookean, 0.0f);
+        o.integrator = integ;
+        o.safety = 0.3f;
+        o.adaptiveStep = false;
+        TledSolver s(mesh, {Tissue{}}, o);
+        FemState st;
+        s.backend().getState(st);
+        for (auto& x : st.x) x = glm::vec3(x.x * 1.02f, x.y, x.z);
+        if (integ == Integrator::CentralDifference) st.aux = st.x;
+        s.backend().setState(st);
+        const double e0 = centredEnergy(s);
+        ASSERT_GT(e0, 0);
+        double lo = e0, hi = e0;
+        for (int i = 0; i < 100; ++i) {
+            ASSERT_TRUE(s.step(99)) << s.status();
+            const double e = centredEnergy(s);
+            lo = std::min(lo, e), hi = std::max(hi, e);
+        }
+        EXPECT_LT((hi - e0) / e0, 0.01) << int(integ);
+        EXPECT_LT((e0 - lo) / e0, 0.01) << int(integ);
+        EXPECT_GE(s.simulatedTime(), 10000 * s.timeStep() * 0.999);
+    }
+}
+
+TEST(TledExtremes, TimeStepAboveCriticalIsRefusedBeforeNaNSpreads) {
+    // Pass: at 3× the critical step the solver refuses (returns false, status says why), the
+    // state is rolled back and stays finite; at the critical step itself it never produces NaN.
+    TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
+    const float crit = buildTledModel(mesh, {Tissue{}}).criticalTimeStep;
+    for (float factor : {3.0f, 1.0f}) {
+        FemOptions o = damped(MaterialModel::NeoHookean, 0.0f);
+        o.timeStep = factor * crit;
+        o.adaptiveStep = false; // the refusal itself is under test
+        TledSolver s(mesh, {Tissue{}}, o);
+        FemState st;
+        s.backend().getState(st);
+        std::mt19937 rng(1);
+        std::uniform_real_distribution<float> u(-1e-5f, 1e-5f);
+        for (auto& x : st.x) x += glm::vec3(u(rng), u(rng), u(rng)); // excite every mode
+        st.aux = st.x;
+        s.backend().setState(st);
+        bool refused = false;
+        for (int i = 0; i < 200 && !refused; ++i) refused = !s.step(20);
+        for (const auto& p : s.positionsMm()) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+        if (factor > 2) {
+            EXPECT_TRUE(refused) << "an unstable step must be caught";
+            EXPECT_NE(s.status().find("refused"), std::string::npos) << s.status();
+        }
+    }
+}
+
+TEST(TledExtremes, InvertedElementsRecover) {
+    // Pass: a node pushed through its opposite face (several elements inverted) returns with all
+    // elements positively oriented after damped steps; no NaN.
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(10));
+    for (MaterialModel model : {MaterialModel::NeoHookean, MaterialModel::StVenantKirchhoff}) {
+        TledSolver s(mesh, {Tissue{}}, damped(model, 200.0f));
+        FemState st;
+        s.backend().getState(st);
+        const int centreish = nodesWhere(mesh, [](glm::vec3 p) {
+            return std::abs(p.x - 10.0f / 3) < 1e-3f && std::abs(p.y - 10.0f / 3) < 1e-3f && std::abs(p.z - 10.0f / 3) < 1e-3f;
+        })[0];
+        st.x[std::size_t(centreish)] += glm::vec3(4e-3f, 4e-3f, 4e-3f); // 4 mm: past its neighbours
+        st.aux = st.x;
+        s.backend().setState(st);
+        ASSERT_GT(s.inversionReport().second, 0) << "the setup inverts elements";
+        ASSERT_TRUE(s.advance(0.5)) << s.status();
+        const auto [minJ, inverted] = s.inversionReport();
+        EXPECT_EQ(inverted, 0) << "model " << int(model);
+        EXPECT_GT(minJ, 0.5f);
+    }
+}
+
+TEST(TledExtremes, NinetyPercentCompressionHoldsAndRecovers) {
+    // Pass: the top of a cube is driven down to 10 % of its height and held: no NaN, the reaction
+    // grows monotonically with compression; released, the cube returns to its rest height within 1 %.
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(10));
+    TledSolver s(mesh, {Tissue{}}, damped(MaterialModel::NeoHookean, 300.0f));
+    symmetryPlanes(s, mesh);
+    const std::vector<int> top = nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; });
+    float lastReaction = 0;
+    for (int stage = 1; stage <= 9; ++stage) {
+        // Quasi-static loading: each 10 % stage in 20 increments.
+        for (int inc = 1; inc <= 20; ++inc) {
+            const float z = 10.0f * (1.0f - 0.1f * (float(stage - 1) + float(inc) / 20.0f));
+            for (int n : top) {
+                glm::vec3 p = mesh.positions[std::size_t(n)];
+                p.z = z;
+                s.prescribe(n, p, kConstrainZ | (std::abs(p.x) < 1e-4f ? kConstrainX : 0u) | (std::abs(p.y) < 1e-4f ? kConstrainY : 0u));
+            }
+            ASSERT_TRUE(s.advance(0.004)) << "stage " << stage << ": " << s.status();
+        }
+        ASSERT_TRUE(s.advance(0.02)) << "stage " << stage << ": " << s.status();
+        const float r = s.reactionForce(top).z; // the tissue pushes back up
+        const auto [minJ, inverted] = s.inversionReport();
+        std::printf("compression %d0 %%: reaction %.4g N, min det F %.3f, time step %.3g s\n", stage, r, minJ, s.timeStep());
+        EXPECT_EQ(inverted, 0) << "stage " << stage;
+        EXPECT_GT(r, lastReaction) << "stage " << stage;
+        lastReaction = r;
+    }
+    for (const auto& p : s.positionsMm()) ASSERT_TRUE(std::isfinite(p.x + p.y + p.z));
+    for (int n : top) {
+        const glm::vec3 p = mesh.positions[std::size_t(n)];
+        s.prescribe(n, p, (std::abs(p.x) < 1e-4f ? kConstrainX : 0u) | (std::abs(p.y) < 1e-4f ? kConstrainY : 0u));
+    }
+    ASSERT_TRUE(s.advance(0.5)) << s.status();
+    const auto p = s.positionsMm();
+    for (int n : top) EXPECT_NEAR(p[std::size_t(n)].z, 10.0f, 0.1f);
+}
+
+TEST(TledExtremes, NearlyIncompressibleTissueKeepsItsVolume) {
+    // ν = 0.49: 10 % uniaxial compression changes the volume by well under 1 % (ν = 0.3: ~4 %),
+    // with the automatically chosen (much smaller) time step.
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(10));
+    for (float nu : {0.49f, 0.3f}) {
+        TledSolver s(mesh, {Tissue{3000, nu, 1040}}, damped(MaterialModel::NeoHookean, 300.0f));
+        symmetryPlanes(s, mesh);
+        for (int n : nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; })) {
+            glm::vec3 p = mesh.positions[std::size_t(n)];
+            p.z = 9.0f;
+            s.prescribe(n, p, kConstrainZ | (std::abs(p.x) < 1e-4f ? kConstrainX : 0u) | (std::abs(p.y) < 1e-4f ? kConstrainY : 0u));
+        }
+        ASSERT_TRUE(s.advance(0.3)) << s.status();
+        TetMesh deformed = mesh;
+        deformed.positions = s.positionsMm();
+        const double dv = deformed.totalVolume() / mesh.totalVolume() - 1.0;
+        if (nu > 0.48f) EXPECT_LT(std::abs(dv), 0.01) << "nu " << nu;
+        else EXPECT_GT(std::abs(dv), 0.02) << "nu " << nu;
+    }
+}
+
+TEST(TledExtremes, SliversAreStableWithTheAutomaticStep) {
+    // Pass: a mesh with a sliver (a tet 1e-3 as thick as its neighbours) runs 2000 steps under
+    // load without NaN, with the critical step set by the sliver.
+    TetMesh mesh = makeBoxMesh(2, 2, 2, glm::vec3(10));
+    const std::size_t n0 = mesh.positions.size();
+    mesh.positions.push_back({5.0f, 5.0f, 10.0f + 1e-3f}); // apex just above the top face centre
+    const glm::ivec4 top = [&] {
+        for (const auto& bf : mesh.boundaryFaces) {
+            const glm::ivec4 t = mesh.tets[std::size_t(bf.tet)];
+            bool allTop = true;
+            for (int k = 0; k < 3; ++k) allTop &= mesh.positions[std::size_t(t[kTetFaces[bf.face][k]])].z > 9.99f;
+            if (allTop) return glm::ivec4(t[kTetFaces[bf.face][0]], t[kTetFaces[bf.face][2]], t[kTetFaces[bf.face][1]], int(n0));
+        }
+        return glm::ivec4(-1);
+    }();
+    ASSERT_GE(top.x, 0);
+    mesh.tets.push_back(top);
+    mesh.labels.push_back(0);
+    mesh.orientPositively();
+    mesh.buildTopology();
+    const TledModel model = buildTledModel(mesh, {Tissue{}});
+    const TledModel plain = buildTledModel(makeBoxMesh(2, 2, 2, glm::vec3(10)), {Tissue{}});
+    EXPECT_LT(model.criticalTimeStep, 0.01f * plain.criticalTimeStep);
+    TledSolver s(mesh, {Tissue{}}, damped(MaterialModel::NeoHookean, 50.0f));
+    s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    s.setExternalForce(int(n0), {1e-5f, 0, -1e-5f});
+    ASSERT_TRUE(s.step(2000)) << s.status();
+    for (const auto& p : s.positionsMm()) ASSERT_TRUE(std::isfinite(p.x + p.y + p.z));
+}
+
+TEST(TledSolver, SubstepsCoverTheHapticPeriod) {
+    TledSolver s(makeBoxMesh(2, 2, 2, glm::vec3(10)), {Tissue{}}, FemOptions{});
+    const int n = s.substepsFor(1e-3);
+    EXPECT_GE(n * s.timeStep(), 1e-3 - 1e-9);
+    EXPECT_LT((n - 1) * s.timeStep(), 1e-3);
+    EXPECT_THROW(s.fixNodes({-1}), Error);
+}
