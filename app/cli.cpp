@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/fem_bench.h"
 #include "planning/case/patient_case.h"
 #include "viewer/core/offscreen.h"
 
@@ -113,6 +114,16 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     render->add_option("--window", window, "Slice window LEVEL WIDTH in HU")->expected(2);
     render->add_option("--out", renderOut, "PNG to write")->required();
 
+    CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks (print a table and a summary line)");
+    benchCmd->require_subcommand(1);
+    CLI::App* benchFem = benchCmd->add_subcommand("fem", "TLED FEM: us/step, bandwidth, bytes per element, CPU vs CUDA");
+    bench::FemBenchOptions femOpt;
+    bool femQuick = false;
+    benchFem->add_flag("--quick", femQuick, "Only 12k and 53k tets");
+    benchFem->add_flag("--validate", femOpt.validate, "Also the fine-mesh cantilever (GPU)");
+    benchFem->add_option("--svg", femOpt.svg, "Write a plot of us/step vs tets");
+    benchFem->add_option("--cpu-max", femOpt.cpuMaxTets, "Largest mesh measured on the CPU");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -138,6 +149,10 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
         if (*info) {
             printInfo(infoFile);
             return 0;
+        }
+        if (*benchFem) {
+            if (femQuick) femOpt.sizes = {12000, 53000};
+            return bench::runFemBench(femOpt, std::cout);
         }
         if (*render) {
             PatientCase c = PatientCase::open(renderCase);

@@ -1,1 +1,9 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
+# Benchmarks are programs: each prints a table and a final summary line.
+add_library(trephine_fem_bench STATIC fem_bench.cpp)
+target_include_directories(trephine_fem_bench PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(trephine_fem_bench PUBLIC trephine_fem)
+trephine_warnings(trephine_fem_bench)
+
+add_executable(bench_fem bench_fem.cpp)
+target_link_libraries(bench_fem PRIVATE trephine_fem_bench)

@@ -1,0 +1,26 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The TLED benchmark: ms/step, achieved bandwidth and device bytes per element for the
+/// reference study's mesh sizes, per backend and assembly method; CPU–CUDA agreement; the
+/// fine-mesh cantilever. Run by `bench_fem` and `trephine bench fem`.
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace trephine::bench {
+
+struct FemBenchOptions {
+    std::vector<int> sizes{12000, 53000, 135000, 320000, 520000, 1000000}; ///< target tet counts
+    bool cpu = true, gpu = true;
+    int cpuMaxTets = 320000; ///< CPU rows above this size are skipped (minutes on 2 cores)
+    double seconds = 0.5;    ///< time budget per measurement
+    bool agreement = true;   ///< CPU vs CUDA over 1,000 steps
+    bool validate = false;   ///< fine-mesh cantilever on the GPU (n = 16)
+    std::string svg;         ///< write a plot of ms/step vs tets here
+};
+
+/// Prints the table and a final summary line; returns 0, or 1 when a check failed.
+int runFemBench(const FemBenchOptions& opt, std::ostream& out);
+
+} // namespace trephine::bench
