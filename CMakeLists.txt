@@ -81,9 +81,12 @@ if(NOT TREPHINE_CORE_ONLY)
     CommonCore CommonDataModel CommonExecutionModel CommonMath CommonTransforms
     ImagingCore IOImage InteractionStyle
     RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
-    RenderingFreeType RenderingAnnotation)
+    RenderingFreeType RenderingAnnotation
+    FiltersCore FiltersGeneral ImagingGeneral IOXML)
   find_package(ITK 5.2 REQUIRED COMPONENTS
-    ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKGDCM)
+    ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKGDCM
+    ITKRegistrationMethodsv4 ITKOptimizersv4 ITKMetricsv4 ITKSmoothing ITKTransform
+    ITKIOTransformBase ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKSpatialObjects)
   find_package(PkgConfig REQUIRED)
   find_package(LibArchive REQUIRED)
   find_package(pugixml REQUIRED)

@@ -10,7 +10,10 @@
 #include <CLI/CLI.hpp>
 
 #include "bench/fem_bench.h"
+#include "planning/brain/brain_model.h"
+#include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
+#include "simulation/mesh/mesh_io.h"
 #include "viewer/core/offscreen.h"
 
 namespace trephine::app {
@@ -98,6 +101,27 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     build->add_flag("--force", force, "Rebuild even if an up-to-date case exists");
     build->add_option("--out", out, "Case folder to write")->required();
     optDefault->excludes(optCt);
+    bool noBrain = false;
+    int buildTets = 50000;
+    build->add_flag("--no-brain", noBrain, "Skip the brain model (registration and mesh)");
+    build->add_option("--tets", buildTets, "Brain mesh size (tets)");
+
+    CLI::App* reg = caseCmd->add_subcommand("register", "Register the MRI into the CT and mesh the brain (prints the fit)");
+    std::string regCase;
+    brain::BrainModelOptions bmo;
+    reg->add_option("--case", regCase, "Case folder")->required();
+    reg->add_option("--tets", bmo.targetTets, "Brain mesh size (tets)");
+    reg->add_flag("--same-patient", bmo.registration.samePatient, "CT and MRI of the same patient: rigid + mutual information");
+
+    CLI::App* meshCmd = app.add_subcommand("mesh", "Tetrahedral meshes: mesh a mask, or describe a mesh");
+    std::string meshMaskFile, meshOut;
+    int meshTets = 50000;
+    meshCmd->add_option("--mask", meshMaskFile, "Mask volume (voxels > 0 are inside)");
+    meshCmd->add_option("--tets", meshTets, "Element count to aim for");
+    meshCmd->add_option("--out", meshOut, "Mesh to write (.vtu, or a TetGen base name ending in .node)");
+    CLI::App* meshInfo = meshCmd->add_subcommand("info", "Quality report of a mesh file");
+    std::string meshInfoFile;
+    meshInfo->add_option("FILE", meshInfoFile, "Mesh (.vtu or TetGen .node)")->required();
 
     CLI::App* info = app.add_subcommand("info", "Print a scan's geometry, value range and modality");
     std::string infoFile;
@@ -144,10 +168,46 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             opts.force = force;
             CaseBuildResult r = buildCase(opts, out, stderrProgress());
             std::printf("%s case %s\n", r.reused ? "reused up-to-date" : "built", r.folder.c_str());
+            const bool haveBrain = std::filesystem::exists(std::filesystem::path(r.folder) / "brain.vtu");
+            if (!noBrain && !opts.mri.empty() && !opts.brainMask.empty() && (!r.reused || !haveBrain)) {
+                brain::BrainModelOptions b;
+                b.targetTets = buildTets;
+                const brain::BrainModelReport rep = brain::buildBrainModel(r.folder, b, stderrProgress());
+                std::printf("%s", rep.text().c_str());
+            }
             return 0;
         }
         if (*info) {
             printInfo(infoFile);
+            return 0;
+        }
+        if (*reg) {
+            const brain::BrainModelReport rep = brain::buildBrainModel(regCase, bmo, stderrProgress());
+            std::printf("%s", rep.text().c_str());
+            return 0;
+        }
+        if (*meshInfo) {
+            const bool tetgen = meshInfoFile.size() > 5 && meshInfoFile.substr(meshInfoFile.size() - 5) == ".node";
+            const TetMesh m = tetgen ? readTetgenMesh(meshInfoFile.substr(0, meshInfoFile.size() - 5)) : brain::readVtu(meshInfoFile);
+            std::printf("file:              %s\n%s", meshInfoFile.c_str(), meshQuality(m).text().c_str());
+            return 0;
+        }
+        if (*meshCmd) {
+            if (meshMaskFile.empty() || meshOut.empty()) throw Error("mesh: give --mask FILE --out FILE (or 'mesh info FILE')");
+            LoadedImage li = readImage(meshMaskFile);
+            Image mask(li.image.geometry(), PixelType::UInt8, Modality::Mask);
+            std::visit([&](const auto& v) {
+                auto px = mask.pixels<std::uint8_t>();
+                for (std::size_t i = 0; i < v.size(); ++i) px[i] = v[i] > 0;
+            }, li.image.buffer());
+            const ImageGeometry g = mask.geometry();
+            int components = 0;
+            const TetMesh m = brain::meshMask(mask, meshTets, [&](const glm::dvec3& p) { return g.patientToIndex(p); }, &components,
+                                              stderrProgress());
+            if (components > 1) std::printf("the mask has %d components: meshed the largest\n", components);
+            if (meshOut.size() > 5 && meshOut.substr(meshOut.size() - 5) == ".node") writeTetgenMesh(m, meshOut.substr(0, meshOut.size() - 5));
+            else brain::writeVtu(m, meshOut);
+            std::printf("wrote %s\n%s", meshOut.c_str(), meshQuality(m).text().c_str());
             return 0;
         }
         if (*benchFem) {

@@ -161,11 +161,11 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
         setUpScene(cpu, mesh);
         setUpScene(gpu, mesh);
         const bool okc = cpu.step(1000), okg = gpu.step(1000);
-        const auto pc = cpu.positionsMm(), pg = gpu.positionsMm();
+        const auto pc = cpu.displacementsMm(), pg = gpu.displacementsMm();
         double maxDiff = 0, maxDisp = 0;
         for (std::size_t i = 0; i < pc.size(); ++i) {
             maxDiff = std::max(maxDiff, double(glm::length(pc[i] - pg[i])));
-            maxDisp = std::max(maxDisp, double(glm::length(pc[i] - mesh.positions[i])));
+            maxDisp = std::max(maxDisp, double(glm::length(pc[i])));
         }
         const double rel = maxDiff / std::max(maxDisp, 1e-30);
         out << "agreement CPU vs CUDA over 1000 steps (" << mesh.tetCount() << " tets): max |dx| " << std::scientific

@@ -8,3 +8,11 @@ target_link_libraries(trephine_case
   PUBLIC trephine_image
   PRIVATE ${ITK_LIBRARIES} LibArchive::LibArchive pugixml::pugixml nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_case)
+
+# The brain model: cavity segmentation, registration (ITK, one translation unit), surface (VTK)
+# and meshing (TetGen).
+add_library(trephine_brain STATIC brain/masks.cpp brain/registration.cpp brain/surface.cpp brain/brain_model.cpp)
+target_include_directories(trephine_brain PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(trephine_brain SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_link_libraries(trephine_brain PUBLIC trephine_case trephine_tetgen trephine_viewer_vtk PRIVATE ${ITK_LIBRARIES} nlohmann_json::nlohmann_json)
+trephine_warnings(trephine_brain)

@@ -166,7 +166,7 @@ class CpuBackend final : public FemBackend {
         slots.assign(opt.assembly == Assembly::Ell || opt.assembly == Assembly::SlicedEll ? model.slotCount(opt.assembly) : 0,
                      glm::vec3(0));
         flags.assign(N, kNodeFree);
-        targets = model.restPositions;
+        targets.assign(N, glm::vec3(0));
         ext.assign(N, glm::vec3(0));
 #ifdef _OPENMP
         if (opt.threads > 0) omp_set_num_threads(opt.threads);
@@ -198,7 +198,7 @@ class CpuBackend final : public FemBackend {
   private:
     ElementForces forcesOf(std::size_t e) const {
         const glm::ivec4 t = m->tets[e];
-        return elementForces(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)], s.x[std::size_t(t.w)],
+        return elementForces(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)], s.u[std::size_t(t.w)],
                              m->DmInv[e], m->volume[e], m->lame[e], o.stress);
     }
     void elementPhase(Assembly a) {
@@ -251,7 +251,7 @@ class CpuBackend final : public FemBackend {
                 break;
             }
             }
-            nodeUpdate(s.x[n], s.aux[n], f + ext[n], m->mass[n], flags[n], targets[n], c, o.integrator);
+            nodeUpdate(s.u[n], s.aux[n], f + ext[n], m->mass[n], flags[n], targets[n], c, o.integrator);
         }
     }
 
@@ -274,12 +274,12 @@ TledSolver::TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOpti
     if (!(m_dt > 0) || !std::isfinite(m_dt)) throw Error("FEM: invalid time step");
     const std::size_t N = m_model.restPositions.size();
     m_flags.assign(N, kNodeFree);
-    m_targets = m_model.restPositions;
+    m_targets.assign(N, glm::vec3(0)); // displacement targets
     m_external.assign(N, glm::vec3(0));
     m_backend->upload(m_model, m_opt);
     FemState s;
-    s.x = m_model.restPositions;
-    s.aux = opt.integrator == Integrator::CentralDifference ? m_model.restPositions : std::vector<glm::vec3>(N, glm::vec3(0));
+    s.u.assign(N, glm::vec3(0));
+    s.aux.assign(N, glm::vec3(0)); // previous displacement or velocity: at rest either way
     m_backend->setState(s);
     double vol = 0, mu = 0;
     for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
@@ -301,7 +301,7 @@ void TledSolver::fixNodes(const std::vector<int>& nodes) {
     for (int n : nodes) {
         if (n < 0 || std::size_t(n) >= m_flags.size()) throw Error("FEM: node index " + std::to_string(n) + " out of range");
         m_flags[std::size_t(n)] = kNodeConstrained;
-        m_targets[std::size_t(n)] = m_model.restPositions[std::size_t(n)];
+        m_targets[std::size_t(n)] = glm::vec3(0);
     }
     m_boundaryDirty = true;
 }
@@ -310,7 +310,7 @@ void TledSolver::prescribe(int node, const glm::vec3& posMm, unsigned mask) {
     if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
     m_flags[std::size_t(node)] = mask & kNodeConstrained;
     for (int k = 0; k < 3; ++k)
-        if (mask & (1u << k)) m_targets[std::size_t(node)][k] = posMm[k] * 1e-3f;
+        if (mask & (1u << k)) m_targets[std::size_t(node)][k] = posMm[k] * 1e-3f - m_model.restPositions[std::size_t(node)][k];
     m_boundaryDirty = true;
 }
 
@@ -342,12 +342,14 @@ TledSolver::Scan TledSolver::scan(const FemState& st) const {
     // smallest stretch σ is σ times shorter and, for neo-Hookean tissue, its tangent stiffness
     // along that axis grows like 1/σ², so its critical step shrinks roughly like σ².
     Scan out;
-    out.energy = energyOf(st);
-    out.criticalStep = std::numeric_limits<float>::max();
-    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
+    float crit = std::numeric_limits<float>::max();
+    const auto E = std::int64_t(m_model.tets.size());
+#pragma omp parallel for reduction(min : crit) schedule(static)
+    for (std::int64_t ee = 0; ee < E; ++ee) {
+        const auto e = std::size_t(ee);
         const glm::ivec4 t = m_model.tets[e];
-        const glm::mat3 F = deformationGradient(st.x[std::size_t(t.x)], st.x[std::size_t(t.y)], st.x[std::size_t(t.z)],
-                                                st.x[std::size_t(t.w)], m_model.DmInv[e]);
+        const glm::mat3 F = deformationGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
+                                                st.u[std::size_t(t.w)], m_model.DmInv[e]);
         const float J = glm::determinant(F);
         float factor = 1.0f;
         if (J < 0.95f || J > 1.05f || glm::length(F[0]) < 0.95f || glm::length(F[1]) < 0.95f || glm::length(F[2]) < 0.95f) {
@@ -360,8 +362,9 @@ TledSolver::Scan TledSolver::scan(const FemState& st) const {
             const float tangent = l.mu * (1 + 1 / (smin * smin)) + l.lambda * (1 - std::log(Jc)) / (smin * smin);
             factor = std::min(1.0f, smin / std::sqrt(std::max(tangent / (l.lambda + 2 * l.mu), 1e-6f)));
         }
-        out.criticalStep = std::min(out.criticalStep, m_model.elementCriticalStep[e] * factor);
+        crit = std::min(crit, m_model.elementCriticalStep[e] * factor);
     }
+    out.criticalStep = crit;
     return out;
 }
 
@@ -411,9 +414,9 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
     // force pushing its node across the whole body).
     FemState probe = before;
     double extWork = 0;
-    for (std::size_t n = 0; n < probe.x.size(); ++n) {
+    for (std::size_t n = 0; n < probe.u.size(); ++n) {
         for (int k = 0; k < 3; ++k)
-            if (m_flags[n] & (1u << k)) probe.x[n][k] = m_targets[n][k];
+            if (m_flags[n] & (1u << k)) probe.u[n][k] = m_targets[n][k];
         extWork += double(glm::length(m_external[n]));
     }
     extWork *= m_bodyDiagonal;
@@ -422,8 +425,8 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
     FemState after;
     m_backend->getState(after);
     bool finite = true;
-    for (std::size_t i = 0; i < after.x.size() && finite; ++i)
-        finite = std::isfinite(after.x[i].x) && std::isfinite(after.x[i].y) && std::isfinite(after.x[i].z);
+    for (std::size_t i = 0; i < after.u.size() && finite; ++i)
+        finite = std::isfinite(after.u[i].x) && std::isfinite(after.u[i].y) && std::isfinite(after.u[i].z);
     const double e = finite ? energyOf(after).total() : std::numeric_limits<double>::infinity();
     if (!finite || !std::isfinite(e) || e > m_opt.energyGrowthLimit * allowed) {
         m_backend->setState(before);
@@ -444,16 +447,23 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
 std::vector<glm::vec3> TledSolver::positionsMm() {
     FemState s;
     m_backend->getState(s);
-    for (glm::vec3& p : s.x) p *= 1e3f;
-    return s.x;
+    for (std::size_t i = 0; i < s.u.size(); ++i) s.u[i] = (m_model.restPositions[i] + s.u[i]) * 1e3f;
+    return s.u;
+}
+
+std::vector<glm::vec3> TledSolver::displacementsMm() {
+    FemState s;
+    m_backend->getState(s);
+    for (glm::vec3& u : s.u) u *= 1e3f;
+    return s.u;
 }
 
 std::vector<glm::vec3> TledSolver::velocities() {
     FemState s;
     m_backend->getState(s);
     if (m_opt.integrator == Integrator::SemiImplicitEuler) return s.aux;
-    std::vector<glm::vec3> v(s.x.size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = (s.x[i] - s.aux[i]) / m_dt;
+    std::vector<glm::vec3> v(s.u.size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = (s.u[i] - s.aux[i]) / m_dt;
     return v;
 }
 
@@ -463,7 +473,7 @@ std::vector<glm::mat3> TledSolver::deformationGradients() {
     std::vector<glm::mat3> F(m_model.tets.size());
     for (std::size_t e = 0; e < F.size(); ++e) {
         const glm::ivec4 t = m_model.tets[e];
-        F[e] = deformationGradient(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)], s.x[std::size_t(t.w)],
+        F[e] = deformationGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)], s.u[std::size_t(t.w)],
                                    m_model.DmInv[e]);
     }
     return F;
@@ -479,16 +489,24 @@ glm::vec3 TledSolver::reactionForce(const std::vector<int>& nodes) {
 
 EnergyReport TledSolver::energyOf(const FemState& s) const {
     EnergyReport r;
-    for (std::size_t i = 0; i < s.x.size(); ++i) {
-        const glm::vec3 v = m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.x[i] - s.aux[i]) / m_dt;
-        r.kinetic += 0.5 * m_model.mass[i] * double(glm::dot(v, v));
+    double kinetic = 0, strain = 0;
+    const auto N = std::int64_t(s.u.size()), E = std::int64_t(m_model.tets.size());
+#pragma omp parallel for reduction(+ : kinetic) schedule(static)
+    for (std::int64_t ii = 0; ii < N; ++ii) {
+        const auto i = std::size_t(ii);
+        const glm::vec3 v = m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.u[i] - s.aux[i]) / m_dt;
+        kinetic += 0.5 * m_model.mass[i] * double(glm::dot(v, v));
     }
-    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
+#pragma omp parallel for reduction(+ : strain) schedule(static)
+    for (std::int64_t ee = 0; ee < E; ++ee) {
+        const auto e = std::size_t(ee);
         const glm::ivec4 t = m_model.tets[e];
-        const glm::mat3 F = deformationGradient(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)],
-                                                s.x[std::size_t(t.w)], m_model.DmInv[e]);
-        r.strain += double(strainEnergyDensity(F, m_model.lame[e], m_opt.stress)) * m_model.volume[e];
+        const glm::mat3 F = deformationGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)],
+                                                s.u[std::size_t(t.w)], m_model.DmInv[e]);
+        strain += double(strainEnergyDensity(F, m_model.lame[e], m_opt.stress)) * m_model.volume[e];
     }
+    r.kinetic = kinetic;
+    r.strain = strain;
     return r;
 }
 

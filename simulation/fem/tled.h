@@ -80,9 +80,10 @@ struct TledModel {
 /// `tissues[label]` gives each element's material (one entry: homogeneous).
 TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues);
 
-/// The state a backend advances (SI).
+/// The state a backend advances (SI): nodal displacements u (m) from the rest positions, and
+/// aux = the previous displacements (central difference) or the velocities (semi-implicit Euler).
 struct FemState {
-    std::vector<glm::vec3> x, aux;
+    std::vector<glm::vec3> u, aux;
 };
 
 /// Where the work runs.
@@ -143,6 +144,9 @@ class TledSolver {
     bool step(int steps = 1);
 
     std::vector<glm::vec3> positionsMm();
+    /// Nodal displacements from rest (mm), at the solver's own precision (positions in float
+    /// carry the body's coordinates, ~4e-6 mm per ulp for a brain).
+    std::vector<glm::vec3> displacementsMm();
     std::vector<glm::vec3> velocities(); ///< m/s
     /// Per-element deformation gradient F (for the renderer's illumination correction).
     std::vector<glm::mat3> deformationGradients();
@@ -158,7 +162,6 @@ class TledSolver {
 
   private:
     struct Scan {
-        EnergyReport energy;
         float criticalStep; ///< of the current configuration
     };
     Scan scan(const FemState& s) const;
@@ -171,7 +174,7 @@ class TledSolver {
     float m_dt = 0, m_dtBase = 0;
     int m_rescanEvery = 64; ///< steps between re-estimates of the stable step
     std::vector<unsigned> m_flags;
-    std::vector<glm::vec3> m_targets, m_external;
+    std::vector<glm::vec3> m_targets, m_external; ///< displacement targets (m), forces (N)
     bool m_boundaryDirty = true;
     double m_time = 0, m_energyScale = 0, m_bodyDiagonal = 0;
     std::string m_status = "ok";

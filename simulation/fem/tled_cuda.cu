@@ -60,7 +60,7 @@ struct DeviceView {
     const unsigned* __restrict__ flags;
     const glm::vec3* __restrict__ targets;
     const glm::vec3* __restrict__ ext;
-    glm::vec3* x;
+    glm::vec3* u;
     glm::vec3* aux;
     glm::vec3* nodeForce;
     glm::vec3* elemForce;
@@ -72,7 +72,7 @@ template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) 
     const int e = blockIdx.x * blockDim.x + threadIdx.x;
     if (e >= d.E) return;
     const glm::ivec4 t = d.tets[e];
-    const ElementForces f = elementForces(d.x[t.x], d.x[t.y], d.x[t.z], d.x[t.w], d.DmInv[e], d.volume[e], d.lame[e], st);
+    const ElementForces f = elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st);
 #pragma unroll
     for (int k = 0; k < 4; ++k) {
         const int c = e * 4 + k;
@@ -106,9 +106,9 @@ template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, In
         const int sl = n >> 5, base = d.sliceOffset[sl] + (n & 31), w = d.sliceWidth[sl];
         for (int k = 0; k < w; ++k) f += d.slots[base + k * 32];
     }
-    glm::vec3 x = d.x[n], aux = d.aux[n];
+    glm::vec3 x = d.u[n], aux = d.aux[n];
     nodeUpdate(x, aux, f + d.ext[n], d.mass[n], d.flags[n], d.targets[n], c, integ);
-    d.x[n] = x;
+    d.u[n] = x;
     d.aux[n] = aux;
 }
 
@@ -136,7 +136,7 @@ class CudaBackend final : public FemBackend {
         m_sliceOffset.upload(m.sliceOffset);
         m_sliceWidth.upload(m.sliceWidth);
         const std::size_t N = m.restPositions.size(), E = m.tets.size();
-        m_x.allocate(N);
+        m_u.allocate(N);
         m_aux.allocate(N);
         m_nodeForce.allocate(o.assembly == Assembly::Atomic ? N : 0);
         m_nodeForce.zero();
@@ -144,17 +144,17 @@ class CudaBackend final : public FemBackend {
         m_slots.allocate(o.assembly == Assembly::Ell || o.assembly == Assembly::SlicedEll ? m.slotCount(o.assembly) : 0);
         m_slots.zero(); // padding slots stay zero forever
         m_flags.upload(std::vector<unsigned>(N, kNodeFree));
-        m_targets.upload(m.restPositions);
+        m_targets.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
         m_ext.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
         clearGraphs();
     }
     void setState(const FemState& s) override {
-        m_x.upload(s.x);
+        m_u.upload(s.u);
         m_aux.upload(s.aux);
     }
     void getState(FemState& s) override {
         TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
-        m_x.download(s.x);
+        m_u.download(s.u);
         m_aux.download(s.aux);
     }
     void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::vec3>& t, const std::vector<glm::vec3>& e) override {
@@ -175,11 +175,11 @@ class CudaBackend final : public FemBackend {
     void elasticForces(std::vector<glm::vec3>& out) override {
         FemState s;
         getState(s);
-        out.assign(s.x.size(), glm::vec3(0));
+        out.assign(s.u.size(), glm::vec3(0));
         for (std::size_t e = 0; e < m_model->tets.size(); ++e) {
             const glm::ivec4 t = m_model->tets[e];
-            const ElementForces f = elementForces(s.x[std::size_t(t.x)], s.x[std::size_t(t.y)], s.x[std::size_t(t.z)],
-                                                  s.x[std::size_t(t.w)], m_model->DmInv[e], m_model->volume[e],
+            const ElementForces f = elementForces(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)],
+                                                  s.u[std::size_t(t.w)], m_model->DmInv[e], m_model->volume[e],
                                                   m_model->lame[e], m_opt.stress);
             for (int a = 0; a < 4; ++a) out[std::size_t(t[a])] += f.f[a];
         }
@@ -202,7 +202,7 @@ class CudaBackend final : public FemBackend {
         d.flags = m_flags.ptr;
         d.targets = m_targets.ptr;
         d.ext = m_ext.ptr;
-        d.x = m_x.ptr;
+        d.u = m_u.ptr;
         d.aux = m_aux.ptr;
         d.nodeForce = m_nodeForce.ptr;
         d.elemForce = m_elemForce.ptr;
@@ -256,7 +256,7 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<Lame> m_lame;
     DeviceBuffer<std::int32_t> m_incOffset, m_incidence, m_ellSlot, m_slicedSlot, m_sliceOffset, m_sliceWidth;
     DeviceBuffer<unsigned> m_flags;
-    DeviceBuffer<glm::vec3> m_targets, m_ext, m_x, m_aux, m_nodeForce, m_elemForce, m_slots;
+    DeviceBuffer<glm::vec3> m_targets, m_ext, m_u, m_aux, m_nodeForce, m_elemForce, m_slots;
 };
 
 } // namespace

@@ -5,11 +5,13 @@
 /// updates, shared verbatim by the CPU backend and the CUDA backend (reference section 5.3.2;
 /// Miller et al. 2007; Irving et al. 2004 for inverted elements).
 ///
-/// Units inside the solver: SI (metres, seconds, kilograms, newtons, pascals). Rest positions X
-/// and current positions x are in metres; the solver's API converts from and to patient mm.
+/// Units inside the solver: SI (metres, seconds, kilograms, newtons, pascals). The state is the
+/// nodal *displacement* u = x − X (m), not the position: float then resolves displacements to
+/// ~1e-7 of their size instead of ~1e-7 of the body's coordinates (which would be a large part
+/// of a brain's sub-millimetre motion). The solver's API converts from and to patient mm.
 ///
 /// Per element, with Dm = [X1−X0, X2−X0, X3−X0] precomputed as Dm⁻¹ and V0 = det(Dm)/6:
-///   F = [x1−x0, x2−x0, x3−x0] · Dm⁻¹,   P = P(F) (first Piola–Kirchhoff stress),
+///   F = I + [u1−u0, u2−u0, u3−u0] · Dm⁻¹,   P = P(F) (first Piola–Kirchhoff stress),
 ///   H = −V0 · P · Dm⁻ᵀ,   f1, f2, f3 = columns of H,   f0 = −(f1 + f2 + f3),
 /// which is reference Eq. 5.2 (−⅓ P Σ A_i N_i over the faces at node a) written with Dm⁻¹.
 /// These are the *elastic* forces on the nodes (minus the internal forces).
@@ -42,9 +44,26 @@ struct StressSettings {
     float clampSigma = 0.05f;
 };
 
-TREPHINE_HD glm::mat3 deformationGradient(const glm::vec3& x0, const glm::vec3& x1, const glm::vec3& x2,
-                                          const glm::vec3& x3, const glm::mat3& DmInv) {
-    return glm::mat3(x1 - x0, x2 - x0, x3 - x0) * DmInv;
+/// The displacement gradient H = ∂u/∂X = F − I from the four nodal displacements (m). The
+/// stresses are evaluated from H, never from F − I: at the small strains of tissue F − I loses
+/// most of its digits in float (relative error ~1e-7 / strain).
+TREPHINE_HD glm::mat3 displacementGradient(const glm::vec3& u0, const glm::vec3& u1, const glm::vec3& u2,
+                                           const glm::vec3& u3, const glm::mat3& DmInv) {
+    return glm::mat3(u1 - u0, u2 - u0, u3 - u0) * DmInv;
+}
+
+/// F from the four nodal displacements (m).
+TREPHINE_HD glm::mat3 deformationGradient(const glm::vec3& u0, const glm::vec3& u1, const glm::vec3& u2,
+                                          const glm::vec3& u3, const glm::mat3& DmInv) {
+    return glm::mat3(1.0f) + displacementGradient(u0, u1, u2, u3, DmInv);
+}
+
+/// det(I + H) − 1 without cancellation: tr H + (principal 2×2 minors of H) + det H.
+TREPHINE_HD float detMinusOne(const glm::mat3& H) {
+    const float tr = H[0][0] + H[1][1] + H[2][2];
+    const float m2 = H[0][0] * H[1][1] - H[1][0] * H[0][1] + H[0][0] * H[2][2] - H[2][0] * H[0][2] + H[1][1] * H[2][2] -
+                     H[2][1] * H[1][2];
+    return tr + m2 + glm::determinant(H);
 }
 
 /// Principal stresses of a diagonal state σ (first Piola–Kirchhoff, diagonal).
@@ -132,10 +151,11 @@ TREPHINE_HD void rotationVariantSvd(const glm::mat3& F, glm::mat3& U, glm::vec3&
     sigma = glm::vec3(s.x, s.y, glm::dot(u2, F * V[2])); // negative when F inverts the element
 }
 
-/// First Piola–Kirchhoff stress P(F) of one element.
-TREPHINE_HD glm::mat3 firstPiola(const glm::mat3& F, const Lame& m, const StressSettings& st) {
-    const float J = glm::determinant(F);
-    if (st.invertible && !(J > st.invertJ)) {
+/// First Piola–Kirchhoff stress of one element from its displacement gradient H = F − I.
+TREPHINE_HD glm::mat3 firstPiolaFromH(const glm::mat3& H, const Lame& m, const StressSettings& st) {
+    const float Jm1 = detMinusOne(H);
+    if (st.invertible && !(1.0f + Jm1 > st.invertJ)) {
+        const glm::mat3 F = glm::mat3(1.0f) + H;
         glm::mat3 U, V;
         glm::vec3 s;
         rotationVariantSvd(F, U, s, V);
@@ -144,15 +164,23 @@ TREPHINE_HD glm::mat3 firstPiola(const glm::mat3& F, const Lame& m, const Stress
         return U * glm::mat3(p.x, 0, 0, 0, p.y, 0, 0, 0, p.z) * glm::transpose(V);
     }
     if (st.model == MaterialModel::StVenantKirchhoff) {
-        const glm::mat3 E = 0.5f * (glm::transpose(F) * F - glm::mat3(1.0f));
+        // E = ½(FᵀF − I) = ½(H + Hᵀ + HᵀH), S = λ tr E I + 2μ E, P = F S.
+        const glm::mat3 E = 0.5f * (H + glm::transpose(H) + glm::transpose(H) * H);
         const float tr = E[0][0] + E[1][1] + E[2][2];
         const glm::mat3 S = m.lambda * tr * glm::mat3(1.0f) + 2.0f * m.mu * E;
-        return F * S;
+        return S + H * S;
     }
-    // Compressible neo-Hookean: P = μ(F − F⁻ᵀ) + λ ln J F⁻ᵀ.
-    const glm::mat3 FinvT = glm::transpose(glm::inverse(F));
-    const float lnJ = J > 0.0f ? logf(J) : -30.0f;
-    return m.mu * (F - FinvT) + m.lambda * lnJ * FinvT;
+    // Compressible neo-Hookean: P = μ(F − F⁻ᵀ) + λ ln J F⁻ᵀ, with F − F⁻ᵀ = H + Gᵀ Hᵀ for
+    // G = F⁻¹ (since G = I − H G), and ln J = log1p(J − 1).
+    const glm::mat3 G = glm::inverse(glm::mat3(1.0f) + H);
+    const glm::mat3 GT = glm::transpose(G);
+    const float lnJ = Jm1 > -1.0f ? log1pf(Jm1) : -30.0f;
+    return m.mu * (H + GT * glm::transpose(H)) + m.lambda * lnJ * GT;
+}
+
+/// First Piola–Kirchhoff stress P(F) of one element.
+TREPHINE_HD glm::mat3 firstPiola(const glm::mat3& F, const Lame& m, const StressSettings& st) {
+    return firstPiolaFromH(F - glm::mat3(1.0f), m, st);
 }
 
 /// Strain energy density W(F) (J/m³), for energy checks (no clamping: the true energy).
@@ -191,11 +219,12 @@ struct ElementForces {
     glm::vec3 f[4];
 };
 
-TREPHINE_HD ElementForces elementForces(const glm::vec3& x0, const glm::vec3& x1, const glm::vec3& x2,
-                                        const glm::vec3& x3, const glm::mat3& DmInv, float V0, const Lame& m,
+/// Elastic forces from the four nodal displacements (m).
+TREPHINE_HD ElementForces elementForces(const glm::vec3& u0, const glm::vec3& u1, const glm::vec3& u2,
+                                        const glm::vec3& u3, const glm::mat3& DmInv, float V0, const Lame& m,
                                         const StressSettings& st) {
-    const glm::mat3 F = deformationGradient(x0, x1, x2, x3, DmInv);
-    const glm::mat3 H = (-V0) * firstPiola(F, m, st) * glm::transpose(DmInv);
+    const glm::mat3 Hu = displacementGradient(u0, u1, u2, u3, DmInv);
+    const glm::mat3 H = (-V0) * firstPiolaFromH(Hu, m, st) * glm::transpose(DmInv);
     ElementForces out;
     out.f[1] = H[0];
     out.f[2] = H[1];
@@ -230,9 +259,9 @@ TREPHINE_HD StepCoefficients stepCoefficients(float dt, float alpha) {
 /// their rest position; symmetry planes and sliding contacts: one or two).
 enum : unsigned { kNodeFree = 0u, kConstrainX = 1u, kConstrainY = 2u, kConstrainZ = 4u, kNodeConstrained = 7u };
 
-/// The explicit update of one node. `aux` is x⁻ (central difference) or v (semi-implicit Euler).
-/// Constrained components are moved to `target`, and their aux follows so that their velocity
-/// is the prescribed one.
+/// The explicit update of one node's displacement `x` (m). `aux` is the previous displacement
+/// (central difference) or the velocity (semi-implicit Euler). Constrained components are moved
+/// to the `target` displacement, and their aux follows so that their velocity is the prescribed one.
 TREPHINE_HD void nodeUpdate(glm::vec3& x, glm::vec3& aux, const glm::vec3& force, float mass, unsigned flags,
                             const glm::vec3& target, const StepCoefficients& c, Integrator integ) {
     const glm::vec3 xo = x;

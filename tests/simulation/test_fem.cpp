@@ -89,16 +89,19 @@ TEST(TledKernels, ForcesVanishAtRestUnderRigidMotionAndSumToZero) {
         for (int t = 0; t < 50; ++t) {
             const glm::mat3 R = randomRotation(rng);
             const glm::vec3 d(1e-3f * float(t), -2e-3f, 5e-4f);
-            glm::vec3 x[4];
-            for (int a = 0; a < 4; ++a) x[a] = R * X[a] + d;
-            const ElementForces f = elementForces(x[0], x[1], x[2], x[3], DmInv, V0, m, st);
+            glm::vec3 x[4], u[4]; // positions and displacements
+            for (int a = 0; a < 4; ++a) x[a] = R * X[a] + d, u[a] = x[a] - X[a];
+            const ElementForces f = elementForces(u[0], u[1], u[2], u[3], DmInv, V0, m, st);
             // Float rounding of the rotated positions alone is a strain of ~1e-7 (forces ~1e-9 N here);
             // a strain of 1e-3 gives ~3e-6 N.
             for (int a = 0; a < 4; ++a) EXPECT_LT(glm::length(f.f[a]), 1e-8f) << "rigid motion gives no force";
             // A general deformation: forces sum to zero and their moment about the origin too.
-            std::uniform_real_distribution<float> u(-2e-4f, 2e-4f);
-            for (int a = 0; a < 4; ++a) x[a] += glm::vec3(u(rng), u(rng), u(rng));
-            const ElementForces g = elementForces(x[0], x[1], x[2], x[3], DmInv, V0, m, st);
+            std::uniform_real_distribution<float> uni(-2e-4f, 2e-4f);
+            for (int a = 0; a < 4; ++a) {
+                const glm::vec3 du(uni(rng), uni(rng), uni(rng));
+                x[a] += du, u[a] += du;
+            }
+            const ElementForces g = elementForces(u[0], u[1], u[2], u[3], DmInv, V0, m, st);
             glm::vec3 sum(0), moment(0);
             float scale = 0;
             for (int a = 0; a < 4; ++a) sum += g.f[a], moment += glm::cross(x[a], g.f[a]), scale += glm::length(g.f[a]);
@@ -121,8 +124,8 @@ TEST(TledKernels, ForcesAreMinusTheEnergyGradient) {
         st.model = model;
         st.invertible = 0;
         for (int t = 0; t < 20; ++t) {
-            glm::vec3 x[4];
-            for (int a = 0; a < 4; ++a) x[a] = X[a] + glm::vec3(u(rng), u(rng), u(rng));
+            glm::vec3 x[4]; // displacements
+            for (int a = 0; a < 4; ++a) x[a] = glm::vec3(u(rng), u(rng), u(rng));
             const ElementForces f = elementForces(x[0], x[1], x[2], x[3], DmInv, V0, m, st);
             for (int a = 0; a < 4; ++a)
                 for (int k = 0; k < 3; ++k) {
@@ -255,12 +258,11 @@ TEST(TledValidation, HeterogeneousTissueStrainsInverselyToStiffness) {
 
 TEST(TledValidation, CantileverTipDeflectionConvergesToEulerBernoulli) {
     // Linear tetrahedra are stiff in bending (shear locking): they converge to Euler–Bernoulli
-    // from below, slowly. On the CPU we check the convergence on 2, 4 and 6 elements through the
-    // thickness (error falling at an order ≥ 0.8 and under 15 % at 6); the fine-mesh check
-    // (within 5 % at 16 elements, 245k tets) runs on the GPU (bench_fem, `--validate`), where it
-    // takes seconds instead of the ~15 minutes it would take here.
+    // from below. 2, 4 and 7 elements through the thickness (480 … 20,580 tets): the error falls
+    // at an order ≥ 0.8 and the finest is within 5 %. (bench_fem --validate repeats it at 8–16
+    // elements on the GPU.)
     std::vector<CantileverResult> r;
-    for (int n : {2, 4, 6}) {
+    for (int n : {2, 4, 7}) {
         r.push_back(solveCantilever(n));
         ASSERT_TRUE(r.back().ok);
         std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%\n",
@@ -274,7 +276,7 @@ TEST(TledValidation, CantileverTipDeflectionConvergesToEulerBernoulli) {
         EXPECT_GT(order, 0.8) << "observed convergence order between " << r[i - 1].elementsThroughThickness << " and "
                               << r[i].elementsThroughThickness;
     }
-    EXPECT_LT(r.back().relativeError(), 0.15);
+    EXPECT_LT(r.back().relativeError(), 0.05);
 }
 
 /// Total energy at step n measured the way leapfrog-type integrators conserve it: strain energy
@@ -285,14 +287,14 @@ double centredEnergy(TledSolver& s) {
     FemState a, b;
     s.backend().getState(a);
     const float dt = s.timeStep();
-    std::vector<glm::vec3> vMinus(a.x.size());
-    for (std::size_t i = 0; i < a.x.size(); ++i)
-        vMinus[i] = s.options().integrator == Integrator::SemiImplicitEuler ? a.aux[i] : (a.x[i] - a.aux[i]) / dt;
+    std::vector<glm::vec3> vMinus(a.u.size());
+    for (std::size_t i = 0; i < a.u.size(); ++i)
+        vMinus[i] = s.options().integrator == Integrator::SemiImplicitEuler ? a.aux[i] : (a.u[i] - a.aux[i]) / dt;
     EXPECT_TRUE(s.step(1));
     s.backend().getState(b);
     double kinetic = 0;
-    for (std::size_t i = 0; i < a.x.size(); ++i)
-        kinetic += 0.5 * s.model().mass[i] * double(glm::dot(vMinus[i], (b.x[i] - a.x[i]) / dt));
+    for (std::size_t i = 0; i < a.u.size(); ++i)
+        kinetic += 0.5 * s.model().mass[i] * double(glm::dot(vMinus[i], (b.u[i] - a.u[i]) / dt));
     return strain + kinetic;
 }
 
@@ -308,8 +310,8 @@ TEST(TledValidation, EnergyIsConservedWithoutDamping) {
         TledSolver s(mesh, {Tissue{}}, o);
         FemState st;
         s.backend().getState(st);
-        for (auto& x : st.x) x = glm::vec3(x.x * 1.02f, x.y, x.z);
-        if (integ == Integrator::CentralDifference) st.aux = st.x;
+        for (std::size_t i = 0; i < st.u.size(); ++i) st.u[i] = glm::vec3(0.02f * s.model().restPositions[i].x, 0, 0);
+        if (integ == Integrator::CentralDifference) st.aux = st.u;
         s.backend().setState(st);
         const double e0 = centredEnergy(s);
         ASSERT_GT(e0, 0);
@@ -339,8 +341,8 @@ TEST(TledExtremes, TimeStepAboveCriticalIsRefusedBeforeNaNSpreads) {
         s.backend().getState(st);
         std::mt19937 rng(1);
         std::uniform_real_distribution<float> u(-1e-5f, 1e-5f);
-        for (auto& x : st.x) x += glm::vec3(u(rng), u(rng), u(rng)); // excite every mode
-        st.aux = st.x;
+        for (auto& x : st.u) x += glm::vec3(u(rng), u(rng), u(rng)); // excite every mode
+        st.aux = st.u;
         s.backend().setState(st);
         bool refused = false;
         for (int i = 0; i < 200 && !refused; ++i) refused = !s.step(20);
@@ -363,8 +365,8 @@ TEST(TledExtremes, InvertedElementsRecover) {
         const int centreish = nodesWhere(mesh, [](glm::vec3 p) {
             return std::abs(p.x - 10.0f / 3) < 1e-3f && std::abs(p.y - 10.0f / 3) < 1e-3f && std::abs(p.z - 10.0f / 3) < 1e-3f;
         })[0];
-        st.x[std::size_t(centreish)] += glm::vec3(4e-3f, 4e-3f, 4e-3f); // 4 mm: past its neighbours
-        st.aux = st.x;
+        st.u[std::size_t(centreish)] += glm::vec3(4e-3f, 4e-3f, 4e-3f); // 4 mm: past its neighbours
+        st.aux = st.u;
         s.backend().setState(st);
         ASSERT_GT(s.inversionReport().second, 0) << "the setup inverts elements";
         ASSERT_TRUE(s.advance(0.5)) << s.status();

@@ -25,11 +25,13 @@ double relativeDifferenceAfter1000Steps(Assembly a, MaterialModel model) {
         s->fixNodes(fixed);
         EXPECT_TRUE(s->step(1000)) << s->status();
     }
-    const auto pc = cpu.positionsMm(), pg = gpu.positionsMm();
+    // Displacements, not positions: a position in float carries the body's coordinates and has
+    // an ulp of ~4e-6 mm, more than the backends differ by.
+    const auto pc = cpu.displacementsMm(), pg = gpu.displacementsMm();
     double maxDiff = 0, maxDisp = 0;
     for (std::size_t i = 0; i < pc.size(); ++i) {
         maxDiff = std::max(maxDiff, double(glm::length(pc[i] - pg[i])));
-        maxDisp = std::max(maxDisp, double(glm::length(pc[i] - mesh.positions[i])));
+        maxDisp = std::max(maxDisp, double(glm::length(pc[i])));
     }
     EXPECT_GT(maxDisp, 0.1) << "the scene deforms";
     return maxDiff / maxDisp;
