@@ -46,4 +46,4 @@ target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt
 add_test(NAME gui.MainWindow COMMAND test_app_gui)
 set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV}"
   FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 300)
-trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain)
+trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)

@@ -328,8 +328,6 @@ Image segmentIntracranialCavity(const Image& ct, const CavityOptions& opt,
         const auto& src = bits(useHull ? hull : (bestCount ? best : hull));
         if (!useHull && bestCount == 0) continue;
         std::copy(src.begin(), src.end(), ib.begin() + std::ptrdiff_t(b0));
-        if (std::getenv("TREPHINE_DEBUG_CAVITY"))
-            std::fprintf(stderr, "z %d hull %zu holes %zu%s\n", z, hullArea, bestCount, useHull ? " (hull)" : "");
     }
     const Image soft = logicalAnd(inside, threshold(ct, opt.softLoHu, opt.softHiHu));
     report(0.6, "opening thin leaks");

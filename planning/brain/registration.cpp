@@ -18,6 +18,7 @@
 #include <itkMeanSquaresImageToImageMetricv4.h>
 #include <itkRegistrationParameterScalesFromPhysicalShift.h>
 #include <itkRegularStepGradientDescentOptimizerv4.h>
+#include <itkSimilarity3DTransform.h>
 #include <itkHDF5TransformIOFactory.h>
 #include <itkTransformFactory.h>
 #include <itkTxtTransformIOFactory.h>
@@ -113,8 +114,8 @@ typename Transform::Pointer runRegistration(FloatImage::Pointer fixed, FloatImag
     using Method = itk::ImageRegistrationMethodv4<FloatImage, FloatImage, Transform>;
     auto optimizer = Optimizer::New();
     optimizer->SetLearningRate(learningRate);
-    optimizer->SetMinimumStepLength(1e-4);
-    optimizer->SetRelaxationFactor(0.6);
+    optimizer->SetMinimumStepLength(1e-5);
+    optimizer->SetRelaxationFactor(0.7);
     optimizer->SetNumberOfIterations(itk::SizeValueType(iterations));
     optimizer->SetGradientMagnitudeTolerance(1e-6);
     auto scales = itk::RegistrationParameterScalesFromPhysicalShift<Metric>::New();
@@ -185,22 +186,46 @@ RegistrationResult registerMriToCt(const Image& ct, const Image& cavity, const I
         } else {
             // Stage 1: masks, smoothed so the metric has a gradient.
             auto fixed = smooth(toItk<FloatImage>(cavity), 2.0), moving = smooth(toItk<FloatImage>(brainMask), 2.0);
-            auto affine = Affine::New();
-            auto init = itk::CenteredTransformInitializer<Affine, FloatImage, FloatImage>::New();
-            init->SetTransform(affine);
-            init->SetFixedImage(fixed);
-            init->SetMovingImage(moving);
-            init->MomentsOn();
-            init->InitializeTransform();
+            Affine::MatrixType simMatrix;
+            Affine::InputPointType simCenter;
+            Affine::OutputVectorType simTranslation;
+            // A similarity (rigid + scale) stage first: rotation is well conditioned there and
+            // poorly in the 12 parameters of a free affine.
+            auto rigid = Rigid::New();
+            auto rinit = itk::CenteredTransformInitializer<Rigid, FloatImage, FloatImage>::New();
+            rinit->SetTransform(rigid);
+            rinit->SetFixedImage(fixed);
+            rinit->SetMovingImage(moving);
+            rinit->MomentsOn();
+            rinit->InitializeTransform();
             const double s = std::cbrt(volumeMm3(brainMask) / volumeMm3(cavity)); // CT → MRI scale
-            Affine::OutputVectorType scale;
-            scale.Fill(s);
-            affine->Scale(scale);
-            res.initial = overlap(brainMaskInCt(brainMask, ct.geometry(), toGlm(affine)), cavity);
-            log << "moments initialisation (scale " << s << "): inside " << res.initial.inside << ", Dice " << res.initial.dice << "\n";
             using MS = itk::MeanSquaresImageToImageMetricv4<FloatImage, FloatImage>;
-            obs->stage = "affine, brain mask to cavity", obs->base = 0.0, obs->span = 0.6, obs->maxIter = opt.iterations;
-            runRegistration<MS, Affine>(fixed, moving, affine, MS::New(), {4, 2, 1}, {3.0, 1.5, 0.5}, opt.iterations, 1.0,
+            {
+                auto sim = itk::Similarity3DTransform<double>::New();
+                sim->SetCenter(rigid->GetCenter());
+                sim->SetTranslation(rigid->GetTranslation());
+                sim->SetScale(s);
+                obs->stage = "similarity, brain mask to cavity", obs->base = 0.0, obs->span = 0.3, obs->maxIter = opt.iterations;
+                runRegistration<MS, itk::Similarity3DTransform<double>>(fixed, moving, sim, MS::New(), {4, 2}, {2.0, 1.0},
+                                                                        opt.iterations, 1.0, nullptr, obs.GetPointer());
+                rigid->SetCenter(sim->GetCenter());
+                auto affine0 = Affine::New();
+                affine0->SetCenter(sim->GetCenter());
+                affine0->SetMatrix(sim->GetMatrix());
+                affine0->SetTranslation(sim->GetTranslation());
+                res.initial = overlap(brainMaskInCt(brainMask, ct.geometry(), toGlm(affine0)), cavity);
+                log << "similarity (initial scale " << s << ", final " << sim->GetScale() << "): inside " << res.initial.inside
+                    << ", Dice " << res.initial.dice << "\n";
+                simMatrix = sim->GetMatrix();
+                simCenter = sim->GetCenter();
+                simTranslation = sim->GetTranslation();
+            }
+            auto affine = Affine::New();
+            affine->SetCenter(simCenter);
+            affine->SetMatrix(simMatrix);
+            affine->SetTranslation(simTranslation);
+            obs->stage = "affine, brain mask to cavity", obs->base = 0.3, obs->span = 0.3, obs->maxIter = opt.iterations;
+            runRegistration<MS, Affine>(fixed, moving, affine, MS::New(), {4, 2, 1}, {2.0, 1.0, 0.0}, opt.iterations, 1.0,
                                         nullptr, obs.GetPointer());
             res.ctToMri = toGlm(affine);
             res.affine = res.final = overlap(brainMaskInCt(brainMask, ct.geometry(), res.ctToMri), cavity);

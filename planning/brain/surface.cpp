@@ -63,7 +63,7 @@ SurfaceMesh maskSurface(const Image& maskIn, double resolutionMm) {
     const double res = std::max(resolutionMm, std::min({sp.x, sp.y, sp.z}));
     auto smooth = vtkSmartPointer<vtkImageGaussianSmooth>::New();
     smooth->SetInputConnection(cast->GetOutputPort());
-    smooth->SetStandardDeviations(std::max(0.8, 0.5 * res / sp.x), std::max(0.8, 0.5 * res / sp.y), std::max(0.8, 0.5 * res / sp.z));
+    smooth->SetStandardDeviations(std::max(0.8, 0.35 * res / sp.x), std::max(0.8, 0.35 * res / sp.y), std::max(0.8, 0.35 * res / sp.z));
     smooth->SetRadiusFactors(2.5, 2.5, 2.5);
     auto resample = vtkSmartPointer<vtkImageResample>::New();
     resample->SetInputConnection(smooth->GetOutputPort());

@@ -70,7 +70,7 @@ TetMesh runTetgen(const SurfaceMesh& s, double maxVolume, const TetgenOptions& o
     }
     char sw[128];
     // p: PLC, q: quality, a: volume bound, A: region attributes (cavities separable), Q: quiet.
-    std::snprintf(sw, sizeof sw, std::getenv("TREPHINE_DEBUG_MESH") ? "pq%.3g/%.3ga%.6gAV" : "pq%.3g/%.3ga%.6gAQ", opt.radiusEdgeRatio, opt.minDihedralDeg, maxVolume);
+    std::snprintf(sw, sizeof sw, "pq%.3g/%.3ga%.6gAQ", opt.radiusEdgeRatio, opt.minDihedralDeg, maxVolume);
     try {
         tetrahedralize(sw, &in, &out);
     } catch (int code) {
@@ -155,7 +155,6 @@ TetMesh tetrahedralizeSurface(const SurfaceMesh& s, const TetgenOptions& opt,
             removeUnusedVertices(m);
         }
         const double err = std::abs(double(m.tets.size()) - opt.targetTets) / opt.targetTets;
-        if (std::getenv("TREPHINE_DEBUG_MESH")) std::fprintf(stderr, "pass %d a %g tets %zu surface %zu tris\n", pass, a, m.tets.size(), s.triangles.size());
         if (err < bestErr) bestErr = err, best = std::move(m);
         if (bestErr <= 0.08) break;
         a *= double(best.tets.size()) / opt.targetTets; // more tets than asked: allow bigger ones
