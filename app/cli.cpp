@@ -137,6 +137,8 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     render->add_option("--preset", preset, "3D transfer-function preset (CT-Bone, CT-Skin)");
     render->add_option("--window", window, "Slice window LEVEL WIDTH in HU")->expected(2);
     render->add_option("--out", renderOut, "PNG to write")->required();
+    bool renderBrain = false;
+    render->add_flag("--brain", renderBrain, "Show the brain model: its outline on slices, its mesh in 3D (skull cut away)");
 
     CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks (print a table and a summary line)");
     benchCmd->require_subcommand(1);
@@ -222,6 +224,17 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             if (window.size() == 2) {
                 ro.level = window[0];
                 ro.width_ = window[1];
+            }
+            std::optional<Image> brainMask;
+            std::optional<TetMesh> brainMesh;
+            if (renderBrain) {
+                const std::filesystem::path f(renderCase);
+                if (!std::filesystem::exists(f / "brain.vtu"))
+                    throw Error(renderCase + ": the case has no brain model (run 'trephine case register --case " + renderCase + "')");
+                brainMask = readImage((f / "brain_mask_ct.nrrd").string()).image;
+                brainMesh = brain::readVtu((f / "brain.vtu").string());
+                ro.outline = &*brainMask;
+                ro.mesh = &*brainMesh;
             }
             const viewer::RgbImage img = viewer::renderView(c.ct(), viewer::viewKindFromString(view), ro);
             viewer::writePng(img, renderOut);

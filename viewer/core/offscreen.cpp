@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include <vtkCamera.h>
 #include <vtkImageData.h>
 #include <vtkPNGReader.h>
 #include <vtkPNGWriter.h>
@@ -84,6 +85,16 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
         volume = std::make_unique<VolumeScene>(renderer);
         volume->setImage(image, builtinPreset(opts.preset));
         volume->resetCamera();
+        if (opts.mesh) {
+            volume->showMesh(*opts.mesh, {0.95, 0.55, 0.6}, image.geometry().centre().x);
+            // Look from the cut side (patient's right, −x), a little from above and in front.
+            vtkCamera* cam = renderer->GetActiveCamera();
+            const glm::dvec3 c = image.geometry().centre();
+            cam->SetFocalPoint(c.x, c.y, c.z);
+            cam->SetPosition(c.x - 420, c.y - 200, c.z + 150);
+            cam->SetViewUp(0, 0, 1);
+            renderer->ResetCameraClippingRange();
+        }
     } else {
         const SliceOrientation o = view == ViewKind::Axial      ? SliceOrientation::Axial
                                    : view == ViewKind::Sagittal ? SliceOrientation::Sagittal
@@ -91,6 +102,7 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
         slice = std::make_unique<SliceScene>(renderer, o);
         slice->setImage(&image);
         if (opts.cursor) slice->setCursor(*opts.cursor);
+        if (opts.outline) slice->setOutline(opts.outline, {1.0, 0.35, 0.6});
         slice->setWindow(opts.level.value_or(kCtWindowPresets[0].level), opts.width_.value_or(kCtWindowPresets[0].width));
         slice->update(opts.width, opts.height);
     }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "simulation/image/reslice.h"
+#include "simulation/mesh/tet_mesh.h"
 
 class vtkRenderWindow;
 
@@ -30,6 +31,8 @@ struct RenderOptions {
     std::string preset = "CT-Bone";           ///< 3D transfer function
     std::optional<double> level, width_;      ///< slice window (HU); default: the bone window
     std::optional<glm::dvec3> cursor;         ///< slice position (LPS mm); default: volume centre
+    const Image* outline = nullptr;           ///< slices: draw this mask's outline (the brain)
+    const TetMesh* mesh = nullptr;            ///< 3D: show this mesh, the volume cut away on the right
 };
 
 /// Renders one view of `image` off-screen. Throws Error when no OpenGL context can be made.

@@ -5,7 +5,11 @@
 #include <cstdio>
 #include <cstring>
 
+#include <vtkActor.h>
 #include <vtkActor2D.h>
+#include <vtkPlane.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkFloatArray.h>
@@ -90,6 +94,35 @@ void VolumeScene::setSampleDistance(double mm) { m_impl->mapper->SetSampleDistan
 
 vtkVolume* VolumeScene::volume() const { return m_impl->volume; }
 
+void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& colour, double cutX) {
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    for (const glm::vec3& p : mesh.positions) pts->InsertNextPoint(p.x, p.y, p.z);
+    auto tris = vtkSmartPointer<vtkCellArray>::New();
+    for (const BoundaryFace& bf : mesh.boundaryFaces) {
+        const glm::ivec4 t = mesh.tets[std::size_t(bf.tet)];
+        const vtkIdType ids[3] = {t[kTetFaces[bf.face][0]], t[kTetFaces[bf.face][1]], t[kTetFaces[bf.face][2]]};
+        tris->InsertNextCell(3, ids);
+    }
+    auto poly = vtkSmartPointer<vtkPolyData>::New();
+    poly->SetPoints(pts);
+    poly->SetPolys(tris);
+    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+    mapper->SetInputData(poly);
+    auto actor = vtkSmartPointer<vtkActor>::New();
+    actor->SetMapper(mapper);
+    actor->GetProperty()->SetColor(colour[0], colour[1], colour[2]);
+    actor->GetProperty()->SetEdgeVisibility(true);
+    actor->GetProperty()->SetEdgeColor(0.45 * colour[0], 0.45 * colour[1], 0.45 * colour[2]);
+    actor->GetProperty()->SetSpecular(0.2);
+    m_renderer->AddActor(actor);
+    // Cut the skull away on the patient's right (LPS: −x) so the brain shows.
+    auto plane = vtkSmartPointer<vtkPlane>::New();
+    plane->SetOrigin(cutX, 0, 0);
+    plane->SetNormal(1, 0, 0);
+    m_impl->mapper->RemoveAllClippingPlanes();
+    m_impl->mapper->AddClippingPlane(plane);
+}
+
 // ---- SliceScene ---------------------------------------------------------------------------------
 
 struct SliceScene::Impl {
@@ -106,6 +139,10 @@ struct SliceScene::Impl {
     vtkSmartPointer<vtkTextActor> scaleText = vtkSmartPointer<vtkTextActor>::New();
     vtkSmartPointer<vtkPolyData> scaleBar = vtkSmartPointer<vtkPolyData>::New();
     vtkSmartPointer<vtkActor2D> scaleActor = vtkSmartPointer<vtkActor2D>::New();
+    const Image* outlineMask = nullptr;
+    std::array<double, 3> outlineColour{1, 0.3, 0.6};
+    vtkSmartPointer<vtkImageData> outlineData = vtkSmartPointer<vtkImageData>::New();
+    vtkSmartPointer<vtkImageActor> outlineActor;
 
     void text(vtkTextActor* t, double x, double y, int hjust, int vjust, int size) {
         t->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
@@ -153,6 +190,11 @@ SliceScene::SliceScene(vtkRenderer* renderer, SliceOrientation orientation) : m_
 }
 
 SliceScene::~SliceScene() = default;
+
+void SliceScene::setOutline(const Image* mask, const std::array<double, 3>& colour) {
+    m_impl->outlineMask = mask;
+    m_impl->outlineColour = colour;
+}
 
 void SliceScene::setImage(const Image* image) {
     m_impl->image = image;
@@ -226,6 +268,33 @@ void SliceScene::update(int width, int height) {
     d.scaleBar->Modified();
     d.scaleText->SetInput((std::to_string(int(mm)) + " mm").c_str());
     d.position->SetInput(positionLabel().c_str());
+
+    // Outline of a mask: its pixels with a background 4-neighbour, as an RGBA layer on top.
+    if (d.outlineMask) {
+        const Slice m = reslice(*d.outlineMask, plane, width, height, ps, 0.0);
+        d.outlineData->SetDimensions(width, height, 1);
+        d.outlineData->SetSpacing(ps, ps, 1);
+        d.outlineData->SetOrigin(-0.5 * (width - 1) * ps, -0.5 * (height - 1) * ps, 0.5);
+        d.outlineData->AllocateScalars(VTK_UNSIGNED_CHAR, 4);
+        auto* px = static_cast<unsigned char*>(d.outlineData->GetScalarPointer());
+        auto in = [&](int x, int y) { return x >= 0 && y >= 0 && x < width && y < height && m.at(x, y) >= 0.5f; };
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x) {
+                const bool edge = in(x, y) && (!in(x - 1, y) || !in(x + 1, y) || !in(x, y - 1) || !in(x, y + 1));
+                unsigned char* p = px + (std::size_t(y) * width + x) * 4;
+                p[0] = (unsigned char)(255 * d.outlineColour[0]);
+                p[1] = (unsigned char)(255 * d.outlineColour[1]);
+                p[2] = (unsigned char)(255 * d.outlineColour[2]);
+                p[3] = edge ? 255 : 0;
+            }
+        d.outlineData->Modified();
+        if (!d.outlineActor) {
+            d.outlineActor = vtkSmartPointer<vtkImageActor>::New();
+            d.outlineActor->GetMapper()->SetInputData(d.outlineData);
+            d.outlineActor->GetProperty()->SetInterpolationTypeToNearest();
+            d.renderer->AddViewProp(d.outlineActor);
+        }
+    }
 }
 
 } // namespace trephine::viewer

@@ -11,6 +11,7 @@
 #include <vtkSmartPointer.h>
 
 #include "simulation/image/reslice.h"
+#include "simulation/mesh/tet_mesh.h"
 #include "viewer/core/volume_preset.h"
 
 class vtkRenderer;
@@ -36,6 +37,9 @@ class VolumeScene {
     void setSampleDistance(double mm);
     vtkVolume* volume() const;
     vtkRenderer* renderer() const { return m_renderer; }
+    /// Shows the boundary surface of a tetrahedral mesh (patient mm) as a polygonal actor, and
+    /// cuts the volume away on the patient's right (x < `cutX`) so the mesh inside shows.
+    void showMesh(const TetMesh& mesh, const std::array<double, 3>& colour, double cutX = 0.0);
 
   private:
     struct Impl;
@@ -59,6 +63,8 @@ class SliceScene {
     const Slice& slice() const; ///< the last resliced image (values in image units, e.g. HU)
     /// Text shown for the slice position, e.g. "S 12.0 mm".
     std::string positionLabel() const;
+    /// Draws the outline of a 0/1 mask (on any grid, patient frame) over the slice; nullptr: none.
+    void setOutline(const Image* mask, const std::array<double, 3>& colour);
 
   private:
     struct Impl;
