@@ -7,3 +7,8 @@ trephine_warnings(trephine_fem_bench)
 
 add_executable(bench_fem bench_fem.cpp)
 target_link_libraries(bench_fem PRIVATE trephine_fem_bench)
+
+if(NOT TREPHINE_CORE_ONLY)
+  add_executable(bench_mesh bench_mesh.cpp)
+  target_link_libraries(bench_mesh PRIVATE trephine_brain)
+endif()

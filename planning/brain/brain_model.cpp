@@ -48,6 +48,7 @@ TetMesh meshMask(const Image& maskIn, int targetTets, const std::function<glm::d
     to.targetTets = targetTets;
     TetMesh m;
     double bestErr = 1e30;
+    std::string lastError;
     for (int pass = 0; pass < 6; ++pass) {
         // Marching-cubes triangles on a grid of spacing h have about h²/2.2 mm² each.
         const double h = std::sqrt(2.2 * area / std::clamp(triangles, 200.0, 400000.0));
@@ -60,8 +61,9 @@ TetMesh meshMask(const Image& maskIn, int targetTets, const std::function<glm::d
         try {
             candidate = tetrahedralizeSurface(surface, to, inside);
         } catch (const Error& e) {
-            // Decimation can leave self-intersections; a finer surface usually meshes.
-            if (std::string(e.what()).find("self-intersections") == std::string::npos) throw;
+            // A very coarse or folded surface can fail (self-intersections, nothing left inside);
+            // a finer one usually meshes.
+            lastError = e.what();
             triangles *= 1.5;
             continue;
         }
@@ -72,7 +74,7 @@ TetMesh meshMask(const Image& maskIn, int targetTets, const std::function<glm::d
         triangles /= std::pow(f, 2.0 / 3.0);
         maxVolume *= f;
     }
-    if (m.tets.empty()) throw Error("mesh: TetGen could not mesh the surface (self-intersections at every density)");
+    if (m.tets.empty()) throw Error("mesh: TetGen could not mesh the surface at any density tried; last: " + lastError);
     m.volumeCoords.resize(m.positions.size());
     for (std::size_t i = 0; i < m.positions.size(); ++i) m.volumeCoords[i] = glm::vec3(volumeIndexOf(glm::dvec3(m.positions[i])));
     if (progress) progress(1.0, "mesh done");
