@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
         else if (a == "--no-cpu") o.cpu = false;
         else if (a == "--no-gpu") o.gpu = false;
         else if (a == "--validate") o.validate = true;
+        else if (a == "--cantilever-study") o.cantileverStudy = true, o.sizes.clear(), o.agreement = false;
         else if (a == "--svg" && i + 1 < argc) o.svg = argv[++i];
         else if (a == "--cpu-max" && i + 1 < argc) o.cpuMaxTets = std::atoi(argv[++i]);
         else if (a == "--sizes" && i + 1 < argc) {

@@ -173,6 +173,18 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
             << (okc && okg && rel <= 1e-5 ? "  PASS (<= 1e-5)" : "  FAIL (> 1e-5)") << std::fixed << "\n";
         if (!(okc && okg && rel <= 1e-5)) ++failures;
     }
+    if (haveGpu && opt.cantileverStudy) {
+        // Is the fine-mesh overshoot a relaxation that stopped short? Residual and integrators.
+        for (int n : {8, 12, 16})
+            for (Integrator integ : {Integrator::CentralDifference, Integrator::SemiImplicitEuler})
+                for (double periods : {2.0, 6.0}) {
+                    const CantileverResult c = solveCantilever(n, makeCudaBackend(), Assembly::Gather, integ, periods);
+                    out << "study n=" << n << (integ == Integrator::CentralDifference ? " CD " : " SIE ") << periods
+                        << " periods: tip " << std::setprecision(5) << c.tipDeflectionMm << " mm (E-B " << c.eulerBernoulliMm
+                        << "), residual " << std::scientific << std::setprecision(2) << c.residual << std::fixed << "\n";
+                    out.flush();
+                }
+    }
     if (haveGpu && opt.validate) {
         for (int n : {8, 12, 16}) {
             const auto t0 = std::chrono::steady_clock::now();
@@ -180,7 +192,8 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             out << "cantilever on the GPU, " << n << " elements through thickness (" << c.tets << " tets): tip "
                 << std::setprecision(5) << c.tipDeflectionMm << " mm, Euler-Bernoulli " << c.eulerBernoulliMm << " mm, error "
-                << std::setprecision(2) << 100 * c.relativeError() << " % (" << std::setprecision(1) << secs << " s)"
+                << std::setprecision(2) << 100 * c.relativeError() << " %, residual " << std::scientific << c.residual
+                << std::fixed << " (" << std::setprecision(1) << secs << " s)"
                 << (n == 16 ? (c.ok && c.relativeError() < 0.05 ? "  PASS (< 5 %)" : "  FAIL (>= 5 %)") : "") << "\n";
             if (n == 16 && !(c.ok && c.relativeError() < 0.05)) ++failures;
         }

@@ -17,6 +17,7 @@ struct FemBenchOptions {
     double seconds = 0.5;    ///< time budget per measurement
     bool agreement = true;   ///< CPU vs CUDA over 1,000 steps
     bool validate = false;   ///< fine-mesh cantilever on the GPU (n = 16)
+    bool cantileverStudy = false; ///< the cantilever's residual under both integrators and longer relaxation
     std::string svg;         ///< write a plot of ms/step vs tets here
 };
 

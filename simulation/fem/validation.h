@@ -14,6 +14,9 @@ struct CantileverResult {
     std::size_t tets = 0;
     double tipDeflectionMm = 0, eulerBernoulliMm = 0;
     double relativeError() const { return std::abs(tipDeflectionMm - eulerBernoulliMm) / eulerBernoulliMm; }
+    /// Out-of-balance force at the end, max over free nodes of |f_elastic + f_external|, relative
+    /// to the load per tip node: how far from static equilibrium the relaxation stopped.
+    double residual = 0;
     bool ok = false;
 };
 
@@ -21,6 +24,7 @@ struct CantileverResult {
 /// ~0.1 mm, so linear theory holds), solved to rest by dynamic relaxation (critical damping of
 /// the first bending mode). `n` elements through the thickness, 10·n along the beam. ν = 0, so
 /// Euler–Bernoulli δ = P L³ / (3 E I) applies without a plate correction.
-CantileverResult solveCantilever(int n, std::unique_ptr<FemBackend> backend = {}, Assembly assembly = Assembly::Gather);
+CantileverResult solveCantilever(int n, std::unique_ptr<FemBackend> backend = {}, Assembly assembly = Assembly::Gather,
+                                 Integrator integrator = Integrator::CentralDifference, double periods = 2.0);
 
 } // namespace trephine::fem

@@ -265,8 +265,9 @@ TEST(TledValidation, CantileverTipDeflectionConvergesToEulerBernoulli) {
     for (int n : {2, 4, 7}) {
         r.push_back(solveCantilever(n));
         ASSERT_TRUE(r.back().ok);
-        std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%\n",
-                    n, r.back().tets, r.back().tipDeflectionMm, r.back().eulerBernoulliMm, 100 * r.back().relativeError());
+        std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%, "
+                    "residual %.2e\n",
+                    n, r.back().tets, r.back().tipDeflectionMm, r.back().eulerBernoulliMm, 100 * r.back().relativeError(), r.back().residual);
     }
     for (std::size_t i = 1; i < r.size(); ++i) {
         EXPECT_LT(r[i].tipDeflectionMm, r[i].eulerBernoulliMm) << "converges from below";
