@@ -26,13 +26,15 @@ ProgressFn stderrProgress() {
     const bool tty = ::isatty(2);
     auto last = std::make_shared<int>(-1);
     auto lastStage = std::make_shared<std::string>();
-    return [tty, last, lastStage](double f, const std::string& stage) {
+    return [tty, last, lastStage](double f, const std::string& text) {
         const int pct = int(std::floor(f * 100.0));
+        // The stage is the text before any ':' (iteration counters follow it).
+        const std::string stage = text.substr(0, text.find(':'));
         if (pct == *last && stage == *lastStage) return;
         if (!tty && stage == *lastStage && pct / 10 == *last / 10 && pct != 100) return;
         *last = pct;
         *lastStage = stage;
-        std::fprintf(stderr, tty ? "\r[%3d%%] %-70.70s" : "[%3d%%] %s\n", pct, stage.c_str());
+        std::fprintf(stderr, tty ? "\r[%3d%%] %-70.70s" : "[%3d%%] %s\n", pct, text.c_str());
         if (tty && pct >= 100) std::fprintf(stderr, "\n");
         std::fflush(stderr);
     };

@@ -40,7 +40,7 @@ std::size_t TledModel::slotCount(Assembly a) const {
 
 double TledModel::bytesPerElement(Assembly a) const {
     const double E = double(tets.size()), N = double(restPositions.size());
-    double bytes = E * (16 + 36 + 4 + 8) + N * (12 * 2 + 4 + 4 + 12 + 12); // elements; x, aux, mass, flags, ext, target
+    double bytes = E * (16 + 36 + 4 + 8) + N * (24 * 2 + 4 + 4 + 12 + 24); // elements; u, aux (double), mass, flags, ext, target
     switch (a) {
     case Assembly::Atomic: bytes += N * 12; break;
     case Assembly::Gather: bytes += E * 4 * 12 + (N + 1) * 4 + E * 4 * 4; break;
@@ -52,10 +52,11 @@ double TledModel::bytesPerElement(Assembly a) const {
 
 double TledModel::bytesPerStep(Assembly a) const {
     const double E = double(tets.size()), N = double(restPositions.size());
-    // Element phase: connectivity, Dm⁻¹, V0, Lamé (64 B) + four positions (48 B) + four forces out.
-    double bytes = E * (64 + 48 + 48);
-    // Node phase: x, aux, mass, flags, external force in; x, aux out.
-    bytes += N * (12 + 12 + 4 + 4 + 12 + 12 + 12);
+    // Element phase: connectivity, Dm⁻¹, V0, Lamé (64 B) + four displacements (4 × 24 B, double)
+    // + four forces out (48 B).
+    double bytes = E * (64 + 96 + 48);
+    // Node phase: u, aux (double), mass, flags, external force in; u, aux out.
+    bytes += N * (24 + 24 + 4 + 4 + 12 + 24 + 24);
     switch (a) {
     case Assembly::Atomic: bytes += E * 48 /* read half of the RMW */ + N * (12 + 12); break;
     case Assembly::Gather: bytes += E * 4 * (12 + 4) + N * 4; break;
@@ -166,7 +167,7 @@ class CpuBackend final : public FemBackend {
         slots.assign(opt.assembly == Assembly::Ell || opt.assembly == Assembly::SlicedEll ? model.slotCount(opt.assembly) : 0,
                      glm::vec3(0));
         flags.assign(N, kNodeFree);
-        targets.assign(N, glm::vec3(0));
+        targets.assign(N, glm::dvec3(0));
         ext.assign(N, glm::vec3(0));
 #ifdef _OPENMP
         if (opt.threads > 0) omp_set_num_threads(opt.threads);
@@ -174,7 +175,7 @@ class CpuBackend final : public FemBackend {
     }
     void setState(const FemState& st) override { s = st; }
     void getState(FemState& st) override { st = s; }
-    void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::vec3>& t,
+    void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t,
                      const std::vector<glm::vec3>& e) override {
         flags = f;
         targets = t;
@@ -258,7 +259,8 @@ class CpuBackend final : public FemBackend {
     const TledModel* m = nullptr;
     FemOptions o;
     FemState s;
-    std::vector<glm::vec3> nodeForce, elemForce, slots, targets, ext;
+    std::vector<glm::vec3> nodeForce, elemForce, slots, ext;
+    std::vector<glm::dvec3> targets;
     std::vector<unsigned> flags;
 };
 
@@ -274,12 +276,12 @@ TledSolver::TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOpti
     if (!(m_dt > 0) || !std::isfinite(m_dt)) throw Error("FEM: invalid time step");
     const std::size_t N = m_model.restPositions.size();
     m_flags.assign(N, kNodeFree);
-    m_targets.assign(N, glm::vec3(0)); // displacement targets
+    m_targets.assign(N, glm::dvec3(0)); // displacement targets
     m_external.assign(N, glm::vec3(0));
     m_backend->upload(m_model, m_opt);
     FemState s;
-    s.u.assign(N, glm::vec3(0));
-    s.aux.assign(N, glm::vec3(0)); // previous displacement or velocity: at rest either way
+    s.u.assign(N, glm::dvec3(0));
+    s.aux.assign(N, glm::dvec3(0)); // previous displacement or velocity: at rest either way
     m_backend->setState(s);
     double vol = 0, mu = 0;
     for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
@@ -301,7 +303,7 @@ void TledSolver::fixNodes(const std::vector<int>& nodes) {
     for (int n : nodes) {
         if (n < 0 || std::size_t(n) >= m_flags.size()) throw Error("FEM: node index " + std::to_string(n) + " out of range");
         m_flags[std::size_t(n)] = kNodeConstrained;
-        m_targets[std::size_t(n)] = glm::vec3(0);
+        m_targets[std::size_t(n)] = glm::dvec3(0);
     }
     m_boundaryDirty = true;
 }
@@ -310,7 +312,7 @@ void TledSolver::prescribe(int node, const glm::vec3& posMm, unsigned mask) {
     if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
     m_flags[std::size_t(node)] = mask & kNodeConstrained;
     for (int k = 0; k < 3; ++k)
-        if (mask & (1u << k)) m_targets[std::size_t(node)][k] = posMm[k] * 1e-3f - m_model.restPositions[std::size_t(node)][k];
+        if (mask & (1u << k)) m_targets[std::size_t(node)][k] = double(posMm[k]) * 1e-3 - double(m_model.restPositions[std::size_t(node)][k]);
     m_boundaryDirty = true;
 }
 
@@ -348,8 +350,8 @@ TledSolver::Scan TledSolver::scan(const FemState& st) const {
     for (std::int64_t ee = 0; ee < E; ++ee) {
         const auto e = std::size_t(ee);
         const glm::ivec4 t = m_model.tets[e];
-        const glm::mat3 F = deformationGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
-                                                st.u[std::size_t(t.w)], m_model.DmInv[e]);
+        const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
+                                                                   st.u[std::size_t(t.w)], m_model.DmInv[e]);
         const float J = glm::determinant(F);
         float factor = 1.0f;
         if (J < 0.95f || J > 1.05f || glm::length(F[0]) < 0.95f || glm::length(F[1]) < 0.95f || glm::length(F[2]) < 0.95f) {
@@ -447,23 +449,25 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
 std::vector<glm::vec3> TledSolver::positionsMm() {
     FemState s;
     m_backend->getState(s);
-    for (std::size_t i = 0; i < s.u.size(); ++i) s.u[i] = (m_model.restPositions[i] + s.u[i]) * 1e3f;
-    return s.u;
+    std::vector<glm::vec3> p(s.u.size());
+    for (std::size_t i = 0; i < s.u.size(); ++i) p[i] = glm::vec3((glm::dvec3(m_model.restPositions[i]) + s.u[i]) * 1e3);
+    return p;
 }
 
 std::vector<glm::vec3> TledSolver::displacementsMm() {
     FemState s;
     m_backend->getState(s);
-    for (glm::vec3& u : s.u) u *= 1e3f;
-    return s.u;
+    std::vector<glm::vec3> d(s.u.size());
+    for (std::size_t i = 0; i < s.u.size(); ++i) d[i] = glm::vec3(s.u[i] * 1e3);
+    return d;
 }
 
 std::vector<glm::vec3> TledSolver::velocities() {
     FemState s;
     m_backend->getState(s);
-    if (m_opt.integrator == Integrator::SemiImplicitEuler) return s.aux;
     std::vector<glm::vec3> v(s.u.size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = (s.u[i] - s.aux[i]) / m_dt;
+    for (std::size_t i = 0; i < v.size(); ++i)
+        v[i] = glm::vec3(m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.u[i] - s.aux[i]) / double(m_dt));
     return v;
 }
 
@@ -473,7 +477,7 @@ std::vector<glm::mat3> TledSolver::deformationGradients() {
     std::vector<glm::mat3> F(m_model.tets.size());
     for (std::size_t e = 0; e < F.size(); ++e) {
         const glm::ivec4 t = m_model.tets[e];
-        F[e] = deformationGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)], s.u[std::size_t(t.w)],
+        F[e] = glm::mat3(1.0f) + displacementGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)], s.u[std::size_t(t.w)],
                                    m_model.DmInv[e]);
     }
     return F;
@@ -494,15 +498,15 @@ EnergyReport TledSolver::energyOf(const FemState& s) const {
 #pragma omp parallel for reduction(+ : kinetic) schedule(static)
     for (std::int64_t ii = 0; ii < N; ++ii) {
         const auto i = std::size_t(ii);
-        const glm::vec3 v = m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.u[i] - s.aux[i]) / m_dt;
+        const glm::dvec3 v = m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.u[i] - s.aux[i]) / double(m_dt);
         kinetic += 0.5 * m_model.mass[i] * double(glm::dot(v, v));
     }
 #pragma omp parallel for reduction(+ : strain) schedule(static)
     for (std::int64_t ee = 0; ee < E; ++ee) {
         const auto e = std::size_t(ee);
         const glm::ivec4 t = m_model.tets[e];
-        const glm::mat3 F = deformationGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)],
-                                                s.u[std::size_t(t.w)], m_model.DmInv[e]);
+        const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)],
+                                                                   s.u[std::size_t(t.w)], m_model.DmInv[e]);
         strain += double(strainEnergyDensity(F, m_model.lame[e], m_opt.stress)) * m_model.volume[e];
     }
     r.kinetic = kinetic;

@@ -83,7 +83,7 @@ TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues
 /// The state a backend advances (SI): nodal displacements u (m) from the rest positions, and
 /// aux = the previous displacements (central difference) or the velocities (semi-implicit Euler).
 struct FemState {
-    std::vector<glm::vec3> u, aux;
+    std::vector<glm::dvec3> u, aux;
 };
 
 /// Where the work runs.
@@ -94,7 +94,7 @@ class FemBackend {
     virtual void upload(const TledModel& model, const FemOptions& opt) = 0;
     virtual void setState(const FemState& s) = 0;
     virtual void getState(FemState& s) = 0;
-    virtual void setBoundary(const std::vector<unsigned>& flags, const std::vector<glm::vec3>& targets,
+    virtual void setBoundary(const std::vector<unsigned>& flags, const std::vector<glm::dvec3>& targets,
                              const std::vector<glm::vec3>& externalForces) = 0;
     /// `n` steps of the element and node phases with fixed coefficients.
     virtual void step(int n, const StepCoefficients& c) = 0;
@@ -174,7 +174,8 @@ class TledSolver {
     float m_dt = 0, m_dtBase = 0;
     int m_rescanEvery = 64; ///< steps between re-estimates of the stable step
     std::vector<unsigned> m_flags;
-    std::vector<glm::vec3> m_targets, m_external; ///< displacement targets (m), forces (N)
+    std::vector<glm::dvec3> m_targets; ///< displacement targets (m)
+    std::vector<glm::vec3> m_external; ///< forces (N)
     bool m_boundaryDirty = true;
     double m_time = 0, m_energyScale = 0, m_bodyDiagonal = 0;
     std::string m_status = "ok";

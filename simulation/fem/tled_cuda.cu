@@ -58,10 +58,10 @@ struct DeviceView {
     const int* __restrict__ sliceOffset;
     const int* __restrict__ sliceWidth;
     const unsigned* __restrict__ flags;
-    const glm::vec3* __restrict__ targets;
+    const glm::dvec3* __restrict__ targets;
     const glm::vec3* __restrict__ ext;
-    glm::vec3* u;
-    glm::vec3* aux;
+    glm::dvec3* u;
+    glm::dvec3* aux;
     glm::vec3* nodeForce;
     glm::vec3* elemForce;
     glm::vec3* slots;
@@ -106,7 +106,7 @@ template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, In
         const int sl = n >> 5, base = d.sliceOffset[sl] + (n & 31), w = d.sliceWidth[sl];
         for (int k = 0; k < w; ++k) f += d.slots[base + k * 32];
     }
-    glm::vec3 x = d.u[n], aux = d.aux[n];
+    glm::dvec3 x = d.u[n], aux = d.aux[n];
     nodeUpdate(x, aux, f + d.ext[n], d.mass[n], d.flags[n], d.targets[n], c, integ);
     d.u[n] = x;
     d.aux[n] = aux;
@@ -144,7 +144,7 @@ class CudaBackend final : public FemBackend {
         m_slots.allocate(o.assembly == Assembly::Ell || o.assembly == Assembly::SlicedEll ? m.slotCount(o.assembly) : 0);
         m_slots.zero(); // padding slots stay zero forever
         m_flags.upload(std::vector<unsigned>(N, kNodeFree));
-        m_targets.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
+        m_targets.upload(std::vector<glm::dvec3>(N, glm::dvec3(0)));
         m_ext.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
         clearGraphs();
     }
@@ -157,7 +157,7 @@ class CudaBackend final : public FemBackend {
         m_u.download(s.u);
         m_aux.download(s.aux);
     }
-    void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::vec3>& t, const std::vector<glm::vec3>& e) override {
+    void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t, const std::vector<glm::vec3>& e) override {
         TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
         m_flags.upload(f);
         m_targets.upload(t);
@@ -256,7 +256,8 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<Lame> m_lame;
     DeviceBuffer<std::int32_t> m_incOffset, m_incidence, m_ellSlot, m_slicedSlot, m_sliceOffset, m_sliceWidth;
     DeviceBuffer<unsigned> m_flags;
-    DeviceBuffer<glm::vec3> m_targets, m_ext, m_u, m_aux, m_nodeForce, m_elemForce, m_slots;
+    DeviceBuffer<glm::dvec3> m_targets, m_u, m_aux;
+    DeviceBuffer<glm::vec3> m_ext, m_nodeForce, m_elemForce, m_slots;
 };
 
 } // namespace

@@ -6,9 +6,11 @@
 /// Miller et al. 2007; Irving et al. 2004 for inverted elements).
 ///
 /// Units inside the solver: SI (metres, seconds, kilograms, newtons, pascals). The state is the
-/// nodal *displacement* u = x − X (m), not the position: float then resolves displacements to
-/// ~1e-7 of their size instead of ~1e-7 of the body's coordinates (which would be a large part
-/// of a brain's sub-millimetre motion). The solver's API converts from and to patient mm.
+/// nodal *displacement* u = x − X (m), in double: near equilibrium a step's increment dt²·r/m
+/// falls below half an ulp of a float u long before the out-of-balance force r is small (a
+/// relaxed float32 cantilever stopped with residuals of 17 % of its nodal load). Stresses and
+/// forces stay float: u's differences are taken in double and rounded once. The solver's API
+/// converts from and to patient mm.
 ///
 /// Per element, with Dm = [X1−X0, X2−X0, X3−X0] precomputed as Dm⁻¹ and V0 = det(Dm)/6:
 ///   F = I + [u1−u0, u2−u0, u3−u0] · Dm⁻¹,   P = P(F) (first Piola–Kirchhoff stress),
@@ -50,6 +52,12 @@ struct StressSettings {
 TREPHINE_HD glm::mat3 displacementGradient(const glm::vec3& u0, const glm::vec3& u1, const glm::vec3& u2,
                                            const glm::vec3& u3, const glm::mat3& DmInv) {
     return glm::mat3(u1 - u0, u2 - u0, u3 - u0) * DmInv;
+}
+
+/// The same from double-precision displacements: differences in double, then float.
+TREPHINE_HD glm::mat3 displacementGradient(const glm::dvec3& u0, const glm::dvec3& u1, const glm::dvec3& u2,
+                                           const glm::dvec3& u3, const glm::mat3& DmInv) {
+    return glm::mat3(glm::vec3(u1 - u0), glm::vec3(u2 - u0), glm::vec3(u3 - u0)) * DmInv;
 }
 
 /// F from the four nodal displacements (m).
@@ -219,10 +227,10 @@ struct ElementForces {
     glm::vec3 f[4];
 };
 
-/// Elastic forces from the four nodal displacements (m).
-TREPHINE_HD ElementForces elementForces(const glm::vec3& u0, const glm::vec3& u1, const glm::vec3& u2,
-                                        const glm::vec3& u3, const glm::mat3& DmInv, float V0, const Lame& m,
-                                        const StressSettings& st) {
+/// Elastic forces from the four nodal displacements (m), float or double.
+template <class V>
+TREPHINE_HD ElementForces elementForces(const V& u0, const V& u1, const V& u2, const V& u3, const glm::mat3& DmInv, float V0,
+                                        const Lame& m, const StressSettings& st) {
     const glm::mat3 Hu = displacementGradient(u0, u1, u2, u3, DmInv);
     const glm::mat3 H = (-V0) * firstPiolaFromH(Hu, m, st) * glm::transpose(DmInv);
     ElementForces out;
@@ -262,23 +270,24 @@ enum : unsigned { kNodeFree = 0u, kConstrainX = 1u, kConstrainY = 2u, kConstrain
 /// The explicit update of one node's displacement `x` (m). `aux` is the previous displacement
 /// (central difference) or the velocity (semi-implicit Euler). Constrained components are moved
 /// to the `target` displacement, and their aux follows so that their velocity is the prescribed one.
-TREPHINE_HD void nodeUpdate(glm::vec3& x, glm::vec3& aux, const glm::vec3& force, float mass, unsigned flags,
-                            const glm::vec3& target, const StepCoefficients& c, Integrator integ) {
-    const glm::vec3 xo = x;
+TREPHINE_HD void nodeUpdate(glm::dvec3& x, glm::dvec3& aux, const glm::vec3& force, float mass, unsigned flags,
+                            const glm::dvec3& target, const StepCoefficients& c, Integrator integ) {
+    const glm::dvec3 xo = x;
     if (flags != kNodeConstrained) {
-        const float invm = 1.0f / mass;
+        const double invm = 1.0 / double(mass);
+        const glm::dvec3 f(force);
         if (integ == Integrator::CentralDifference) {
-            x = x + c.Bv * (x - aux) + (c.Cdt2 * invm) * force;
+            x = x + double(c.Bv) * (x - aux) + (double(c.Cdt2) * invm) * f;
             aux = xo;
         } else {
-            aux = (aux + (c.dt * invm) * force) / (1.0f + c.alpha * c.dt); // damping taken implicitly
-            x += c.dt * aux;
+            aux = (aux + (double(c.dt) * invm) * f) / (1.0 + double(c.alpha) * double(c.dt)); // damping taken implicitly
+            x += double(c.dt) * aux;
         }
     }
     if (flags) {
         for (int k = 0; k < 3; ++k)
             if (flags & (1u << k)) {
-                aux[k] = integ == Integrator::CentralDifference ? xo[k] : (target[k] - xo[k]) / c.dt;
+                aux[k] = integ == Integrator::CentralDifference ? xo[k] : (target[k] - xo[k]) / double(c.dt);
                 x[k] = target[k];
             }
     }

@@ -258,11 +258,11 @@ TEST(TledValidation, HeterogeneousTissueStrainsInverselyToStiffness) {
 
 TEST(TledValidation, CantileverTipDeflectionConvergesToEulerBernoulli) {
     // Linear tetrahedra are stiff in bending (shear locking): they converge to Euler–Bernoulli
-    // from below. 2, 4 and 7 elements through the thickness (480 … 20,580 tets): the error falls
+    // from below. 3, 6 and 9 elements through the thickness (1,620 … 43,740 tets): the error falls
     // at an order ≥ 0.8 and the finest is within 5 %. (bench_fem --validate repeats it at 8–16
     // elements on the GPU.)
     std::vector<CantileverResult> r;
-    for (int n : {2, 4, 7}) {
+    for (int n : {3, 6, 9}) {
         r.push_back(solveCantilever(n));
         ASSERT_TRUE(r.back().ok);
         std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%, "
@@ -288,14 +288,14 @@ double centredEnergy(TledSolver& s) {
     FemState a, b;
     s.backend().getState(a);
     const float dt = s.timeStep();
-    std::vector<glm::vec3> vMinus(a.u.size());
+    std::vector<glm::dvec3> vMinus(a.u.size());
     for (std::size_t i = 0; i < a.u.size(); ++i)
-        vMinus[i] = s.options().integrator == Integrator::SemiImplicitEuler ? a.aux[i] : (a.u[i] - a.aux[i]) / dt;
+        vMinus[i] = s.options().integrator == Integrator::SemiImplicitEuler ? a.aux[i] : (a.u[i] - a.aux[i]) / double(dt);
     EXPECT_TRUE(s.step(1));
     s.backend().getState(b);
     double kinetic = 0;
     for (std::size_t i = 0; i < a.u.size(); ++i)
-        kinetic += 0.5 * s.model().mass[i] * double(glm::dot(vMinus[i], (b.u[i] - a.u[i]) / dt));
+        kinetic += 0.5 * s.model().mass[i] * glm::dot(vMinus[i], (b.u[i] - a.u[i]) / double(dt));
     return strain + kinetic;
 }
 
@@ -311,7 +311,7 @@ TEST(TledValidation, EnergyIsConservedWithoutDamping) {
         TledSolver s(mesh, {Tissue{}}, o);
         FemState st;
         s.backend().getState(st);
-        for (std::size_t i = 0; i < st.u.size(); ++i) st.u[i] = glm::vec3(0.02f * s.model().restPositions[i].x, 0, 0);
+        for (std::size_t i = 0; i < st.u.size(); ++i) st.u[i] = glm::dvec3(0.02 * s.model().restPositions[i].x, 0, 0);
         if (integ == Integrator::CentralDifference) st.aux = st.u;
         s.backend().setState(st);
         const double e0 = centredEnergy(s);
@@ -342,7 +342,7 @@ TEST(TledExtremes, TimeStepAboveCriticalIsRefusedBeforeNaNSpreads) {
         s.backend().getState(st);
         std::mt19937 rng(1);
         std::uniform_real_distribution<float> u(-1e-5f, 1e-5f);
-        for (auto& x : st.u) x += glm::vec3(u(rng), u(rng), u(rng)); // excite every mode
+        for (auto& x : st.u) x += glm::dvec3(u(rng), u(rng), u(rng)); // excite every mode
         st.aux = st.u;
         s.backend().setState(st);
         bool refused = false;
@@ -366,7 +366,7 @@ TEST(TledExtremes, InvertedElementsRecover) {
         const int centreish = nodesWhere(mesh, [](glm::vec3 p) {
             return std::abs(p.x - 10.0f / 3) < 1e-3f && std::abs(p.y - 10.0f / 3) < 1e-3f && std::abs(p.z - 10.0f / 3) < 1e-3f;
         })[0];
-        st.u[std::size_t(centreish)] += glm::vec3(4e-3f, 4e-3f, 4e-3f); // 4 mm: past its neighbours
+        st.u[std::size_t(centreish)] += glm::dvec3(4e-3, 4e-3, 4e-3); // 4 mm: past its neighbours
         st.aux = st.u;
         s.backend().setState(st);
         ASSERT_GT(s.inversionReport().second, 0) << "the setup inverts elements";
