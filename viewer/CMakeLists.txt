@@ -9,7 +9,7 @@ target_link_libraries(trephine_viewer_vtk
 trephine_warnings(trephine_viewer_vtk)
 vtk_module_autoinit(TARGETS trephine_viewer_vtk MODULES ${VTK_LIBRARIES})
 
-# viewer/qt: the Qt6 widget that hosts VTK (never VTK::GUISupportQt, which Debian builds for Qt5).
+# viewer/qt: the Qt6 widget that hosts VTK (never VTK's own Qt module, which Debian builds for Qt5).
 add_library(trephine_viewer_qt STATIC qt/vtk_view_widget.cpp qt/vtk_view_widget.h)
 set_target_properties(trephine_viewer_qt PROPERTIES AUTOMOC ON)
 target_link_libraries(trephine_viewer_qt PUBLIC trephine_viewer_vtk Qt6::Widgets Qt6::OpenGLWidgets)

@@ -25,6 +25,7 @@
 #include <itkTransformFileReader.h>
 #include <itkTransformFileWriter.h>
 
+#include "planning/case/itk_convert.h"
 #include "simulation/common/atomic_file.h"
 
 namespace trephine::brain {
@@ -35,34 +36,6 @@ using FloatImage = itk::Image<float, 3>;
 using MaskImage = itk::Image<unsigned char, 3>;
 using Affine = itk::AffineTransform<double, 3>;
 using Rigid = itk::Euler3DTransform<double>;
-
-template <class ItkImage> typename ItkImage::Pointer toItk(const Image& im) {
-    const ImageGeometry& g = im.geometry();
-    auto out = ItkImage::New();
-    typename ItkImage::RegionType region;
-    typename ItkImage::SizeType size;
-    for (unsigned a = 0; a < 3; ++a) size[a] = itk::SizeValueType(g.dims[int(a)]);
-    region.SetSize(size);
-    out->SetRegions(region);
-    typename ItkImage::SpacingType sp;
-    typename ItkImage::PointType o;
-    typename ItkImage::DirectionType d;
-    for (unsigned a = 0; a < 3; ++a) {
-        sp[a] = g.spacing[int(a)];
-        o[a] = g.origin[int(a)];
-        for (unsigned r = 0; r < 3; ++r) d[r][a] = g.direction[int(a)][int(r)];
-    }
-    out->SetSpacing(sp);
-    out->SetOrigin(o);
-    out->SetDirection(d);
-    out->Allocate();
-    using P = typename ItkImage::PixelType;
-    P* dst = out->GetBufferPointer();
-    std::visit([&](const auto& v) {
-        for (std::size_t i = 0; i < v.size(); ++i) dst[i] = P(v[i]);
-    }, im.buffer());
-    return out;
-}
 
 FloatImage::Pointer smooth(FloatImage::Pointer in, double sigmaMm) {
     auto f = itk::DiscreteGaussianImageFilter<FloatImage, FloatImage>::New();
@@ -166,7 +139,7 @@ RegistrationResult registerMriToCt(const Image& ct, const Image& cavity, const I
         auto obs = ProgressObserver::New();
         obs->fn = progress;
         if (opt.samePatient) {
-            auto fixed = toItk<FloatImage>(ct), moving = toItk<FloatImage>(mri);
+            auto fixed = toItkImage<FloatImage>(ct), moving = toItkImage<FloatImage>(mri);
             auto rigid = Rigid::New();
             auto init = itk::CenteredTransformInitializer<Rigid, FloatImage, FloatImage>::New();
             init->SetTransform(rigid);
@@ -185,7 +158,7 @@ RegistrationResult registerMriToCt(const Image& ct, const Image& cavity, const I
             log << "rigid + Mattes MI: Dice " << res.final.dice << "\n";
         } else {
             // Stage 1: masks, smoothed so the metric has a gradient.
-            auto fixed = smooth(toItk<FloatImage>(cavity), 2.0), moving = smooth(toItk<FloatImage>(brainMask), 2.0);
+            auto fixed = smooth(toItkImage<FloatImage>(cavity), 2.0), moving = smooth(toItkImage<FloatImage>(brainMask), 2.0);
             Affine::MatrixType simMatrix;
             Affine::InputPointType simCenter;
             Affine::OutputVectorType simTranslation;
@@ -232,8 +205,8 @@ RegistrationResult registerMriToCt(const Image& ct, const Image& cavity, const I
             log << "affine on masks: inside " << res.affine.inside << ", Dice " << res.affine.dice << "\n";
             if (opt.refineWithMutualInformation) {
                 // Stage 2: the images, inside the (dilated) cavity.
-                auto ctImg = toItk<FloatImage>(ct), mriImg = toItk<FloatImage>(mri);
-                auto fixedMask = toItk<MaskImage>(dilate(cavity, 5.0));
+                auto ctImg = toItkImage<FloatImage>(ct), mriImg = toItkImage<FloatImage>(mri);
+                auto fixedMask = toItkImage<MaskImage>(dilate(cavity, 5.0));
                 auto refined = Affine::New();
                 refined->SetFixedParameters(affine->GetFixedParameters());
                 refined->SetParameters(affine->GetParameters());

@@ -18,6 +18,7 @@
 #include <itkNrrdImageIO.h>
 
 #include "planning/case/image_io.h"
+#include "planning/case/itk_convert.h"
 
 namespace trephine {
 namespace fs = std::filesystem;
@@ -123,31 +124,6 @@ LoadedImage readWithIo(itk::ImageIOBase* io, const std::string& path, const std:
 }
 
 template <class T> using Vol = itk::Image<T, 3>;
-
-template <class T> typename Vol<T>::Pointer toItkImage(const Image& img) {
-    const ImageGeometry& g = img.geometry();
-    auto im = Vol<T>::New();
-    typename Vol<T>::RegionType region;
-    typename Vol<T>::SizeType size;
-    for (int a = 0; a < 3; ++a) size[unsigned(a)] = itk::SizeValueType(g.dims[a]);
-    region.SetSize(size);
-    im->SetRegions(region);
-    typename Vol<T>::SpacingType sp;
-    typename Vol<T>::PointType o;
-    typename Vol<T>::DirectionType d;
-    for (unsigned a = 0; a < 3; ++a) {
-        sp[a] = g.spacing[int(a)];
-        o[a] = g.origin[int(a)];
-        for (unsigned r = 0; r < 3; ++r) d[r][a] = g.direction[int(a)][int(r)];
-    }
-    im->SetSpacing(sp);
-    im->SetOrigin(o);
-    im->SetDirection(d);
-    im->Allocate();
-    auto src = img.pixels<T>();
-    std::copy(src.begin(), src.end(), im->GetBufferPointer());
-    return im;
-}
 
 } // namespace
 
@@ -318,7 +294,7 @@ void writeDicomSeries(const Image& image, const std::string& folder, const std::
     if (ec) throw Error(folder + ": cannot create folder: " + ec.message());
     using Vol3 = Vol<std::int16_t>;
     using Vol2 = itk::Image<std::int16_t, 2>;
-    auto im = toItkImage<std::int16_t>(image);
+    auto im = toItkImage<Vol3>(image);
     const ImageGeometry& g = image.geometry();
     auto io = itk::GDCMImageIO::New();
     io->KeepOriginalUIDOn();

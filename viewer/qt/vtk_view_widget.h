@@ -2,7 +2,7 @@
 #pragma once
 /// @file
 /// A Qt6 widget hosting a VTK render window, written for Qt6 because Debian builds VTK's own Qt
-/// module (GUISupportQt) for Qt5. QOpenGLWidget owns the OpenGL context; VTK renders with a
+/// module for Qt5. QOpenGLWidget owns the OpenGL context; VTK renders with a
 /// vtkGenericOpenGLRenderWindow into its own framebuffer, which paintGL blits into the widget's.
 /// Mouse, wheel, key, enter/leave, resize and device-pixel-ratio changes are forwarded to a
 /// vtkGenericRenderWindowInteractor, so VTK's interactor styles work unchanged.
