@@ -296,3 +296,52 @@ TEST(BrainModel, DefaultCaseMeetsItsFitTargetsAndHasItsMesh) {
     // The transform file reads back.
     EXPECT_NO_THROW(readTransform(dir + "/mri_to_ct.tfm"));
 }
+
+TEST(Registration, SamePatientRigidWithMutualInformation) {
+    // Same patient: the "CT" and the "MRI" show one head with different contrasts (a bright
+    // skull ring in one, a bright brain in the other), moved by a known rigid transform.
+    auto head = [](const glm::dvec3& p, bool ct) -> float {
+        const glm::dvec3 q = p / glm::dvec3(34, 28, 24);
+        const double r = glm::length(q);
+        const bool bump = glm::length(p - glm::dvec3(18, 14, 6)) < 8;
+        if (r < 0.85 || bump) return ct ? 40.0f : 120.0f;
+        if (r < 1.0) return ct ? 1000.0f : 20.0f;
+        return ct ? -1000.0f : 0.0f;
+    };
+    const double a = 5.0 * std::numbers::pi / 180.0;
+    glm::dmat4 truth(1.0); // CT → MRI: rotation about x by 5°, shift
+    truth[1] = glm::dvec4(0, std::cos(a), std::sin(a), 0);
+    truth[2] = glm::dvec4(0, -std::sin(a), std::cos(a), 0);
+    truth[3] = glm::dvec4(2.0, -3.0, 1.5, 1);
+    ImageGeometry mg;
+    mg.dims = {90, 80, 70};
+    mg.origin = -0.5 * glm::dvec3(mg.dims - 1);
+    Image mri(mg, PixelType::Float32), mask(mg, PixelType::UInt8, Modality::Mask);
+    for (int z = 0; z < mg.dims.z; ++z)
+        for (int y = 0; y < mg.dims.y; ++y)
+            for (int x = 0; x < mg.dims.x; ++x) {
+                const glm::dvec3 p = mg.indexToPatient({x, y, z});
+                mri.pixels<float>()[mg.linearIndex(x, y, z)] = head(p, false);
+                mask.pixels<std::uint8_t>()[mg.linearIndex(x, y, z)] = head(p, false) > 100;
+            }
+    ImageGeometry cg;
+    cg.dims = {80, 72, 56};
+    cg.spacing = {1.1, 1.1, 1.4};
+    cg.origin = -0.5 * glm::dvec3(cg.dims - 1) * cg.spacing;
+    Image ct(cg, PixelType::Float32);
+    for (int z = 0; z < cg.dims.z; ++z)
+        for (int y = 0; y < cg.dims.y; ++y)
+            for (int x = 0; x < cg.dims.x; ++x) {
+                const glm::dvec3 p = glm::dvec3(truth * glm::dvec4(cg.indexToPatient({x, y, z}), 1.0));
+                ct.pixels<float>()[cg.linearIndex(x, y, z)] = head(p, true);
+            }
+    const Image cavity = brainMaskInCt(mask, cg, truth);
+    RegistrationOptions opt;
+    opt.samePatient = true;
+    const RegistrationResult r = registerMriToCt(ct, cavity, mri, mask, opt);
+    double maxErr = 0;
+    for (const glm::dvec3& p : {glm::dvec3(0), glm::dvec3(25, 0, 0), glm::dvec3(0, 20, 0), glm::dvec3(0, 0, 18)})
+        maxErr = std::max(maxErr, glm::length(glm::dvec3(r.ctToMri * glm::dvec4(p, 1)) - glm::dvec3(truth * glm::dvec4(p, 1))));
+    EXPECT_LT(maxErr, 1.0) << r.log;
+    EXPECT_GT(r.final.dice, 0.95) << r.log;
+}
