@@ -182,23 +182,6 @@ Image fillHoles(const Image& mask) {
     return out;
 }
 
-Image fillHolesAxial(const Image& mask) {
-    const ImageGeometry& g = mask.geometry();
-    Image out = like(mask);
-    auto& o = std::get<std::vector<std::uint8_t>>(out.buffer());
-    const auto& b = bits(mask);
-    ImageGeometry sg = g;
-    sg.dims.z = 1;
-    for (int z = 0; z < g.dims.z; ++z) {
-        std::vector<std::uint8_t> slice(b.begin() + std::ptrdiff_t(g.linearIndex(0, 0, z)),
-                                        b.begin() + std::ptrdiff_t(g.linearIndex(0, 0, z) + std::size_t(g.dims.x) * g.dims.y));
-        const Image filled = fillHoles(Image(sg, std::move(slice)));
-        const auto& f = bits(filled);
-        std::copy(f.begin(), f.end(), o.begin() + std::ptrdiff_t(g.linearIndex(0, 0, z)));
-    }
-    return out;
-}
-
 Image convexHullAxial(const Image& mask) {
     const ImageGeometry& g = mask.geometry();
     const auto& b = bits(mask);

@@ -24,8 +24,6 @@ Image opening(const Image& mask, double radiusMm);
 Image largestComponent(const Image& mask, int* components = nullptr);
 /// Fills every background region not 6-connected to the volume border.
 Image fillHoles(const Image& mask);
-/// Fills holes slice by slice (axial), for shapes open at the slab's top or bottom.
-Image fillHolesAxial(const Image& mask);
 /// Per axial slice, the filled convex hull of the mask's pixels.
 Image convexHullAxial(const Image& mask);
 Image logicalAnd(const Image& a, const Image& b);

@@ -159,44 +159,30 @@ RegistrationResult registerMriToCt(const Image& ct, const Image& cavity, const I
         } else {
             // Stage 1: masks, smoothed so the metric has a gradient.
             auto fixed = smooth(toItkImage<FloatImage>(cavity), 2.0), moving = smooth(toItkImage<FloatImage>(brainMask), 2.0);
-            Affine::MatrixType simMatrix;
-            Affine::InputPointType simCenter;
-            Affine::OutputVectorType simTranslation;
             // A similarity (rigid + scale) stage first: rotation is well conditioned there and
-            // poorly in the 12 parameters of a free affine.
-            auto rigid = Rigid::New();
-            auto rinit = itk::CenteredTransformInitializer<Rigid, FloatImage, FloatImage>::New();
-            rinit->SetTransform(rigid);
-            rinit->SetFixedImage(fixed);
-            rinit->SetMovingImage(moving);
-            rinit->MomentsOn();
-            rinit->InitializeTransform();
+            // poorly in the 12 parameters of a free affine. Moments give centre and shift; the
+            // volume ratio the starting scale.
+            using Similarity = itk::Similarity3DTransform<double>;
+            auto sim = Similarity::New();
+            auto init = itk::CenteredTransformInitializer<Similarity, FloatImage, FloatImage>::New();
+            init->SetTransform(sim);
+            init->SetFixedImage(fixed);
+            init->SetMovingImage(moving);
+            init->MomentsOn();
+            init->InitializeTransform();
             const double s = std::cbrt(volumeMm3(brainMask) / volumeMm3(cavity)); // CT → MRI scale
+            sim->SetScale(s);
             using MS = itk::MeanSquaresImageToImageMetricv4<FloatImage, FloatImage>;
-            {
-                auto sim = itk::Similarity3DTransform<double>::New();
-                sim->SetCenter(rigid->GetCenter());
-                sim->SetTranslation(rigid->GetTranslation());
-                sim->SetScale(s);
-                obs->stage = "similarity, brain mask to cavity", obs->base = 0.0, obs->span = 0.3, obs->maxIter = opt.iterations;
-                runRegistration<MS, itk::Similarity3DTransform<double>>(fixed, moving, sim, MS::New(), {4, 2}, {2.0, 1.0},
-                                                                        opt.iterations, 1.0, nullptr, obs.GetPointer());
-                rigid->SetCenter(sim->GetCenter());
-                auto affine0 = Affine::New();
-                affine0->SetCenter(sim->GetCenter());
-                affine0->SetMatrix(sim->GetMatrix());
-                affine0->SetTranslation(sim->GetTranslation());
-                res.initial = overlap(brainMaskInCt(brainMask, ct.geometry(), toGlm(affine0)), cavity);
-                log << "similarity (initial scale " << s << ", final " << sim->GetScale() << "): inside " << res.initial.inside
-                    << ", Dice " << res.initial.dice << "\n";
-                simMatrix = sim->GetMatrix();
-                simCenter = sim->GetCenter();
-                simTranslation = sim->GetTranslation();
-            }
+            obs->stage = "similarity, brain mask to cavity", obs->base = 0.0, obs->span = 0.3, obs->maxIter = opt.iterations;
+            runRegistration<MS, Similarity>(fixed, moving, sim, MS::New(), {4, 2}, {2.0, 1.0}, opt.iterations, 1.0, nullptr,
+                                            obs.GetPointer());
+            res.initial = overlap(brainMaskInCt(brainMask, ct.geometry(), toGlm(sim)), cavity);
+            log << "similarity (initial scale " << s << ", final " << sim->GetScale() << "): inside " << res.initial.inside
+                << ", Dice " << res.initial.dice << "\n";
             auto affine = Affine::New();
-            affine->SetCenter(simCenter);
-            affine->SetMatrix(simMatrix);
-            affine->SetTranslation(simTranslation);
+            affine->SetCenter(sim->GetCenter());
+            affine->SetMatrix(sim->GetMatrix());
+            affine->SetTranslation(sim->GetTranslation());
             obs->stage = "affine, brain mask to cavity", obs->base = 0.3, obs->span = 0.3, obs->maxIter = opt.iterations;
             runRegistration<MS, Affine>(fixed, moving, affine, MS::New(), {4, 2, 1}, {2.0, 1.0, 0.0}, opt.iterations, 1.0,
                                         nullptr, obs.GetPointer());
