@@ -75,6 +75,9 @@ endif()
 
 # ---- The layers, dependencies pointing one way: simulation <- viewer <- planning/stylefx <- app --
 add_subdirectory(simulation)
+if(TREPHINE_CORE_ONLY)
+  add_subdirectory(viewer) # only its pure cores
+endif()
 if(NOT TREPHINE_CORE_ONLY)
   find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets Test)
   find_package(VTK 9.1 REQUIRED COMPONENTS

@@ -14,6 +14,11 @@ add_executable(test_simulation_fem simulation/test_fem.cpp)
 target_link_libraries(test_simulation_fem PRIVATE trephine_fem GTest::gtest_main)
 gtest_discover_tests(test_simulation_fem DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+add_executable(test_viewer_tetray viewer/test_tetray.cpp)
+target_link_libraries(test_viewer_tetray PRIVATE trephine_tetray OpenMP::OpenMP_CXX GTest::gtest_main)
+gtest_discover_tests(test_viewer_tetray DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
+
 if(TREPHINE_HAVE_CUDA)
   add_executable(test_simulation_fem_cuda simulation/test_fem_cuda.cpp)
   target_link_libraries(test_simulation_fem_cuda PRIVATE trephine_fem GTest::gtest_main)

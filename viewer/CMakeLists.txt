@@ -1,4 +1,10 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
+# viewer/tetray: the tetrahedral ray caster (pure core, also in TREPHINE_CORE_ONLY builds).
+add_subdirectory(tetray)
+if(TREPHINE_CORE_ONLY)
+  return()
+endif()
+
 # viewer/core: scenes and off-screen rendering on VTK (no Qt).
 add_library(trephine_viewer_vtk STATIC
   core/vtk_image.cpp core/volume_preset.cpp core/scenes.cpp core/offscreen.cpp)

@@ -1,0 +1,739 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The tetrahedral ray caster with an underlying volume (reference chapter 4): one kernel for the
+/// CPU backend (which CI tests) and the CUDA backend (which the study measures).
+///
+/// Frames:
+///  - *world*: the frame of the mesh positions and the camera (Trephine: LPS mm). Ray parameters
+///    `t` are world distances from the eye along a unit direction.
+///  - *volume*: continuous voxel-index space of the underlying volume (voxel centres at integers).
+///    Each vertex carries its volume coordinate; rays are sampled there, so the volume is never
+///    resampled when the mesh deforms (inverse ray deformation, reference section 4.3).
+///  - Per tet, A = ∂volume/∂world = DV·DW⁻¹ (edge matrices in volume and world space): the inverse
+///    of the deformation gradient in volume units. A volume-space gradient g maps to the world
+///    normal Aᵀg (illumination correction, reference 4.4.3: F⁻ᵀg), or equivalently the light and
+///    view directions map into volume space by A (F⁻¹).
+///
+/// Conventions of the mesh (trephine::TetMesh): positively oriented tets; face f is opposite
+/// vertex f with outward winding; boundary faces are (tet, face) pairs.
+///
+/// Plücker test (reference Alg. 4.2/4.3), made watertight: vertex positions are taken relative to
+/// the ray origin and each edge's side value d·(rᵢ×rⱼ) is computed in one canonical vertex order
+/// (lower global index first) and negated for the other, so two tets (or two boundary faces)
+/// sharing an edge see bit-identical values: a ray can neither slip between them nor be counted
+/// by both as inside.
+#include <cstdint>
+
+#include "simulation/core/hd.h"
+
+namespace trephine::tetray {
+
+enum class Mode : int { Fvr = 0, Isosurface = 1 };
+/// What happens at the end of a tet's segment when the step does not divide it (reference 4.4.1).
+enum class Rounding : int {
+    None = 0,  ///< restart at every entry, last sample's opacity corrected to its shorter step
+    Ceil = 1,  ///< the next segment starts at the last sample (which passed the exit point)
+    Floor = 2, ///< stop before the exit; the next segment's first sample completes the step
+};
+enum class Illumination : int {
+    Off = 0,                ///< volume-space gradient used as if it were the world normal
+    GradientCorrection = 1, ///< world normal = normalize(Aᵀ g) per sample
+    LightTransform = 2,     ///< light and view mapped into volume space by A (faster; exact for
+                            ///< rotations and uniform scaling, approximate under shear/stretch)
+};
+
+/// Pinhole camera in world space; pixel (x, y) has its centre at (x + 0.5, y + 0.5), row 0 on top.
+struct Camera {
+    glm::vec3 eye{0.0f}, forward{0, 0, -1}, right{1, 0, 0}, up{0, 1, 0}; ///< orthonormal
+    float tanHalfFovY = 0.5f;
+    int width = 0, height = 0;
+};
+
+/// Flat, read-only views of the mesh (device or host pointers).
+struct MeshView {
+    const glm::vec3* rest = nullptr;      ///< world positions (mm); the positions when disp is null
+    const glm::dvec3* disp = nullptr;     ///< optional displacements, e.g. the FEM state (metres)
+    double dispScale = 1000.0;            ///< disp units → world units (m → mm)
+    const glm::vec3* positions = nullptr; ///< optional deformed world positions; wins over rest+disp
+    const glm::vec3* vol = nullptr;       ///< volume coordinate per vertex
+    const glm::ivec4* tets = nullptr;
+    const glm::ivec4* nb = nullptr;       ///< per face: (neighbour tet << 2) | its face, or −1
+    const glm::mat3* volToBary = nullptr; ///< per tet: inverse of [v1−v0, v2−v0, v3−v0] (volume)
+    const glm::mat3* tetA = nullptr;      ///< per tet ∂vol/∂world (per frame)
+    const glm::mat3* vertA = nullptr;     ///< per vertex, rest-volume-weighted mean of tetA (per frame)
+    const glm::ivec2* bfaces = nullptr;   ///< boundary (tet, face)
+    int boundaryCount = 0;
+    int tetCount = 0;
+    int vertexCount = 0;
+};
+
+/// Colour (rgb) and opacity per unit of volume-space length (a) over a scalar range.
+struct TransferView {
+    const glm::vec4* table = nullptr;
+    int size = 0;
+    float lo = 0.0f, hi = 1.0f;
+};
+
+/// Everything that selects the speed/accuracy trade of one frame.
+struct Params {
+    Mode mode = Mode::Fvr;
+    Rounding rounding = Rounding::Ceil;
+    Illumination illumination = Illumination::LightTransform;
+    int smoothRay = 0;          ///< G¹ Hermite segments (reference 4.4.2)
+    int smoothGradient = 0;     ///< per-vertex A interpolated (Eq. 4.18/4.19) instead of per-tet
+    int orientationCheck = 0;   ///< Alg. 4.3: multiply the Plücker values by the tet's orientation
+    int arbitraryOrientation = 0; ///< entry layers are the odd layers of all boundary faces
+    int newtonIterations = 2;   ///< smooth rays: refinement of Δt (0 = the linear estimate)
+    float step = 0.5f;          ///< sample distance, volume units (voxels)
+    float isovalue = 0.5f;
+    int refineIterations = 4;   ///< Eq. 3.6–3.7
+    glm::vec3 isoColour{0.9f, 0.8f, 0.7f};
+    float jitter = 0.0f;        ///< ray-start offset, fraction of a step (0 = off)
+    unsigned frame = 0;         ///< jitter seed
+    float epsilon = 0.0f;       ///< Alg. 4.2 ε, relative to the tet's largest side value
+    int layers = 5;             ///< K entry layers
+    int maxTetsPerRay = 1 << 20;
+    float ambient = 0.25f, diffuse = 0.7f, specular = 0.3f, shininess = 24.0f;
+    int headlight = 1;          ///< light from the eye; else `lightDir`
+    glm::vec3 lightDir{0, 0, 1}; ///< world, toward the light
+    float earlyTermination = 0.99f;
+    int shade = 1;
+};
+
+struct PixelResult {
+    glm::vec4 rgba{0.0f}; ///< premultiplied
+    float depth = 3.0e38f; ///< world t of the isosurface / first visible sample; huge if none
+    int tets = 0, samples = 0;
+    float length = 0.0f; ///< volume-space length of the traversed polyline (oracles)
+};
+
+inline constexpr std::uint64_t kEmptyLayer = ~std::uint64_t(0);
+
+// ------------------------------------------------------------------------------------------------
+// Small helpers
+
+TREPHINE_HD glm::ivec3 faceLocal(int f) {
+    switch (f) {
+    case 0: return {1, 2, 3};
+    case 1: return {0, 3, 2};
+    case 2: return {0, 1, 3};
+    default: return {0, 2, 1};
+    }
+}
+
+TREPHINE_HD glm::vec3 pixelRay(const Camera& c, float px, float py) {
+    const float aspect = float(c.width) / float(c.height);
+    const float u = (2.0f * px / float(c.width) - 1.0f) * c.tanHalfFovY * aspect;
+    const float v = (1.0f - 2.0f * py / float(c.height)) * c.tanHalfFovY;
+    return glm::normalize(c.forward + u * c.right + v * c.up);
+}
+
+TREPHINE_HD glm::vec3 vertexWorld(const MeshView& m, int v) {
+    if (m.positions) return m.positions[v];
+    glm::vec3 p = m.rest[v];
+    if (m.disp) p += glm::vec3(m.disp[v] * m.dispScale);
+    return p;
+}
+
+TREPHINE_HD std::uint32_t hash32(std::uint32_t x) {
+    x ^= x >> 16; x *= 0x7feb352dU; x ^= x >> 15; x *= 0x846ca68bU; x ^= x >> 16;
+    return x;
+}
+
+/// Unsigned 64-bit atomic minimum on host (GCC builtins) or device; returns the old value.
+TREPHINE_HD std::uint64_t atomicMinU64(std::uint64_t* p, std::uint64_t v) {
+#if defined(__CUDA_ARCH__)
+    return atomicMin(reinterpret_cast<unsigned long long*>(p), static_cast<unsigned long long>(v));
+#else
+    std::uint64_t old = __atomic_load_n(p, __ATOMIC_RELAXED);
+    while (v < old && !__atomic_compare_exchange_n(p, &old, v, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+    }
+    return old;
+#endif
+}
+
+TREPHINE_HD std::uint32_t floatToOrderedBits(float f) { // f >= 0
+    union { float f; std::uint32_t u; } x{f};
+    return x.u;
+}
+TREPHINE_HD float orderedBitsToFloat(std::uint32_t u) {
+    union { std::uint32_t u; float f; } x{u};
+    return x.f;
+}
+
+/// Canonical side value of the directed edge i→j for a ray with unit direction d, with r the
+/// vertex positions relative to the ray origin and g their global indices.
+/// Near zero, where float rounding could give inconsistent signs around a shared vertex (a ray
+/// through a vertex would then be claimed by no face of its fan), the value is recomputed in
+/// double from the same float inputs: products of floats are exact in double, so the sign is
+/// the exact orientation except in a ~1e-16 band. The choice depends only on the edge, so
+/// every face and tet sharing the edge still sees the same value.
+TREPHINE_HD float canonicalSide(const glm::vec3& d, const glm::vec3& a, const glm::vec3& b) {
+    const float s = glm::dot(d, glm::cross(a, b));
+    const float bound = 1e-5f * (glm::abs(a.x) + glm::abs(a.y) + glm::abs(a.z)) * (glm::abs(b.x) + glm::abs(b.y) + glm::abs(b.z));
+    if (glm::abs(s) > bound) return s;
+    const glm::dvec3 da(a), db(b), dd(d);
+    return float(glm::dot(dd, glm::cross(da, db)));
+}
+TREPHINE_HD float sideValue(const glm::vec3& d, const glm::vec3& ri, const glm::vec3& rj, int gi, int gj) {
+    if (gi < gj) return canonicalSide(d, ri, rj);
+    return -canonicalSide(d, rj, ri);
+}
+
+/// Plücker values of face (a, b, c) in outward winding, as weights of its vertices: all ≥ 0
+/// when the ray enters through it, all ≤ 0 when it leaves (reference Eq. 4.2–4.3, Alg. 4.1). The
+/// weight of a vertex is the side value of the opposite edge, so they are unnormalised
+/// barycentric coordinates of the hit point.
+struct FaceWeights {
+    float wa, wb, wc;
+};
+TREPHINE_HD FaceWeights faceWeights(const glm::vec3& d, const glm::vec3& ra, const glm::vec3& rb, const glm::vec3& rc,
+                                    int ga, int gb, int gc) {
+    return {-sideValue(d, rb, rc, gb, gc), -sideValue(d, rc, ra, gc, ga), -sideValue(d, ra, rb, ga, gb)};
+}
+
+/// Barycentric coordinates of the ray's crossing of the plane of face (a, b, c), in double from
+/// positions relative to the origin. The face *choice* is made from the float side values (which
+/// are consistent between neighbours); the crossing point is then computed accurately: in float
+/// the weights of a face seen nearly edge-on lose their digits to cancellation (absolute error
+/// ~1e-7·|r|², which for an eye 100 mm away moves the point by ~1e-3 mm).
+TREPHINE_HD glm::vec3 preciseWeights(const glm::vec3& d, const glm::vec3& o, const glm::vec3& a, const glm::vec3& b,
+                                     const glm::vec3& c) {
+    const glm::dvec3 dd(d), ra = glm::dvec3(a) - glm::dvec3(o), rb = glm::dvec3(b) - glm::dvec3(o), rc = glm::dvec3(c) - glm::dvec3(o);
+    double wa = -glm::dot(dd, glm::cross(rb, rc)), wb = -glm::dot(dd, glm::cross(rc, ra)), wc = -glm::dot(dd, glm::cross(ra, rb));
+    // Same sign for all three (entry: +, exit: −); a component of the other sign means the ray
+    // passes just outside the triangle (a choice made at an edge or vertex, within rounding).
+    // Clamping keeps the point on the triangle: on a face seen at a grazing angle the plane
+    // crossing itself can lie far along the ray.
+    const double sgn = (wa + wb + wc) < 0.0 ? -1.0 : 1.0;
+    wa = glm::max(wa * sgn, 0.0);
+    wb = glm::max(wb * sgn, 0.0);
+    wc = glm::max(wc * sgn, 0.0);
+    const double s = wa + wb + wc;
+    if (!(s > 1e-300)) return glm::vec3(1.0f / 3.0f);
+    return glm::vec3(float(wa / s), float(wb / s), float(wc / s));
+}
+
+TREPHINE_HD glm::vec3 normalisedWeights(const FaceWeights& w) {
+    const float s = w.wa + w.wb + w.wc;
+    if (!(s > 1e-30f || s < -1e-30f)) return glm::vec3(1.0f / 3.0f);
+    return glm::vec3(w.wa, w.wb, w.wc) / s;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Entry layers (reference: depth-peeled boundary faces, indices stored exactly)
+
+/// Inserts boundary face `bf` into the per-pixel K-buffer `layers` (slot k of pixel p at
+/// layers[k·npix + p], keys = (float bits of t) << 32 | face index, smallest first). With
+/// `arbitrary`, faces are inserted regardless of orientation (2K slots; entries are the odd layers).
+TREPHINE_HD void rasterizeBoundaryFace(const MeshView& m, const Camera& cam, int bf, int slots, int arbitrary,
+                                       std::uint64_t* layers) {
+    const glm::ivec2 tf = m.bfaces[bf];
+    const glm::ivec4 tv = m.tets[tf.x];
+    const glm::ivec3 fl = faceLocal(tf.y);
+    const int g[3] = {tv[fl.x], tv[fl.y], tv[fl.z]};
+    glm::vec3 r[3];
+    float minX = 3e38f, minY = 3e38f, maxX = -3e38f, maxY = -3e38f;
+    const float aspect = float(cam.width) / float(cam.height);
+    for (int i = 0; i < 3; ++i) {
+        r[i] = vertexWorld(m, g[i]) - cam.eye;
+        const float z = glm::dot(r[i], cam.forward);
+        if (!(z > 1e-6f)) return; // behind the eye: the camera must be outside the mesh
+        const float x = glm::dot(r[i], cam.right) / (z * cam.tanHalfFovY * aspect);
+        const float y = glm::dot(r[i], cam.up) / (z * cam.tanHalfFovY);
+        const float px = (x + 1.0f) * 0.5f * float(cam.width);
+        const float py = (1.0f - y) * 0.5f * float(cam.height);
+        minX = glm::min(minX, px); maxX = glm::max(maxX, px);
+        minY = glm::min(minY, py); maxY = glm::max(maxY, py);
+    }
+    const int x0 = glm::max(0, int(glm::floor(minX - 1.0f))), x1 = glm::min(cam.width - 1, int(glm::ceil(maxX + 1.0f)));
+    const int y0 = glm::max(0, int(glm::floor(minY - 1.0f))), y1 = glm::min(cam.height - 1, int(glm::ceil(maxY + 1.0f)));
+    const int npix = cam.width * cam.height;
+    for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+            const glm::vec3 d = pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
+            const FaceWeights w = faceWeights(d, r[0], r[1], r[2], g[0], g[1], g[2]);
+            const bool front = w.wa >= 0.0f && w.wb >= 0.0f && w.wc >= 0.0f;
+            const bool back = w.wa <= 0.0f && w.wb <= 0.0f && w.wc <= 0.0f;
+            if (!(front || (arbitrary && back))) continue;
+            const glm::vec3 b = normalisedWeights(w);
+            const glm::vec3 hit = b.x * r[0] + b.y * r[1] + b.z * r[2];
+            const float t = glm::max(glm::dot(hit, d), 0.0f);
+            std::uint64_t key = (std::uint64_t(floatToOrderedBits(t)) << 32) | std::uint64_t(std::uint32_t(bf));
+            const int pix = y * cam.width + x;
+            for (int k = 0; k < slots; ++k) {
+                const std::uint64_t old = atomicMinU64(&layers[std::size_t(k) * npix + pix], key);
+                if (old == kEmptyLayer) break;
+                key = old > key ? old : key;
+            }
+        }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Per-frame affine maps
+
+TREPHINE_HD glm::mat3 tetAffine(const MeshView& m, int t, const glm::mat3& fallback) {
+    const glm::ivec4 v = m.tets[t];
+    const glm::vec3 w0 = vertexWorld(m, v.x);
+    const glm::mat3 DW(vertexWorld(m, v.y) - w0, vertexWorld(m, v.z) - w0, vertexWorld(m, v.w) - w0);
+    const glm::vec3 u0 = m.vol[v.x];
+    const glm::mat3 DV(m.vol[v.y] - u0, m.vol[v.z] - u0, m.vol[v.w] - u0);
+    const float det = glm::determinant(DW);
+    const float scale = glm::dot(DW[0], DW[0]) + glm::dot(DW[1], DW[1]) + glm::dot(DW[2], DW[2]);
+    if (!(glm::abs(det) > 1e-9f * scale * glm::sqrt(scale))) return fallback; // collapsed tet
+    return DV * glm::inverse(DW);
+}
+
+/// Rest-volume-weighted mean of the incident tets' A at vertex v (incidence in CSR form).
+TREPHINE_HD glm::mat3 vertexAffine(const glm::mat3* tetA, const float* tetWeight, const int* incOffset,
+                                   const int* incTets, int v) {
+    glm::mat3 s(0.0f);
+    float w = 0.0f;
+    for (int k = incOffset[v]; k < incOffset[v + 1]; ++k) {
+        const int t = incTets[k];
+        s += tetWeight[t] * tetA[t];
+        w += tetWeight[t];
+    }
+    return w > 0.0f ? s * (1.0f / w) : glm::mat3(1.0f);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Sampling helpers
+
+TREPHINE_HD glm::vec4 lookupTransfer(const TransferView& tf, float v) {
+    float x = (v - tf.lo) / (tf.hi - tf.lo) * float(tf.size - 1);
+    x = glm::clamp(x, 0.0f, float(tf.size - 1));
+    const int i = glm::min(int(x), tf.size - 2);
+    const float f = x - float(i);
+    return tf.table[i] * (1.0f - f) + tf.table[i + 1] * f;
+}
+
+template <class Sampler> TREPHINE_HD glm::vec3 volumeGradient(const Sampler& s, const glm::vec3& p) {
+    const float h = 0.5f;
+    return glm::vec3(s(p + glm::vec3(h, 0, 0)) - s(p - glm::vec3(h, 0, 0)), s(p + glm::vec3(0, h, 0)) - s(p - glm::vec3(0, h, 0)),
+                     s(p + glm::vec3(0, 0, h)) - s(p - glm::vec3(0, 0, h))) /
+           (2.0f * h);
+}
+
+/// Blinn–Phong, two-sided, with n, l, v unit vectors in one frame.
+TREPHINE_HD glm::vec3 blinnPhong(const Params& p, const glm::vec3& base, glm::vec3 n, const glm::vec3& l, const glm::vec3& v) {
+    if (glm::dot(n, v) < 0.0f) n = -n;
+    const float nl = glm::max(glm::dot(n, l), 0.0f);
+    const glm::vec3 h = glm::normalize(l + v);
+    const float nh = glm::max(glm::dot(n, h), 0.0f);
+    return base * (p.ambient + p.diffuse * nl) + glm::vec3(p.specular * glm::pow(nh, p.shininess));
+}
+
+/// Shading frame of a sample: A (volume per world) and, for LightTransform, the light and view
+/// directions already mapped into volume space (unnormalised).
+struct ShadeFrame {
+    glm::mat3 A;
+    glm::vec3 l, v;
+};
+
+template <class Sampler>
+TREPHINE_HD glm::vec3 shadeSample(const Params& p, const Sampler& s, const glm::vec3& pos, const glm::vec3& base,
+                                  const ShadeFrame& fr, const glm::vec3& Lw, const glm::vec3& Vw) {
+    if (!p.shade) return base;
+    const glm::vec3 g = volumeGradient(s, pos);
+    const float gl = glm::length(g);
+    if (!(gl > 1e-6f)) return base * (p.ambient + p.diffuse); // flat: no direction to shade with
+    switch (p.illumination) {
+    case Illumination::GradientCorrection: {
+        const glm::vec3 n = glm::transpose(fr.A) * g;
+        const float nl = glm::length(n);
+        if (!(nl > 1e-12f)) return base * (p.ambient + p.diffuse);
+        return blinnPhong(p, base, n / nl, Lw, Vw);
+    }
+    case Illumination::LightTransform: {
+        const float ll = glm::length(fr.l), vl = glm::length(fr.v);
+        if (!(ll > 1e-12f && vl > 1e-12f)) return base * (p.ambient + p.diffuse);
+        return blinnPhong(p, base, g / gl, fr.l / ll, fr.v / vl);
+    }
+    default: return blinnPhong(p, base, g / gl, Lw, Vw);
+    }
+}
+
+/// Cubic Hermite segment (reference Eq. 4.5–4.6).
+struct Hermite {
+    glm::vec3 p0, m0, p1, m1;
+    TREPHINE_HD glm::vec3 at(float t) const {
+        const float t2 = t * t, t3 = t2 * t;
+        return (2 * t3 - 3 * t2 + 1) * p0 + (t3 - 2 * t2 + t) * m0 + (-2 * t3 + 3 * t2) * p1 + (t3 - t2) * m1;
+    }
+    TREPHINE_HD glm::vec3 derivative(float t) const {
+        const float t2 = t * t;
+        return (6 * t2 - 6 * t) * p0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * p1 + (3 * t2 - 2 * t) * m1;
+    }
+};
+
+/// Δt with |p(t+Δt) − p(t)| = d: the linear estimate Δt₀ = d/|p′(t)| refined by `iterations`
+/// Newton steps on |p(t+Δt) − p(t)|² − d² (Eq. 4.15), falling back to Δt₀ when the result leaves
+/// (0, 1] (Eq. 4.17).
+TREPHINE_HD float hermiteStep(const Hermite& h, float t, float d, int iterations) {
+    const float speed = glm::length(h.derivative(t));
+    const float dt0 = speed > 1e-12f ? d / speed : 2.0f;
+    if (iterations <= 0 || dt0 > 1.0f) return dt0;
+    const glm::vec3 pt = h.at(t);
+    float dt = dt0;
+    for (int i = 0; i < iterations; ++i) {
+        const glm::vec3 diff = h.at(t + dt) - pt;
+        const float f = glm::dot(diff, diff) - d * d;
+        const float df = 2.0f * glm::dot(diff, h.derivative(t + dt));
+        if (!(glm::abs(df) > 1e-20f)) break;
+        dt -= f / df;
+    }
+    return (dt > 0.0f && dt <= 1.0f) ? dt : dt0;
+}
+
+// ------------------------------------------------------------------------------------------------
+// The per-ray integrator
+
+/// A vertex of the ray's polyline in volume space: an entry or exit point.
+struct RayNode {
+    glm::vec3 v{0.0f};  ///< volume
+    glm::vec3 w{0.0f};  ///< world
+    float t = 0.0f;     ///< world ray parameter
+    ShadeFrame frame{}; ///< per-vertex-interpolated frame at this point (smooth gradients)
+};
+
+struct Integrator {
+    glm::vec3 colour{0.0f};
+    float alpha = 0.0f;
+    float depth = 3.0e38f;
+    bool done = false;
+    int samples = 0;
+    float carry = 0.0f;     ///< floor / smooth: distance to the next sample
+    glm::vec3 cur{0.0f};    ///< ceil: position of the last sample (volume)
+    bool haveCur = false;
+    bool havePrev = false;  ///< isosurface: previous sample
+    float prevVal = 0.0f, prevT = 0.0f;
+    glm::vec3 prevV{0.0f}, prevW{0.0f};
+};
+
+template <class Sampler> struct RayContext {
+    const MeshView& m;
+    const Sampler& vol;
+    const TransferView& tf;
+    const Params& p;
+    glm::vec3 o, d, Lw, Vw;
+    float maxDepth;
+};
+
+/// One sample at volume position v (world w, ray t) weighing `len` volume units.
+template <class Sampler>
+TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const glm::vec3& v, const glm::vec3& w, float t,
+                            float len, const ShadeFrame& fr) {
+    if (t > c.maxDepth) { it.done = true; return; }
+    const float val = c.vol(v);
+    ++it.samples;
+    if (c.p.mode == Mode::Isosurface) {
+        const bool inside = val >= c.p.isovalue;
+        if (inside) {
+            glm::vec3 hv = v, hw = w;
+            float ht = t;
+            if (it.havePrev) { // Eq. 3.6–3.7 between the previous and this sample
+                glm::vec3 xp = it.prevV, xn = v;
+                float vp = it.prevVal, vn = val, fp = 0.0f, fn = 1.0f;
+                for (int i = 0; i < c.p.refineIterations; ++i) {
+                    const float den = vn - vp;
+                    if (!(glm::abs(den) > 1e-12f)) break;
+                    const float f = fp + (fn - fp) * (c.p.isovalue - vp) / den;
+                    const glm::vec3 xnew = xp + (xn - xp) * ((c.p.isovalue - vp) / den);
+                    const float vnew = c.vol(xnew);
+                    if (vnew >= c.p.isovalue) { xn = xnew; vn = vnew; fn = f; }
+                    else { xp = xnew; vp = vnew; fp = f; }
+                }
+                const float den = vn - vp;
+                const float s = glm::abs(den) > 1e-12f ? glm::clamp((c.p.isovalue - vp) / den, 0.0f, 1.0f) : 1.0f;
+                const float f = fp + (fn - fp) * s;
+                hv = xp + (xn - xp) * s;
+                hw = it.prevW + (w - it.prevW) * f;
+                ht = it.prevT + (t - it.prevT) * f;
+            }
+            if (ht > c.maxDepth) { it.done = true; return; }
+            it.colour = shadeSample(c.p, c.vol, hv, c.p.isoColour, fr, c.Lw, c.Vw);
+            it.alpha = 1.0f;
+            it.depth = ht;
+            it.done = true;
+            return;
+        }
+        it.havePrev = true;
+        it.prevVal = val; it.prevV = v; it.prevW = w; it.prevT = t;
+        return;
+    }
+    const glm::vec4 tfv = lookupTransfer(c.tf, val);
+    if (!(tfv.w > 0.0f) || !(len > 0.0f)) return;
+    const float a = 1.0f - glm::pow(glm::max(1.0f - tfv.w, 0.0f), len);
+    if (a < 1e-5f) return;
+    const glm::vec3 col = shadeSample(c.p, c.vol, v, glm::vec3(tfv), fr, c.Lw, c.Vw);
+    if (it.alpha < 0.01f && it.alpha + (1.0f - it.alpha) * a >= 0.01f) it.depth = t;
+    it.colour += (1.0f - it.alpha) * a * col;
+    it.alpha += (1.0f - it.alpha) * a;
+    if (it.alpha >= c.p.earlyTermination) it.done = true;
+}
+
+TREPHINE_HD ShadeFrame lerpFrame(const ShadeFrame& a, const ShadeFrame& b, float f) {
+    return {a.A * (1.0f - f) + b.A * f, a.l * (1.0f - f) + b.l * f, a.v * (1.0f - f) + b.v * f};
+}
+
+TREPHINE_HD ShadeFrame frameFromA(const glm::mat3& A, const glm::vec3& Lw, const glm::vec3& Vw) {
+    return {A, A * Lw, A * Vw};
+}
+
+/// Samples the straight segment n0→n1 of tet `tet` (C⁰ rays).
+template <class Sampler>
+TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, const RayNode& n0, const RayNode& n1,
+                                 const ShadeFrame& tetFrame) {
+    const glm::vec3 dv = n1.v - n0.v;
+    const float len = glm::length(dv);
+    const float step = c.p.step;
+    auto frameAt = [&](float f) { return c.p.smoothGradient ? lerpFrame(n0.frame, n1.frame, f) : tetFrame; };
+    if (c.p.rounding == Rounding::Floor) {
+        float s = it.carry;
+        while (s <= len && !it.done) {
+            const float f = len > 0.0f ? s / len : 0.0f;
+            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step, frameAt(f));
+            s += step;
+        }
+        it.carry = s - len;
+    } else if (c.p.rounding == Rounding::Ceil) {
+        // The segment runs from the last sample (possibly past n0 along the previous segment) to n1.
+        if (!it.haveCur) {
+            it.cur = n0.v;
+            it.haveCur = true;
+            takeSample(c, it, n0.v, n0.w, n0.t, step, frameAt(0.0f));
+        }
+        const glm::vec3 dc = n1.v - it.cur;
+        const float lc = glm::length(dc);
+        // The last sample may already lie past this (short) segment's exit: nothing to take.
+        if (lc <= 0.0f || (len > 0.0f && glm::dot(dc, dv) <= 0.0f)) return;
+        const int n = int(glm::ceil(lc / step - 1e-4f));
+        const glm::vec3 dir = dc / lc;
+        for (int k = 1; k <= n && !it.done; ++k) {
+            const glm::vec3 v = it.cur + dir * (step * float(k));
+            // world position and frame at the same fraction of the tet's segment (extrapolated
+            // slightly past n1 for the last sample)
+            const float f = len > 0.0f ? glm::dot(v - n0.v, dv) / (len * len) : 1.0f;
+            takeSample(c, it, v, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step, frameAt(glm::clamp(f, 0.0f, 1.0f)));
+            if (k == n) it.cur = v;
+        }
+    } else { // None: restart at each entry; the last sample weighs what is left of the segment
+        const int n = glm::max(1, int(glm::ceil(len / step - 1e-4f)));
+        for (int k = 0; k < n && !it.done; ++k) {
+            const float s = step * float(k);
+            const float f = len > 0.0f ? s / len : 0.0f;
+            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, glm::min(step, len - s),
+                       frameAt(f));
+        }
+    }
+}
+
+/// Samples the Hermite segment n0→n1 of tet `tet` with tangents m0, m1 (G¹ rays): the step is
+/// kept in volume space (Eq. 4.8), world positions and per-sample frames come from the sample's
+/// barycentric coordinates in the tet (Eq. 4.19).
+template <class Sampler>
+TREPHINE_HD void integrateSmooth(const RayContext<Sampler>& c, Integrator& it, const RayNode& n0, const RayNode& n1,
+                                 const glm::vec3& m0, const glm::vec3& m1, int tet, const glm::vec3 (&tw)[4],
+                                 const ShadeFrame& tetFrame, const ShadeFrame (&vf)[4]) {
+    const Hermite h{n0.v, m0, n1.v, m1};
+    const glm::ivec4 tv = c.m.tets[tet];
+    const glm::vec3 v0 = c.m.vol[tv.x];
+    const glm::mat3 B = c.m.volToBary[tet];
+    float t = 0.0f;
+    float dist = it.carry;
+    glm::vec3 prev = n0.v;
+    for (int guard = 0; guard < 100000 && !it.done; ++guard) {
+        float dt = dist > 0.0f ? hermiteStep(h, t, dist, c.p.newtonIterations) : 0.0f;
+        if (t + dt > 1.0f) {
+            const float left = glm::length(n1.v - prev);
+            it.carry = glm::max(dist - left, 0.0f);
+            if (it.carry <= 0.0f) it.carry = 1e-4f * c.p.step;
+            return;
+        }
+        t += dt;
+        const glm::vec3 v = h.at(t);
+        prev = v;
+        const glm::vec3 q3 = B * (v - v0);
+        const glm::vec4 q(1.0f - q3.x - q3.y - q3.z, q3.x, q3.y, q3.z);
+        const glm::vec3 w = q.x * tw[0] + q.y * tw[1] + q.z * tw[2] + q.w * tw[3];
+        const float rt = glm::dot(w - c.o, c.d);
+        ShadeFrame fr = tetFrame;
+        if (c.p.smoothGradient) {
+            fr.A = q.x * vf[0].A + q.y * vf[1].A + q.z * vf[2].A + q.w * vf[3].A;
+            fr.l = q.x * vf[0].l + q.y * vf[1].l + q.z * vf[2].l + q.w * vf[3].l;
+            fr.v = q.x * vf[0].v + q.y * vf[1].v + q.z * vf[2].v + q.w * vf[3].v;
+        }
+        takeSample(c, it, v, w, rt, c.p.step, fr);
+        dist = c.p.step;
+    }
+}
+
+/// Puts a node at parameter n.t exactly on the ray and maps it into volume space with the tet's
+/// affine map (Eq. 4.4 in matrix form: the barycentric interpolation of the vertices' volume
+/// coordinates is the affine map v0 + A·(w − w0)). Only t comes from the face's barycentric
+/// point, so a face that (nearly) contains the ray, where the barycentric point is arbitrary
+/// across the face, cannot move the sample off the ray; and consecutive t's telescope, so the
+/// traversed length is exactly last exit − first entry.
+TREPHINE_HD void placeOnRay(const MeshView& m, int tet, const glm::ivec4& tv, const glm::vec3 (&tw)[4], const glm::vec3& o,
+                            const glm::vec3& d, RayNode& n) {
+    n.w = o + d * n.t;
+    n.v = m.vol[tv.x] + m.tetA[tet] * (n.w - tw[0]);
+}
+
+/// Renders one pixel: the K entry layers, the Plücker traversal through neighbours, and the
+/// segments' sampling. `layers` as written by rasterizeBoundaryFace (2K slots when
+/// arbitraryOrientation). `maxDepth`: world t of opaque geometry in front (huge if none).
+template <class Sampler>
+TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const TransferView& tf, const Params& p,
+                                    const Camera& cam, const std::uint64_t* layers, int x, int y, float maxDepth) {
+    PixelResult out;
+    const int npix = cam.width * cam.height;
+    const int pix = y * cam.width + x;
+    const glm::vec3 o = cam.eye;
+    const glm::vec3 d = pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
+    const glm::vec3 Vw = -d;
+    const glm::vec3 Lw = p.headlight ? -d : glm::normalize(p.lightDir);
+    const RayContext<Sampler> c{m, vol, tf, p, o, d, Lw, Vw, maxDepth};
+    Integrator it;
+    const std::uint32_t jseed = hash32(std::uint32_t(pix) * 9781u + p.frame * 6271u + 1u);
+    const float jitter = p.jitter * p.step * (float(jseed >> 8) * (1.0f / 16777216.0f));
+    it.carry = jitter;
+    const bool smoothFrames = p.smoothGradient && m.vertA;
+    const int slots = p.arbitraryOrientation ? 2 * p.layers : p.layers;
+    const int stride = p.arbitraryOrientation ? 2 : 1;
+    float lastExit = -3.0e38f;
+    int tetsLeft = p.maxTetsPerRay;
+
+    for (int k = 0; k < slots && !it.done; k += stride) {
+        const std::uint64_t key = layers[std::size_t(k) * npix + pix];
+        if (key == kEmptyLayer) break;
+        const float tEntry = orderedBitsToFloat(std::uint32_t(key >> 32));
+        if (tEntry >= maxDepth) break;
+        if (tEntry < lastExit - 1e-5f * glm::abs(lastExit)) continue; // duplicate of a traversed entry
+        const glm::ivec2 bf = m.bfaces[int(key & 0xffffffffu)];
+        int tet = bf.x, entryFace = bf.y;
+
+        // Entry point from the entry face's Plücker weights.
+        glm::ivec4 tv = m.tets[tet];
+        glm::vec3 tw[4] = {vertexWorld(m, tv.x), vertexWorld(m, tv.y), vertexWorld(m, tv.z), vertexWorld(m, tv.w)};
+        glm::vec3 r[4] = {tw[0] - o, tw[1] - o, tw[2] - o, tw[3] - o};
+        RayNode node;
+        {
+            const glm::ivec3 fl = faceLocal(entryFace);
+            const glm::vec3 b = preciseWeights(d, o, tw[fl.x], tw[fl.y], tw[fl.z]);
+            node.t = glm::dot(b.x * tw[fl.x] + b.y * tw[fl.y] + b.z * tw[fl.z] - o, d);
+            placeOnRay(m, tet, tv, tw, o, d, node);
+            if (smoothFrames)
+                node.frame = frameFromA(b.x * m.vertA[tv[fl.x]] + b.y * m.vertA[tv[fl.y]] + b.z * m.vertA[tv[fl.z]], Lw, Vw);
+        }
+        it.haveCur = false;
+        it.havePrev = false;
+        // Smooth rays: the polyline is known one node ahead; the segment n0→n1 of `pendTet` is
+        // drawn once n2 is known (tangent at n1 from n0 and n2).
+        RayNode nPrev = node, n0 = node;
+        bool havePrevNode = false, havePending = false;
+        int pendTet = -1;
+        glm::vec3 pendTw[4];
+        ShadeFrame pendFrame{}, pendVf[4];
+        RayNode n1;
+
+        auto tetFrameOf = [&](int t) {
+            const glm::mat3 A = m.tetA ? m.tetA[t] : glm::mat3(1.0f);
+            return frameFromA(A, Lw, Vw);
+        };
+        auto drawSmooth = [&](const RayNode& a, const RayNode& b, const glm::vec3* before, const glm::vec3* after) {
+            const float L = glm::length(b.v - a.v);
+            glm::vec3 t0 = b.v - a.v, t1 = b.v - a.v;
+            if (before) { const glm::vec3 s = b.v - *before; const float sl = glm::length(s); if (sl > 1e-12f) t0 = s * (L / sl); }
+            if (after) { const glm::vec3 s = *after - a.v; const float sl = glm::length(s); if (sl > 1e-12f) t1 = s * (L / sl); }
+            integrateSmooth(c, it, a, b, t0, t1, pendTet, pendTw, pendFrame, pendVf);
+        };
+
+        int stall = 0;
+        for (;;) {
+            if (--tetsLeft < 0) { it.done = true; break; }
+            ++out.tets;
+            float orient = 1.0f;
+            if (p.orientationCheck) { // Alg. 4.3
+                const float tp = glm::dot(tw[1] - tw[0], glm::cross(tw[2] - tw[0], tw[3] - tw[0]));
+                orient = tp < 0.0f ? -1.0f : 1.0f;
+            }
+            // Exit face: the face (other than the entry) closest to meeting the exit condition
+            // (Alg. 4.2), with ε relative to the tet's side values.
+            float best = 3.0e38f;
+            int exitFace = -1;
+            FaceWeights bw{0, 0, 0};
+            float maxAbs = 0.0f;
+            FaceWeights fw[4];
+            for (int f = 0; f < 4; ++f) {
+                if (f == entryFace) continue;
+                const glm::ivec3 fl = faceLocal(f);
+                FaceWeights w = faceWeights(d, r[fl.x], r[fl.y], r[fl.z], tv[fl.x], tv[fl.y], tv[fl.z]);
+                w.wa *= orient; w.wb *= orient; w.wc *= orient;
+                fw[f] = w;
+                maxAbs = glm::max(maxAbs, glm::max(glm::abs(w.wa), glm::max(glm::abs(w.wb), glm::abs(w.wc))));
+            }
+            const float eps = p.epsilon * maxAbs;
+            for (int f = 0; f < 4; ++f) {
+                if (f == entryFace) continue;
+                const FaceWeights& w = fw[f];
+                const float sum = glm::max(w.wa, -eps) + glm::max(w.wb, -eps) + glm::max(w.wc, -eps);
+                if (sum < best) { best = sum; exitFace = f; bw = w; }
+            }
+            const glm::ivec3 fl = faceLocal(exitFace);
+            const glm::vec3 b = preciseWeights(d, o, tw[fl.x], tw[fl.y], tw[fl.z]);
+            RayNode exitNode;
+            // A ray through an edge or vertex: the chosen face's crossing may fall (by rounding)
+            // behind the entry; the ray then passes this tet at a point. Never step backwards.
+            // An exit face (nearly) containing the ray: its crossing could be anywhere across the
+            // face. The ray then runs along the face, and the neighbour, entered at once, takes
+            // the segment.
+            const bool alongFace = glm::abs(bw.wa + bw.wb + bw.wc) <= 1e-3f * maxAbs && m.nb[tet][exitFace] >= 0;
+            exitNode.t = alongFace ? node.t : glm::max(glm::dot(b.x * tw[fl.x] + b.y * tw[fl.y] + b.z * tw[fl.z] - o, d), node.t);
+            placeOnRay(m, tet, tv, tw, o, d, exitNode);
+            if (smoothFrames)
+                exitNode.frame = frameFromA(b.x * m.vertA[tv[fl.x]] + b.y * m.vertA[tv[fl.y]] + b.z * m.vertA[tv[fl.z]], Lw, Vw);
+
+            out.length += glm::length(exitNode.v - node.v);
+            if (!p.smoothRay) {
+                integrateLinear(c, it, node, exitNode, tetFrameOf(tet));
+            } else {
+                if (havePending) { // draw the pending segment n0→n1 now that its successor is known
+                    drawSmooth(n0, n1, havePrevNode ? &nPrev.v : nullptr, &exitNode.v);
+                    nPrev = n0;
+                    havePrevNode = true;
+                }
+                n0 = node;
+                n1 = exitNode;
+                pendTet = tet;
+                for (int i = 0; i < 4; ++i) pendTw[i] = tw[i];
+                pendFrame = tetFrameOf(tet);
+                if (smoothFrames)
+                    for (int i = 0; i < 4; ++i) pendVf[i] = frameFromA(m.vertA[tv[i]], Lw, Vw);
+                havePending = true;
+            }
+            // Inverted tets can make a ray circle in place; give up on the layer after a run of
+            // steps without progress (the rest of the ray still sees later layers).
+            stall = exitNode.t > node.t ? 0 : stall + 1;
+            if (it.done) break;
+            if (stall > 64) { lastExit = exitNode.t; break; }
+            const int nbv = m.nb[tet][exitFace];
+            if (nbv < 0) { lastExit = exitNode.t; break; }
+            tet = nbv >> 2;
+            entryFace = nbv & 3;
+            tv = m.tets[tet];
+            for (int i = 0; i < 4; ++i) { tw[i] = vertexWorld(m, tv[i]); r[i] = tw[i] - o; }
+            node = exitNode;
+            if (node.t > maxDepth) { it.done = true; break; }
+        }
+        if (p.smoothRay && havePending && !it.done) drawSmooth(n0, n1, havePrevNode ? &nPrev.v : nullptr, nullptr);
+    }
+    out.rgba = glm::vec4(it.colour, it.alpha);
+    out.depth = it.depth;
+    out.samples = it.samples;
+    return out;
+}
+
+} // namespace trephine::tetray
