@@ -8,6 +8,13 @@ trephine_warnings(trephine_fem_bench)
 add_executable(bench_fem bench_fem.cpp)
 target_link_libraries(bench_fem PRIVATE trephine_fem_bench)
 
+add_library(trephine_tetray_bench STATIC tetray_bench.cpp)
+target_include_directories(trephine_tetray_bench PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(trephine_tetray_bench PUBLIC trephine_tetray trephine_common)
+trephine_warnings(trephine_tetray_bench)
+add_executable(bench_tetray bench_tetray.cpp)
+target_link_libraries(bench_tetray PRIVATE trephine_tetray_bench)
+
 if(NOT TREPHINE_CORE_ONLY)
   add_executable(bench_mesh bench_mesh.cpp)
   target_link_libraries(bench_mesh PRIVATE trephine_brain)

@@ -175,6 +175,7 @@ class CpuBackend final : public FemBackend {
     }
     void setState(const FemState& st) override { s = st; }
     void getState(FemState& st) override { st = s; }
+    const glm::dvec3* displacementBuffer() const override { return s.u.data(); }
     void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t,
                      const std::vector<glm::vec3>& e) override {
         flags = f;

@@ -102,6 +102,12 @@ class FemBackend {
     virtual void elasticForces(std::vector<glm::vec3>& out) = 0;
     /// Blocks until queued work is done (GPU); no-op on the CPU.
     virtual void synchronize() {}
+    /// The backend's own current displacement buffer u (m, one dvec3 per node): a device pointer
+    /// for the CUDA backend, a host pointer for the CPU one. Valid until the next upload(); lets
+    /// a renderer read the deformation without a copy (the tetrahedral ray caster does).
+    virtual const glm::dvec3* displacementBuffer() const = 0;
+    /// Whether displacementBuffer() points to device memory.
+    virtual bool displacementBufferOnDevice() const { return false; }
 };
 
 std::unique_ptr<FemBackend> makeCpuBackend();
@@ -158,6 +164,8 @@ class TledSolver {
     const std::string& status() const { return m_status; }
     const char* backendName() const { return m_backend->name(); }
     FemBackend& backend() { return *m_backend; }
+    /// See FemBackend::displacementBuffer (after synchronize()).
+    const glm::dvec3* displacementBuffer() const { return m_backend->displacementBuffer(); }
     double simulatedTime() const { return m_time; }
 
   private:

@@ -114,6 +114,8 @@ template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, In
 
 class CudaBackend final : public FemBackend {
   public:
+    const glm::dvec3* displacementBuffer() const override { return m_u.ptr; }
+    bool displacementBufferOnDevice() const override { return true; }
     CudaBackend() { TREPHINE_CUDA(cudaStreamCreateWithFlags(&m_stream, cudaStreamNonBlocking)); }
     ~CudaBackend() override {
         for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The CUDA backend of the tetrahedral ray caster against the CPU backend (same kernel; the GPU
+// samples the volume through hardware-filtered textures), and deformed positions read straight
+// from the FEM's device buffer.
+#include <gtest/gtest.h>
+
+#include "simulation/fem/tled.h"
+#include "viewer/tetray/study.h"
+#include "viewer/tetray/tetray.h"
+
+using namespace trephine;
+using namespace trephine::tetray;
+
+namespace {
+constexpr int kN = 64;
+Params params(Mode mode, int smoothRay, int smoothGradient) {
+    Params p;
+    p.mode = mode;
+    p.step = 0.5f;
+    p.isovalue = 0.3f;
+    p.smoothRay = smoothRay;
+    p.smoothGradient = smoothGradient;
+    p.headlight = 0;
+    p.lightDir = glm::normalize(glm::vec3(0.4f, -0.7f, 0.6f));
+    return p;
+}
+} // namespace
+
+TEST(TetRayCuda, AgreesWithTheCpuBackend) {
+    auto gpu = makeCudaRenderer();
+    if (!gpu) GTEST_SKIP() << "no CUDA device on this machine (the CPU backend is what CI checks)";
+    auto cpu = makeCpuRenderer();
+    const study::Phantom ph = study::makePhantom(kN);
+    const TetMesh mesh = study::makeCubeMesh(8, kN, glm::vec3(0.0f), glm::vec3(float(kN - 1)));
+    const std::vector<glm::vec3> pos = study::deformed(mesh, study::defaultPush(kN));
+    const PreparedMesh pm = prepareMesh(mesh);
+    for (Renderer* r : {cpu.get(), gpu.get()}) {
+        r->setMesh(pm);
+        r->setVolume(ph.voxels, ph.dims);
+        r->setTransferFunction(study::phantomTransfer());
+        r->setPositions(pos);
+    }
+    const Camera cam = study::studyCamera(kN, 160, 160);
+    for (Mode mode : {Mode::Fvr, Mode::Isosurface})
+        for (int sr : {0, 1})
+            for (int sg : {0, 1}) {
+                Image a, b;
+                cpu->render(cam, params(mode, sr, sg), a);
+                gpu->render(cam, params(mode, sr, sg), b);
+                EXPECT_EQ(a.pixelsTraced, b.pixelsTraced);
+                EXPECT_GE(psnr(a, b), 40.0) << "mode " << int(mode) << " smooth ray " << sr << " smooth gradients " << sg;
+            }
+}
+
+TEST(TetRayCuda, ReadsTheDeformationStraightFromTheFemDeviceBuffer) {
+    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << "no CUDA device on this machine";
+    auto gpu = makeCudaRenderer();
+    ASSERT_TRUE(gpu);
+    const study::Phantom ph = study::makePhantom(kN);
+    const TetMesh mesh = study::makeCubeMesh(6, kN, glm::vec3(0.0f), glm::vec3(float(kN - 1)));
+    fem::FemOptions fo;
+    fem::TledSolver solver(mesh, {fem::Tissue{}}, fo, fem::makeCudaBackend());
+    // Push the top face down by 6 mm with the bottom fixed, and let it settle a little.
+    const float top = mesh.positions.back().z, bottom = mesh.positions.front().z;
+    std::vector<int> fixed;
+    for (int i = 0; i < int(mesh.vertexCount()); ++i) {
+        if (mesh.positions[std::size_t(i)].z == bottom) fixed.push_back(i);
+        if (mesh.positions[std::size_t(i)].z == top) solver.prescribe(i, mesh.positions[std::size_t(i)] - glm::vec3(0, 0, 6.0f));
+    }
+    solver.fixNodes(fixed);
+    ASSERT_TRUE(solver.advance(0.05));
+    const std::vector<glm::vec3> host = solver.positionsMm();
+    ASSERT_TRUE(solver.backend().displacementBufferOnDevice());
+    gpu->setMesh(prepareMesh(mesh));
+    gpu->setVolume(ph.voxels, ph.dims);
+    gpu->setTransferFunction(study::phantomTransfer());
+    const Camera cam = study::studyCamera(kN, 128, 128);
+    Image direct, copied, rest;
+    gpu->render(cam, params(Mode::Fvr, 0, 0), rest);
+    solver.backend().synchronize();
+    gpu->setDisplacementBuffer(solver.displacementBuffer(), 1000.0);
+    gpu->render(cam, params(Mode::Fvr, 0, 0), direct);
+    gpu->setPositions(host);
+    gpu->render(cam, params(Mode::Fvr, 0, 0), copied);
+    EXPECT_GE(psnr(direct, copied), 60.0);
+    EXPECT_LT(psnr(direct, rest), 40.0) << "the deformation must show";
+}
