@@ -10,7 +10,9 @@
 #include <CLI/CLI.hpp>
 
 #include "bench/fem_bench.h"
+#include "bench/tetray_bench.h"
 #include "planning/brain/brain_model.h"
+#include "viewer/tetray/straight_kernels.h"
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
 #include "simulation/mesh/mesh_io.h"
@@ -141,6 +143,16 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     render->add_option("--out", renderOut, "PNG to write")->required();
     bool renderBrain = false;
     render->add_flag("--brain", renderBrain, "Show the brain model: its outline on slices, its mesh in 3D (skull cut away)");
+    bool brainVolume = false, smoothGradients = false, smoothRay = false, noSkull = false;
+    std::string brainMode = "fvr";
+    double pushMm = 0.0;
+    render->add_flag("--brain-volume", brainVolume,
+                     "3D: draw the brain volumetrically (tetrahedral ray caster over the MRI) instead of its mesh; implies --brain");
+    render->add_option("--mode", brainMode, "Brain rendering: fvr | iso")->check(CLI::IsMember({"fvr", "iso"}));
+    render->add_flag("--smooth-gradients", smoothGradients, "Brain: per-vertex illumination correction (reference 4.4.3)");
+    render->add_flag("--smooth-ray", smoothRay, "Brain: G1 Hermite rays (reference 4.4.2)");
+    render->add_option("--push", pushMm, "Brain: a synthetic push (mm) down into the top of its right hemisphere");
+    render->add_flag("--no-skull", noSkull, "Brain: hide the skull");
 
     CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks (print a table and a summary line)");
     benchCmd->require_subcommand(1);
@@ -151,6 +163,14 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     benchFem->add_flag("--validate", femOpt.validate, "Also the fine-mesh cantilever (GPU)");
     benchFem->add_option("--svg", femOpt.svg, "Write a plot of us/step vs tets");
     benchFem->add_option("--cpu-max", femOpt.cpuMaxTets, "Largest mesh measured on the CPU");
+    CLI::App* benchTetray = benchCmd->add_subcommand("tetray", "Tetrahedral ray caster study: FPS and error per mesh size and option");
+    bench::TetrayStudyOptions trOpt;
+    bool trQuick = false;
+    benchTetray->add_flag("--quick", trQuick, "Small: 192x192, 64^3 phantom, 1.7k and 11k tets");
+    benchTetray->add_flag("--cpu", trOpt.cpu, "Force the CPU backend");
+    benchTetray->add_option("--size", trOpt.size, "Viewport edge in pixels (default 1000)");
+    benchTetray->add_option("--frames", trOpt.frames, "Timed frames per configuration");
+    benchTetray->add_option("--svg", trOpt.svg, "Write a plot of FPS and error vs mesh size");
 
     try {
         app.parse(argc, argv);
@@ -218,6 +238,15 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             if (femQuick) femOpt.sizes = {12000, 53000};
             return bench::runFemBench(femOpt, std::cout);
         }
+        if (*benchTetray) {
+            if (trQuick) {
+                const int size = trOpt.size;
+                trOpt.size = 192, trOpt.volume = 64, trOpt.tets = {1700, 11000}, trOpt.sweepTets = 11000, trOpt.frames = 2,
+                trOpt.referenceStep = 0.1f;
+                if (size != 1000) trOpt.size = size;
+            }
+            return bench::runTetrayStudy(trOpt, std::cout);
+        }
         if (*render) {
             PatientCase c = PatientCase::open(renderCase);
             viewer::RenderOptions ro;
@@ -229,6 +258,10 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             }
             std::optional<Image> brainMask;
             std::optional<TetMesh> brainMesh;
+            std::optional<Image> mri;
+            std::vector<glm::vec3> pushed;
+            std::string report;
+            if (brainVolume) renderBrain = true;
             if (renderBrain) {
                 const std::filesystem::path f(renderCase);
                 if (!std::filesystem::exists(f / "brain.vtu"))
@@ -237,9 +270,42 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
                 brainMesh = brain::readVtu((f / "brain.vtu").string());
                 ro.outline = &*brainMask;
                 ro.mesh = &*brainMesh;
+                if (brainVolume) {
+                    if (!c.hasMri()) throw Error(renderCase + ": the case has no MRI for the brain volume");
+                    mri = c.mri();
+                    ro.brainMri = &*mri;
+                    tetray::Params p;
+                    p.mode = brainMode == "iso" ? tetray::Mode::Isosurface : tetray::Mode::Fvr;
+                    p.smoothGradient = smoothGradients;
+                    p.smoothRay = smoothRay;
+                    p.step = 0.5f;
+                    p.isovalue = 95.0f;
+                    p.isoColour = glm::vec3(0.93f, 0.72f, 0.68f);
+                    p.jitter = 1.0f;
+                    ro.brainParams = p;
+                    ro.skull = !noSkull;
+                    ro.report = &report;
+                    if (pushMm != 0.0) {
+                        // Gaussian push (σ 20 mm) down at the vertex, right of the midline: a
+                        // tool pressing through a craniotomy, seen on the silhouette.
+                        std::size_t top = 0;
+                        for (std::size_t i = 0; i < brainMesh->positions.size(); ++i) {
+                            const glm::vec3& q = brainMesh->positions[i];
+                            if (q.x < -15.0f && q.z > brainMesh->positions[top].z) top = i;
+                        }
+                        tetray::GaussianPush g;
+                        g.centre = brainMesh->positions[top];
+                        g.offset = glm::vec3(0.0f, 0.0f, -float(pushMm));
+                        g.sigma = 20.0f;
+                        pushed.resize(brainMesh->positions.size());
+                        for (std::size_t i = 0; i < pushed.size(); ++i) pushed[i] = g.apply(brainMesh->positions[i]);
+                        ro.brainPositions = &pushed;
+                    }
+                }
             }
             const viewer::RgbImage img = viewer::renderView(c.ct(), viewer::viewKindFromString(view), ro);
             viewer::writePng(img, renderOut);
+            if (!report.empty()) std::printf("%s\n", report.c_str());
             std::printf("%s\n", renderOut.c_str());
             return 0;
         }

@@ -33,7 +33,7 @@ trephine_gtest(test_planning_readers SOURCES planning/test_readers.cpp LIBS trep
 trephine_gtest(test_planning_case SOURCES planning/test_case.cpp NEEDS_CASE
   LIBS trephine_case nlohmann_json::nlohmann_json)
 trephine_gtest(test_viewer_render SOURCES viewer/test_render.cpp NEEDS_CASE NEEDS_DISPLAY
-  LIBS trephine_case trephine_viewer_vtk)
+  LIBS trephine_case trephine_brain trephine_viewer_vtk)
 trephine_gtest(test_app_cli SOURCES app/test_cli.cpp NEEDS_CASE NEEDS_DISPLAY
   LIBS trephine_viewer_vtk)
 target_compile_definitions(test_app_cli PRIVATE TREPHINE_BINARY="$<TARGET_FILE:trephine>")

@@ -94,3 +94,20 @@ TEST(Cli, DefaultCaseIsReusedAndRenders) {
     EXPECT_EQ(im.width, 96);
     EXPECT_EQ(im.height, 80);
 }
+
+TEST(Cli, RendersTheDeformedBrainWithTheTetrahedralRayCaster) {
+    const std::string dir = test::scratchDir("cli-brain");
+    for (const char* mode : {"fvr", "iso"}) {
+        const std::string png = dir + "/brain_" + mode + ".png";
+        const CliRun r = run("render --case " + test::defaultCaseDir() + " --view 3d --brain-volume --no-skull --push 15 --mode " + mode +
+                             " --smooth-gradients --size 120x100 --out " + png);
+        ASSERT_EQ(r.code, 0) << r.out;
+        EXPECT_TRUE(has(r.out, "rays traced")) << r.out;
+        const viewer::RgbImage im = viewer::readPng(png);
+        EXPECT_EQ(im.width, 120);
+        EXPECT_EQ(im.height, 100);
+    }
+    const CliRun bad = run("render --case " + test::defaultCaseDir() + " --view 3d --brain-volume --mode mip --out " + dir + "/x.png");
+    EXPECT_NE(bad.code, 0);
+    EXPECT_TRUE(has(bad.out, "mip")) << bad.out;
+}

@@ -164,3 +164,115 @@ TEST(Presets, EmbeddedPresetsParseAndBadOnesAreRejected) {
     EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[10, 0.5], [0, 0.2]], "color": [[0,1,1,1]]})", "x.json"), Error);
     EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[0, 1.5]], "color": [[0,1,1,1]]})", "x.json"), Error);
 }
+
+// ---- The tetrahedral ray caster composited into a VTK scene -------------------------------------
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+
+#include "planning/brain/surface.h"
+#include "viewer/core/brain_layer.h"
+#include "viewer/tetray/study.h"
+
+TEST(Render, BrainLayerCompositesBehindOpaquePolygonsAndOverTheBackground) {
+    // A 48³ phantom (scaled into the T1 transfer function's range) meshed as a box, an opaque
+    // green plane in front of its left half, and VTK's camera driving the ray caster.
+    constexpr int n = 48, size = 128;
+    const tetray::study::Phantom ph = tetray::study::makePhantom(n);
+    std::vector<float> v(ph.voxels.size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = 40.0f + 160.0f * ph.voxels[i];
+    ImageGeometry g;
+    g.dims = glm::ivec3(n);
+    g.origin = glm::dvec3(-0.5 * (n - 1));
+    const Image mri(g, std::move(v), Modality::MR);
+    const TetMesh mesh = tetray::study::makeCubeMesh(4, n, glm::vec3(0.0f), glm::vec3(float(n - 1)));
+
+    auto window = vtkSmartPointer<vtkRenderWindow>::New();
+    window->SetOffScreenRendering(1);
+    window->SetSize(size, size);
+    window->SetMultiSamples(0);
+    auto ren = vtkSmartPointer<vtkRenderer>::New();
+    ren->SetBackground(0, 0, 0);
+    window->AddRenderer(ren);
+    auto pts = vtkSmartPointer<vtkPoints>::New(); // a quad x ∈ [-80, 0], z ∈ [-80, 80] at y = -40
+    pts->InsertNextPoint(-80, -40, -80);
+    pts->InsertNextPoint(0, -40, -80);
+    pts->InsertNextPoint(0, -40, 80);
+    pts->InsertNextPoint(-80, -40, 80);
+    auto quad = vtkSmartPointer<vtkCellArray>::New();
+    const vtkIdType ids[4] = {0, 1, 2, 3};
+    quad->InsertNextCell(4, ids);
+    auto poly = vtkSmartPointer<vtkPolyData>::New();
+    poly->SetPoints(pts);
+    poly->SetPolys(quad);
+    auto pm = vtkSmartPointer<vtkPolyDataMapper>::New();
+    pm->SetInputData(poly);
+    auto actor = vtkSmartPointer<vtkActor>::New();
+    actor->SetMapper(pm);
+    actor->GetProperty()->SetColor(0, 1, 0);
+    actor->GetProperty()->SetLighting(false);
+    ren->AddActor(actor);
+    vtkCamera* cam = ren->GetActiveCamera();
+    cam->SetPosition(0, -150, 0);
+    cam->SetFocalPoint(0, 0, 0);
+    cam->SetViewUp(0, 0, 1);
+    cam->SetViewAngle(30);
+    ren->ResetCameraClippingRange(-60, 60, -60, 60, -60, 60);
+
+    BrainLayer brain;
+    brain.params().jitter = 0.0f;
+    brain.setBrain(mesh, mri);
+    window->Render();
+    brain.composite(ren);
+    const RgbImage im = capture(window);
+    ASSERT_EQ(im.width, size);
+    // Left of centre: the plane is in front, the brain's rays are skipped and the plane stays.
+    const std::uint8_t* left = im.px(size / 2 - 20, size / 2);
+    EXPECT_LT(left[0], 20);
+    EXPECT_GT(left[1], 230);
+    EXPECT_GT(brain.lastFrame().pixelsSkipped, size * size / 8);
+    // Right of centre: the phantom, drawn over black.
+    const std::uint8_t* right = im.px(size / 2 + 10, size / 2);
+    EXPECT_GT(luminance(right), 60.0);
+    EXPECT_GT(right[0], right[1]) << "the T1 transfer function is rose";
+    // Outside the phantom's silhouette: black background.
+    EXPECT_LT(luminance(im.px(size - 3, 3)), 5.0);
+    writePng(im, outPath("brain_layer.png"));
+}
+
+TEST(Render, DefaultBrainDrawnByTheTetrahedralRayCasterInsideTheCutSkull) {
+    const auto f = std::filesystem::path(test::defaultCaseDir());
+    ASSERT_TRUE(std::filesystem::exists(f / "brain.vtu"));
+    const TetMesh mesh = brain::readVtu((f / "brain.vtu").string());
+    RenderOptions o;
+    o.width = o.height = 160;
+    o.mesh = &mesh;
+    const Image mri = defaultCase().mri();
+    o.brainMri = &mri;
+    std::string report;
+    o.report = &report;
+    const RgbImage with = renderView(defaultCase().ct(), ViewKind::ThreeD, o);
+    o.skull = false;
+    const RgbImage alone = renderView(defaultCase().ct(), ViewKind::ThreeD, o);
+    EXPECT_NE(report.find("rays traced"), std::string::npos);
+    // The brain alone: rose pixels in the middle of the view.
+    int rose = 0;
+    for (int y = 40; y < 120; ++y)
+        for (int x = 40; x < 120; ++x) {
+            const std::uint8_t* p = alone.px(x, y);
+            rose += p[0] > p[2] + 25 && luminance(p) > 60;
+        }
+    EXPECT_GT(rose, 80 * 80 / 3);
+    // With the skull, its rim and the face hide part of the brain: the images differ there.
+    int differ = 0;
+    for (std::size_t i = 0; i < with.rgb.size(); i += 3) differ += std::abs(int(with.rgb[i]) - int(alone.rgb[i])) > 40;
+    EXPECT_GT(differ, 500);
+    writePng(with, outPath("brain_in_skull.png"));
+}

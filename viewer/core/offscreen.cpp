@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "viewer/core/offscreen.h"
 
+#include <cstdio>
+
+#include "viewer/core/brain_layer.h"
+
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -13,6 +17,7 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
 #include <vtkWindowToImageFilter.h>
 
 #include "simulation/common/atomic_file.h"
@@ -49,6 +54,7 @@ RgbImage capture(vtkRenderWindow* window) {
     w2i->SetInput(window);
     w2i->SetInputBufferTypeToRGB();
     w2i->ReadFrontBufferOff();
+    w2i->ShouldRerenderOff(); // the caller rendered; a re-render would drop layers composited afterwards
     w2i->Update();
     vtkImageData* im = w2i->GetOutput();
     int dims[3];
@@ -86,7 +92,9 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
         volume->setImage(image, builtinPreset(opts.preset));
         volume->resetCamera();
         if (opts.mesh) {
-            volume->showMesh(*opts.mesh, {0.95, 0.55, 0.6}, image.geometry().centre().x);
+            if (opts.brainMri) volume->cutAwayBelowX(image.geometry().centre().x);
+            else volume->showMesh(*opts.mesh, {0.95, 0.55, 0.6}, image.geometry().centre().x);
+            if (opts.brainMri && !opts.skull) volume->volume()->SetVisibility(false);
             // Look from the cut side (patient's right, −x), a little from above and in front.
             vtkCamera* cam = renderer->GetActiveCamera();
             const glm::dvec3 c = image.geometry().centre();
@@ -107,6 +115,21 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
         slice->update(opts.width, opts.height);
     }
     window->Render();
+    if (view == ViewKind::ThreeD && opts.mesh && opts.brainMri) {
+        BrainLayer brain;
+        if (opts.brainParams) brain.params() = *opts.brainParams;
+        brain.setBrain(*opts.mesh, *opts.brainMri);
+        if (opts.brainPositions) brain.setPositions(*opts.brainPositions);
+        if (opts.skull) brain.setOccluder(image, 250.0f, image.geometry().centre().x);
+        brain.composite(renderer);
+        if (opts.report) {
+            const tetray::Image& f = brain.lastFrame();
+            char line[256];
+            std::snprintf(line, sizeof line, "brain: %s backend, %.0f ms, %lld rays traced, %lld hidden by the skull, %.1f tets and %.1f samples per ray",
+                          brain.backendName(), f.milliseconds, f.pixelsTraced, f.pixelsSkipped, f.tetsPerTracedRay, f.samplesPerTracedRay);
+            *opts.report = line;
+        }
+    }
     RgbImage out = capture(window);
     if (out.width != opts.width || out.height != opts.height)
         throw Error("the OpenGL context rendered " + std::to_string(out.width) + "x" + std::to_string(out.height) +

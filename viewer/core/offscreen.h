@@ -10,6 +10,7 @@
 
 #include "simulation/image/reslice.h"
 #include "simulation/mesh/tet_mesh.h"
+#include "viewer/tetray/tetray_kernels.h"
 
 class vtkRenderWindow;
 
@@ -33,6 +34,13 @@ struct RenderOptions {
     std::optional<glm::dvec3> cursor;         ///< slice position (LPS mm); default: volume centre
     const Image* outline = nullptr;           ///< slices: draw this mask's outline (the brain)
     const TetMesh* mesh = nullptr;            ///< 3D: show this mesh, the volume cut away on the right
+    /// 3D with `mesh`: draw the brain volumetrically with the tetrahedral ray caster sampling this
+    /// MRI (mesh volume coordinates index it) instead of the mesh's polygons.
+    const Image* brainMri = nullptr;
+    const std::vector<glm::vec3>* brainPositions = nullptr; ///< deformed positions (LPS mm)
+    std::optional<tetray::Params> brainParams;             ///< ray caster settings (defaults: FVR)
+    bool skull = true;                                     ///< 3D brain view: show the cut skull
+    std::string* report = nullptr;                         ///< receives a line of frame statistics
 };
 
 /// Renders one view of `image` off-screen. Throws Error when no OpenGL context can be made.

@@ -116,6 +116,10 @@ void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& col
     actor->GetProperty()->SetSpecular(0.2);
     m_renderer->AddActor(actor);
     // Cut the skull away on the patient's right (LPS: −x) so the brain shows.
+    cutAwayBelowX(cutX);
+}
+
+void VolumeScene::cutAwayBelowX(double cutX) {
     auto plane = vtkSmartPointer<vtkPlane>::New();
     plane->SetOrigin(cutX, 0, 0);
     plane->SetNormal(1, 0, 0);

@@ -40,6 +40,8 @@ class VolumeScene {
     /// Shows the boundary surface of a tetrahedral mesh (patient mm) as a polygonal actor, and
     /// cuts the volume away on the patient's right (x < `cutX`) so the mesh inside shows.
     void showMesh(const TetMesh& mesh, const std::array<double, 3>& colour, double cutX = 0.0);
+    /// Cuts the volume away where patient x < `cutX` (the patient's right, LPS).
+    void cutAwayBelowX(double cutX);
 
   private:
     struct Impl;

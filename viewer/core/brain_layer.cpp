@@ -1,0 +1,179 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "viewer/core/brain_layer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <vtkCallbackCommand.h>
+#include <vtkCamera.h>
+#include <vtkFloatArray.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+
+namespace trephine::viewer {
+namespace {
+
+std::vector<float> toFloat(const Image& img) {
+    std::vector<float> out(std::size_t(img.geometry().voxelCount()));
+    std::visit(
+        [&](const auto& v) {
+            for (std::size_t i = 0; i < out.size(); ++i) out[i] = float(v[i]);
+        },
+        img.buffer());
+    return out;
+}
+
+std::unique_ptr<tetray::Renderer> makeBest() {
+    if (auto r = tetray::makeCudaRenderer()) return r;
+    return tetray::makeCpuRenderer();
+}
+
+} // namespace
+
+tetray::TransferFunction mrBrainTransfer() {
+    // 8-bit T1 (Colin27 scale): CSF < 45 transparent, grey matter ~70–110 rose, white matter
+    // ~120–200 pale; opacity per voxel of path.
+    tetray::TransferFunction tf;
+    tf.points = {{0.0f, {0.0f, 0.0f, 0.0f}, 0.0f},
+                 {45.0f, {0.55f, 0.25f, 0.25f}, 0.0f},
+                 {75.0f, {0.85f, 0.5f, 0.48f}, 0.12f},
+                 {110.0f, {0.92f, 0.7f, 0.62f}, 0.25f},
+                 {150.0f, {0.97f, 0.9f, 0.82f}, 0.45f},
+                 {255.0f, {1.0f, 0.97f, 0.92f}, 0.6f}};
+    return tf;
+}
+
+BrainLayer::BrainLayer() : m_renderer(makeBest()) {
+    m_params.mode = tetray::Mode::Fvr;
+    m_params.step = 0.5f;
+    m_params.isovalue = 95.0f;
+    m_params.isoColour = glm::vec3(0.93f, 0.72f, 0.68f);
+    m_params.illumination = tetray::Illumination::LightTransform;
+    m_params.headlight = 1;
+    m_params.jitter = 1.0f;
+}
+
+BrainLayer::~BrainLayer() { detach(); }
+
+void BrainLayer::setBrain(const TetMesh& mesh, const Image& mri) {
+    m_renderer->setMesh(tetray::prepareMesh(mesh));
+    m_renderer->setVolume(toFloat(mri), mri.geometry().dims);
+    m_renderer->setTransferFunction(mrBrainTransfer());
+}
+
+void BrainLayer::setPositions(const std::vector<glm::vec3>& positions) { m_renderer->setPositions(positions); }
+
+void BrainLayer::setOccluder(const Image& ct, float isoHu, std::optional<double> keepXAbove) {
+    const ImageGeometry& g = ct.geometry();
+    if (!m_occluder) m_occluder = makeBest();
+    m_occluder->setVolume(toFloat(ct), g.dims);
+    tetray::TransferFunction tf;
+    tf.points = {{-2000.0f, {1, 1, 1}, 0.0f}, {4000.0f, {1, 1, 1}, 0.0f}};
+    m_occluder->setTransferFunction(tf);
+    const glm::dmat3 M = g.direction * glm::dmat3(glm::dvec3(g.spacing.x, 0, 0), glm::dvec3(0, g.spacing.y, 0), glm::dvec3(0, 0, g.spacing.z));
+    tetray::Renderer::StraightSetup s;
+    s.kind = 0;
+    s.affine.A = glm::mat3(glm::inverse(M));
+    s.affine.w0 = glm::vec3(g.origin);
+    s.affine.v0 = glm::vec3(0.0f);
+    s.affine.lo = glm::vec3(0.0f);
+    s.affine.hi = glm::vec3(g.dims - 1);
+    if (keepXAbove) { // the index axis closest to patient x carries the cut
+        int a = 0;
+        for (int k = 1; k < 3; ++k)
+            if (std::abs(g.direction[k].x) > std::abs(g.direction[a].x)) a = k;
+        const double ia = (*keepXAbove - g.origin.x) / (g.direction[a].x * g.spacing[a]);
+        if (g.direction[a].x > 0) s.affine.lo[a] = float(std::max(0.0, ia));
+        else s.affine.hi[a] = float(std::min(double(g.dims[a] - 1), ia));
+    }
+    glm::vec3 bmin(3e38f), bmax(-3e38f);
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 ijk(c & 1 ? s.affine.hi.x : s.affine.lo.x, c & 2 ? s.affine.hi.y : s.affine.lo.y, c & 4 ? s.affine.hi.z : s.affine.lo.z);
+        const glm::vec3 p(g.indexToPatient(ijk));
+        bmin = glm::min(bmin, p);
+        bmax = glm::max(bmax, p);
+    }
+    s.bmin = bmin;
+    s.bmax = bmax;
+    s.worldStep = float(std::min({g.spacing.x, g.spacing.y, g.spacing.z}));
+    m_occluderSetup = s;
+    m_occluderIso = isoHu;
+    m_haveOccluder = true;
+}
+
+tetray::Camera BrainLayer::cameraOf(vtkRenderer* renderer, int width, int height) {
+    vtkCamera* c = renderer->GetActiveCamera();
+    double eye[3], focal[3], up[3];
+    c->GetPosition(eye);
+    c->GetFocalPoint(focal);
+    c->GetViewUp(up);
+    return tetray::lookAt(glm::vec3(eye[0], eye[1], eye[2]), glm::vec3(focal[0], focal[1], focal[2]), glm::vec3(up[0], up[1], up[2]),
+                          float(c->GetViewAngle()), width, height);
+}
+
+void BrainLayer::composite(vtkRenderer* renderer) {
+    vtkRenderWindow* win = renderer->GetRenderWindow();
+    const int* size = win->GetSize();
+    const int w = size[0], h = size[1];
+    if (w < 1 || h < 1) return;
+    const tetray::Camera cam = cameraOf(renderer, w, h);
+    // Opaque depth as ray t: VTK's z-buffer (rows bottom-up) through the projection.
+    std::vector<float> z(std::size_t(w) * std::size_t(h));
+    win->GetZbufferData(0, 0, w - 1, h - 1, z.data());
+    double range[2];
+    renderer->GetActiveCamera()->GetClippingRange(range);
+    const double n = range[0], f = range[1];
+    std::vector<float> opaque(z.size(), 3.0e38f);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const float zb = z[std::size_t(h - 1 - y) * std::size_t(w) + std::size_t(x)];
+            if (zb >= 1.0f) continue;
+            const double ndc = 2.0 * zb - 1.0;
+            const double zEye = 2.0 * n * f / ((f + n) - ndc * (f - n));
+            const glm::vec3 d = tetray::pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
+            opaque[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(zEye / double(glm::dot(d, cam.forward)));
+        }
+    if (m_haveOccluder) {
+        tetray::Params p;
+        p.mode = tetray::Mode::Isosurface;
+        p.isovalue = m_occluderIso;
+        p.refineIterations = 2;
+        p.shade = 0;
+        tetray::Image skull;
+        m_occluder->renderStraight(m_occluderSetup, cam, p, skull);
+        for (std::size_t i = 0; i < opaque.size(); ++i) opaque[i] = std::min(opaque[i], skull.depth[i]);
+    }
+    ++m_params.frame;
+    m_renderer->render(cam, m_params, m_frame, &opaque);
+    auto rgba = vtkSmartPointer<vtkFloatArray>::New();
+    win->GetRGBAPixelData(0, 0, w - 1, h - 1, 0, rgba);
+    float* px = rgba->GetPointer(0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const glm::vec4 b = m_frame.rgba[std::size_t(y) * std::size_t(w) + std::size_t(x)];
+            if (b.w <= 0.0f) continue;
+            float* q = px + 4 * (std::size_t(h - 1 - y) * std::size_t(w) + std::size_t(x));
+            for (int c = 0; c < 3; ++c) q[c] = std::clamp(b[c] + (1.0f - b.w) * q[c], 0.0f, 1.0f);
+            q[3] = b.w + (1.0f - b.w) * q[3];
+        }
+    win->SetRGBAPixelData(0, 0, w - 1, h - 1, rgba, 0);
+}
+
+void BrainLayer::attach(vtkRenderer* renderer) {
+    detach();
+    auto cb = vtkSmartPointer<vtkCallbackCommand>::New();
+    cb->SetClientData(this);
+    cb->SetCallback([](vtkObject* caller, unsigned long, void* self, void*) {
+        static_cast<BrainLayer*>(self)->composite(static_cast<vtkRenderer*>(caller));
+    });
+    m_observer = renderer->AddObserver(vtkCommand::EndEvent, cb);
+    m_attached = renderer;
+}
+
+void BrainLayer::detach() {
+    if (m_attached) m_attached->RemoveObserver(m_observer);
+    m_attached = nullptr;
+}
+
+} // namespace trephine::viewer

@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The deformable brain in a VTK scene: the tetrahedral ray caster (viewer/tetray) draws the
+/// brain mesh with the MRI underneath into a VTK render window, composited with what VTK drew.
+///
+/// Per frame: VTK's camera becomes the ray caster's camera; the opaque depth is the nearer of
+/// VTK's z-buffer (polygons: tools, markers) and the skull's isosurface depth from the CT (VTK
+/// 9.1's volume mapper writes no depth, so the skull's depth comes from our own straight-ray
+/// isosurface pass over the same CT, cut like the VTK volume); rays start only where the brain
+/// is in front of that depth and stop there; the result is composited *over* VTK's colour
+/// buffer. Backends: CUDA when present (the image is copied back and written into the window),
+/// the CPU otherwise.
+///
+/// Frames: mesh positions in the scene's patient frame (LPS mm, the CT's); volume coordinates
+/// in the MRI's voxel index space.
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "simulation/image/image.h"
+#include "simulation/mesh/tet_mesh.h"
+#include "viewer/tetray/tetray.h"
+
+class vtkRenderer;
+
+namespace trephine::viewer {
+
+/// The T1 MRI transfer function used for the brain (values of an 8-bit T1 such as Colin27).
+tetray::TransferFunction mrBrainTransfer();
+
+class BrainLayer {
+  public:
+    BrainLayer();
+    ~BrainLayer();
+    BrainLayer(const BrainLayer&) = delete;
+    BrainLayer& operator=(const BrainLayer&) = delete;
+
+    /// The brain mesh (with volume coordinates) and the MRI it samples. Throws Error when the
+    /// mesh has no volume coordinates.
+    void setBrain(const TetMesh& mesh, const Image& mri);
+    /// Deformed positions (LPS mm), one per mesh vertex; the rest positions when never called.
+    void setPositions(const std::vector<glm::vec3>& positions);
+    /// The skull that hides the brain: CT voxels ≥ `isoHu` where patient x ≥ `keepXAbove`
+    /// (the VTK volume is cut away below it). Without an occluder only VTK's z-buffer hides.
+    void setOccluder(const Image& ct, float isoHu, std::optional<double> keepXAbove);
+    tetray::Params& params() { return m_params; }
+
+    /// Ray casts the brain for `renderer`'s camera and viewport and composites it over the
+    /// colour VTK rendered (call after the window rendered; reads and writes its back buffer).
+    void composite(vtkRenderer* renderer);
+    /// Composites automatically at the end of every render of `renderer`.
+    void attach(vtkRenderer* renderer);
+    void detach();
+
+    const tetray::Image& lastFrame() const { return m_frame; }
+    const char* backendName() const { return m_renderer->name(); }
+    /// The ray caster camera of a VTK renderer's active camera and a viewport size.
+    static tetray::Camera cameraOf(vtkRenderer* renderer, int width, int height);
+
+  private:
+    std::unique_ptr<tetray::Renderer> m_renderer, m_occluder;
+    tetray::Params m_params;
+    tetray::Renderer::StraightSetup m_occluderSetup;
+    bool m_haveOccluder = false;
+    float m_occluderIso = 250.0f;
+    tetray::Image m_frame;
+    vtkRenderer* m_attached = nullptr;
+    unsigned long m_observer = 0;
+};
+
+} // namespace trephine::viewer
