@@ -12,13 +12,20 @@
 #include <QMessageBox>
 #include <QStackedWidget>
 #include <QStatusBar>
+#include <QSignalBlocker>
 #include <QToolBar>
 
-#include <vtkGenericRenderWindowInteractor.h>
-#include <vtkInteractorStyleUser.h>
+#include <filesystem>
 
+#include <vtkGenericRenderWindowInteractor.h>
+#include <vtkCamera.h>
+#include <vtkInteractorStyleUser.h>
+#include <vtkRenderer.h>
+
+#include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
 #include "simulation/common/atomic_file.h"
+#include "viewer/core/brain_layer.h"
 #include "viewer/core/scenes.h"
 #include "viewer/qt/vtk_view_widget.h"
 
@@ -97,6 +104,17 @@ void MainWindow::buildMenus() {
         m_modeActions[std::size_t(i)] = a;
     }
     m_modeActions[0]->setChecked(true);
+
+    QMenu* viewMenu = menuBar()->addMenu("&View");
+    m_brainAction = viewMenu->addAction("&Brain volume (tetrahedral ray caster)");
+    m_brainAction->setCheckable(true);
+    m_brainAction->setObjectName("brainVolumeAction");
+    connect(m_brainAction, &QAction::toggled, this, [this](bool on) { showBrainVolume(on); });
+    QAction* brainIso = viewMenu->addAction("Brain as &isosurface");
+    brainIso->setCheckable(true);
+    connect(brainIso, &QAction::toggled, this, [this](bool iso) {
+        if (m_brainLayer) showBrainVolume(true, iso);
+    });
 
     QMenu* help = menuBar()->addMenu("&Help");
     help->addAction("&About Trephine", this, [this] {
@@ -195,10 +213,61 @@ bool MainWindow::openCase(const QString& folder) {
         m_ct = std::move(ct);
         m_mri = std::move(mri);
         m_caseName = QString::fromStdString(c.name());
+        if (m_brainLayer) showBrainVolume(false);
+        m_caseFolder = c.folder();
         showCt();
         setWindowTitle("Trephine — " + m_caseName);
         return true;
     } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool MainWindow::showBrainVolume(bool on, bool isosurface) {
+    try {
+        if (!on) {
+            if (m_brainLayer) m_brainLayer->detach();
+            m_brainLayer.reset();
+            m_volumeScene->removeCut();
+            if (m_ct) showCt();
+            return true;
+        }
+        if (!m_ct || m_caseFolder.empty()) throw Error("open a case with a brain model first (File → Open case…)");
+        const std::filesystem::path f(m_caseFolder);
+        if (!std::filesystem::exists(f / "brain.vtu"))
+            throw Error(m_caseFolder + ": the case has no brain model (run 'trephine case register --case " + m_caseFolder + "')");
+        if (!m_mri) throw Error(m_caseFolder + ": the case has no MRI");
+        if (!m_brainLayer) {
+            const TetMesh mesh = brain::readVtu((f / "brain.vtu").string());
+            auto layer = std::make_unique<viewer::BrainLayer>();
+            layer->setBrain(mesh, *m_mri);
+            const double cut = m_ct->geometry().centre().x;
+            layer->setOccluder(*m_ct, 250.0f, cut);
+            m_volumeScene->cutAwayBelowX(cut);
+            // Look from the cut side (the patient's right, −x), a little from above and in front.
+            vtkCamera* cam = m_view3d->renderer()->GetActiveCamera();
+            const glm::dvec3 c = m_ct->geometry().centre();
+            cam->SetFocalPoint(c.x, c.y, c.z);
+            cam->SetPosition(c.x - 420, c.y - 200, c.z + 150);
+            cam->SetViewUp(0, 0, 1);
+            m_view3d->renderer()->ResetCameraClippingRange();
+            layer->attach(m_view3d->renderer());
+            m_brainLayer = std::move(layer);
+        }
+        m_brainLayer->params().mode = isosurface ? tetray::Mode::Isosurface : tetray::Mode::Fvr;
+        if (m_brainAction && !m_brainAction->isChecked()) {
+            const QSignalBlocker block(m_brainAction);
+            m_brainAction->setChecked(true);
+        }
+        m_view3d->requestRender();
+        statusBar()->showMessage(QString("Brain drawn by the tetrahedral ray caster (%1 backend)").arg(m_brainLayer->backendName()));
+        return true;
+    } catch (const std::exception& e) {
+        if (m_brainAction) {
+            const QSignalBlocker block(m_brainAction);
+            m_brainAction->setChecked(false);
+        }
         fail(QString::fromStdString(e.what()));
         return false;
     }
@@ -210,6 +279,8 @@ bool MainWindow::openCt(const QString& file) {
         li.image.setModality(Modality::CT);
         m_ct = std::move(li.image);
         m_caseName = QFileInfo(file).fileName();
+        if (m_brainLayer) showBrainVolume(false);
+        m_caseFolder.clear();
         showCt();
         return true;
     } catch (const std::exception& e) {

@@ -6,6 +6,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include <QMainWindow>
 #include <QString>
@@ -20,6 +21,7 @@ namespace trephine::viewer {
 class VtkViewWidget;
 class VolumeScene;
 class SliceScene;
+class BrainLayer;
 } // namespace trephine::viewer
 
 namespace trephine::app {
@@ -46,6 +48,11 @@ class MainWindow : public QMainWindow {
     viewer::VtkViewWidget* view3d() const { return m_view3d; }
     viewer::VtkViewWidget* sliceView(int i) const { return m_sliceViews[std::size_t(i)]; }
     const Image* ct() const { return m_ct ? &*m_ct : nullptr; }
+    /// The brain of the open case drawn in the 3D pane by the tetrahedral ray caster (MRI under
+    /// the deformable brain mesh), the skull cut away on the right. Needs a case with a brain
+    /// model; false (with the reason in lastError()) otherwise.
+    bool showBrainVolume(bool on, bool isosurface = false);
+    const viewer::BrainLayer* brainLayer() const { return m_brainLayer.get(); }
 
   private:
     void buildMenus();
@@ -62,6 +69,9 @@ class MainWindow : public QMainWindow {
     std::unique_ptr<viewer::VolumeScene> m_volumeScene;
     std::array<std::unique_ptr<viewer::SliceScene>, 3> m_sliceScenes;
     std::optional<Image> m_ct, m_mri;
+    std::string m_caseFolder;
+    std::unique_ptr<viewer::BrainLayer> m_brainLayer;
+    QAction* m_brainAction = nullptr;
     QString m_caseName, m_lastError;
 };
 

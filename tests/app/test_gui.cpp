@@ -13,6 +13,7 @@
 #include <vtkRenderer.h>
 
 #include "app/main_window.h"
+#include "viewer/core/brain_layer.h"
 #include "tests/support/test_data.h"
 #include "viewer/qt/vtk_view_widget.h"
 
@@ -118,6 +119,29 @@ class TestGui : public QObject {
         QVERIFY(brightFraction(img, 90) > 0.03);
         QVERIFY(!m_window->saveScreenshot("/nonexistent-dir/shot.png"));
         if (auto* b = m_window->findChild<QMessageBox*>("errorDialog")) b->accept();
+    }
+
+    void brainVolumeIsDrawnByTheTetrahedralRayCaster() {
+        QVERIFY(m_window->openCase(m_case));
+        auto* v = m_window->view3d();
+        const int before = v->renderCount();
+        QVERIFY2(m_window->showBrainVolume(true), qPrintable(m_window->lastError()));
+        QTRY_VERIFY_WITH_TIMEOUT(v->renderCount() > before, 30000);
+        QTRY_VERIFY_WITH_TIMEOUT(m_window->brainLayer()->lastFrame().pixelsTraced > 0, 30000);
+        const QImage img = v->grabFramebuffer();
+        img.save(QDir::temp().filePath("trephine-test-gui-brain.png"));
+        // The brain shows through the cut: rose pixels (red well above blue) in the pane.
+        int rose = 0;
+        for (int y = 0; y < img.height(); y += 2)
+            for (int x = 0; x < img.width(); x += 2) {
+                const QColor c = img.pixelColor(x, y);
+                rose += c.red() > c.blue() + 30 && c.red() > 90;
+            }
+        const double frac = double(rose) / (double(img.width() / 2) * double(img.height() / 2));
+        QVERIFY2(frac > 0.05, qPrintable(QString("rose fraction %1").arg(frac)));
+        QVERIFY(m_window->brainLayer()->lastFrame().pixelsSkipped > 0); // the skull hides part of it
+        QVERIFY(m_window->showBrainVolume(false));
+        QVERIFY(m_window->brainLayer() == nullptr);
     }
 
     void cleanupTestCase() { m_window.reset(); }

@@ -138,9 +138,9 @@ PixelResult traceOne(const MeshView& m, const HostVolume& vol, const TransferVie
     c.up = glm::cross(c.right, d);
     c.tanHalfFovY = 1e-4f;
     c.width = c.height = 1;
-    const int slots = p.arbitraryOrientation ? 2 * p.layers : p.layers;
-    layers.assign(std::size_t(slots), kEmptyLayer);
-    for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, c, f, slots, p.arbitraryOrientation, layers.data());
+    const int slotCount = p.arbitraryOrientation ? 2 * p.layers : p.layers;
+    layers.assign(std::size_t(slotCount), kEmptyLayer);
+    for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, c, f, slotCount, p.arbitraryOrientation, layers.data());
     return renderPixel(m, vol, tf, p, c, layers.data(), 0, 0, 3.0e38f);
 }
 

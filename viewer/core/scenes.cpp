@@ -119,6 +119,8 @@ void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& col
     cutAwayBelowX(cutX);
 }
 
+void VolumeScene::removeCut() { m_impl->mapper->RemoveAllClippingPlanes(); }
+
 void VolumeScene::cutAwayBelowX(double cutX) {
     auto plane = vtkSmartPointer<vtkPlane>::New();
     plane->SetOrigin(cutX, 0, 0);

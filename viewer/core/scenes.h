@@ -42,6 +42,7 @@ class VolumeScene {
     void showMesh(const TetMesh& mesh, const std::array<double, 3>& colour, double cutX = 0.0);
     /// Cuts the volume away where patient x < `cutX` (the patient's right, LPS).
     void cutAwayBelowX(double cutX);
+    void removeCut();
 
   private:
     struct Impl;

@@ -179,10 +179,10 @@ class CpuRenderer final : public Renderer {
             m.vertA = m_vertA.data();
         }
         const int npix = cam.width * cam.height;
-        const int slots = p.arbitraryOrientation ? 2 * p.layers : p.layers;
-        m_layers.assign(std::size_t(slots) * std::size_t(npix), kEmptyLayer);
+        const int slotCount = p.arbitraryOrientation ? 2 * p.layers : p.layers;
+        m_layers.assign(std::size_t(slotCount) * std::size_t(npix), kEmptyLayer);
 #pragma omp parallel for schedule(dynamic, 64)
-        for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, cam, f, slots, p.arbitraryOrientation, m_layers.data());
+        for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, cam, f, slotCount, p.arbitraryOrientation, m_layers.data());
 
         const HostVolume vol{m_voxels.data(), m_dims.x, m_dims.y, m_dims.z};
         const TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};

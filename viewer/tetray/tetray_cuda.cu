@@ -98,9 +98,9 @@ __global__ void vertAKernel(int nv, const glm::mat3* tetA, const float* w, const
     if (v < nv) vertA[v] = vertexAffine(tetA, w, off, inc, v);
 }
 
-__global__ void rasterKernel(MeshView m, Camera cam, int slots, int arbitrary, std::uint64_t* layers) {
+__global__ void rasterKernel(MeshView m, Camera cam, int slotCount, int arbitrary, std::uint64_t* layers) {
     const int f = int(blockIdx.x * blockDim.x + threadIdx.x);
-    if (f < m.boundaryCount) rasterizeBoundaryFace(m, cam, f, slots, arbitrary, layers);
+    if (f < m.boundaryCount) rasterizeBoundaryFace(m, cam, f, slotCount, arbitrary, layers);
 }
 
 struct Counters {
@@ -221,8 +221,8 @@ class CudaRenderer final : public Renderer {
         if (!m_volume.tex) throw Error("tetray: no volume set");
         if (!m_tfSize) throw Error("tetray: no transfer function set");
         const int npix = cam.width * cam.height;
-        const int slots = p.arbitraryOrientation ? 2 * p.layers : p.layers;
-        m_layers.allocate(std::size_t(slots) * std::size_t(npix));
+        const int slotCount = p.arbitraryOrientation ? 2 * p.layers : p.layers;
+        m_layers.allocate(std::size_t(slotCount) * std::size_t(npix));
         m_rgba.allocate(std::size_t(npix));
         m_depth.allocate(std::size_t(npix));
         if (opaque) {
@@ -236,8 +236,8 @@ class CudaRenderer final : public Renderer {
             vertAKernel<<<(m_nv + 255) / 256, 256>>>(m_nv, m_tetA.ptr, m_restVolume.ptr, m_incOffset.ptr, m_incTets.ptr, m_vertA.ptr);
             m.vertA = m_vertA.ptr;
         }
-        TETRAY_CUDA(cudaMemsetAsync(m_layers.ptr, 0xff, std::size_t(slots) * std::size_t(npix) * sizeof(std::uint64_t)));
-        rasterKernel<<<(m_nbf + 127) / 128, 128>>>(m, cam, slots, p.arbitraryOrientation, m_layers.ptr);
+        TETRAY_CUDA(cudaMemsetAsync(m_layers.ptr, 0xff, std::size_t(slotCount) * std::size_t(npix) * sizeof(std::uint64_t)));
+        rasterKernel<<<(m_nbf + 127) / 128, 128>>>(m, cam, slotCount, p.arbitraryOrientation, m_layers.ptr);
         const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
         renderKernel<<<grid, block>>>(m, TextureVolume{m_volume.tex}, tf, p, cam, m_layers.ptr, opaque ? m_opaque.ptr : nullptr,

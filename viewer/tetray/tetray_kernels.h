@@ -226,8 +226,8 @@ TREPHINE_HD glm::vec3 normalisedWeights(const FaceWeights& w) {
 
 /// Inserts boundary face `bf` into the per-pixel K-buffer `layers` (slot k of pixel p at
 /// layers[k·npix + p], keys = (float bits of t) << 32 | face index, smallest first). With
-/// `arbitrary`, faces are inserted regardless of orientation (2K slots; entries are the odd layers).
-TREPHINE_HD void rasterizeBoundaryFace(const MeshView& m, const Camera& cam, int bf, int slots, int arbitrary,
+/// `arbitrary`, faces are inserted regardless of orientation (2K slotCount; entries are the odd layers).
+TREPHINE_HD void rasterizeBoundaryFace(const MeshView& m, const Camera& cam, int bf, int slotCount, int arbitrary,
                                        std::uint64_t* layers) {
     const glm::ivec2 tf = m.bfaces[bf];
     const glm::ivec4 tv = m.tets[tf.x];
@@ -262,7 +262,7 @@ TREPHINE_HD void rasterizeBoundaryFace(const MeshView& m, const Camera& cam, int
             const float t = glm::max(glm::dot(hit, d), 0.0f);
             std::uint64_t key = (std::uint64_t(floatToOrderedBits(t)) << 32) | std::uint64_t(std::uint32_t(bf));
             const int pix = y * cam.width + x;
-            for (int k = 0; k < slots; ++k) {
+            for (int k = 0; k < slotCount; ++k) {
                 const std::uint64_t old = atomicMinU64(&layers[std::size_t(k) * npix + pix], key);
                 if (old == kEmptyLayer) break;
                 key = old > key ? old : key;
@@ -583,7 +583,7 @@ TREPHINE_HD void placeOnRay(const MeshView& m, int tet, const glm::ivec4& tv, co
 }
 
 /// Renders one pixel: the K entry layers, the Plücker traversal through neighbours, and the
-/// segments' sampling. `layers` as written by rasterizeBoundaryFace (2K slots when
+/// segments' sampling. `layers` as written by rasterizeBoundaryFace (2K slotCount when
 /// arbitraryOrientation). `maxDepth`: world t of opaque geometry in front (huge if none).
 template <class Sampler>
 TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const TransferView& tf, const Params& p,
@@ -601,12 +601,12 @@ TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const
     const float jitter = p.jitter * p.step * (float(jseed >> 8) * (1.0f / 16777216.0f));
     it.carry = jitter;
     const bool smoothFrames = p.smoothGradient && m.vertA;
-    const int slots = p.arbitraryOrientation ? 2 * p.layers : p.layers;
+    const int slotCount = p.arbitraryOrientation ? 2 * p.layers : p.layers;
     const int stride = p.arbitraryOrientation ? 2 : 1;
     float lastExit = -3.0e38f;
     int tetsLeft = p.maxTetsPerRay;
 
-    for (int k = 0; k < slots && !it.done; k += stride) {
+    for (int k = 0; k < slotCount && !it.done; k += stride) {
         const std::uint64_t key = layers[std::size_t(k) * npix + pix];
         if (key == kEmptyLayer) break;
         const float tEntry = orderedBitsToFloat(std::uint32_t(key >> 32));
