@@ -57,7 +57,7 @@ Params studyParams(Mode mode, float step) {
     p.mode = mode;
     p.step = step;
     p.rounding = Rounding::Ceil;
-    p.illumination = Illumination::LightTransform;
+    p.illumination = Illumination::GradientCorrection;
     p.isovalue = 0.3f;
     p.headlight = 0;
     p.lightDir = glm::normalize(glm::vec3(0.4f, -0.7f, 0.6f));
@@ -127,7 +127,7 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
     if (!r) r = makeCpuRenderer();
     out << "# Tetrahedral ray caster study (reference 4.5): backend " << r->name() << ", device " << device << "\n";
     out << "# viewport " << o.size << "x" << o.size << ", phantom " << o.volume << "^3, step " << o.step
-        << " voxel, ceil rounding, light/camera transformed by A (=F^-1), no jitter, " << o.frames
+        << " voxel, ceil rounding, normals corrected by A^T (=F^-T), no jitter, " << o.frames
         << " timed frames (median) after a warm-up; error = PSNR of RGB vs the converged reference (straight rays, step "
         << o.referenceStep << ", exact per-sample inverse of the analytic push by Newton, normals by its exact Jacobian)\n";
     const int n = o.volume;
@@ -220,13 +220,14 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
             return t;
         };
         Params base = studyParams(Mode::Fvr, o.step);
-        const Timing basic = row("ceil rounding, light transform (study default)", base);
+        const Timing basic = row("ceil rounding, gradient correction F^-T (study default)", base);
         basicFvrMs = basic.ms;
         { Params p = base; p.rounding = Rounding::Floor; row("floor rounding", p); }
         { Params p = base; p.rounding = Rounding::None; row("no rounding", p); }
-        { Params p = base; p.illumination = Illumination::GradientCorrection; row("gradient correction F^-T per sample", p); }
+        { Params p = base; p.illumination = Illumination::LightTransform; row("light/camera transformed by F^-1 (the reference's choice)", p); }
+        { Params p = base; p.illumination = Illumination::LightTransform; p.smoothGradient = 1; row("light transform, smooth gradients", p); }
         { Params p = base; p.illumination = Illumination::Off; row("no illumination correction", p); }
-        { Params p = base; p.smoothGradient = 1; p.illumination = Illumination::GradientCorrection; row("smooth gradients, gradient correction", p); }
+        { Params p = base; p.smoothGradient = 1; row("smooth gradients, gradient correction", p); }
         { Params p = base; p.jitter = 1.0f; row("stochastic jittering (1 step)", p); }
         { Params p = base; p.smoothRay = 1; p.newtonIterations = 0; row("smooth ray, linear dt only (no Newton)", p); }
         { Params p = base; p.smoothRay = 1; row("smooth ray, 2 Newton iterations", p); }

@@ -49,7 +49,7 @@ BrainLayer::BrainLayer() : m_renderer(makeBest()) {
     m_params.step = 0.5f;
     m_params.isovalue = 95.0f;
     m_params.isoColour = glm::vec3(0.93f, 0.72f, 0.68f);
-    m_params.illumination = tetray::Illumination::LightTransform;
+    m_params.illumination = tetray::Illumination::GradientCorrection; // exact; as fast as the light transform on our GPUs
     m_params.headlight = 1;
     m_params.jitter = 1.0f;
 }

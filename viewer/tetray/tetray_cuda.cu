@@ -107,7 +107,8 @@ struct Counters {
     unsigned long long traced, skipped, tets, samples;
 };
 
-__global__ void renderKernel(MeshView m, TextureVolume vol, TransferView tf, Params p, Camera cam, const std::uint64_t* layers,
+template <int SR, int SG, int MODE>
+__global__ void __launch_bounds__(128, (SR ? 2 : 4)) renderKernel(MeshView m, TextureVolume vol, TransferView tf, Params p, Camera cam, const std::uint64_t* layers,
                              const float* opaque, glm::vec4* rgba, float* depth, Counters* counters) {
     const int x = int(blockIdx.x * blockDim.x + threadIdx.x), y = int(blockIdx.y * blockDim.y + threadIdx.y);
     if (x >= cam.width || y >= cam.height) return;
@@ -121,7 +122,7 @@ __global__ void renderKernel(MeshView m, TextureVolume vol, TransferView tf, Par
         atomicAdd(&counters->skipped, 1ull);
         return;
     }
-    const PixelResult r = renderPixel(m, vol, tf, p, cam, layers, x, y, maxDepth);
+    const PixelResult r = renderPixel<TextureVolume, SR, SG, MODE>(m, vol, tf, p, cam, layers, x, y, maxDepth);
     rgba[pix] = r.rgba;
     depth[pix] = r.depth;
     atomicAdd(&counters->traced, 1ull);
@@ -240,8 +241,24 @@ class CudaRenderer final : public Renderer {
         rasterKernel<<<(m_nbf + 127) / 128, 128>>>(m, cam, slotCount, p.arbitraryOrientation, m_layers.ptr);
         const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
-        renderKernel<<<grid, block>>>(m, TextureVolume{m_volume.tex}, tf, p, cam, m_layers.ptr, opaque ? m_opaque.ptr : nullptr,
-                                      m_rgba.ptr, m_depth.ptr, m_counters.ptr);
+        // One specialisation per (smooth ray, smooth gradients, mode): the Basic kernel carries
+        // none of the smooth paths' state (255 registers and spills when all share one kernel).
+        const TextureVolume tv{m_volume.tex};
+        const float* op = opaque ? m_opaque.ptr : nullptr;
+        const int key = (p.smoothRay ? 4 : 0) | (p.smoothGradient ? 2 : 0) | (p.mode == Mode::Isosurface ? 1 : 0);
+#define TETRAY_LAUNCH(SR, SG, MODE) \
+    renderKernel<SR, SG, MODE><<<grid, block>>>(m, tv, tf, p, cam, m_layers.ptr, op, m_rgba.ptr, m_depth.ptr, m_counters.ptr)
+        switch (key) {
+        case 0: TETRAY_LAUNCH(0, 0, 0); break;
+        case 1: TETRAY_LAUNCH(0, 0, 1); break;
+        case 2: TETRAY_LAUNCH(0, 1, 0); break;
+        case 3: TETRAY_LAUNCH(0, 1, 1); break;
+        case 4: TETRAY_LAUNCH(1, 0, 0); break;
+        case 5: TETRAY_LAUNCH(1, 0, 1); break;
+        case 6: TETRAY_LAUNCH(1, 1, 0); break;
+        default: TETRAY_LAUNCH(1, 1, 1); break;
+        }
+#undef TETRAY_LAUNCH
         TETRAY_CUDA(cudaGetLastError());
         TETRAY_CUDA(cudaEventRecord(m_stop));
         TETRAY_CUDA(cudaEventSynchronize(m_stop));

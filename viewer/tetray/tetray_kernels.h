@@ -79,7 +79,7 @@ struct TransferView {
 struct Params {
     Mode mode = Mode::Fvr;
     Rounding rounding = Rounding::Ceil;
-    Illumination illumination = Illumination::LightTransform;
+    Illumination illumination = Illumination::GradientCorrection;
     int smoothRay = 0;          ///< G¹ Hermite segments (reference 4.4.2)
     int smoothGradient = 0;     ///< per-vertex A interpolated (Eq. 4.18/4.19) instead of per-tet
     int orientationCheck = 0;   ///< Alg. 4.3: multiply the Plücker values by the tet's orientation
@@ -213,6 +213,14 @@ TREPHINE_HD glm::vec3 preciseWeights(const glm::vec3& d, const glm::vec3& o, con
     const double s = wa + wb + wc;
     if (!(s > 1e-300)) return glm::vec3(1.0f / 3.0f);
     return glm::vec3(float(wa / s), float(wb / s), float(wc / s));
+}
+
+/// Barycentric coordinates from a face's weights, clamped onto the triangle (see preciseWeights).
+TREPHINE_HD glm::vec3 clampedWeights(const FaceWeights& w) {
+    const float sgn = (w.wa + w.wb + w.wc) < 0.0f ? -1.0f : 1.0f;
+    const glm::vec3 c = glm::max(glm::vec3(w.wa, w.wb, w.wc) * sgn, glm::vec3(0.0f));
+    const float s = c.x + c.y + c.z;
+    return s > 1e-30f ? c / s : glm::vec3(1.0f / 3.0f);
 }
 
 TREPHINE_HD glm::vec3 normalisedWeights(const FaceWeights& w) {
@@ -585,9 +593,17 @@ TREPHINE_HD void placeOnRay(const MeshView& m, int tet, const glm::ivec4& tv, co
 /// Renders one pixel: the K entry layers, the Plücker traversal through neighbours, and the
 /// segments' sampling. `layers` as written by rasterizeBoundaryFace (2K slotCount when
 /// arbitraryOrientation). `maxDepth`: world t of opaque geometry in front (huge if none).
-template <class Sampler>
-TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const TransferView& tf, const Params& p,
+///
+/// SR, SG, MODE ≥ 0 fix smoothRay, smoothGradient and mode at compile time (the CUDA backend
+/// launches one specialisation per combination: the dead paths then cost no registers); −1 reads
+/// them from `params`.
+template <class Sampler, int SR = -1, int SG = -1, int MODE = -1>
+TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const TransferView& tf, const Params& params,
                                     const Camera& cam, const std::uint64_t* layers, int x, int y, float maxDepth) {
+    Params p = params;
+    if (SR >= 0) p.smoothRay = SR;
+    if (SG >= 0) p.smoothGradient = SG;
+    if (MODE >= 0) p.mode = Mode(MODE);
     PixelResult out;
     const int npix = cam.width * cam.height;
     const int pix = y * cam.width + x;
@@ -662,20 +678,21 @@ TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const
             }
             // Exit face: the face (other than the entry) closest to meeting the exit condition
             // (Alg. 4.2), with ε relative to the tet's side values.
+            // The six edges' side values, once per tet (each face uses three, with signs).
+            const float e01 = orient * sideValue(d, r[0], r[1], tv.x, tv.y), e02 = orient * sideValue(d, r[0], r[2], tv.x, tv.z),
+                        e03 = orient * sideValue(d, r[0], r[3], tv.x, tv.w), e12 = orient * sideValue(d, r[1], r[2], tv.y, tv.z),
+                        e13 = orient * sideValue(d, r[1], r[3], tv.y, tv.w), e23 = orient * sideValue(d, r[2], r[3], tv.z, tv.w);
+            // Face f = (a, b, c) outward: weights (−side(b,c), −side(c,a), −side(a,b)).
+            const FaceWeights fw[4] = {{-e23, e13, -e12}, {e23, e02, -e03}, {-e13, e03, -e01}, {e12, e01, -e02}};
+            const float maxAbs = glm::max(glm::max(glm::max(glm::abs(e01), glm::abs(e02)), glm::max(glm::abs(e03), glm::abs(e12))),
+                                          glm::max(glm::abs(e13), glm::abs(e23)));
+            const float eps = p.epsilon * maxAbs;
             float best = 3.0e38f;
             int exitFace = -1;
             FaceWeights bw{0, 0, 0};
-            float maxAbs = 0.0f;
-            FaceWeights fw[4];
-            for (int f = 0; f < 4; ++f) {
-                if (f == entryFace) continue;
-                const glm::ivec3 fl = faceLocal(f);
-                FaceWeights w = faceWeights(d, r[fl.x], r[fl.y], r[fl.z], tv[fl.x], tv[fl.y], tv[fl.z]);
-                w.wa *= orient; w.wb *= orient; w.wc *= orient;
-                fw[f] = w;
-                maxAbs = glm::max(maxAbs, glm::max(glm::abs(w.wa), glm::max(glm::abs(w.wb), glm::abs(w.wc))));
-            }
-            const float eps = p.epsilon * maxAbs;
+#if defined(__CUDA_ARCH__)
+#pragma unroll
+#endif
             for (int f = 0; f < 4; ++f) {
                 if (f == entryFace) continue;
                 const FaceWeights& w = fw[f];
@@ -683,7 +700,10 @@ TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const
                 if (sum < best) { best = sum; exitFace = f; bw = w; }
             }
             const glm::ivec3 fl = faceLocal(exitFace);
-            const glm::vec3 b = preciseWeights(d, o, tw[fl.x], tw[fl.y], tw[fl.z]);
+            // Float weights lose digits to cancellation on a face seen at a grazing angle (small
+            // weight sum next to large side values); only there recompute them in double.
+            const glm::vec3 b = glm::abs(bw.wa + bw.wb + bw.wc) < 0.2f * maxAbs ? preciseWeights(d, o, tw[fl.x], tw[fl.y], tw[fl.z])
+                                                                                 : clampedWeights(bw);
             RayNode exitNode;
             // A ray through an edge or vertex: the chosen face's crossing may fall (by rounding)
             // behind the entry; the ray then passes this tet at a point. Never step backwards.
