@@ -16,3 +16,9 @@ target_include_directories(trephine_brain PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(trephine_brain SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(trephine_brain PUBLIC trephine_case trephine_tetgen trephine_viewer_vtk PRIVATE ${ITK_LIBRARIES} nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_brain)
+
+# The surgical plan: trajectories, craniotomy, plan files and 3D Slicer markups, undo history.
+add_library(trephine_plan STATIC plan/plan.cpp)
+target_include_directories(trephine_plan PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(trephine_plan PUBLIC trephine_common trephine_glm PRIVATE nlohmann_json::nlohmann_json)
+trephine_warnings(trephine_plan)

@@ -47,3 +47,4 @@ add_test(NAME gui.MainWindow COMMAND test_app_gui)
 set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV}"
   FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 300)
 trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)
+trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
