@@ -12,6 +12,7 @@
 #include "bench/fem_bench.h"
 #include "bench/tetray_bench.h"
 #include "planning/brain/brain_model.h"
+#include "planning/plan/plan.h"
 #include "viewer/tetray/straight_kernels.h"
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
@@ -71,6 +72,35 @@ void printInfo(const std::string& path) {
         std::printf("window:      level %g, width %g\n", *li.meta.windowLevel, *li.meta.windowWidth);
     if (!li.meta.seriesUid.empty()) std::printf("series UID:  %s\n", li.meta.seriesUid.c_str());
 }
+
+glm::dvec3 parsePoint(const std::string& s, const std::string& what) {
+    glm::dvec3 p;
+    char tail = 0;
+    if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &p.x, &p.y, &p.z, &tail) != 3)
+        throw Error(what + " '" + s + "': expected x,y,z in mm (LPS), e.g. 35,-60,70");
+    return p;
+}
+
+} // namespace
+
+plan::Bounds caseBounds(const PatientCase& c) {
+    const auto [lo, hi] = c.ct().geometry().patientBounds();
+    plan::Bounds b;
+    b.lo = lo - glm::dvec3(1.0);
+    b.hi = hi + glm::dvec3(1.0);
+    return b;
+}
+
+std::vector<viewer::TrajectoryOverlay> overlaysOf(const plan::Plan& p) {
+    std::vector<viewer::TrajectoryOverlay> out;
+    for (std::size_t i = 0; i < p.trajectories.size(); ++i) {
+        const plan::Trajectory& t = p.trajectories[i];
+        out.push_back({t.entry, t.target, t.craniotomyRadiusMm, int(i) == p.selected});
+    }
+    return out;
+}
+
+namespace {
 
 std::pair<int, int> parseSize(const std::string& s) {
     int w = 0, h = 0;
@@ -135,8 +165,12 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     std::string renderCase, view = "3d", size = "512x512", renderOut, preset = "CT-Bone";
     std::vector<double> window;
     render->add_option("--case", renderCase, "Case folder")->required();
-    render->add_option("--view", view, "3d | axial | sagittal | coronal")
-        ->check(CLI::IsMember({"3d", "axial", "sagittal", "coronal"}));
+    render->add_option("--view", view, "3d | axial | sagittal | coronal | trajectory (perpendicular to the plan's trajectory)")
+        ->check(CLI::IsMember({"3d", "axial", "sagittal", "coronal", "trajectory"}));
+    std::string renderPlan;
+    double alongMm = -1.0;
+    render->add_option("--plan", renderPlan, "Draw this plan's trajectories and craniotomies (slices centred on the target)");
+    render->add_option("--along", alongMm, "Trajectory view: distance from the entry in mm (default: half way)");
     render->add_option("--size", size, "WIDTHxHEIGHT in pixels (default 512x512)");
     render->add_option("--preset", preset, "3D transfer-function preset (CT-Bone, CT-Skin)");
     render->add_option("--window", window, "Slice window LEVEL WIDTH in HU")->expected(2);
@@ -153,6 +187,27 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     render->add_flag("--smooth-ray", smoothRay, "Brain: G1 Hermite rays (reference 4.4.2)");
     render->add_option("--push", pushMm, "Brain: a synthetic push (mm) down into the top of its right hemisphere");
     render->add_flag("--no-skull", noSkull, "Brain: hide the skull");
+
+    CLI::App* planCmd = app.add_subcommand("plan", "Surgical plans: show, create, export to and import from 3D Slicer markups");
+    planCmd->require_subcommand(1);
+    std::string planFile, markupsFile, planOut, planCase, planName = "Trajectory 1", entryText, targetText;
+    double planRadius = 15.0;
+    CLI::App* planShow = planCmd->add_subcommand("show", "Print the trajectories, lengths and angles of a plan");
+    planShow->add_option("--plan", planFile, "Plan file (.json)")->required();
+    CLI::App* planNew = planCmd->add_subcommand("new", "Write a plan with one trajectory");
+    planNew->add_option("--case", planCase, "Case folder (points are checked against its CT)")->required();
+    planNew->add_option("--entry", entryText, "Entry point x,y,z (LPS mm)")->required();
+    planNew->add_option("--target", targetText, "Target point x,y,z (LPS mm)")->required();
+    planNew->add_option("--name", planName, "Trajectory name");
+    planNew->add_option("--radius", planRadius, "Craniotomy radius (mm, default 15)");
+    planNew->add_option("--out", planOut, "Plan file to write")->required();
+    CLI::App* planExport = planCmd->add_subcommand("export", "Export a plan as 3D Slicer markups (.mrk.json, LPS)");
+    planExport->add_option("--plan", planFile, "Plan file (.json)")->required();
+    planExport->add_option("--markups", markupsFile, "Markups file to write (.mrk.json)")->required();
+    CLI::App* planImport = planCmd->add_subcommand("import", "Import 3D Slicer markups (Line markups, LPS) as a plan");
+    planImport->add_option("--markups", markupsFile, "Markups file (.mrk.json)")->required();
+    planImport->add_option("--out", planOut, "Plan file to write")->required();
+    planImport->add_option("--case", planCase, "Case folder: check the points against its CT");
 
     CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks (print a table and a summary line)");
     benchCmd->require_subcommand(1);
@@ -238,6 +293,42 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             if (femQuick) femOpt.sizes = {12000, 53000};
             return bench::runFemBench(femOpt, std::cout);
         }
+        if (*planShow) {
+            std::printf("%s", plan::describe(plan::loadPlan(planFile)).c_str());
+            return 0;
+        }
+        if (*planNew) {
+            PatientCase c = PatientCase::open(planCase);
+            plan::Plan p;
+            p.caseName = c.name();
+            plan::Trajectory t;
+            t.name = planName;
+            t.entry = parsePoint(entryText, "--entry");
+            t.target = parsePoint(targetText, "--target");
+            t.craniotomyRadiusMm = planRadius;
+            p.trajectories.push_back(t);
+            p.selected = 0;
+            plan::validate(p, caseBounds(c), planOut);
+            plan::savePlan(p, planOut);
+            std::printf("%s", plan::describe(p).c_str());
+            return 0;
+        }
+        if (*planExport) {
+            plan::exportMarkups(plan::loadPlan(planFile), markupsFile);
+            std::printf("wrote %s\n", markupsFile.c_str());
+            return 0;
+        }
+        if (*planImport) {
+            plan::Plan p = plan::importMarkups(markupsFile);
+            if (!planCase.empty()) {
+                PatientCase c = PatientCase::open(planCase);
+                p.caseName = c.name();
+                plan::validate(p, caseBounds(c), markupsFile);
+            }
+            plan::savePlan(p, planOut);
+            std::printf("%s", plan::describe(p).c_str());
+            return 0;
+        }
         if (*benchTetray) {
             if (trQuick) {
                 const int size = trOpt.size;
@@ -303,6 +394,11 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
                     }
                 }
             }
+            if (!renderPlan.empty()) {
+                const plan::Plan p = plan::loadPlan(renderPlan, caseBounds(c));
+                ro.trajectories = overlaysOf(p);
+            }
+            ro.alongMm = alongMm;
             const viewer::RgbImage img = viewer::renderView(c.ct(), viewer::viewKindFromString(view), ro);
             viewer::writePng(img, renderOut);
             if (!report.empty()) std::printf("%s\n", report.c_str());

@@ -31,7 +31,8 @@ ViewKind viewKindFromString(const std::string& s) {
     if (s == "axial") return ViewKind::Axial;
     if (s == "sagittal") return ViewKind::Sagittal;
     if (s == "coronal") return ViewKind::Coronal;
-    throw Error("unknown view '" + s + "' (expected 3d, axial, sagittal or coronal)");
+    if (s == "trajectory") return ViewKind::Trajectory;
+    throw Error("unknown view '" + s + "' (expected 3d, axial, sagittal, coronal or trajectory)");
 }
 
 const char* toString(ViewKind v) {
@@ -40,6 +41,7 @@ const char* toString(ViewKind v) {
     case ViewKind::Axial: return "axial";
     case ViewKind::Sagittal: return "sagittal";
     case ViewKind::Coronal: return "coronal";
+    case ViewKind::Trajectory: return "trajectory";
     }
     return "?";
 }
@@ -73,6 +75,18 @@ RgbImage capture(vtkRenderWindow* window) {
     return out;
 }
 
+SlicePlane trajectoryPlane(const glm::dvec3& entry, const glm::dvec3& target, double alongMm) {
+    const glm::dvec3 dir = glm::normalize(target - entry);
+    // Screen up: superior projected onto the plane, or anterior (−y in LPS) when nearly vertical.
+    glm::dvec3 up = glm::dvec3(0, 0, 1) - dir * dir.z;
+    if (glm::length(up) < 0.2) up = glm::dvec3(0, -1, 0) - dir * (-dir.y);
+    SlicePlane p;
+    p.v = glm::normalize(up);
+    p.u = glm::normalize(glm::cross(p.v, -dir)); // normal = u × v = −dir: the viewer looks down the probe
+    p.centre = entry + dir * alongMm;
+    return p;
+}
+
 RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts) {
     if (!haveDisplay())
         throw Error("no X display for OpenGL: run under Xvfb (scripts/run does: xvfb-run -a trephine render …)");
@@ -103,13 +117,24 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
             cam->SetViewUp(0, 0, 1);
             renderer->ResetCameraClippingRange();
         }
+        volume->setTrajectories(opts.trajectories);
     } else {
         const SliceOrientation o = view == ViewKind::Axial      ? SliceOrientation::Axial
                                    : view == ViewKind::Sagittal ? SliceOrientation::Sagittal
                                                                 : SliceOrientation::Coronal;
         slice = std::make_unique<SliceScene>(renderer, o);
         slice->setImage(&image);
+        const TrajectoryOverlay* sel = nullptr;
+        for (const TrajectoryOverlay& t : opts.trajectories)
+            if (t.entry && t.target && (!sel || t.selected)) sel = &t;
+        if (sel) slice->setCursor(*sel->target);
         if (opts.cursor) slice->setCursor(*opts.cursor);
+        if (view == ViewKind::Trajectory) {
+            if (!sel) throw Error("the trajectory view needs a plan with a complete trajectory (entry and target)");
+            const double len = glm::length(*sel->target - *sel->entry);
+            slice->setPlane(trajectoryPlane(*sel->entry, *sel->target, opts.alongMm < 0 ? 0.5 * len : opts.alongMm));
+        }
+        slice->setTrajectories(opts.trajectories);
         if (opts.outline) slice->setOutline(opts.outline, {1.0, 0.35, 0.6});
         slice->setWindow(opts.level.value_or(kCtWindowPresets[0].level), opts.width_.value_or(kCtWindowPresets[0].width));
         slice->update(opts.width, opts.height);

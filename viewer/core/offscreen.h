@@ -10,6 +10,7 @@
 
 #include "simulation/image/reslice.h"
 #include "simulation/mesh/tet_mesh.h"
+#include "viewer/core/scenes.h"
 #include "viewer/tetray/tetray_kernels.h"
 
 class vtkRenderWindow;
@@ -23,8 +24,8 @@ struct RgbImage {
     const std::uint8_t* px(int x, int y) const { return &rgb[(std::size_t(y) * width + x) * 3]; }
 };
 
-enum class ViewKind { ThreeD, Axial, Sagittal, Coronal };
-ViewKind viewKindFromString(const std::string& s); ///< "3d", "axial", … ; throws Error otherwise
+enum class ViewKind { ThreeD, Axial, Sagittal, Coronal, Trajectory };
+ViewKind viewKindFromString(const std::string& s); ///< "3d", "axial", …, "trajectory"; throws Error otherwise
 const char* toString(ViewKind v);
 
 struct RenderOptions {
@@ -41,7 +42,15 @@ struct RenderOptions {
     std::optional<tetray::Params> brainParams;             ///< ray caster settings (defaults: FVR)
     bool skull = true;                                     ///< 3D brain view: show the cut skull
     std::string* report = nullptr;                         ///< receives a line of frame statistics
+    /// The plan's trajectories, drawn in every view; the selected one (or the first complete
+    /// one) sets the slices' cursor to its target and the trajectory view's axis.
+    std::vector<TrajectoryOverlay> trajectories;
+    double alongMm = -1.0; ///< trajectory view: distance from the entry (mm); < 0: half way
 };
+
+/// The plane perpendicular to entry→target at `alongMm` from the entry, oriented so that screen
+/// up is as close to superior (or anterior, for a vertical trajectory) as possible.
+SlicePlane trajectoryPlane(const glm::dvec3& entry, const glm::dvec3& target, double alongMm);
 
 /// Renders one view of `image` off-screen. Throws Error when no OpenGL context can be made.
 RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts);

@@ -29,6 +29,8 @@
 #include <vtkTextProperty.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
+#include <vtkCellData.h>
+#include <vtkUnsignedCharArray.h>
 
 #include "viewer/core/vtk_image.h"
 
@@ -45,7 +47,71 @@ std::array<double, 3> paneColour(SliceOrientation o) {
 
 // ---- VolumeScene --------------------------------------------------------------------------------
 
+namespace {
+
+using Colour = std::array<double, 3>;
+constexpr Colour kEntryColour{0.2, 1.0, 0.3}, kTargetColour{1.0, 0.25, 0.2}, kTrajColour{0.3, 0.95, 1.0},
+    kCraniotomyColour{1.0, 0.65, 0.15};
+
+/// Line cells with one RGB colour per cell.
+struct LineBuilder {
+    vtkSmartPointer<vtkPoints> pts = vtkSmartPointer<vtkPoints>::New();
+    vtkSmartPointer<vtkCellArray> lines = vtkSmartPointer<vtkCellArray>::New();
+    vtkSmartPointer<vtkCellArray> verts = vtkSmartPointer<vtkCellArray>::New();
+    vtkSmartPointer<vtkUnsignedCharArray> colours = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    LineBuilder() {
+        colours->SetNumberOfComponents(3);
+        colours->SetName("Colors");
+    }
+    void colour(const Colour& c, double scale = 1.0) {
+        colours->InsertNextTuple3(255 * c[0] * scale, 255 * c[1] * scale, 255 * c[2] * scale);
+    }
+    void polyline(const std::vector<glm::dvec3>& p, bool closed, const Colour& c, double scale = 1.0) {
+        if (p.size() < 2) return;
+        std::vector<vtkIdType> ids;
+        for (const glm::dvec3& q : p) ids.push_back(pts->InsertNextPoint(q.x, q.y, q.z));
+        if (closed) ids.push_back(ids.front());
+        lines->InsertNextCell(vtkIdType(ids.size()), ids.data());
+        colour(c, scale);
+    }
+    vtkSmartPointer<vtkPolyData> build() {
+        auto poly = vtkSmartPointer<vtkPolyData>::New();
+        poly->SetPoints(pts);
+        poly->SetLines(lines);
+        poly->GetCellData()->SetScalars(colours);
+        return poly;
+    }
+};
+
+/// n points on the circle of `radius` around `centre` in the plane with normal `normal`.
+std::vector<glm::dvec3> circle(const glm::dvec3& centre, const glm::dvec3& normal, double radius, int n = 64) {
+    const glm::dvec3 nn = glm::normalize(normal);
+    const glm::dvec3 a = glm::normalize(glm::cross(nn, std::abs(nn.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0)));
+    const glm::dvec3 b = glm::cross(nn, a);
+    std::vector<glm::dvec3> out;
+    for (int i = 0; i < n; ++i) {
+        const double t = 2.0 * M_PI * i / n;
+        out.push_back(centre + radius * (std::cos(t) * a + std::sin(t) * b));
+    }
+    return out;
+}
+
+vtkSmartPointer<vtkActor> lineActor(vtkPolyData* poly, double width) {
+    auto m = vtkSmartPointer<vtkPolyDataMapper>::New();
+    m->SetInputData(poly);
+    m->SetScalarModeToUseCellData();
+    auto a = vtkSmartPointer<vtkActor>::New();
+    a->SetMapper(m);
+    a->GetProperty()->SetLineWidth(float(width));
+    a->GetProperty()->SetLighting(false);
+    a->PickableOff();
+    return a;
+}
+
+} // namespace
+
 struct VolumeScene::Impl {
+    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs;
     vtkSmartPointer<vtkGPUVolumeRayCastMapper> mapper = vtkSmartPointer<vtkGPUVolumeRayCastMapper>::New();
     vtkSmartPointer<vtkVolume> volume = vtkSmartPointer<vtkVolume>::New();
     vtkSmartPointer<vtkVolumeProperty> property = vtkSmartPointer<vtkVolumeProperty>::New();
@@ -119,6 +185,55 @@ void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& col
     cutAwayBelowX(cutX);
 }
 
+void VolumeScene::setTrajectories(const std::vector<TrajectoryOverlay>& ts) {
+    for (vtkActor* a : {m_impl->trajLines.Get(), m_impl->trajPoints.Get(), m_impl->trajDiscs.Get()})
+        if (a) m_renderer->RemoveActor(a);
+    LineBuilder lines;
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    auto verts = vtkSmartPointer<vtkCellArray>::New();
+    auto pcol = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    pcol->SetNumberOfComponents(3);
+    auto discPts = vtkSmartPointer<vtkPoints>::New();
+    auto discPolys = vtkSmartPointer<vtkCellArray>::New();
+    for (const TrajectoryOverlay& t : ts) {
+        const double dim = t.selected ? 1.0 : 0.55;
+        for (const auto& [p, c] : {std::pair{t.entry, kEntryColour}, std::pair{t.target, kTargetColour}})
+            if (p) {
+                const vtkIdType id = pts->InsertNextPoint(p->x, p->y, p->z);
+                verts->InsertNextCell(1, &id);
+                pcol->InsertNextTuple3(255 * c[0] * dim, 255 * c[1] * dim, 255 * c[2] * dim);
+            }
+        if (!t.entry || !t.target || glm::length(*t.target - *t.entry) <= 0.0) continue;
+        lines.polyline({*t.entry, *t.target}, false, kTrajColour, dim);
+        const glm::dvec3 dir = glm::normalize(*t.target - *t.entry);
+        // The disc sits on the skull at the entry, lifted 1 mm outwards so it is not buried.
+        const std::vector<glm::dvec3> ring = circle(*t.entry - dir, dir, t.craniotomyRadiusMm);
+        lines.polyline(ring, true, kCraniotomyColour, dim);
+        std::vector<vtkIdType> ids;
+        for (const glm::dvec3& q : ring) ids.push_back(discPts->InsertNextPoint(q.x, q.y, q.z));
+        discPolys->InsertNextCell(vtkIdType(ids.size()), ids.data());
+    }
+    m_impl->trajLines = lineActor(lines.build(), 3.0);
+    auto pp = vtkSmartPointer<vtkPolyData>::New();
+    pp->SetPoints(pts);
+    pp->SetVerts(verts);
+    pp->GetCellData()->SetScalars(pcol);
+    m_impl->trajPoints = lineActor(pp, 1.0);
+    m_impl->trajPoints->GetProperty()->SetPointSize(12);
+    m_impl->trajPoints->GetProperty()->SetRenderPointsAsSpheres(true);
+    auto dp = vtkSmartPointer<vtkPolyData>::New();
+    dp->SetPoints(discPts);
+    dp->SetPolys(discPolys);
+    auto dm = vtkSmartPointer<vtkPolyDataMapper>::New();
+    dm->SetInputData(dp);
+    m_impl->trajDiscs = vtkSmartPointer<vtkActor>::New();
+    m_impl->trajDiscs->SetMapper(dm);
+    m_impl->trajDiscs->GetProperty()->SetColor(kCraniotomyColour[0], kCraniotomyColour[1], kCraniotomyColour[2]);
+    m_impl->trajDiscs->GetProperty()->SetOpacity(0.45);
+    m_impl->trajDiscs->PickableOff();
+    for (vtkActor* a : {m_impl->trajLines.Get(), m_impl->trajPoints.Get(), m_impl->trajDiscs.Get()}) m_renderer->AddActor(a);
+}
+
 void VolumeScene::removeCut() { m_impl->mapper->RemoveAllClippingPlanes(); }
 
 void VolumeScene::cutAwayBelowX(double cutX) {
@@ -149,6 +264,12 @@ struct SliceScene::Impl {
     std::array<double, 3> outlineColour{1, 0.3, 0.6};
     vtkSmartPointer<vtkImageData> outlineData = vtkSmartPointer<vtkImageData>::New();
     vtkSmartPointer<vtkImageActor> outlineActor;
+    std::vector<TrajectoryOverlay> trajectories;
+    std::optional<SlicePlane> customPlane;
+    vtkSmartPointer<vtkActor> overlay;
+    int viewW = 0, viewH = 0;
+    double pixelSize = 1.0;
+    SlicePlane current() const { return customPlane ? *customPlane : standardPlane(orientation, cursor); }
 
     void text(vtkTextActor* t, double x, double y, int hjust, int vjust, int size) {
         t->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
@@ -202,6 +323,23 @@ void SliceScene::setOutline(const Image* mask, const std::array<double, 3>& colo
     m_impl->outlineColour = colour;
 }
 
+void SliceScene::setTrajectories(const std::vector<TrajectoryOverlay>& t) { m_impl->trajectories = t; }
+void SliceScene::setPlane(const std::optional<SlicePlane>& plane) { m_impl->customPlane = plane; }
+SlicePlane SliceScene::plane() const { return m_impl->current(); }
+
+glm::dvec3 SliceScene::displayToPatient(double x, double y) const {
+    const Impl& d = *m_impl;
+    const SlicePlane p = d.current();
+    return p.toPatient((x - 0.5 * d.viewW) * d.pixelSize, (y - 0.5 * d.viewH) * d.pixelSize);
+}
+
+glm::dvec3 SliceScene::patientToDisplay(const glm::dvec3& q) const {
+    const Impl& d = *m_impl;
+    const SlicePlane p = d.current();
+    const glm::dvec3 r = q - p.centre;
+    return {glm::dot(r, p.u) / d.pixelSize + 0.5 * d.viewW, glm::dot(r, p.v) / d.pixelSize + 0.5 * d.viewH, glm::dot(r, p.normal())};
+}
+
 void SliceScene::setImage(const Image* image) {
     m_impl->image = image;
     if (image) m_impl->cursor = image->geometry().centre();
@@ -218,6 +356,7 @@ SliceOrientation SliceScene::orientation() const { return m_impl->orientation; }
 const Slice& SliceScene::slice() const { return m_impl->slice; }
 
 std::string SliceScene::positionLabel() const {
+    if (m_impl->customPlane) return "Along trajectory";
     const SlicePlane p = standardPlane(m_impl->orientation, m_impl->cursor);
     const glm::dvec3 n = p.normal();
     // The patient coordinate along the normal, named by the letter of its positive direction
@@ -235,8 +374,15 @@ void SliceScene::update(int width, int height) {
         d.actor->SetVisibility(false);
         return;
     }
-    const SlicePlane plane = standardPlane(d.orientation, d.cursor);
+    const SlicePlane plane = d.current();
     const double ps = fitPixelSize(*d.image, plane, width, height);
+    d.viewW = width;
+    d.viewH = height;
+    d.pixelSize = ps;
+    d.letters[0]->SetInput(std::string(1, orientationLetter(-plane.u)).c_str());
+    d.letters[1]->SetInput(std::string(1, orientationLetter(plane.u)).c_str());
+    d.letters[2]->SetInput(std::string(1, orientationLetter(plane.v)).c_str());
+    d.letters[3]->SetInput(std::string(1, orientationLetter(-plane.v)).c_str());
     const double lowest = d.image->valueRange().first;
     d.slice = reslice(*d.image, plane, width, height, ps, lowest);
     d.data->SetDimensions(width, height, 1);
@@ -274,6 +420,58 @@ void SliceScene::update(int width, int height) {
     d.scaleBar->Modified();
     d.scaleText->SetInput((std::to_string(int(mm)) + " mm").c_str());
     d.position->SetInput(positionLabel().c_str());
+
+    // Trajectories in scene coordinates (a, b) = plane coordinates in mm, drawn above the image.
+    if (d.overlay) d.renderer->RemoveActor(d.overlay);
+    d.overlay = nullptr;
+    if (!d.trajectories.empty()) {
+        const glm::dvec3 n = plane.normal();
+        auto toScene = [&](const glm::dvec3& p) {
+            const glm::dvec3 r = p - plane.centre;
+            return glm::dvec3(glm::dot(r, plane.u), glm::dot(r, plane.v), 1.0);
+        };
+        auto dist = [&](const glm::dvec3& p) { return glm::dot(p - plane.centre, n); };
+        LineBuilder lb;
+        const double mark = std::max(2.5, 6.0 * ps); // marker radius, mm
+        for (const TrajectoryOverlay& t : d.trajectories) {
+            const double dim = t.selected ? 1.0 : 0.6;
+            if (t.entry && t.target) {
+                // Split at the plane: in front (toward the viewer, +normal) bright, behind dim.
+                const double da = dist(*t.entry), db = dist(*t.target);
+                std::vector<std::pair<glm::dvec3, glm::dvec3>> parts;
+                if ((da > 0) != (db > 0) && da != db) {
+                    const glm::dvec3 x = *t.entry + (*t.target - *t.entry) * (da / (da - db));
+                    parts = {{*t.entry, x}, {x, *t.target}};
+                } else {
+                    parts = {{*t.entry, *t.target}};
+                }
+                for (const auto& [a, b] : parts) {
+                    const bool front = dist(0.5 * (a + b)) >= 0.0;
+                    lb.polyline({toScene(a), toScene(b)}, false, kTrajColour, dim * (front ? 1.0 : 0.45));
+                }
+                if (glm::length(*t.target - *t.entry) > 0.0) {
+                    std::vector<glm::dvec3> ring;
+                    for (const glm::dvec3& q : circle(*t.entry, *t.target - *t.entry, t.craniotomyRadiusMm)) ring.push_back(toScene(q));
+                    lb.polyline(ring, true, kCraniotomyColour, dim * 0.8);
+                }
+            }
+            for (const auto& [p, c] : {std::pair{t.entry, kEntryColour}, std::pair{t.target, kTargetColour}}) {
+                if (!p) continue;
+                const glm::dvec3 q = toScene(*p);
+                const bool near = std::abs(dist(*p)) <= 2.0;
+                std::vector<glm::dvec3> ring;
+                for (int i = 0; i < 24; ++i)
+                    ring.push_back(q + mark * glm::dvec3(std::cos(2 * M_PI * i / 24), std::sin(2 * M_PI * i / 24), 0.0));
+                lb.polyline(ring, true, c, dim * (near ? 1.0 : 0.5));
+                if (near) { // a cross marks a point on this slice
+                    lb.polyline({q - glm::dvec3(mark, 0, 0), q + glm::dvec3(mark, 0, 0)}, false, c, dim);
+                    lb.polyline({q - glm::dvec3(0, mark, 0), q + glm::dvec3(0, mark, 0)}, false, c, dim);
+                }
+            }
+        }
+        d.overlay = lineActor(lb.build(), 2.0);
+        d.renderer->AddActor(d.overlay);
+    }
 
     // Outline of a mask: its pixels with a background 4-neighbour, as an RGBA layer on top.
     if (d.outlineMask) {

@@ -6,7 +6,9 @@
 /// shows and what the CLI writes are the same pictures.
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <vtkSmartPointer.h>
 
@@ -23,6 +25,14 @@ class vtkActor2D;
 class vtkPoints;
 
 namespace trephine::viewer {
+
+/// A planned trajectory as the views draw it (patient LPS mm). The plan itself lives in
+/// planning/; the views only need its geometry.
+struct TrajectoryOverlay {
+    std::optional<glm::dvec3> entry, target;
+    double craniotomyRadiusMm = 15.0;
+    bool selected = false;
+};
 
 /// A volume rendered by VTK's GPU ray caster in the patient frame.
 class VolumeScene {
@@ -43,6 +53,9 @@ class VolumeScene {
     /// Cuts the volume away where patient x < `cutX` (the patient's right, LPS).
     void cutAwayBelowX(double cutX);
     void removeCut();
+    /// Draws trajectories (line entry→target, entry and target markers) and their craniotomy
+    /// discs (centred on the entry, perpendicular to the trajectory) in 3D.
+    void setTrajectories(const std::vector<TrajectoryOverlay>& t);
 
   private:
     struct Impl;
@@ -68,6 +81,19 @@ class SliceScene {
     std::string positionLabel() const;
     /// Draws the outline of a 0/1 mask (on any grid, patient frame) over the slice; nullptr: none.
     void setOutline(const Image* mask, const std::array<double, 3>& colour);
+    /// Trajectories projected onto the slice: the part in front of the slice (toward the viewer)
+    /// bright, the part behind dim; entry (green) and target (red) markers, filled within 2 mm
+    /// of the slice; the craniotomy disc's outline.
+    void setTrajectories(const std::vector<TrajectoryOverlay>& t);
+    /// An oblique plane instead of the standard one (the along-trajectory view); nullopt: standard.
+    void setPlane(const std::optional<SlicePlane>& plane);
+    /// The plane shown (standard through the cursor, or the oblique one).
+    SlicePlane plane() const;
+    /// VTK display coordinates (pixels, origin bottom-left) → patient LPS mm on the slice plane,
+    /// for the viewport of the last update().
+    glm::dvec3 displayToPatient(double x, double y) const;
+    /// Patient LPS mm → (display x, display y, signed distance to the plane along its normal, mm).
+    glm::dvec3 patientToDisplay(const glm::dvec3& p) const;
 
   private:
     struct Impl;
