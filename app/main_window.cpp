@@ -14,6 +14,14 @@
 #include <QStatusBar>
 #include <QSignalBlocker>
 #include <QToolBar>
+#include <QDockWidget>
+#include <QKeyEvent>
+#include <QMouseEvent>
+#include <QSlider>
+#include <QVBoxLayout>
+#include <QWheelEvent>
+
+#include <cmath>
 
 #include <filesystem>
 
@@ -26,6 +34,8 @@
 #include "planning/case/patient_case.h"
 #include "simulation/common/atomic_file.h"
 #include "viewer/core/brain_layer.h"
+#include "viewer/core/offscreen.h"
+#include "viewer/core/volume_preset.h"
 #include "viewer/core/scenes.h"
 #include "viewer/qt/vtk_view_widget.h"
 
@@ -51,15 +61,25 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     resize(1280, 860);
     m_stack = new QStackedWidget(this);
     m_stack->addWidget(buildPlanningPage());
-    m_stack->addWidget(comingPage(
-        "Simulation",
-        "The craniotomy trainer: drill the patient's skull with a 6-DoF device, then touch the brain. "
-        "Open a case and plan an entry point first; drilling arrives with the simulation issues."));
+    {
+        QWidget* sim = comingPage(
+            "Simulation",
+            "The craniotomy trainer: drill the patient's skull with a 6-DoF device, then touch the brain. "
+            "Open a case and plan an entry point first; drilling arrives with the simulation issues.");
+        m_simLabel = new QLabel("No trajectory handed over yet (Plan ▸ Start simulation).");
+        m_simLabel->setObjectName("simulationTrajectory");
+        m_simLabel->setAlignment(Qt::AlignCenter);
+        m_simLabel->setWordWrap(true);
+        sim->layout()->addWidget(m_simLabel);
+        m_stack->addWidget(sim);
+    }
     m_stack->addWidget(comingPage("Style designer",
                                   "Lit-sphere styles for skin, bone, brain and tools sharing one light. "
                                   "The designer arrives with the style-designer issue."));
     setCentralWidget(m_stack);
     buildMenus();
+    buildPlanMenus();
+    m_plan.addListener([this](const plan::Plan&) { planChanged(); });
     statusBar()->showMessage("No case loaded: File ▸ Open case… or Open CT…");
 }
 
@@ -147,6 +167,8 @@ QWidget* MainWindow::buildPlanningPage() {
             m_sliceScenes[i]->update(w, h);
             m_sliceViews[i]->requestRender();
         });
+        v->installEventFilter(this);
+        v->setMouseTracking(true);
         grid->addWidget(v, cells[i].first, cells[i].second);
     }
     grid->addWidget(m_view3d, 0, 1);
@@ -216,12 +238,361 @@ bool MainWindow::openCase(const QString& folder) {
         if (m_brainLayer) showBrainVolume(false);
         m_caseFolder = c.folder();
         showCt();
+        // The case's plan: restored exactly if there is one, autosaved after every edit.
+        const std::string planPath = (std::filesystem::path(m_caseFolder) / "plan.json").string();
+        m_plan.setAutosavePath({});
+        plan::Plan restored;
+        restored.caseName = c.name();
+        std::string autosave = planPath;
+        if (std::filesystem::exists(planPath)) {
+            try {
+                restored = plan::loadPlan(planPath);
+            } catch (const std::exception& e) {
+                // Never overwrite a plan we could not read: edits go beside it.
+                autosave = (std::filesystem::path(m_caseFolder) / "plan.unsaved.json").string();
+                fail(QString::fromStdString(e.what()) + "\nThe plan was left as it is; new edits are autosaved to " +
+                     QString::fromStdString(autosave) + ".");
+            }
+        }
+        m_plan.reset(restored);
+        m_plan.setAutosavePath(autosave);
         setWindowTitle("Trephine — " + m_caseName);
         return true;
     } catch (const std::exception& e) {
         fail(QString::fromStdString(e.what()));
         return false;
     }
+}
+
+// ---- Planning ---------------------------------------------------------------------------------
+
+void MainWindow::buildPlanMenus() {
+    QMenu* edit = menuBar()->addMenu("&Edit");
+    m_undo = edit->addAction("&Undo", QKeySequence::Undo, this, [this] { undo(); });
+    m_redo = edit->addAction("&Redo", QKeySequence::Redo, this, [this] { redo(); });
+    m_undo->setEnabled(false);
+    m_redo->setEnabled(false);
+
+    QMenu* pm = menuBar()->addMenu("&Plan");
+    pm->addAction("&New trajectory", this, [this] { newTrajectory(); });
+    m_placeTarget = pm->addAction("Place &target (click a slice)", this, [this](bool on) { setPlacing(on ? Placing::Target : Placing::None); });
+    m_placeEntry = pm->addAction("Place &entry (click a slice)", this, [this](bool on) { setPlacing(on ? Placing::Entry : Placing::None); });
+    m_placeTarget->setCheckable(true);
+    m_placeEntry->setCheckable(true);
+    m_placeTarget->setShortcut(QKeySequence("T"));
+    m_placeEntry->setShortcut(QKeySequence("E"));
+    pm->addAction("Delete target", this, [this] { deletePoint(Placing::Target); });
+    pm->addAction("Delete entry", this, [this] { deletePoint(Placing::Entry); });
+    pm->addSeparator();
+    pm->addAction("&Open plan…", this, [this] {
+        const QString f = QFileDialog::getOpenFileName(this, "Open plan", {}, "Plans (*.json);;All files (*)");
+        if (!f.isEmpty()) openPlan(f);
+    });
+    pm->addAction("&Save plan as…", this, [this] {
+        const QString f = QFileDialog::getSaveFileName(this, "Save plan", "plan.json", "Plans (*.json)");
+        if (!f.isEmpty()) savePlanAs(f);
+    });
+    pm->addAction("E&xport 3D Slicer markups…", this, [this] {
+        const QString f = QFileDialog::getSaveFileName(this, "Export markups", "plan.mrk.json", "Slicer markups (*.mrk.json)");
+        if (!f.isEmpty()) exportMarkups(f);
+    });
+    pm->addAction("&Import 3D Slicer markups…", this, [this] {
+        const QString f = QFileDialog::getOpenFileName(this, "Import markups", {}, "Slicer markups (*.mrk.json *.json)");
+        if (!f.isEmpty()) importMarkups(f);
+    });
+    pm->addSeparator();
+    pm->addAction("Start &simulation", this, [this] { startSimulation(); });
+    QMenu* wl = menuBar()->addMenu("&Window/level");
+    for (const viewer::WindowPreset& w : viewer::kCtWindowPresets)
+        wl->addAction(QString("%1 (L %2, W %3 HU)").arg(w.name).arg(w.level).arg(w.width), this, [this, w] {
+            for (auto& sc : m_sliceScenes) sc->setWindow(w.level, w.width);
+            renderSlices();
+        });
+
+    // The along-trajectory (probe's-eye) view, scrolled from entry to target.
+    m_trajDock = new QDockWidget("Along trajectory", this);
+    m_trajDock->setObjectName("trajectoryDock");
+    auto* box = new QWidget;
+    auto* lay = new QVBoxLayout(box);
+    lay->setContentsMargins(2, 2, 2, 2);
+    m_trajView = new viewer::VtkViewWidget(box);
+    m_trajView->setObjectName("view_trajectory");
+    m_trajView->setMinimumSize(260, 260);
+    m_trajView->interactor()->SetInteractorStyle(vtkSmartPointer<vtkInteractorStyleUser>::New());
+    m_trajScene = std::make_unique<viewer::SliceScene>(m_trajView->renderer(), SliceOrientation::Coronal);
+    connect(m_trajView, &viewer::VtkViewWidget::deviceResized, this, [this](int, int) { planChanged(); });
+    m_trajSlider = new QSlider(Qt::Horizontal);
+    m_trajSlider->setObjectName("trajectoryDepth");
+    m_trajSlider->setRange(0, 1000);
+    connect(m_trajSlider, &QSlider::valueChanged, this, [this](int v) {
+        const plan::Trajectory* t = m_plan.plan().current();
+        if (t && t->complete()) setTrajectoryDepth(t->lengthMm() * v / 1000.0);
+    });
+    m_planLabel = new QLabel("No trajectory: Plan ▸ Place target, then Place entry, and click in a slice.");
+    m_planLabel->setObjectName("planSummary");
+    m_planLabel->setWordWrap(true);
+    lay->addWidget(m_trajView, 1);
+    lay->addWidget(new QLabel("Depth from entry to target:"));
+    lay->addWidget(m_trajSlider);
+    lay->addWidget(m_planLabel);
+    m_trajDock->setWidget(box);
+    addDockWidget(Qt::RightDockWidgetArea, m_trajDock);
+}
+
+void MainWindow::setPlacing(Placing p) {
+    m_placing = p;
+    {
+        const QSignalBlocker a(m_placeTarget), b(m_placeEntry);
+        m_placeTarget->setChecked(p == Placing::Target);
+        m_placeEntry->setChecked(p == Placing::Entry);
+    }
+    statusBar()->showMessage(p == Placing::Target  ? "Click in a slice to place the target"
+                             : p == Placing::Entry ? "Click in a slice to place the entry"
+                                                   : "Click in a slice to move the crosshair");
+}
+
+void MainWindow::newTrajectory() {
+    plan::Plan p = m_plan.plan();
+    plan::Trajectory t;
+    t.name = p.freshName();
+    p.trajectories.push_back(t);
+    p.selected = int(p.trajectories.size()) - 1;
+    m_plan.apply(p, "new trajectory");
+}
+
+void MainWindow::deletePoint(Placing which) {
+    plan::Plan p = m_plan.plan();
+    plan::Trajectory* t = p.current();
+    if (!t) return;
+    (which == Placing::Target ? t->target : t->entry).reset();
+    m_plan.apply(p, which == Placing::Target ? "delete target" : "delete entry");
+}
+
+void MainWindow::placeAt(const glm::dvec3& q) {
+    plan::Plan p = m_plan.plan();
+    if (!p.current()) {
+        plan::Trajectory t;
+        t.name = p.freshName();
+        p.trajectories.push_back(t);
+        p.selected = int(p.trajectories.size()) - 1;
+    }
+    plan::Trajectory* t = p.current();
+    (m_placing == Placing::Target ? t->target : t->entry) = q;
+    if (m_ct) p.caseName = m_caseName.toStdString();
+    m_plan.apply(p, m_placing == Placing::Target ? "place target" : "place entry");
+    // Target first, then the entry: the usual order of a planner.
+    if (m_placing == Placing::Target && !t->entry) setPlacing(Placing::Entry);
+    else setPlacing(Placing::None);
+}
+
+void MainWindow::undo() { m_plan.undo(); }
+void MainWindow::redo() { m_plan.redo(); }
+
+void MainWindow::setCrosshair(const glm::dvec3& p) {
+    for (auto& sc : m_sliceScenes) sc->setCursor(p);
+    renderSlices();
+}
+
+void MainWindow::renderSlices() {
+    for (std::size_t i = 0; i < 3; ++i) {
+        const QSize s = m_sliceViews[i]->deviceSize();
+        m_sliceScenes[i]->update(s.width(), s.height());
+        m_sliceViews[i]->requestRender();
+    }
+}
+
+void MainWindow::setTrajectoryDepth(double mm) {
+    m_trajDepth = mm;
+    planChanged();
+}
+
+void MainWindow::planChanged() {
+    const plan::Plan& p = m_plan.plan();
+    std::vector<viewer::TrajectoryOverlay> ov;
+    for (std::size_t i = 0; i < p.trajectories.size(); ++i) {
+        const plan::Trajectory& t = p.trajectories[i];
+        ov.push_back({t.entry, t.target, t.craniotomyRadiusMm, int(i) == p.selected});
+    }
+    for (auto& sc : m_sliceScenes) sc->setTrajectories(ov);
+    renderSlices();
+    m_volumeScene->setTrajectories(ov);
+    m_view3d->requestRender();
+    const plan::Trajectory* cur = p.current();
+    if (m_ct && cur && cur->complete() && cur->lengthMm() > 0) {
+        const double depth = m_trajDepth < 0 ? 0.5 * cur->lengthMm() : std::min(m_trajDepth, cur->lengthMm());
+        m_trajScene->setImage(&*m_ct);
+        m_trajScene->setWindow(viewer::kCtWindowPresets[0].level, viewer::kCtWindowPresets[0].width);
+        m_trajScene->setPlane(viewer::trajectoryPlane(*cur->entry, *cur->target, depth));
+        m_trajScene->setTrajectories(ov);
+        const QSize s = m_trajView->deviceSize();
+        m_trajScene->update(s.width(), s.height());
+        m_trajView->requestRender();
+    }
+    m_planLabel->setText(p.trajectories.empty() ? "No trajectory." : QString::fromStdString(plan::describe(p)));
+    m_undo->setEnabled(m_plan.canUndo());
+    m_redo->setEnabled(m_plan.canRedo());
+    m_undo->setText(m_plan.canUndo() ? "&Undo " + QString::fromStdString(m_plan.undoText()) : "&Undo");
+    m_redo->setText(m_plan.canRedo() ? "&Redo " + QString::fromStdString(m_plan.redoText()) : "&Redo");
+    if (!m_plan.autosaveError().empty()) statusBar()->showMessage("Autosave failed: " + QString::fromStdString(m_plan.autosaveError()));
+}
+
+int MainWindow::paneOf(QObject* o) const {
+    for (int i = 0; i < 3; ++i)
+        if (m_sliceViews[std::size_t(i)] == o) return i;
+    return -1;
+}
+
+bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
+    const int pane = paneOf(watched);
+    if (pane < 0 || !m_ct) return QMainWindow::eventFilter(watched, event);
+    auto* v = m_sliceViews[std::size_t(pane)];
+    viewer::SliceScene& sc = *m_sliceScenes[std::size_t(pane)];
+    const double dpr = v->devicePixelRatioF();
+    auto patientAt = [&](const QPointF& pos) {
+        return sc.displayToPatient(pos.x() * dpr, double(v->deviceSize().height()) - pos.y() * dpr);
+    };
+    switch (event->type()) {
+    case QEvent::MouseButtonPress: {
+        auto* e = static_cast<QMouseEvent*>(event);
+        if (e->button() == Qt::LeftButton) {
+            const glm::dvec3 q = patientAt(e->position());
+            if (m_placing != Placing::None) placeAt(q);
+            setCrosshair(q);
+            return true;
+        }
+        if (e->button() == Qt::RightButton) { // window/level drag
+            m_wlDrag = true;
+            m_wlStart = e->position().toPoint();
+            const viewer::WindowPreset& w0 = viewer::kCtWindowPresets[0];
+            m_wlLevel = m_wlLevel == 0 && m_wlWidth == 0 ? w0.level : m_wlLevel;
+            m_wlWidth = m_wlWidth == 0 ? w0.width : m_wlWidth;
+            return true;
+        }
+        break;
+    }
+    case QEvent::MouseButtonRelease:
+        if (static_cast<QMouseEvent*>(event)->button() == Qt::RightButton) {
+            m_wlDrag = false;
+            return true;
+        }
+        break;
+    case QEvent::MouseMove: {
+        auto* e = static_cast<QMouseEvent*>(event);
+        if (m_wlDrag) {
+            const QPoint d = e->position().toPoint() - m_wlStart;
+            m_wlStart = e->position().toPoint();
+            m_wlWidth = std::max(1.0, m_wlWidth + 4.0 * d.x());
+            m_wlLevel -= 2.0 * d.y();
+            for (auto& s2 : m_sliceScenes) s2->setWindow(m_wlLevel, m_wlWidth);
+            renderSlices();
+            statusBar()->showMessage(QString("Window/level: L %1 W %2 HU").arg(m_wlLevel, 0, 'f', 0).arg(m_wlWidth, 0, 'f', 0));
+            return true;
+        }
+        const glm::dvec3 q = patientAt(e->position());
+        const double hu = m_ct->samplePatient(q, std::nan(""));
+        statusBar()->showMessage(QString("LPS (%1, %2, %3) mm   RAS (%4, %5, %6) mm   %7")
+                                     .arg(q.x, 0, 'f', 1).arg(q.y, 0, 'f', 1).arg(q.z, 0, 'f', 1)
+                                     .arg(-q.x, 0, 'f', 1).arg(-q.y, 0, 'f', 1).arg(q.z, 0, 'f', 1)
+                                     .arg(std::isnan(hu) ? QString("outside the CT") : QString("%1 HU").arg(hu, 0, 'f', 0)));
+        break;
+    }
+    case QEvent::Wheel:
+    case QEvent::KeyPress: {
+        int steps = 0;
+        if (event->type() == QEvent::Wheel) steps = static_cast<QWheelEvent*>(event)->angleDelta().y() > 0 ? 1 : -1;
+        else {
+            const int k = static_cast<QKeyEvent*>(event)->key();
+            steps = k == Qt::Key_Up ? 1 : k == Qt::Key_Down ? -1 : k == Qt::Key_PageUp ? 10 : k == Qt::Key_PageDown ? -10 : 0;
+            if (!steps) break;
+        }
+        // One voxel along the slice normal: the spacing of the index axis closest to it.
+        const glm::dvec3 n = sc.plane().normal();
+        const ImageGeometry& g = m_ct->geometry();
+        int a = 0;
+        for (int k = 1; k < 3; ++k)
+            if (std::abs(glm::dot(g.direction[k], n)) > std::abs(glm::dot(g.direction[a], n))) a = k;
+        sc.setCursor(sc.cursor() + n * (g.spacing[a] * steps));
+        const QSize sz = v->deviceSize();
+        sc.update(sz.width(), sz.height());
+        v->requestRender();
+        return true;
+    }
+    default: break;
+    }
+    return QMainWindow::eventFilter(watched, event);
+}
+
+bool MainWindow::savePlanAs(const QString& file) {
+    try {
+        plan::savePlan(m_plan.plan(), file.toStdString());
+        statusBar()->showMessage("Plan saved to " + file);
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool MainWindow::openPlan(const QString& file) {
+    try {
+        plan::Bounds b;
+        if (m_ct) {
+            const auto [lo, hi] = m_ct->geometry().patientBounds();
+            b.lo = lo - glm::dvec3(1.0);
+            b.hi = hi + glm::dvec3(1.0);
+        }
+        m_plan.reset(plan::loadPlan(file.toStdString(), b)); // throws before touching the open plan
+        statusBar()->showMessage("Plan " + file + " opened");
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool MainWindow::exportMarkups(const QString& file) {
+    try {
+        plan::exportMarkups(m_plan.plan(), file.toStdString());
+        statusBar()->showMessage("3D Slicer markups written to " + file);
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool MainWindow::importMarkups(const QString& file) {
+    try {
+        plan::Bounds b;
+        if (m_ct) {
+            const auto [lo, hi] = m_ct->geometry().patientBounds();
+            b.lo = lo - glm::dvec3(1.0);
+            b.hi = hi + glm::dvec3(1.0);
+        }
+        plan::Plan p = plan::importMarkups(file.toStdString(), b);
+        p.caseName = m_caseName.toStdString();
+        m_plan.apply(p, "import markups");
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool MainWindow::startSimulation() {
+    const plan::Trajectory* t = m_plan.plan().current();
+    if (!t || !t->complete()) {
+        fail("Start simulation: the selected trajectory needs an entry and a target (Plan ▸ Place target / Place entry).");
+        return false;
+    }
+    m_simTrajectory = *t;
+    m_simLabel->setText(QString("Craniotomy for '%1': %2 mm disc around the entry (%3, %4, %5) mm LPS, trajectory %6 mm to the target.")
+                            .arg(QString::fromStdString(t->name))
+                            .arg(t->craniotomyRadiusMm, 0, 'f', 1)
+                            .arg(t->entry->x, 0, 'f', 1).arg(t->entry->y, 0, 'f', 1).arg(t->entry->z, 0, 'f', 1)
+                            .arg(t->lengthMm(), 0, 'f', 1));
+    setMode(Mode::Simulation);
+    return true;
 }
 
 bool MainWindow::showBrainVolume(bool on, bool isosurface) {

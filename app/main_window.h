@@ -11,9 +11,13 @@
 #include <QMainWindow>
 #include <QString>
 
+#include "planning/plan/plan.h"
 #include "simulation/image/image.h"
 
 class QStackedWidget;
+class QLabel;
+class QSlider;
+class QDockWidget;
 class QActionGroup;
 class QAction;
 
@@ -27,6 +31,8 @@ class BrainLayer;
 namespace trephine::app {
 
 enum class Mode { Planning = 0, Simulation = 1, StyleDesigner = 2 };
+/// What a left click in a slice pane does.
+enum class Placing { None = 0, Target = 1, Entry = 2 };
 
 class MainWindow : public QMainWindow {
     Q_OBJECT
@@ -54,12 +60,42 @@ class MainWindow : public QMainWindow {
     bool showBrainVolume(bool on, bool isosurface = false);
     const viewer::BrainLayer* brainLayer() const { return m_brainLayer.get(); }
 
+    // ---- Planning: every edit goes through the plan document (undo/redo, autosave) ----------
+    plan::PlanDocument& planDocument() { return m_plan; }
+    viewer::SliceScene& sliceScene(int i) { return *m_sliceScenes[std::size_t(i)]; }
+    viewer::VtkViewWidget* trajectoryView() const { return m_trajView; }
+    void setPlacing(Placing p);
+    Placing placing() const { return m_placing; }
+    /// Adds a trajectory (named "Trajectory N") and selects it.
+    void newTrajectory();
+    /// Deletes the selected trajectory's `which` point (Target or Entry).
+    void deletePoint(Placing which);
+    void undo();
+    void redo();
+    bool savePlanAs(const QString& file);
+    bool openPlan(const QString& file);
+    bool exportMarkups(const QString& file);
+    bool importMarkups(const QString& file);
+    /// Moves the three slices through `p` (the linked crosshair).
+    void setCrosshair(const glm::dvec3& p);
+    /// Along-trajectory view: distance of its plane from the entry (mm).
+    void setTrajectoryDepth(double mm);
+    /// Hands the selected complete trajectory and its craniotomy to Simulation mode.
+    bool startSimulation();
+    const std::optional<plan::Trajectory>& simulationTrajectory() const { return m_simTrajectory; }
+
   private:
     void buildMenus();
     QWidget* buildPlanningPage();
     void showCt();
     void showSlices(const Image* image, bool ctWindow);
     void fail(const QString& message);
+    bool eventFilter(QObject* watched, QEvent* event) override;
+    void buildPlanMenus();
+    void planChanged();
+    void renderSlices();
+    void placeAt(const glm::dvec3& p);
+    int paneOf(QObject* o) const;
 
     QStackedWidget* m_stack = nullptr;
     QActionGroup* m_modeGroup = nullptr;
@@ -73,6 +109,20 @@ class MainWindow : public QMainWindow {
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     QAction* m_brainAction = nullptr;
     QString m_caseName, m_lastError;
+    plan::PlanDocument m_plan;
+    Placing m_placing = Placing::None;
+    viewer::VtkViewWidget* m_trajView = nullptr;
+    std::unique_ptr<viewer::SliceScene> m_trajScene;
+    QSlider* m_trajSlider = nullptr;
+    QDockWidget* m_trajDock = nullptr;
+    QLabel* m_planLabel = nullptr;
+    QLabel* m_simLabel = nullptr;
+    QAction *m_placeTarget = nullptr, *m_placeEntry = nullptr, *m_undo = nullptr, *m_redo = nullptr;
+    std::optional<plan::Trajectory> m_simTrajectory;
+    double m_trajDepth = -1.0;
+    QPoint m_wlStart;
+    double m_wlLevel = 0, m_wlWidth = 0;
+    bool m_wlDrag = false;
 };
 
 } // namespace trephine::app

@@ -7,6 +7,9 @@
 #include <QMouseEvent>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
+#include <QFile>
+
+#include <filesystem>
 #include <QTest>
 
 #include <vtkCamera.h>
@@ -14,11 +17,13 @@
 
 #include "app/main_window.h"
 #include "viewer/core/brain_layer.h"
+#include "viewer/core/scenes.h"
 #include "tests/support/test_data.h"
 #include "viewer/qt/vtk_view_widget.h"
 
 using trephine::app::MainWindow;
 using trephine::app::Mode;
+namespace plan = trephine::plan;
 
 namespace {
 /// Fraction of pixels brighter than `lum` (0..255).
@@ -142,6 +147,92 @@ class TestGui : public QObject {
         QVERIFY(m_window->brainLayer()->lastFrame().pixelsSkipped > 0); // the skull hides part of it
         QVERIFY(m_window->showBrainVolume(false));
         QVERIFY(m_window->brainLayer() == nullptr);
+    }
+
+    void planningPlacesTargetAndEntryByClicksAndUndoes() {
+        // A fresh copy of the default case folder so the autosaved plan does not leak into others.
+        QTemporaryDir dir;
+        const QString folder = dir.filePath("case");
+        std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
+        std::filesystem::remove(std::filesystem::path(folder.toStdString()) / "plan.json");
+        QVERIFY(m_window->openCase(folder));
+        QVERIFY(m_window->planDocument().plan().trajectories.empty());
+        auto* axial = m_window->sliceView(0);
+        auto* coronal = m_window->sliceView(2);
+        QTRY_VERIFY_WITH_TIMEOUT(axial->renderCount() > 0 && coronal->renderCount() > 0, 30000);
+        auto click = [](QWidget* w, QPoint p) {
+            QMouseEvent press(QEvent::MouseButtonPress, p, w->mapToGlobal(p), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
+            QApplication::sendEvent(w, &press);
+            QMouseEvent rel(QEvent::MouseButtonRelease, p, w->mapToGlobal(p), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
+            QApplication::sendEvent(w, &rel);
+        };
+        // Target: a click right of centre in the axial pane (patient left, LPS +x).
+        m_window->setPlacing(trephine::app::Placing::Target);
+        const QPoint ta(axial->width() / 2 + 30, axial->height() / 2 - 10);
+        click(axial, ta);
+        const auto& p1 = m_window->planDocument().plan();
+        QCOMPARE(int(p1.trajectories.size()), 1);
+        QVERIFY(p1.trajectories[0].target.has_value());
+        const glm::dvec3 target = *p1.trajectories[0].target;
+        QVERIFY2(target.x > 5.0, qPrintable(QString("target x %1 (screen right = patient left)").arg(target.x)));
+        // The linked crosshair: the sagittal and coronal slices now pass through the target.
+        QVERIFY(std::abs(m_window->sliceScene(1).cursor().x - target.x) < 1e-6);
+        QVERIFY(std::abs(m_window->sliceScene(2).cursor().y - target.y) < 1e-6);
+        QCOMPARE(int(m_window->placing()), int(trephine::app::Placing::Entry)); // target first, then the entry
+        // Entry: high up in the coronal pane (superior), same side.
+        const QPoint en(coronal->width() / 2 + 45, coronal->height() / 2 - 70);
+        click(coronal, en);
+        const plan::Trajectory t = m_window->planDocument().plan().trajectories[0];
+        QVERIFY(t.complete());
+        QVERIFY2(t.entry->z > target.z + 20.0, "the entry is superior to the target");
+        QVERIFY(t.lengthMm() > 20.0);
+        // Autosaved to the case folder, exactly.
+        const std::string saved = (std::filesystem::path(folder.toStdString()) / "plan.json").string();
+        QVERIFY(plan::loadPlan(saved) == m_window->planDocument().plan());
+        // The trajectory is drawn: cyan pixels in the coronal pane.
+        QTRY_VERIFY_WITH_TIMEOUT(coronal->renderCount() > 2, 30000);
+        const QImage img = coronal->grabFramebuffer();
+        img.save(QDir::temp().filePath("trephine-test-gui-plan-coronal.png"));
+        int cyan = 0;
+        for (int y = 0; y < img.height(); ++y)
+            for (int x = 0; x < img.width(); ++x) {
+                const QColor c = img.pixelColor(x, y);
+                cyan += c.blue() > 180 && c.green() > 180 && c.red() < 140;
+            }
+        QVERIFY2(cyan > 15, qPrintable(QString("cyan pixels %1").arg(cyan)));
+        // The along-trajectory view renders.
+        QTRY_VERIFY_WITH_TIMEOUT(m_window->trajectoryView()->renderCount() > 0, 30000);
+        // Undo twice: back to no points; redo restores the entry.
+        m_window->undo();
+        QVERIFY(!m_window->planDocument().plan().trajectories[0].entry.has_value());
+        m_window->undo();
+        QVERIFY(m_window->planDocument().plan().trajectories.empty() || !m_window->planDocument().plan().trajectories[0].target);
+        m_window->redo();
+        m_window->redo();
+        QVERIFY(m_window->planDocument().plan().trajectories[0] == t);
+        // Markups out, a bad plan in (the open plan stays), and the hand-over to Simulation.
+        QVERIFY(m_window->exportMarkups(dir.filePath("plan.mrk.json")));
+        QVERIFY(plan::importMarkups(dir.filePath("plan.mrk.json").toStdString()).trajectories[0].entry == t.entry);
+        {
+            QFile bad(dir.filePath("bad.json"));
+            QVERIFY(bad.open(QIODevice::WriteOnly));
+            bad.write("{ nope");
+        }
+        QVERIFY(!m_window->openPlan(dir.filePath("bad.json")));
+        QVERIFY(m_window->lastError().contains("bad.json"));
+        if (auto* b = m_window->findChild<QMessageBox*>("errorDialog")) b->accept();
+        QVERIFY(m_window->planDocument().plan().trajectories[0] == t);
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-plan.png"));
+        QVERIFY(m_window->startSimulation());
+        QCOMPARE(int(m_window->mode()), int(Mode::Simulation));
+        QVERIFY(m_window->simulationTrajectory().has_value());
+        QVERIFY(*m_window->simulationTrajectory() == t);
+        m_window->setMode(Mode::Planning);
+        // Reopening the case restores the plan exactly.
+        QVERIFY(m_window->openCase(folder));
+        QVERIFY(m_window->planDocument().plan().trajectories.size() == 1);
+        QVERIFY(m_window->planDocument().plan().trajectories[0] == t);
+        QVERIFY(m_window->openCase(m_case)); // leave the shared case open for the other tests
     }
 
     void cleanupTestCase() { m_window.reset(); }
