@@ -276,3 +276,72 @@ TEST(Render, DefaultBrainDrawnByTheTetrahedralRayCasterInsideTheCutSkull) {
     EXPECT_GT(differ, 500);
     writePng(with, outPath("brain_in_skull.png"));
 }
+
+// ---- Transforms voxel ↔ patient ↔ slice ↔ screen (oblique directions, anisotropic spacing) ----
+
+#include <random>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+TEST(SliceTransforms, VoxelPatientSliceScreenRoundTripsOnObliqueAnisotropicImages) {
+    std::mt19937 rng(20261214);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int trial = 0; trial < 6; ++trial) {
+        ImageGeometry g;
+        g.dims = glm::ivec3(40, 36, 22);
+        g.spacing = glm::dvec3(0.7 + 0.3 * u(rng), 0.9 + 0.2 * u(rng), 2.5 + 0.5 * u(rng));
+        g.origin = glm::dvec3(10 * u(rng), 10 * u(rng), 10 * u(rng));
+        const glm::dvec3 axis = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+        g.direction = glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.6 * u(rng), axis));
+        // A smooth, non-symmetric field so that positions matter.
+        std::vector<float> v(std::size_t(g.voxelCount()));
+        for (int k = 0; k < g.dims.z; ++k)
+            for (int j = 0; j < g.dims.y; ++j)
+                for (int i = 0; i < g.dims.x; ++i) {
+                    const glm::dvec3 p = g.indexToPatient(glm::dvec3(i, j, k));
+                    v[g.linearIndex(i, j, k)] = float(p.x + 2.0 * p.y - 0.5 * p.z);
+                }
+        const Image img(g, std::move(v), Modality::CT);
+        // voxel → patient → voxel
+        for (int n = 0; n < 200; ++n) {
+            const glm::dvec3 ijk(20 + 20 * u(rng), 18 + 18 * u(rng), 11 + 11 * u(rng));
+            ASSERT_LT(glm::length(g.patientToIndex(g.indexToPatient(ijk)) - ijk), 1e-9);
+        }
+        auto ren = vtkSmartPointer<vtkRenderer>::New();
+        for (SliceOrientation o : {SliceOrientation::Axial, SliceOrientation::Sagittal, SliceOrientation::Coronal}) {
+            SliceScene sc(ren, o);
+            sc.setImage(&img);
+            sc.setCursor(g.centre() + glm::dvec3(3 * u(rng), 3 * u(rng), 3 * u(rng)));
+            if (trial % 2) // an oblique (along-trajectory) plane
+                sc.setPlane(trajectoryPlane(g.centre() + glm::dvec3(0, 0, 20), g.centre() + glm::dvec3(8 * u(rng), 8 * u(rng), -10), 12.0));
+            const int w = 173, h = 131;
+            sc.update(w, h);
+            const SlicePlane pl = sc.plane();
+            for (int n = 0; n < 300; ++n) {
+                // screen → patient → screen, and the point lies on the plane
+                const double x = w * 0.5 * (1 + u(rng)), y = h * 0.5 * (1 + u(rng));
+                const glm::dvec3 p = sc.displayToPatient(x, y);
+                const glm::dvec3 back = sc.patientToDisplay(p);
+                ASSERT_LT(std::abs(back.x - x) + std::abs(back.y - y), 1e-9);
+                ASSERT_LT(std::abs(back.z), 1e-9);
+                ASSERT_LT(std::abs(glm::dot(p - pl.centre, pl.normal())), 1e-9);
+                // patient → screen keeps the distance to the plane as z
+                const glm::dvec3 off = p + 4.5 * pl.normal();
+                ASSERT_NEAR(sc.patientToDisplay(off).z, 4.5, 1e-9);
+            }
+            // The resliced pixel under a screen position is the image at that patient point
+            // (pixel centres at x + 0.5, row 0 at the bottom): picking and drawing agree.
+            const Slice& s = sc.slice();
+            int checked = 0;
+            for (int n = 0; n < 1500; ++n) {
+                const int px = int(w * 0.5 * (1 + 0.9 * u(rng))), py = int(h * 0.5 * (1 + 0.9 * u(rng)));
+                const glm::dvec3 p = sc.displayToPatient(px + 0.5, py + 0.5);
+                const double expect = img.samplePatient(p, std::nan(""));
+                if (std::isnan(expect)) continue;
+                ASSERT_NEAR(s.at(px, py), expect, 1e-3 * (1.0 + std::abs(expect))) << "pixel " << px << "," << py;
+                ++checked;
+            }
+            EXPECT_GT(checked, 60);
+        }
+    }
+}
