@@ -18,6 +18,9 @@
 #include <QKeyEvent>
 #include <QMouseEvent>
 #include <QSlider>
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QHBoxLayout>
 #include <QVBoxLayout>
 #include <QWheelEvent>
 
@@ -149,6 +152,7 @@ void MainWindow::buildMenus() {
 QWidget* MainWindow::buildPlanningPage() {
     auto* page = new QWidget;
     auto* grid = new QGridLayout(page);
+    m_grid = grid;
     grid->setContentsMargins(2, 2, 2, 2);
     grid->setSpacing(2);
     m_view3d = new viewer::VtkViewWidget(page);
@@ -172,6 +176,7 @@ QWidget* MainWindow::buildPlanningPage() {
         grid->addWidget(v, cells[i].first, cells[i].second);
     }
     grid->addWidget(m_view3d, 0, 1);
+    m_view3d->installEventFilter(this);
     return page;
 }
 
@@ -302,6 +307,13 @@ void MainWindow::buildPlanMenus() {
     });
     pm->addSeparator();
     pm->addAction("Start &simulation", this, [this] { startSimulation(); });
+    QMenu* lm = menuBar()->addMenu("&Layout");
+    lm->addAction("&Four-up", this, [this] { setLayout(Layout::FourUp); });
+    lm->addAction("&3D maximised", this, [this] { setLayout(Layout::Maximised, 3); });
+    lm->addAction("&Axial maximised", this, [this] { setLayout(Layout::Maximised, 0); });
+    lm->addAction("3D + a&xial", this, [this] { setLayout(Layout::ThreeDPlusSlice, 0); });
+    lm->addAction("3D + &sagittal", this, [this] { setLayout(Layout::ThreeDPlusSlice, 1); });
+    lm->addAction("3D + &coronal", this, [this] { setLayout(Layout::ThreeDPlusSlice, 2); });
     QMenu* wl = menuBar()->addMenu("&Window/level");
     for (const viewer::WindowPreset& w : viewer::kCtWindowPresets)
         wl->addAction(QString("%1 (L %2, W %3 HU)").arg(w.name).arg(w.level).arg(w.width), this, [this, w] {
@@ -328,6 +340,21 @@ void MainWindow::buildPlanMenus() {
         const plan::Trajectory* t = m_plan.plan().current();
         if (t && t->complete()) setTrajectoryDepth(t->lengthMm() * v / 1000.0);
     });
+    m_trajCombo = new QComboBox;
+    m_trajCombo->setObjectName("trajectoryChooser");
+    connect(m_trajCombo, &QComboBox::currentIndexChanged, this, [this](int i) { selectTrajectory(i); });
+    m_radiusSpin = new QDoubleSpinBox;
+    m_radiusSpin->setObjectName("craniotomyRadius");
+    m_radiusSpin->setRange(3.0, 60.0);
+    m_radiusSpin->setSuffix(" mm");
+    m_radiusSpin->setValue(15.0);
+    connect(m_radiusSpin, &QDoubleSpinBox::valueChanged, this, [this](double v) { setCraniotomyRadius(v); });
+    auto* row = new QHBoxLayout;
+    row->addWidget(new QLabel("Trajectory:"));
+    row->addWidget(m_trajCombo, 1);
+    row->addWidget(new QLabel("Craniotomy radius:"));
+    row->addWidget(m_radiusSpin);
+    lay->addLayout(row);
     m_planLabel = new QLabel("No trajectory: Plan ▸ Place target, then Place entry, and click in a slice.");
     m_planLabel->setObjectName("planSummary");
     m_planLabel->setWordWrap(true);
@@ -407,7 +434,27 @@ void MainWindow::setTrajectoryDepth(double mm) {
 }
 
 void MainWindow::planChanged() {
+    showPlan(m_plan.plan());
     const plan::Plan& p = m_plan.plan();
+    {
+        const QSignalBlocker b(m_trajCombo);
+        m_trajCombo->clear();
+        for (const plan::Trajectory& t : p.trajectories) m_trajCombo->addItem(QString::fromStdString(t.name));
+        m_trajCombo->setCurrentIndex(p.selected);
+    }
+    if (const plan::Trajectory* cur = p.current()) {
+        const QSignalBlocker b(m_radiusSpin);
+        m_radiusSpin->setValue(cur->craniotomyRadiusMm);
+    }
+    m_planLabel->setText(p.trajectories.empty() ? "No trajectory." : QString::fromStdString(plan::describe(p)));
+    m_undo->setEnabled(m_plan.canUndo());
+    m_redo->setEnabled(m_plan.canRedo());
+    m_undo->setText(m_plan.canUndo() ? "&Undo " + QString::fromStdString(m_plan.undoText()) : "&Undo");
+    m_redo->setText(m_plan.canRedo() ? "&Redo " + QString::fromStdString(m_plan.redoText()) : "&Redo");
+    if (!m_plan.autosaveError().empty()) statusBar()->showMessage("Autosave failed: " + QString::fromStdString(m_plan.autosaveError()));
+}
+
+void MainWindow::showPlan(const plan::Plan& p) {
     std::vector<viewer::TrajectoryOverlay> ov;
     for (std::size_t i = 0; i < p.trajectories.size(); ++i) {
         const plan::Trajectory& t = p.trajectories[i];
@@ -427,13 +474,72 @@ void MainWindow::planChanged() {
         const QSize s = m_trajView->deviceSize();
         m_trajScene->update(s.width(), s.height());
         m_trajView->requestRender();
+        const QSignalBlocker b(m_trajSlider);
+        m_trajSlider->setValue(int(std::lround(1000.0 * depth / cur->lengthMm())));
     }
-    m_planLabel->setText(p.trajectories.empty() ? "No trajectory." : QString::fromStdString(plan::describe(p)));
-    m_undo->setEnabled(m_plan.canUndo());
-    m_redo->setEnabled(m_plan.canRedo());
-    m_undo->setText(m_plan.canUndo() ? "&Undo " + QString::fromStdString(m_plan.undoText()) : "&Undo");
-    m_redo->setText(m_plan.canRedo() ? "&Redo " + QString::fromStdString(m_plan.redoText()) : "&Redo");
-    if (!m_plan.autosaveError().empty()) statusBar()->showMessage("Autosave failed: " + QString::fromStdString(m_plan.autosaveError()));
+}
+
+void MainWindow::selectTrajectory(int index) {
+    plan::Plan p = m_plan.plan();
+    if (index < 0 || index >= int(p.trajectories.size()) || index == p.selected) return;
+    p.selected = index;
+    m_plan.apply(p, "select " + p.trajectories[std::size_t(index)].name);
+}
+
+void MainWindow::setCraniotomyRadius(double mm) {
+    plan::Plan p = m_plan.plan();
+    if (!p.current()) return;
+    p.current()->craniotomyRadiusMm = mm;
+    m_plan.apply(p, "craniotomy radius");
+}
+
+void MainWindow::setLayout(Layout l, int pane) {
+    m_layout = l;
+    std::array<QWidget*, 4> panes{m_sliceViews[0], m_sliceViews[1], m_sliceViews[2], m_view3d};
+    for (int i = 0; i < 4; ++i) {
+        bool show = true;
+        if (l == Layout::Maximised) show = i == pane;
+        if (l == Layout::ThreeDPlusSlice) show = i == 3 || i == (pane >= 0 && pane < 3 ? pane : 0);
+        panes[std::size_t(i)]->setVisible(show);
+    }
+}
+
+std::optional<glm::dvec3> MainWindow::pick3d(double x, double y, bool bone) const {
+    if (!m_ct) return std::nullopt;
+    vtkRenderer* r = m_view3d->renderer();
+    double a[4], b[4];
+    r->SetDisplayPoint(x, y, 0.0);
+    r->DisplayToWorld();
+    r->GetWorldPoint(a);
+    r->SetDisplayPoint(x, y, 1.0);
+    r->DisplayToWorld();
+    r->GetWorldPoint(b);
+    if (a[3] == 0.0 || b[3] == 0.0) return std::nullopt;
+    const glm::dvec3 p0(a[0] / a[3], a[1] / a[3], a[2] / a[3]), p1(b[0] / b[3], b[1] / b[3], b[2] / b[3]);
+    const glm::dvec3 d = glm::normalize(p1 - p0);
+    const double threshold = bone ? 250.0 : -300.0;
+    const auto [lo, hi] = m_ct->geometry().patientBounds();
+    // March the ray through the CT's box in half-voxel steps; refine the first crossing.
+    double t0 = 0.0, t1 = glm::length(p1 - p0);
+    for (int k = 0; k < 3; ++k) {
+        if (std::abs(d[k]) < 1e-12) continue;
+        double ta = (lo[k] - p0[k]) / d[k], tb = (hi[k] - p0[k]) / d[k];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    const double step = 0.5 * std::min({m_ct->geometry().spacing.x, m_ct->geometry().spacing.y, m_ct->geometry().spacing.z});
+    double prevT = t0, prevV = m_ct->samplePatient(p0 + d * t0, -1024.0);
+    for (double t = t0 + step; t <= t1; t += step) {
+        const double v = m_ct->samplePatient(p0 + d * t, -1024.0);
+        if (v >= threshold && prevV < threshold) {
+            const double f = (threshold - prevV) / (v - prevV);
+            return p0 + d * (prevT + f * (t - prevT));
+        }
+        prevT = t;
+        prevV = v;
+    }
+    return std::nullopt;
 }
 
 int MainWindow::paneOf(QObject* o) const {
@@ -443,6 +549,25 @@ int MainWindow::paneOf(QObject* o) const {
 }
 
 bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
+    if (watched == m_view3d && m_ct && event->type() == QEvent::MouseButtonPress && m_placing != Placing::None) {
+        // 3D placement: the bone surface along the view ray (Shift: the skin).
+        auto* e = static_cast<QMouseEvent*>(event);
+        if (e->button() != Qt::LeftButton) return false;
+        const double dpr = m_view3d->devicePixelRatioF();
+        const auto q = pick3d(e->position().x() * dpr, double(m_view3d->deviceSize().height()) - e->position().y() * dpr,
+                              !(e->modifiers() & Qt::ShiftModifier));
+        if (!q) {
+            statusBar()->showMessage("No skin or bone under the mouse: click on the head");
+            return true;
+        }
+        placeAt(*q);
+        setCrosshair(*q);
+        return true;
+    }
+    if (watched == m_view3d && event->type() == QEvent::MouseButtonDblClick) {
+        setLayout(m_layout == Layout::FourUp ? Layout::Maximised : Layout::FourUp, 3);
+        return true;
+    }
     const int pane = paneOf(watched);
     if (pane < 0 || !m_ct) return QMainWindow::eventFilter(watched, event);
     auto* v = m_sliceViews[std::size_t(pane)];
@@ -452,12 +577,38 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
         return sc.displayToPatient(pos.x() * dpr, double(v->deviceSize().height()) - pos.y() * dpr);
     };
     switch (event->type()) {
+    case QEvent::MouseButtonDblClick:
+        setLayout(m_layout == Layout::FourUp ? Layout::Maximised : Layout::FourUp, pane);
+        return true;
     case QEvent::MouseButtonPress: {
         auto* e = static_cast<QMouseEvent*>(event);
         if (e->button() == Qt::LeftButton) {
             const glm::dvec3 q = patientAt(e->position());
-            if (m_placing != Placing::None) placeAt(q);
+            if (m_placing != Placing::None) {
+                placeAt(q);
+                setCrosshair(q);
+                return true;
+            }
+            // Grab a marker of the selected trajectory within 8 device pixels: drag it.
+            if (const plan::Trajectory* t = m_plan.plan().current()) {
+                const glm::dvec2 at(e->position().x() * dpr, double(v->deviceSize().height()) - e->position().y() * dpr);
+                for (const auto& [which, pt] : {std::pair{Placing::Target, t->target}, std::pair{Placing::Entry, t->entry}}) {
+                    if (!pt) continue;
+                    const glm::dvec3 s2 = sc.patientToDisplay(*pt);
+                    if (glm::length(glm::dvec2(s2) - at) <= 8.0 && std::abs(s2.z) <= 3.0) {
+                        m_dragPane = pane;
+                        m_dragPoint = which;
+                        m_dragPlan = m_plan.plan();
+                        return true;
+                    }
+                }
+            }
             setCrosshair(q);
+            return true;
+        }
+        if (e->button() == Qt::MiddleButton) {
+            m_panDrag = true;
+            m_panStart = e->position().toPoint();
             return true;
         }
         if (e->button() == Qt::RightButton) { // window/level drag
@@ -470,14 +621,41 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
         }
         break;
     }
-    case QEvent::MouseButtonRelease:
-        if (static_cast<QMouseEvent*>(event)->button() == Qt::RightButton) {
+    case QEvent::MouseButtonRelease: {
+        const Qt::MouseButton b = static_cast<QMouseEvent*>(event)->button();
+        if (b == Qt::RightButton) {
             m_wlDrag = false;
             return true;
         }
+        if (b == Qt::MiddleButton) {
+            m_panDrag = false;
+            return true;
+        }
+        if (b == Qt::LeftButton && m_dragPane >= 0) {
+            m_dragPane = -1;
+            m_plan.apply(m_dragPlan, m_dragPoint == Placing::Target ? "move target" : "move entry");
+            return true;
+        }
         break;
+    }
     case QEvent::MouseMove: {
         auto* e = static_cast<QMouseEvent*>(event);
+        if (m_dragPane == pane) {
+            plan::Trajectory* t = m_dragPlan.current();
+            if (t) (m_dragPoint == Placing::Target ? t->target : t->entry) = patientAt(e->position());
+            showPlan(m_dragPlan); // live, recorded as one edit on release
+            return true;
+        }
+        if (m_panDrag) {
+            const glm::dvec3 d = patientAt(e->position()) - patientAt(QPointF(m_panStart));
+            m_panStart = e->position().toPoint();
+            const SlicePlane pl = sc.plane();
+            sc.panBy(-glm::dot(d, pl.u), -glm::dot(d, pl.v));
+            const QSize sz = v->deviceSize();
+            sc.update(sz.width(), sz.height());
+            v->requestRender();
+            return true;
+        }
         if (m_wlDrag) {
             const QPoint d = e->position().toPoint() - m_wlStart;
             m_wlStart = e->position().toPoint();
@@ -498,6 +676,20 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
     }
     case QEvent::Wheel:
     case QEvent::KeyPress: {
+        if (event->type() == QEvent::Wheel && (static_cast<QWheelEvent*>(event)->modifiers() & Qt::ControlModifier)) {
+            sc.setZoom(sc.zoom() * (static_cast<QWheelEvent*>(event)->angleDelta().y() > 0 ? 1.15 : 1.0 / 1.15));
+            const QSize sz = v->deviceSize();
+            sc.update(sz.width(), sz.height());
+            v->requestRender();
+            return true;
+        }
+        if (event->type() == QEvent::KeyPress && static_cast<QKeyEvent*>(event)->key() == Qt::Key_R) {
+            sc.resetView();
+            const QSize sz = v->deviceSize();
+            sc.update(sz.width(), sz.height());
+            v->requestRender();
+            return true;
+        }
         int steps = 0;
         if (event->type() == QEvent::Wheel) steps = static_cast<QWheelEvent*>(event)->angleDelta().y() > 0 ? 1 : -1;
         else {

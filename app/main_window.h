@@ -18,6 +18,9 @@ class QStackedWidget;
 class QLabel;
 class QSlider;
 class QDockWidget;
+class QGridLayout;
+class QComboBox;
+class QDoubleSpinBox;
 class QActionGroup;
 class QAction;
 
@@ -82,6 +85,16 @@ class MainWindow : public QMainWindow {
     void setTrajectoryDepth(double mm);
     /// Hands the selected complete trajectory and its craniotomy to Simulation mode.
     bool startSimulation();
+    /// Layouts as in 3D Slicer: four-up, one pane maximised (0–2 slices, 3 the 3D pane), or the
+    /// 3D pane beside one slice.
+    enum class Layout { FourUp, Maximised, ThreeDPlusSlice };
+    void setLayout(Layout l, int pane = 3);
+    Layout layout() const { return m_layout; }
+    /// 3D pane: the first skin (−300 HU) or bone (≥ 250 HU) voxel along the view ray through
+    /// the display point (device pixels, origin bottom-left); nullopt when the ray misses.
+    std::optional<glm::dvec3> pick3d(double x, double y, bool bone) const;
+    void selectTrajectory(int index);
+    void setCraniotomyRadius(double mm);
     const std::optional<plan::Trajectory>& simulationTrajectory() const { return m_simTrajectory; }
 
   private:
@@ -93,6 +106,7 @@ class MainWindow : public QMainWindow {
     bool eventFilter(QObject* watched, QEvent* event) override;
     void buildPlanMenus();
     void planChanged();
+    void showPlan(const plan::Plan& p);
     void renderSlices();
     void placeAt(const glm::dvec3& p);
     int paneOf(QObject* o) const;
@@ -123,6 +137,15 @@ class MainWindow : public QMainWindow {
     QPoint m_wlStart;
     double m_wlLevel = 0, m_wlWidth = 0;
     bool m_wlDrag = false;
+    bool m_panDrag = false;
+    QPoint m_panStart;
+    int m_dragPane = -1;
+    Placing m_dragPoint = Placing::None;
+    plan::Plan m_dragPlan;
+    Layout m_layout = Layout::FourUp;
+    QGridLayout* m_grid = nullptr;
+    QComboBox* m_trajCombo = nullptr;
+    QDoubleSpinBox* m_radiusSpin = nullptr;
 };
 
 } // namespace trephine::app

@@ -235,6 +235,75 @@ class TestGui : public QObject {
         QVERIFY(m_window->openCase(m_case)); // leave the shared case open for the other tests
     }
 
+    void planningDragPickLayoutAndZoom() {
+        QTemporaryDir dir;
+        const QString folder = dir.filePath("case");
+        std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
+        std::filesystem::remove(std::filesystem::path(folder.toStdString()) / "plan.json");
+        QVERIFY(m_window->openCase(folder));
+        auto* v3 = m_window->view3d();
+        QTRY_VERIFY_WITH_TIMEOUT(v3->renderCount() > 0, 30000);
+        // 3D placement: the entry lands on the bone surface along the view ray.
+        m_window->setPlacing(trephine::app::Placing::Entry);
+        const QPoint c(v3->width() / 2, v3->height() / 3);
+        QMouseEvent press(QEvent::MouseButtonPress, c, v3->mapToGlobal(c), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
+        QApplication::sendEvent(v3, &press);
+        QMouseEvent rel(QEvent::MouseButtonRelease, c, v3->mapToGlobal(c), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
+        QApplication::sendEvent(v3, &rel);
+        const auto& pl = m_window->planDocument().plan();
+        QCOMPARE(int(pl.trajectories.size()), 1);
+        QVERIFY2(pl.trajectories[0].entry.has_value(), "a click on the head in 3D places the entry");
+        const glm::dvec3 e = *pl.trajectories[0].entry;
+        double eye[3];
+        v3->renderer()->GetActiveCamera()->GetPosition(eye);
+        const glm::dvec3 d = glm::normalize(e - glm::dvec3(eye[0], eye[1], eye[2]));
+        const trephine::Image& ct = *m_window->ct();
+        QVERIFY2(ct.samplePatient(e - 2.0 * d, -1024) < 250 && ct.samplePatient(e + 0.6 * d, -1024) >= 200,
+                 qPrintable(QString("HU before %1, after %2").arg(ct.samplePatient(e - 2.0 * d, -1024)).arg(ct.samplePatient(e + 0.6 * d, -1024))));
+        // A target in the axial slice through the crosshair, then drag it 40 px to the right.
+        m_window->setPlacing(trephine::app::Placing::Target);
+        auto* axial = m_window->sliceView(0);
+        auto click = [](QWidget* w, QPoint p, Qt::KeyboardModifiers mods = Qt::NoModifier) {
+            QMouseEvent a(QEvent::MouseButtonPress, p, w->mapToGlobal(p), Qt::LeftButton, Qt::LeftButton, mods);
+            QApplication::sendEvent(w, &a);
+            QMouseEvent b(QEvent::MouseButtonRelease, p, w->mapToGlobal(p), Qt::LeftButton, Qt::NoButton, mods);
+            QApplication::sendEvent(w, &b);
+        };
+        const QPoint tp(axial->width() / 2, axial->height() / 2);
+        click(axial, tp);
+        const glm::dvec3 t0 = *m_window->planDocument().plan().trajectories[0].target;
+        const QPoint tp2 = tp + QPoint(40, 0);
+        QMouseEvent grab(QEvent::MouseButtonPress, tp, axial->mapToGlobal(tp), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
+        QApplication::sendEvent(axial, &grab);
+        QMouseEvent drag(QEvent::MouseMove, tp2, axial->mapToGlobal(tp2), Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
+        QApplication::sendEvent(axial, &drag);
+        QMouseEvent drop(QEvent::MouseButtonRelease, tp2, axial->mapToGlobal(tp2), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
+        QApplication::sendEvent(axial, &drop);
+        const glm::dvec3 t1 = *m_window->planDocument().plan().trajectories[0].target;
+        QVERIFY2(t1.x > t0.x + 5.0, qPrintable(QString("target x %1 → %2 after the drag").arg(t0.x).arg(t1.x)));
+        QCOMPARE(QString::fromStdString(m_window->planDocument().undoText()), QString("move target"));
+        m_window->undo();
+        QVERIFY(*m_window->planDocument().plan().trajectories[0].target == t0);
+        // Zoom (Ctrl+wheel) keeps the point under the view centre; layouts show and hide panes.
+        auto& sc = m_window->sliceScene(0);
+        const QSize ds = axial->deviceSize();
+        const glm::dvec3 before = sc.displayToPatient(0.5 * ds.width(), 0.5 * ds.height());
+        QWheelEvent wheel(QPointF(tp), QPointF(axial->mapToGlobal(tp)), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::ControlModifier,
+                          Qt::NoScrollPhase, false);
+        QApplication::sendEvent(axial, &wheel);
+        QVERIFY(sc.zoom() > 1.1);
+        QVERIFY(glm::length(sc.displayToPatient(0.5 * ds.width(), 0.5 * ds.height()) - before) < 1e-6);
+        m_window->setLayout(MainWindow::Layout::Maximised, 0);
+        QVERIFY(!m_window->view3d()->isVisibleTo(m_window.get()));
+        QVERIFY(axial->isVisibleTo(m_window.get()));
+        m_window->setLayout(MainWindow::Layout::ThreeDPlusSlice, 2);
+        QVERIFY(m_window->view3d()->isVisibleTo(m_window.get()) && m_window->sliceView(2)->isVisibleTo(m_window.get()));
+        QVERIFY(!axial->isVisibleTo(m_window.get()));
+        m_window->setLayout(MainWindow::Layout::FourUp);
+        sc.resetView();
+        QVERIFY(m_window->openCase(m_case));
+    }
+
     void cleanupTestCase() { m_window.reset(); }
 
   private:

@@ -269,7 +269,15 @@ struct SliceScene::Impl {
     vtkSmartPointer<vtkActor> overlay;
     int viewW = 0, viewH = 0;
     double pixelSize = 1.0;
-    SlicePlane current() const { return customPlane ? *customPlane : standardPlane(orientation, cursor); }
+    double zoom = 1.0;
+    glm::dvec2 pan{0.0};
+    /// The slice plane (through the cursor), with its centre moved by the pan: reslicing and
+    /// picking both use it, so the view's centre is centre + pan.
+    SlicePlane current() const {
+        SlicePlane p = customPlane ? *customPlane : standardPlane(orientation, cursor);
+        p.centre += pan.x * p.u + pan.y * p.v;
+        return p;
+    }
 
     void text(vtkTextActor* t, double x, double y, int hjust, int vjust, int size) {
         t->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
@@ -324,6 +332,13 @@ void SliceScene::setOutline(const Image* mask, const std::array<double, 3>& colo
 }
 
 void SliceScene::setTrajectories(const std::vector<TrajectoryOverlay>& t) { m_impl->trajectories = t; }
+void SliceScene::setZoom(double zoom) { m_impl->zoom = std::clamp(zoom, 0.25, 40.0); }
+double SliceScene::zoom() const { return m_impl->zoom; }
+void SliceScene::panBy(double rightMm, double upMm) { m_impl->pan += glm::dvec2(rightMm, upMm); }
+void SliceScene::resetView() {
+    m_impl->zoom = 1.0;
+    m_impl->pan = glm::dvec2(0.0);
+}
 void SliceScene::setPlane(const std::optional<SlicePlane>& plane) { m_impl->customPlane = plane; }
 SlicePlane SliceScene::plane() const { return m_impl->current(); }
 
@@ -375,7 +390,9 @@ void SliceScene::update(int width, int height) {
         return;
     }
     const SlicePlane plane = d.current();
-    const double ps = fitPixelSize(*d.image, plane, width, height);
+    // The zoom-1 pixel size comes from the plane without the pan, so panning never rescales.
+    const SlicePlane unpanned = d.customPlane ? *d.customPlane : standardPlane(d.orientation, d.cursor);
+    const double ps = fitPixelSize(*d.image, unpanned, width, height) / d.zoom;
     d.viewW = width;
     d.viewH = height;
     d.pixelSize = ps;

@@ -94,6 +94,12 @@ class SliceScene {
     glm::dvec3 displayToPatient(double x, double y) const;
     /// Patient LPS mm → (display x, display y, signed distance to the plane along its normal, mm).
     glm::dvec3 patientToDisplay(const glm::dvec3& p) const;
+    /// View zoom (1 = the whole image fits) and pan (mm along the screen's right and up); the
+    /// slice position (cursor) is unchanged by either.
+    void setZoom(double zoom);
+    double zoom() const;
+    void panBy(double rightMm, double upMm);
+    void resetView();
 
   private:
     struct Impl;
