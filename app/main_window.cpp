@@ -308,6 +308,10 @@ void MainWindow::buildPlanMenus() {
     pm->addSeparator();
     pm->addAction("Start &simulation", this, [this] { startSimulation(); });
     QMenu* lm = menuBar()->addMenu("&Layout");
+    QAction* planesAct = lm->addAction("Slice &planes in 3D");
+    planesAct->setCheckable(true);
+    connect(planesAct, &QAction::toggled, this, [this](bool on) { showSlicePlanesIn3d(on); });
+    lm->addSeparator();
     lm->addAction("&Four-up", this, [this] { setLayout(Layout::FourUp); });
     lm->addAction("&3D maximised", this, [this] { setLayout(Layout::Maximised, 3); });
     lm->addAction("&Axial maximised", this, [this] { setLayout(Layout::Maximised, 0); });
@@ -396,6 +400,14 @@ void MainWindow::deletePoint(Placing which) {
 }
 
 void MainWindow::placeAt(const glm::dvec3& q) {
+    if (m_ct) {
+        const auto [lo, hi] = m_ct->geometry().patientBounds();
+        if (glm::any(glm::lessThan(q, lo - 1.0)) || glm::any(glm::greaterThan(q, hi + 1.0))) {
+            statusBar()->showMessage(QString("(%1, %2, %3) mm is outside the CT: the point was not placed")
+                                         .arg(q.x, 0, 'f', 1).arg(q.y, 0, 'f', 1).arg(q.z, 0, 'f', 1));
+            return;
+        }
+    }
     plan::Plan p = m_plan.plan();
     if (!p.current()) {
         plan::Trajectory t;
@@ -426,6 +438,22 @@ void MainWindow::renderSlices() {
         m_sliceScenes[i]->update(s.width(), s.height());
         m_sliceViews[i]->requestRender();
     }
+    if (m_planesIn3d) {
+        std::vector<std::pair<SlicePlane, std::array<double, 3>>> planes;
+        for (std::size_t i = 0; i < 3; ++i)
+            planes.push_back({standardPlane(kOrientations[i], m_sliceScenes[i]->cursor()), viewer::paneColour(kOrientations[i])});
+        m_volumeScene->setSlicePlanes(planes);
+        m_view3d->requestRender();
+    }
+}
+
+void MainWindow::showSlicePlanesIn3d(bool on) {
+    m_planesIn3d = on;
+    if (!on) {
+        m_volumeScene->setSlicePlanes({});
+        m_view3d->requestRender();
+    }
+    renderSlices();
 }
 
 void MainWindow::setTrajectoryDepth(double mm) {

@@ -95,6 +95,8 @@ class MainWindow : public QMainWindow {
     std::optional<glm::dvec3> pick3d(double x, double y, bool bone) const;
     void selectTrajectory(int index);
     void setCraniotomyRadius(double mm);
+    /// Shows the three slice planes in the 3D pane.
+    void showSlicePlanesIn3d(bool on);
     const std::optional<plan::Trajectory>& simulationTrajectory() const { return m_simTrajectory; }
 
   private:
@@ -138,6 +140,7 @@ class MainWindow : public QMainWindow {
     double m_wlLevel = 0, m_wlWidth = 0;
     bool m_wlDrag = false;
     bool m_panDrag = false;
+    bool m_planesIn3d = false;
     QPoint m_panStart;
     int m_dragPane = -1;
     Placing m_dragPoint = Placing::None;

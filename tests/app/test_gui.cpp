@@ -180,7 +180,10 @@ class TestGui : public QObject {
         QVERIFY(std::abs(m_window->sliceScene(2).cursor().y - target.y) < 1e-6);
         QCOMPARE(int(m_window->placing()), int(trephine::app::Placing::Entry)); // target first, then the entry
         // Entry: high up in the coronal pane (superior), same side.
-        const QPoint en(coronal->width() / 2 + 45, coronal->height() / 2 - 70);
+        // (35 mm above and 12 mm lateral to the target, mapped through the coronal pane's transform)
+        const glm::dvec3 ed = m_window->sliceScene(2).patientToDisplay(target + glm::dvec3(12.0, 0.0, 35.0));
+        const double dpr = coronal->devicePixelRatioF();
+        const QPoint en(int(ed.x / dpr), int((coronal->deviceSize().height() - ed.y) / dpr));
         click(coronal, en);
         const plan::Trajectory t = m_window->planDocument().plan().trajectories[0];
         QVERIFY(t.complete());
@@ -301,6 +304,20 @@ class TestGui : public QObject {
         QVERIFY(!axial->isVisibleTo(m_window.get()));
         m_window->setLayout(MainWindow::Layout::FourUp);
         sc.resetView();
+        // The slice planes in 3D: the axial plane's red outline appears in the 3D pane.
+        const int n3 = v3->renderCount();
+        m_window->showSlicePlanesIn3d(true);
+        QTRY_VERIFY_WITH_TIMEOUT(v3->renderCount() > n3, 30000);
+        const QImage im3 = v3->grabFramebuffer();
+        im3.save(QDir::temp().filePath("trephine-test-gui-planes3d.png"));
+        int red = 0;
+        for (int y = 0; y < im3.height(); ++y)
+            for (int x = 0; x < im3.width(); ++x) {
+                const QColor q = im3.pixelColor(x, y);
+                red += q.red() > 200 && q.green() < 110 && q.blue() < 110;
+            }
+        QVERIFY2(red > 30, qPrintable(QString("red outline pixels %1").arg(red)));
+        m_window->showSlicePlanesIn3d(false);
         QVERIFY(m_window->openCase(m_case));
     }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "viewer/core/scenes.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -111,7 +112,7 @@ vtkSmartPointer<vtkActor> lineActor(vtkPolyData* poly, double width) {
 } // namespace
 
 struct VolumeScene::Impl {
-    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs;
+    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs, planes;
     vtkSmartPointer<vtkGPUVolumeRayCastMapper> mapper = vtkSmartPointer<vtkGPUVolumeRayCastMapper>::New();
     vtkSmartPointer<vtkVolume> volume = vtkSmartPointer<vtkVolume>::New();
     vtkSmartPointer<vtkVolumeProperty> property = vtkSmartPointer<vtkVolumeProperty>::New();
@@ -232,6 +233,40 @@ void VolumeScene::setTrajectories(const std::vector<TrajectoryOverlay>& ts) {
     m_impl->trajDiscs->GetProperty()->SetOpacity(0.45);
     m_impl->trajDiscs->PickableOff();
     for (vtkActor* a : {m_impl->trajLines.Get(), m_impl->trajPoints.Get(), m_impl->trajDiscs.Get()}) m_renderer->AddActor(a);
+}
+
+void VolumeScene::setSlicePlanes(const std::vector<std::pair<SlicePlane, std::array<double, 3>>>& planes) {
+    if (m_impl->planes) m_renderer->RemoveActor(m_impl->planes);
+    m_impl->planes = nullptr;
+    if (planes.empty() || m_impl->geometry.voxelCount() == 0) return;
+    const auto [lo, hi] = m_impl->geometry.patientBounds();
+    LineBuilder lb;
+    for (const auto& [pl, colour] : planes) {
+        // The plane ∩ the volume's box: intersect the 12 box edges, order the points around the centre.
+        std::vector<glm::dvec3> pts;
+        const glm::dvec3 n = pl.normal();
+        for (int e = 0; e < 12; ++e) {
+            const int axis = e / 4, a = (e & 1), b = (e >> 1) & 1;
+            glm::dvec3 p0, p1;
+            const int o1 = (axis + 1) % 3, o2 = (axis + 2) % 3;
+            p0[axis] = lo[axis];
+            p1[axis] = hi[axis];
+            p0[o1] = p1[o1] = a ? hi[o1] : lo[o1];
+            p0[o2] = p1[o2] = b ? hi[o2] : lo[o2];
+            const double d0 = glm::dot(p0 - pl.centre, n), d1 = glm::dot(p1 - pl.centre, n);
+            if ((d0 > 0) != (d1 > 0) && d0 != d1) pts.push_back(p0 + (p1 - p0) * (d0 / (d0 - d1)));
+        }
+        if (pts.size() < 3) continue;
+        glm::dvec3 c(0.0);
+        for (const glm::dvec3& p : pts) c += p;
+        c /= double(pts.size());
+        std::sort(pts.begin(), pts.end(), [&](const glm::dvec3& x, const glm::dvec3& y) {
+            return std::atan2(glm::dot(x - c, pl.v), glm::dot(x - c, pl.u)) < std::atan2(glm::dot(y - c, pl.v), glm::dot(y - c, pl.u));
+        });
+        lb.polyline(pts, true, colour);
+    }
+    m_impl->planes = lineActor(lb.build(), 2.0);
+    m_renderer->AddActor(m_impl->planes);
 }
 
 void VolumeScene::removeCut() { m_impl->mapper->RemoveAllClippingPlanes(); }

@@ -56,6 +56,8 @@ class VolumeScene {
     /// Draws trajectories (line entry→target, entry and target markers) and their craniotomy
     /// discs (centred on the entry, perpendicular to the trajectory) in 3D.
     void setTrajectories(const std::vector<TrajectoryOverlay>& t);
+    /// Outlines of the slice planes (clipped to the volume's box) in their pane colours; empty: none.
+    void setSlicePlanes(const std::vector<std::pair<SlicePlane, std::array<double, 3>>>& planes);
 
   private:
     struct Impl;
