@@ -399,6 +399,20 @@ void MainWindow::deletePoint(Placing which) {
     m_plan.apply(p, which == Placing::Target ? "delete target" : "delete entry");
 }
 
+Placing MainWindow::markerAt(int pane, const QPointF& pos) const {
+    const plan::Trajectory* t = m_plan.plan().current();
+    if (!t || pane < 0 || pane > 2) return Placing::None;
+    const auto* v = m_sliceViews[std::size_t(pane)];
+    const double dpr = v->devicePixelRatioF();
+    const glm::dvec2 at(pos.x() * dpr, double(v->deviceSize().height()) - pos.y() * dpr);
+    for (const auto& [which, pt] : {std::pair{Placing::Target, t->target}, std::pair{Placing::Entry, t->entry}}) {
+        if (!pt) continue;
+        const glm::dvec3 s2 = m_sliceScenes[std::size_t(pane)]->patientToDisplay(*pt);
+        if (glm::length(glm::dvec2(s2) - at) <= 8.0 && std::abs(s2.z) <= 3.0) return which;
+    }
+    return Placing::None;
+}
+
 void MainWindow::placeAt(const glm::dvec3& q) {
     if (m_ct) {
         const auto [lo, hi] = m_ct->geometry().patientBounds();
@@ -618,18 +632,12 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
                 return true;
             }
             // Grab a marker of the selected trajectory within 8 device pixels: drag it.
-            if (const plan::Trajectory* t = m_plan.plan().current()) {
-                const glm::dvec2 at(e->position().x() * dpr, double(v->deviceSize().height()) - e->position().y() * dpr);
-                for (const auto& [which, pt] : {std::pair{Placing::Target, t->target}, std::pair{Placing::Entry, t->entry}}) {
-                    if (!pt) continue;
-                    const glm::dvec3 s2 = sc.patientToDisplay(*pt);
-                    if (glm::length(glm::dvec2(s2) - at) <= 8.0 && std::abs(s2.z) <= 3.0) {
-                        m_dragPane = pane;
-                        m_dragPoint = which;
-                        m_dragPlan = m_plan.plan();
-                        return true;
-                    }
-                }
+            const Placing grabbed = markerAt(pane, e->position());
+            if (grabbed != Placing::None) {
+                m_dragPane = pane;
+                m_dragPoint = grabbed;
+                m_dragPlan = m_plan.plan();
+                return true;
             }
             setCrosshair(q);
             return true;
@@ -694,6 +702,7 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
             statusBar()->showMessage(QString("Window/level: L %1 W %2 HU").arg(m_wlLevel, 0, 'f', 0).arg(m_wlWidth, 0, 'f', 0));
             return true;
         }
+        m_lastMouse = e->position();
         const glm::dvec3 q = patientAt(e->position());
         const double hu = m_ct->samplePatient(q, std::nan(""));
         statusBar()->showMessage(QString("LPS (%1, %2, %3) mm   RAS (%4, %5, %6) mm   %7")
@@ -709,6 +718,12 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
             const QSize sz = v->deviceSize();
             sc.update(sz.width(), sz.height());
             v->requestRender();
+            return true;
+        }
+        if (event->type() == QEvent::KeyPress &&
+            (static_cast<QKeyEvent*>(event)->key() == Qt::Key_Delete || static_cast<QKeyEvent*>(event)->key() == Qt::Key_Backspace)) {
+            const Placing which = markerAt(pane, m_lastMouse); // the point under the mouse
+            if (which != Placing::None) deletePoint(which);
             return true;
         }
         if (event->type() == QEvent::KeyPress && static_cast<QKeyEvent*>(event)->key() == Qt::Key_R) {

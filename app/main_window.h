@@ -73,6 +73,9 @@ class MainWindow : public QMainWindow {
     void newTrajectory();
     /// Deletes the selected trajectory's `which` point (Target or Entry).
     void deletePoint(Placing which);
+    /// The selected trajectory's point drawn within 8 device pixels of a slice pane position
+    /// (widget coordinates), or Placing::None.
+    Placing markerAt(int pane, const QPointF& widgetPos) const;
     void undo();
     void redo();
     bool savePlanAs(const QString& file);
@@ -141,6 +144,7 @@ class MainWindow : public QMainWindow {
     bool m_wlDrag = false;
     bool m_panDrag = false;
     bool m_planesIn3d = false;
+    QPointF m_lastMouse;
     QPoint m_panStart;
     int m_dragPane = -1;
     Placing m_dragPoint = Placing::None;

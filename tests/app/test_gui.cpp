@@ -287,6 +287,14 @@ class TestGui : public QObject {
         QCOMPARE(QString::fromStdString(m_window->planDocument().undoText()), QString("move target"));
         m_window->undo();
         QVERIFY(*m_window->planDocument().plan().trajectories[0].target == t0);
+        // Delete with the mouse over the marker: the target goes, undo brings it back.
+        QMouseEvent hover(QEvent::MouseMove, tp, axial->mapToGlobal(tp), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+        QApplication::sendEvent(axial, &hover);
+        QKeyEvent del(QEvent::KeyPress, Qt::Key_Delete, Qt::NoModifier);
+        QApplication::sendEvent(axial, &del);
+        QVERIFY(!m_window->planDocument().plan().trajectories[0].target.has_value());
+        m_window->undo();
+        QVERIFY(*m_window->planDocument().plan().trajectories[0].target == t0);
         // Zoom (Ctrl+wheel) keeps the point under the view centre; layouts show and hide panes.
         auto& sc = m_window->sliceScene(0);
         const QSize ds = axial->deviceSize();
