@@ -1,2 +1,12 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-# The style designer (lit-sphere styles) lands with its own issue.
+# stylefx/core: lit-sphere styles, sphere-map synthesis, style transfer functions, library JSON
+# (std + GLM + nlohmann_json). stylefx/io: library files with their PNG textures, the built-in
+# default library, sphere-map PNG export (through viewer's PNG codec).
+add_library(trephine_stylefx STATIC core/style.cpp)
+target_include_directories(trephine_stylefx PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(trephine_stylefx PUBLIC trephine_common trephine_glm PRIVATE nlohmann_json::nlohmann_json)
+trephine_warnings(trephine_stylefx)
+
+add_library(trephine_stylefx_io STATIC io/library_io.cpp)
+target_link_libraries(trephine_stylefx_io PUBLIC trephine_stylefx PRIVATE trephine_viewer_vtk trephine_resources)
+trephine_warnings(trephine_stylefx_io)
