@@ -2,6 +2,7 @@
 #include "app/cli.h"
 
 #include <cmath>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +14,8 @@
 #include "bench/tetray_bench.h"
 #include "planning/brain/brain_model.h"
 #include "planning/plan/plan.h"
+#include "stylefx/io/library_io.h"
+#include "stylefx/render/styled_render.h"
 #include "viewer/tetray/straight_kernels.h"
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
@@ -187,6 +190,8 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     render->add_flag("--smooth-ray", smoothRay, "Brain: G1 Hermite rays (reference 4.4.2)");
     render->add_option("--push", pushMm, "Brain: a synthetic push (mm) down into the top of its right hemisphere");
     render->add_flag("--no-skull", noSkull, "Brain: hide the skull");
+    std::string renderStyles;
+    render->add_option("--styles", renderStyles, "3D: render the CT with this style library ('default': the built-in one)");
 
     CLI::App* planCmd = app.add_subcommand("plan", "Surgical plans: show, create, export to and import from 3D Slicer markups");
     planCmd->require_subcommand(1);
@@ -208,6 +213,21 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     planImport->add_option("--markups", markupsFile, "Markups file (.mrk.json)")->required();
     planImport->add_option("--out", planOut, "Plan file to write")->required();
     planImport->add_option("--case", planCase, "Case folder: check the points against its CT");
+
+    CLI::App* styleCmd = app.add_subcommand("style", "Lit-sphere style libraries: render a style's sphere map, export all as PNG");
+    styleCmd->require_subcommand(1);
+    std::string styleLib = "default", styleName, styleOut, styleLight, styleDir;
+    int styleSize = 256;
+    CLI::App* styleRender = styleCmd->add_subcommand("render", "Render one style's sphere map to PNG");
+    styleRender->add_option("--library", styleLib, "Style library (.json), or 'default' for the built-in one");
+    styleRender->add_option("--style", styleName, "Style name")->required();
+    styleRender->add_option("--light", styleLight, "Light direction x,y,z in eye space (default: the library's)");
+    styleRender->add_option("--size", styleSize, "Sphere map size in pixels (default 256)");
+    styleRender->add_option("--out", styleOut, "PNG to write")->required();
+    CLI::App* styleExport = styleCmd->add_subcommand("export", "Export every style's sphere map as a MatCap PNG");
+    styleExport->add_option("--library", styleLib, "Style library (.json), or 'default'");
+    styleExport->add_option("--dir", styleDir, "Folder to write into")->required();
+    styleExport->add_option("--size", styleSize, "Sphere map size in pixels (default 256)");
 
     CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks (print a table and a summary line)");
     benchCmd->require_subcommand(1);
@@ -292,6 +312,34 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
         if (*benchFem) {
             if (femQuick) femOpt.sizes = {12000, 53000};
             return bench::runFemBench(femOpt, std::cout);
+        }
+        auto library = [](const std::string& f) { return f == "default" ? stylefx::defaultLibrary() : stylefx::loadLibrary(f); };
+        if (*styleRender) {
+            stylefx::StyleLibrary lib = library(styleLib);
+            const int i = lib.indexOf(styleName);
+            if (i < 0) throw Error(styleLib + ": no style named '" + styleName + "'");
+            glm::vec3 light = lib.light;
+            if (!styleLight.empty()) {
+                const glm::dvec3 l = parsePoint(styleLight, "--light");
+                if (!(glm::length(l) > 0.0)) throw Error("--light: the direction must not be zero");
+                light = glm::normalize(glm::vec3(l));
+            }
+            stylefx::writeSphereMapPng(stylefx::synthesize(lib.styles[std::size_t(i)], light, styleSize), styleOut);
+            std::printf("%s\n", styleOut.c_str());
+            return 0;
+        }
+        if (*styleExport) {
+            const stylefx::StyleLibrary lib = library(styleLib);
+            fs::create_directories(styleDir);
+            for (const stylefx::Style& st : lib.styles) {
+                std::string base = st.name;
+                for (char& ch : base)
+                    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-') ch = '_';
+                const std::string f = (fs::path(styleDir) / (base + ".png")).string();
+                stylefx::writeSphereMapPng(stylefx::synthesize(st, lib.light, styleSize), f);
+                std::printf("%s\n", f.c_str());
+            }
+            return 0;
         }
         if (*planShow) {
             std::printf("%s", plan::describe(plan::loadPlan(planFile)).c_str());
@@ -399,6 +447,15 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
                 ro.trajectories = overlaysOf(p);
             }
             ro.alongMm = alongMm;
+            if (!renderStyles.empty()) {
+                if (view != "3d") throw Error("--styles: only the 3d view is rendered with styles");
+                stylefx::StyledRenderOptions so;
+                std::tie(so.width, so.height) = parseSize(size);
+                const viewer::RgbImage img = stylefx::renderStyledCt(c.ct(), library(renderStyles), so);
+                viewer::writePng(img, renderOut);
+                std::printf("%s\n", renderOut.c_str());
+                return 0;
+            }
             const viewer::RgbImage img = viewer::renderView(c.ct(), viewer::viewKindFromString(view), ro);
             viewer::writePng(img, renderOut);
             if (!report.empty()) std::printf("%s\n", report.c_str());

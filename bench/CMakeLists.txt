@@ -16,6 +16,8 @@ add_executable(bench_tetray bench_tetray.cpp)
 target_link_libraries(bench_tetray PRIVATE trephine_tetray_bench)
 
 if(NOT TREPHINE_CORE_ONLY)
+  add_executable(bench_style bench_style.cpp)
+  target_link_libraries(bench_style PRIVATE trephine_stylefx_io)
   add_executable(bench_mesh bench_mesh.cpp)
   target_link_libraries(bench_mesh PRIVATE trephine_brain)
 endif()

@@ -153,7 +153,7 @@ TEST(Style, TransferFunctionBlendsStylesAcrossRamps) {
     ASSERT_GE(bone, 0);
     const StyleBlend inSkin = lib.blend(lib.ct, 0.0f);
     EXPECT_EQ(inSkin.styleA, skin);
-    EXPECT_NEAR(inSkin.opacity, 0.08f, 1e-6f);
+    EXPECT_NEAR(inSkin.opacity, 0.35f, 1e-6f);
     const StyleBlend inBone = lib.blend(lib.ct, 1000.0f);
     EXPECT_EQ(inBone.styleA, bone);
     EXPECT_NEAR(inBone.opacity, 0.6f, 1e-6f);
@@ -205,4 +205,37 @@ TEST(Style, LibraryRoundTripAndBadInputNamesTheFileAndTheProblem) {
     overlap.ct.ranges[1].lo = 50.0f;
     e = errorOf([&] { overlap.validate("lib"); });
     EXPECT_NE(e.find("overlaps"), std::string::npos) << e;
+}
+
+#include "planning/case/patient_case.h"
+#include "stylefx/render/styled_render.h"
+
+TEST(StyleRender, CentralTransparencyOnTheSkinShowsTheSkullOfTheDefaultCt) {
+    const PatientCase c = PatientCase::open(test::defaultCaseDir());
+    const Image ct = c.ct();
+    StyleLibrary lib = defaultLibrary();
+    StyledRenderOptions o;
+    o.width = o.height = 160;
+    const viewer::RgbImage seeThrough = renderStyledCt(ct, lib, o);
+    lib.styles[std::size_t(lib.indexOf("skin"))].central.on = false;
+    const viewer::RgbImage opaqueSkin = renderStyledCt(ct, lib, o);
+    // The skull alone (the skin's range made transparent) is what the effect should reveal: in
+    // the middle of the face the see-through rendering is much closer to it than the opaque one.
+    StyleLibrary boneOnly = lib;
+    boneOnly.ct.ranges[0].opacity = 0.0f;
+    const viewer::RgbImage skull = renderStyledCt(ct, boneOnly, o);
+    auto distance = [&](const viewer::RgbImage& a) {
+        double s = 0;
+        int n = 0;
+        for (int y = 50; y < 110; ++y)
+            for (int x = 50; x < 110; ++x, ++n)
+                for (int k = 0; k < 3; ++k) s += std::abs(double(a.px(x, y)[k]) - double(skull.px(x, y)[k]));
+        return s / (3.0 * n);
+    };
+    const double dSee = distance(seeThrough), dOpaque = distance(opaqueSkin);
+    EXPECT_LT(dSee, 0.85 * dOpaque) << "see-through " << dSee << " vs opaque skin " << dOpaque << " (mean |Δ| to the skull alone)";
+    EXPECT_GT(dOpaque, 10.0) << "the opaque skin hides the skull";
+    EXPECT_EQ(seeThrough.px(2, 2)[0], opaqueSkin.px(2, 2)[0]);
+    viewer::writePng(seeThrough, test::scratchDir("styles-render") + "/styled.png");
+    if (getenv("STYLE_DUMP")) { viewer::writePng(seeThrough, "/tmp/st_on.png"); viewer::writePng(opaqueSkin, "/tmp/st_off.png"); }
 }

@@ -148,6 +148,7 @@ class CpuRenderer final : public Renderer {
         m_lo = tf.lo();
         m_hi = tf.hi();
     }
+    void setStyles(const std::optional<StyleView>& styles) override { m_styles = styles; }
     void setPositions(const std::vector<glm::vec3>& world) override {
         if (world.size() != m_mesh.rest.size()) throw Error("tetray: positions do not match the mesh's vertices");
         m_positions = world;
@@ -185,7 +186,15 @@ class CpuRenderer final : public Renderer {
         for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, cam, f, slotCount, p.arbitraryOrientation, m_layers.data());
 
         const HostVolume vol{m_voxels.data(), m_dims.x, m_dims.y, m_dims.z};
-        const TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
+        TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
+        StyleView sv;
+        if (m_styles) {
+            sv = *m_styles;
+            sv.eyeRight = cam.right;
+            sv.eyeUp = cam.up;
+            sv.eyeBack = -cam.forward;
+            tf.styles = &sv;
+        }
         out.width = cam.width;
         out.height = cam.height;
         out.rgba.assign(std::size_t(npix), glm::vec4(0.0f));
@@ -219,7 +228,15 @@ class CpuRenderer final : public Renderer {
         const HostVolume vol = s.sampleGrid ? HostVolume{m_grid.data(), m_gridGeom.dims.x, m_gridGeom.dims.y, m_gridGeom.dims.z}
                                             : HostVolume{m_voxels.data(), m_dims.x, m_dims.y, m_dims.z};
         if (!vol.data) throw Error("tetray: nothing to sample (no volume or no resampled grid)");
-        const TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
+        TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
+        StyleView sv;
+        if (m_styles) {
+            sv = *m_styles;
+            sv.eyeRight = cam.right;
+            sv.eyeUp = cam.up;
+            sv.eyeBack = -cam.forward;
+            tf.styles = &sv;
+        }
         out.width = cam.width;
         out.height = cam.height;
         out.rgba.assign(std::size_t(cam.width) * std::size_t(cam.height), glm::vec4(0.0f));
@@ -268,6 +285,7 @@ class CpuRenderer final : public Renderer {
     std::vector<glm::vec4> m_table;
     float m_lo = 0, m_hi = 1;
     std::vector<glm::mat3> m_tetA, m_vertA;
+    std::optional<StyleView> m_styles;
     std::vector<std::uint64_t> m_layers;
 };
 

@@ -8,6 +8,7 @@
 /// arrays, deformed positions optionally read straight from the FEM's device buffer).
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,10 @@ class Renderer {
     /// Volume in x-fastest order, dims (nx, ny, nz), any float values.
     virtual void setVolume(const std::vector<float>& voxels, const glm::ivec3& dims) = 0;
     virtual void setTransferFunction(const TransferFunction& tf) = 0;
+    /// Lit-sphere styles instead of the transfer function's colours (nullopt: off). The maps and
+    /// table must outlive the renderer's use; the eye basis is filled from each frame's camera.
+    /// CPU backend only for now (the CUDA one throws).
+    virtual void setStyles(const std::optional<StyleView>& styles) = 0;
     /// Deformed world positions (one per vertex).
     virtual void setPositions(const std::vector<glm::vec3>& world) = 0;
     /// Rest positions plus a displacement buffer owned by someone else (the FEM): a host pointer

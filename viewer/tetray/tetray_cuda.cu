@@ -189,6 +189,9 @@ class CudaRenderer final : public Renderer {
         m_lo = tf.lo();
         m_hi = tf.hi();
     }
+    void setStyles(const std::optional<StyleView>& styles) override {
+        if (styles) throw Error("tetray: lit-sphere styles run on the CPU backend only in this build");
+    }
     void setPositions(const std::vector<glm::vec3>& world) override {
         if (int(world.size()) != m_nv) throw Error("tetray: positions do not match the mesh's vertices");
         m_positions.upload(world);

@@ -68,12 +68,46 @@ struct MeshView {
     int vertexCount = 0;
 };
 
-/// Colour (rgb) and opacity per unit of volume-space length (a) over a scalar range.
+/// Lit-sphere styles (stylefx, reference 3.3.3): `count` premultiplied RGBA sphere maps of
+/// mapSize² (row 0 on top, eye space: x right, y up, z toward the viewer), and a table over
+/// [lo, hi] of (style A, style B, weight of B, opacity per unit length). The renderer fills the
+/// world → eye basis from its camera each frame.
+struct StyleView {
+    const glm::vec4* maps = nullptr;
+    int mapSize = 0, count = 0;
+    const glm::vec4* lut = nullptr;
+    int lutSize = 0;
+    float lo = 0.0f, hi = 1.0f;
+    /// Boundary emphasis (Levoy): opacity × smoothstep(gradLo, gradHi, |∇value|) per voxel, so
+    /// a style shows at material boundaries, where the gradient is a normal, and not inside a
+    /// uniform material, where it is noise; gradHi ≤ gradLo: off.
+    float gradLo = 0.0f, gradHi = 0.0f;
+    glm::vec3 eyeRight{1, 0, 0}, eyeUp{0, 1, 0}, eyeBack{0, 0, 1};
+};
+
+/// Colour (rgb) and opacity per unit of volume-space length (a) over a scalar range; with
+/// `styles`, colour and opacity come from the style transfer function instead.
 struct TransferView {
     const glm::vec4* table = nullptr;
     int size = 0;
     float lo = 0.0f, hi = 1.0f;
+    const StyleView* styles = nullptr;
 };
+
+/// Bilinear lookup of sphere map `k` with an eye-space unit normal (the side facing the viewer).
+TREPHINE_HD glm::vec4 lookupSphere(const StyleView& s, int k, glm::vec3 n) {
+    if (n.z < 0.0f) n = -n;
+    const int N = s.mapSize;
+    const float r = glm::sqrt(n.x * n.x + n.y * n.y), lim = 1.0f - 1.0f / float(N);
+    const float q = r > lim ? lim / r : 1.0f;
+    const float fx = 0.5f * (n.x * q + 1.0f) * float(N) - 0.5f, fy = 0.5f * (1.0f - n.y * q) * float(N) - 0.5f;
+    const int x0 = glm::clamp(int(glm::floor(fx)), 0, N - 1), y0 = glm::clamp(int(glm::floor(fy)), 0, N - 1);
+    const int x1 = glm::min(x0 + 1, N - 1), y1 = glm::min(y0 + 1, N - 1);
+    const float ax = glm::clamp(fx - float(x0), 0.0f, 1.0f), ay = glm::clamp(fy - float(y0), 0.0f, 1.0f);
+    const glm::vec4* m = s.maps + std::size_t(k) * std::size_t(N) * std::size_t(N);
+    auto at = [&](int x, int y) { return m[std::size_t(y) * std::size_t(N) + std::size_t(x)]; };
+    return (at(x0, y0) * (1.0f - ax) + at(x1, y0) * ax) * (1.0f - ay) + (at(x0, y1) * (1.0f - ax) + at(x1, y1) * ax) * ay;
+}
 
 /// Everything that selects the speed/accuracy trade of one frame.
 struct Params {
@@ -469,6 +503,31 @@ TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const 
         }
         it.havePrev = true;
         it.prevVal = val; it.prevV = v; it.prevW = w; it.prevT = t;
+        return;
+    }
+    if (c.tf.styles) { // style transfer function: the sphere maps carry the lighting
+        const StyleView& sv = *c.tf.styles;
+        float x = (val - sv.lo) / (sv.hi - sv.lo) * float(sv.lutSize - 1);
+        x = glm::clamp(x, 0.0f, float(sv.lutSize - 1));
+        const glm::vec4 e = sv.lut[int(x + 0.5f)]; // nearest: style indices do not interpolate
+        if (!(e.w > 0.0f) || e.x < 0.0f || !(len > 0.0f)) return;
+        float a = 1.0f - glm::pow(glm::max(1.0f - e.w, 0.0f), len);
+        if (a < 1e-5f) return;
+        const glm::vec3 g = volumeGradient(c.vol, v);
+        if (sv.gradHi > sv.gradLo) a *= glm::smoothstep(sv.gradLo, sv.gradHi, glm::length(g));
+        if (a < 1e-5f) return;
+        const glm::vec3 nw = glm::transpose(fr.A) * g; // world gradient
+        const float gl = glm::length(nw);
+        // The outward normal of a dense material is −gradient; in eye space for the lookup.
+        const glm::vec3 n = gl > 1e-6f ? -nw / gl : -c.d;
+        const glm::vec3 ne(glm::dot(n, sv.eyeRight), glm::dot(n, sv.eyeUp), glm::dot(n, sv.eyeBack));
+        glm::vec4 m = lookupSphere(sv, int(e.x), ne);
+        if (e.y >= 0.0f && e.z > 0.0f) m = m * (1.0f - e.z) + lookupSphere(sv, int(e.y), ne) * e.z;
+        const float as = a * m.w; // the map's alpha: central transparency, contours
+        if (it.alpha < 0.01f && it.alpha + (1.0f - it.alpha) * as >= 0.01f) it.depth = t;
+        it.colour += (1.0f - it.alpha) * a * glm::vec3(m); // m is premultiplied by its alpha
+        it.alpha += (1.0f - it.alpha) * as;
+        if (it.alpha >= c.p.earlyTermination) it.done = true;
         return;
     }
     const glm::vec4 tfv = lookupTransfer(c.tf, val);
