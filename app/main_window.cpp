@@ -36,6 +36,7 @@
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
 #include "simulation/common/atomic_file.h"
+#include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
 #include "viewer/core/offscreen.h"
 #include "viewer/core/volume_preset.h"
@@ -76,9 +77,9 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
         sim->layout()->addWidget(m_simLabel);
         m_stack->addWidget(sim);
     }
-    m_stack->addWidget(comingPage("Style designer",
-                                  "Lit-sphere styles for skin, bone, brain and tools sharing one light. "
-                                  "The designer arrives with the style-designer issue."));
+    m_designer = new stylefx::DesignerWidget;
+    m_designer->setObjectName("styleDesigner");
+    m_stack->addWidget(m_designer);
     setCentralWidget(m_stack);
     buildMenus();
     buildPlanMenus();
@@ -182,6 +183,7 @@ QWidget* MainWindow::buildPlanningPage() {
 
 void MainWindow::setMode(Mode m) {
     m_stack->setCurrentIndex(int(m));
+    if (m_trajDock) m_trajDock->setVisible(m == Mode::Planning); // the planning dock belongs to planning
     m_modeActions[std::size_t(m)]->setChecked(true);
 }
 
@@ -220,6 +222,7 @@ void MainWindow::showSlices(const Image* image, bool ctWindow) {
 }
 
 void MainWindow::showCt() {
+    if (m_designer) m_designer->setPreviewVolume(m_ct ? &*m_ct : nullptr);
     m_volumeScene->setImage(*m_ct, viewer::builtinPreset("CT-Bone"));
     m_volumeScene->resetCamera();
     m_view3d->requestRender();
@@ -518,6 +521,11 @@ void MainWindow::showPlan(const plan::Plan& p) {
         m_trajView->requestRender();
         const QSignalBlocker b(m_trajSlider);
         m_trajSlider->setValue(int(std::lround(1000.0 * depth / cur->lengthMm())));
+    } else {
+        m_trajScene->setImage(nullptr); // nothing to look along
+        const QSize s = m_trajView->deviceSize();
+        m_trajScene->update(s.width(), s.height());
+        m_trajView->requestRender();
     }
 }
 

@@ -31,6 +31,10 @@ class SliceScene;
 class BrainLayer;
 } // namespace trephine::viewer
 
+namespace trephine::stylefx {
+class DesignerWidget;
+}
+
 namespace trephine::app {
 
 enum class Mode { Planning = 0, Simulation = 1, StyleDesigner = 2 };
@@ -62,6 +66,7 @@ class MainWindow : public QMainWindow {
     /// model; false (with the reason in lastError()) otherwise.
     bool showBrainVolume(bool on, bool isosurface = false);
     const viewer::BrainLayer* brainLayer() const { return m_brainLayer.get(); }
+    stylefx::DesignerWidget* styleDesigner() const { return m_designer; }
 
     // ---- Planning: every edit goes through the plan document (undo/redo, autosave) ----------
     plan::PlanDocument& planDocument() { return m_plan; }
@@ -136,6 +141,7 @@ class MainWindow : public QMainWindow {
     QDockWidget* m_trajDock = nullptr;
     QLabel* m_planLabel = nullptr;
     QLabel* m_simLabel = nullptr;
+    stylefx::DesignerWidget* m_designer = nullptr;
     QAction *m_placeTarget = nullptr, *m_placeEntry = nullptr, *m_undo = nullptr, *m_redo = nullptr;
     std::optional<plan::Trajectory> m_simTrajectory;
     double m_trajDepth = -1.0;

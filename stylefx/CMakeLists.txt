@@ -14,3 +14,9 @@ trephine_warnings(trephine_stylefx_io)
 add_library(trephine_stylefx_render STATIC render/styled_render.cpp)
 target_link_libraries(trephine_stylefx_render PUBLIC trephine_stylefx trephine_image trephine_tetray trephine_viewer_vtk)
 trephine_warnings(trephine_stylefx_render)
+
+# stylefx/ui: the designer (Qt widgets over the plain StyleLibrary).
+add_library(trephine_stylefx_ui STATIC ui/designer_widget.cpp ui/designer_widget.h)
+set_target_properties(trephine_stylefx_ui PROPERTIES AUTOMOC ON)
+target_link_libraries(trephine_stylefx_ui PUBLIC trephine_stylefx_io trephine_stylefx_render Qt6::Widgets)
+trephine_warnings(trephine_stylefx_ui)

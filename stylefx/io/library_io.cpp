@@ -25,28 +25,35 @@ void loadTextures(StyleLibrary& lib, const std::filesystem::path& base, const st
         if (s.texturePath.empty()) continue;
         const std::filesystem::path p = std::filesystem::path(s.texturePath).is_absolute() ? std::filesystem::path(s.texturePath)
                                                                                             : base / s.texturePath;
-        if (!std::filesystem::exists(p))
-            throw Error(what + ": style '" + s.name + "': texture " + p.string() + " not found");
-        viewer::RgbImage img;
         try {
-            img = viewer::readPng(p.string());
+            s.texture = loadTexture(p.string());
         } catch (const std::exception& e) {
-            throw Error(what + ": style '" + s.name + "': texture " + p.string() + " is not a readable PNG image (" + e.what() + ")");
+            throw Error(what + ": style '" + s.name + "': " + e.what());
         }
-        auto t = std::make_shared<Texture>();
-        t->width = img.width;
-        t->height = img.height;
-        t->rgb.resize(std::size_t(img.width) * std::size_t(img.height));
-        for (int y = 0; y < img.height; ++y)
-            for (int x = 0; x < img.width; ++x) {
-                const std::uint8_t* q = img.px(x, y);
-                t->rgb[std::size_t(y) * std::size_t(img.width) + std::size_t(x)] = glm::vec3(q[0], q[1], q[2]) / 255.0f;
-            }
-        s.texture = std::move(t);
     }
 }
 
 } // namespace
+
+std::shared_ptr<const Texture> loadTexture(const std::string& path) {
+    if (!std::filesystem::exists(path)) throw Error("texture " + path + " not found");
+    viewer::RgbImage img;
+    try {
+        img = viewer::readPng(path);
+    } catch (const std::exception& e) {
+        throw Error("texture " + path + " is not a readable PNG image (" + e.what() + ")");
+    }
+    auto t = std::make_shared<Texture>();
+    t->width = img.width;
+    t->height = img.height;
+    t->rgb.resize(std::size_t(img.width) * std::size_t(img.height));
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const std::uint8_t* q = img.px(x, y);
+            t->rgb[std::size_t(y) * std::size_t(img.width) + std::size_t(x)] = glm::vec3(q[0], q[1], q[2]) / 255.0f;
+        }
+    return t;
+}
 
 StyleLibrary loadLibrary(const std::string& path) {
     StyleLibrary lib = fromJson(readText(path), path);

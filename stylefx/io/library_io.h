@@ -19,6 +19,8 @@ StyleLibrary loadLibrary(const std::string& path);
 StyleLibrary defaultLibrary();
 /// Writes the library JSON atomically (textures stay where their paths point).
 void saveLibrary(const StyleLibrary& lib, const std::string& path);
+/// Reads a PNG as a style texture; throws Error naming the file when missing or not an image.
+std::shared_ptr<const Texture> loadTexture(const std::string& path);
 /// Writes one style's sphere map as a PNG (composited over black, as MatCaps are).
 void writeSphereMapPng(const SphereMap& map, const std::string& path);
 

@@ -7,6 +7,7 @@
 #include <QMouseEvent>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
+#include <QLabel>
 #include <QFile>
 
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include <vtkRenderer.h>
 
 #include "app/main_window.h"
+#include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
 #include "viewer/core/scenes.h"
 #include "tests/support/test_data.h"
@@ -327,6 +329,74 @@ class TestGui : public QObject {
         QVERIFY2(red > 30, qPrintable(QString("red outline pixels %1").arg(red)));
         m_window->showSlicePlanesIn3d(false);
         QVERIFY(m_window->openCase(m_case));
+    }
+
+    void styleDesignerLightDragUpdatesEveryStyleAndThePreview() {
+        QVERIFY(m_window->openCase(m_case));
+        m_window->setMode(Mode::StyleDesigner);
+        auto* d = m_window->styleDesigner();
+        QVERIFY(d != nullptr);
+        QTest::qWait(50);
+        // A designer builds a three-style library from scratch.
+        trephine::stylefx::StyleLibrary empty;
+        empty.styles.clear();
+        d->setLibrary(empty);
+        d->addStyle();
+        d->addStyle();
+        d->addStyle();
+        QCOMPARE(int(d->library().styles.size()), 3);
+        d->select(1);
+        d->renameStyle("bone");
+        QCOMPARE(QString::fromStdString(d->library().styles[1].name), QString("bone"));
+        {
+            auto lib = d->library();
+            lib.styles[0].colour = glm::vec3(0.9f, 0.7f, 0.6f);
+            lib.styles[0].name = "skin";
+            lib.styles[0].central.on = true;
+            lib.styles[2].name = "metal";
+            lib.styles[2].specular = 1.0f;
+            lib.ct.ranges = {{"skin", -400, 100, 0.35f, 100}, {"bone", 250, 3000, 0.6f, 100}};
+            d->apply(lib);
+        }
+        QVERIFY(d->isModified());
+        std::vector<QImage> before;
+        for (int i = 0; i < 3; ++i) before.push_back(d->iconImage(i));
+        const glm::vec3 light0 = d->library().light;
+        // Drag on the large sphere from its centre to the upper left.
+        QLabel* big = d->bigSphere();
+        const QPoint a(128, 128), b(40, 150);
+        QMouseEvent press(QEvent::MouseButtonPress, a, big->mapToGlobal(a), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
+        QApplication::sendEvent(big, &press);
+        QMouseEvent move(QEvent::MouseMove, b, big->mapToGlobal(b), Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
+        QApplication::sendEvent(big, &move);
+        QMouseEvent release(QEvent::MouseButtonRelease, b, big->mapToGlobal(b), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
+        QApplication::sendEvent(big, &release);
+        const glm::vec3 light1 = d->library().light;
+        QVERIFY2(glm::length(light1 - light0) > 0.2f, "the drag moved the shared light");
+        QVERIFY(light1.x < -0.5f && light1.y < 0.0f); // toward the left, slightly below the centre
+        for (int i = 0; i < 3; ++i) QVERIFY2(d->iconImage(i) != before[std::size_t(i)], qPrintable(QString("style %1's sphere follows the light").arg(i)));
+        QVERIFY2(!d->previewImage().isNull(), "the release rendered the case with the library");
+        d->grab().save(QDir::temp().filePath("trephine-test-gui-designer.png"));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-designer-window.png"));
+        // Undo the drag (one edit), save, reopen exactly, and a bad file leaves the library.
+        d->undo();
+        QVERIFY(glm::length(d->library().light - light0) < 1e-6f);
+        d->redo();
+        QTemporaryDir dir;
+        QVERIFY(d->saveAs(dir.filePath("lib.json")));
+        QVERIFY(!d->isModified());
+        const std::string saved = trephine::stylefx::toJson(d->library());
+        QVERIFY(d->open(dir.filePath("lib.json")));
+        QCOMPARE(QString::fromStdString(trephine::stylefx::toJson(d->library())), QString::fromStdString(saved));
+        QFile bad(dir.filePath("bad.json"));
+        QVERIFY(bad.open(QIODevice::WriteOnly));
+        bad.write("{]");
+        bad.close();
+        QVERIFY(!d->open(dir.filePath("bad.json")));
+        QVERIFY(d->lastError().contains("bad.json"));
+        if (auto* box = d->findChild<QMessageBox*>("styleError")) box->accept();
+        QCOMPARE(QString::fromStdString(trephine::stylefx::toJson(d->library())), QString::fromStdString(saved));
+        m_window->setMode(Mode::Planning);
     }
 
     void cleanupTestCase() { m_window.reset(); }

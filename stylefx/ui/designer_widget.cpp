@@ -1,0 +1,562 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "stylefx/ui/designer_widget.h"
+
+#include <QCheckBox>
+#include <QColorDialog>
+#include <QDir>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QLineEdit>
+#include <QListWidget>
+#include <QMessageBox>
+#include <QMouseEvent>
+#include <QPainter>
+#include <QPushButton>
+#include <QSlider>
+#include <QTableWidget>
+#include <QRegularExpression>
+#include <QVBoxLayout>
+
+#include <algorithm>
+#include <cmath>
+
+#include "stylefx/io/library_io.h"
+#include "stylefx/render/styled_render.h"
+
+namespace trephine::stylefx {
+namespace {
+
+constexpr int kIcon = 64, kBig = 256, kPreview = 256;
+
+QSlider* slider(int lo, int hi) {
+    auto* s = new QSlider(Qt::Horizontal);
+    s->setRange(lo, hi);
+    return s;
+}
+
+QColor toQColor(const glm::vec3& c) { return QColor::fromRgbF(c.x, c.y, c.z); }
+glm::vec3 fromQColor(const QColor& c) { return {float(c.redF()), float(c.greenF()), float(c.blueF())}; }
+
+void paintButton(QPushButton* b, const glm::vec3& c) {
+    b->setStyleSheet(QString("background-color: %1").arg(toQColor(c).name()));
+}
+
+} // namespace
+
+DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
+    auto* top = new QHBoxLayout(this);
+    // Library panel: every style as a small live sphere.
+    auto* left = new QVBoxLayout;
+    m_list = new QListWidget;
+    m_list->setObjectName("styleLibrary");
+    m_list->setIconSize(QSize(kIcon, kIcon));
+    m_list->setMinimumWidth(190);
+    connect(m_list, &QListWidget::currentRowChanged, this, [this](int r) {
+        if (!m_updating) select(r);
+    });
+    left->addWidget(new QLabel("<b>Library</b> (one light for all styles)"));
+    left->addWidget(m_list, 1);
+    auto* rowA = new QHBoxLayout;
+    for (const auto& [text, fn] : std::initializer_list<std::pair<const char*, void (DesignerWidget::*)()>>{
+             {"Add", &DesignerWidget::addStyle}, {"Duplicate", &DesignerWidget::duplicateStyle}, {"Delete", &DesignerWidget::deleteStyle}}) {
+        auto* b = new QPushButton(text);
+        connect(b, &QPushButton::clicked, this, fn);
+        rowA->addWidget(b);
+    }
+    left->addLayout(rowA);
+    auto* rowB = new QHBoxLayout;
+    auto* openB = new QPushButton("Open…");
+    connect(openB, &QPushButton::clicked, this, [this] {
+        if (!maybeSave()) return;
+        const QString f = QFileDialog::getOpenFileName(this, "Open style library", {}, "Style libraries (*.json)");
+        if (!f.isEmpty()) open(f);
+    });
+    auto* saveB = new QPushButton("Save as…");
+    connect(saveB, &QPushButton::clicked, this, [this] {
+        const QString f = QFileDialog::getSaveFileName(this, "Save style library", m_path.isEmpty() ? "styles.json" : m_path, "Style libraries (*.json)");
+        if (!f.isEmpty()) saveAs(f);
+    });
+    auto* exportB = new QPushButton("Export PNGs…");
+    connect(exportB, &QPushButton::clicked, this, [this] {
+        const QString d = QFileDialog::getExistingDirectory(this, "Export sphere maps (MatCaps)");
+        if (!d.isEmpty()) exportSphereMaps(d);
+    });
+    rowB->addWidget(openB);
+    rowB->addWidget(saveB);
+    rowB->addWidget(exportB);
+    left->addLayout(rowB);
+    auto* rowC = new QHBoxLayout;
+    auto* undoB = new QPushButton("Undo");
+    auto* redoB = new QPushButton("Redo");
+    connect(undoB, &QPushButton::clicked, this, &DesignerWidget::undo);
+    connect(redoB, &QPushButton::clicked, this, &DesignerWidget::redo);
+    rowC->addWidget(undoB);
+    rowC->addWidget(redoB);
+    left->addLayout(rowC);
+    top->addLayout(left);
+
+    // The selected style, large: drag on it to move the shared light.
+    auto* mid = new QVBoxLayout;
+    m_big = new QLabel;
+    m_big->setObjectName("selectedStyleSphere");
+    m_big->setFixedSize(kBig, kBig);
+    m_big->setMouseTracking(false);
+    m_big->installEventFilter(this);
+    m_big->setToolTip("Click and drag to move the light shared by all styles");
+    mid->addWidget(new QLabel("<b>Selected style</b> — drag to move the light"));
+    mid->addWidget(m_big);
+    m_preview = new QLabel("Open a case for a preview");
+    m_preview->setObjectName("stylePreview");
+    m_preview->setFixedSize(kPreview, kPreview);
+    m_preview->setAlignment(Qt::AlignCenter);
+    auto* previewB = new QPushButton("Preview the case");
+    connect(previewB, &QPushButton::clicked, this, [this] { renderPreview(); });
+    mid->addWidget(m_preview);
+    mid->addWidget(previewB);
+    mid->addStretch(1);
+    top->addLayout(mid);
+
+    // Property editors and the style transfer function.
+    auto* right = new QVBoxLayout;
+    auto* props = new QGroupBox("Material");
+    auto* form = new QFormLayout(props);
+    m_name = new QLineEdit;
+    connect(m_name, &QLineEdit::editingFinished, this, [this] { renameStyle(m_name->text()); });
+    form->addRow("Name", m_name);
+    m_colour = new QPushButton;
+    connect(m_colour, &QPushButton::clicked, this, [this] {
+        if (m_selected < 0) return;
+        const QColor c = QColorDialog::getColor(toQColor(m_lib.styles[std::size_t(m_selected)].colour), this, "Base colour");
+        if (!c.isValid()) return;
+        StyleLibrary n = m_lib;
+        n.styles[std::size_t(m_selected)].colour = fromQColor(c);
+        apply(n);
+    });
+    form->addRow("Colour", m_colour);
+    auto* tex = new QPushButton("Import texture…");
+    connect(tex, &QPushButton::clicked, this, [this] {
+        if (m_selected < 0) return;
+        const QString f = QFileDialog::getOpenFileName(this, "Texture (a photo of the material)", {}, "PNG images (*.png)");
+        if (f.isEmpty()) return;
+        try {
+            StyleLibrary n = m_lib;
+            n.styles[std::size_t(m_selected)].texture = loadTexture(f.toStdString());
+            n.styles[std::size_t(m_selected)].texturePath = f.toStdString();
+            apply(n);
+        } catch (const std::exception& e) {
+            fail(QString::fromStdString(e.what()));
+        }
+    });
+    auto* clearTex = new QPushButton("No texture");
+    connect(clearTex, &QPushButton::clicked, this, [this] {
+        if (m_selected < 0) return;
+        StyleLibrary n = m_lib;
+        n.styles[std::size_t(m_selected)].texture = nullptr;
+        n.styles[std::size_t(m_selected)].texturePath.clear();
+        apply(n);
+    });
+    auto* texRow = new QHBoxLayout;
+    texRow->addWidget(tex);
+    texRow->addWidget(clearTex);
+    form->addRow("Texture", texRow);
+    m_shaded = new QCheckBox("Shaded (lit by the shared light)");
+    form->addRow(m_shaded);
+    m_ambient = slider(0, 200);
+    m_diffuse = slider(0, 200);
+    m_specular = slider(0, 200);
+    m_shininess = slider(1, 200);
+    form->addRow("Ambient", m_ambient);
+    form->addRow("Diffuse", m_diffuse);
+    form->addRow("Specular", m_specular);
+    form->addRow("Shininess", m_shininess);
+    auto* fx = new QGroupBox("Effects");
+    auto* fxf = new QFormLayout(fx);
+    m_contour = new QCheckBox("Contour highlighting");
+    m_contourColour = new QPushButton;
+    connect(m_contourColour, &QPushButton::clicked, this, [this] {
+        if (m_selected < 0) return;
+        const QColor c = QColorDialog::getColor(toQColor(m_lib.styles[std::size_t(m_selected)].contour.colour), this, "Contour colour");
+        if (!c.isValid()) return;
+        StyleLibrary n = m_lib;
+        n.styles[std::size_t(m_selected)].contour.colour = fromQColor(c);
+        apply(n);
+    });
+    m_contourWidth = slider(0, 100);
+    m_central = new QCheckBox("Central transparency");
+    m_centralAmount = slider(0, 100);
+    m_centralSoftness = slider(0, 100);
+    fxf->addRow(m_contour);
+    fxf->addRow("Contour colour", m_contourColour);
+    fxf->addRow("Contour width", m_contourWidth);
+    fxf->addRow(m_central);
+    fxf->addRow("Amount", m_centralAmount);
+    fxf->addRow("Softness", m_centralSoftness);
+    // One handler for every slider and check box: read the editors into the selected style.
+    auto edited = [this] {
+        if (m_updating || m_selected < 0) return;
+        StyleLibrary n = m_lib;
+        Style& s = n.styles[std::size_t(m_selected)];
+        s.shaded = m_shaded->isChecked();
+        s.ambient = float(m_ambient->value()) / 100.0f;
+        s.diffuse = float(m_diffuse->value()) / 100.0f;
+        s.specular = float(m_specular->value()) / 100.0f;
+        s.shininess = float(m_shininess->value());
+        s.contour.on = m_contour->isChecked();
+        s.contour.width = float(m_contourWidth->value()) / 100.0f;
+        s.central.on = m_central->isChecked();
+        s.central.amount = float(m_centralAmount->value()) / 100.0f;
+        s.central.softness = float(m_centralSoftness->value()) / 100.0f;
+        apply(n);
+    };
+    for (QSlider* s : {m_ambient, m_diffuse, m_specular, m_shininess, m_contourWidth, m_centralAmount, m_centralSoftness})
+        connect(s, &QSlider::sliderReleased, this, edited), connect(s, &QSlider::valueChanged, this, [this, s, edited] {
+            if (!s->isSliderDown()) edited();
+        });
+    for (QCheckBox* c : {m_shaded, m_contour, m_central}) connect(c, &QCheckBox::toggled, this, edited);
+    right->addWidget(props);
+    right->addWidget(fx);
+
+    auto* stf = new QGroupBox("Style transfer function (CT, HU) over the histogram");
+    auto* stfl = new QVBoxLayout(stf);
+    m_histogram = new QLabel;
+    m_histogram->setObjectName("styleHistogram");
+    m_histogram->setFixedHeight(90);
+    stfl->addWidget(m_histogram);
+    m_ranges = new QTableWidget(0, 5);
+    m_ranges->setObjectName("styleRanges");
+    m_ranges->setHorizontalHeaderLabels({"style", "from", "to", "opacity", "ramp"});
+    m_ranges->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
+    connect(m_ranges, &QTableWidget::cellChanged, this, [this](int row, int col) {
+        if (m_updating) return;
+        StyleLibrary n = m_lib;
+        StyleRange& r = n.ct.ranges[std::size_t(row)];
+        const QString t = m_ranges->item(row, col)->text();
+        bool ok = true;
+        if (col == 0) r.style = t.toStdString();
+        else {
+            const float v = t.toFloat(&ok);
+            if (col == 1) r.lo = v;
+            if (col == 2) r.hi = v;
+            if (col == 3) r.opacity = v;
+            if (col == 4) r.ramp = v;
+        }
+        try {
+            if (!ok) throw Error("'" + t.toStdString() + "' is not a number");
+            n.validate("style transfer function");
+            apply(n);
+        } catch (const std::exception& e) {
+            fail(QString::fromStdString(e.what()));
+            refresh(); // the library is untouched; show it again
+        }
+    });
+    stfl->addWidget(m_ranges);
+    right->addWidget(stf, 1);
+    top->addLayout(right, 1);
+    setLibrary(defaultLibrary());
+}
+
+QImage DesignerWidget::toImage(const SphereMap& m) const {
+    QImage img(m.size, m.size, QImage::Format_ARGB32);
+    const glm::vec3 bg(0.16f, 0.17f, 0.2f); // shown over the panel's dark grey
+    for (int y = 0; y < m.size; ++y)
+        for (int x = 0; x < m.size; ++x) {
+            const glm::vec4 c = m.at(x, y);
+            const glm::vec3 o = glm::clamp(glm::vec3(c) + (1.0f - c.w) * bg, 0.0f, 1.0f);
+            img.setPixel(x, y, qRgb(int(o.x * 255.0f + 0.5f), int(o.y * 255.0f + 0.5f), int(o.z * 255.0f + 0.5f)));
+        }
+    return img;
+}
+
+QImage DesignerWidget::iconImage(int i) const { return i >= 0 && i < int(m_icons.size()) ? m_icons[std::size_t(i)] : QImage(); }
+
+void DesignerWidget::setLibrary(const StyleLibrary& lib, const QString& path) {
+    m_lib = lib;
+    m_path = path;
+    m_undo.clear();
+    m_redo.clear();
+    m_modified = false;
+    m_selected = m_lib.styles.empty() ? -1 : 0;
+    refresh();
+}
+
+void DesignerWidget::setPreviewVolume(const Image* ct) {
+    m_ct = ct;
+    refresh();
+}
+
+void DesignerWidget::select(int i) {
+    m_selected = i >= 0 && i < int(m_lib.styles.size()) ? i : -1;
+    refresh();
+}
+
+void DesignerWidget::apply(const StyleLibrary& next) {
+    m_undo.push_back(m_lib);
+    m_redo.clear();
+    m_lib = next;
+    m_modified = true;
+    if (m_selected >= int(m_lib.styles.size())) m_selected = int(m_lib.styles.size()) - 1;
+    refresh();
+    emit libraryChanged();
+}
+
+void DesignerWidget::undo() {
+    if (m_undo.empty()) return;
+    m_redo.push_back(m_lib);
+    m_lib = m_undo.back();
+    m_undo.pop_back();
+    m_modified = true;
+    if (m_selected >= int(m_lib.styles.size())) m_selected = int(m_lib.styles.size()) - 1;
+    refresh();
+}
+
+void DesignerWidget::redo() {
+    if (m_redo.empty()) return;
+    m_undo.push_back(m_lib);
+    m_lib = m_redo.back();
+    m_redo.pop_back();
+    m_modified = true;
+    refresh();
+}
+
+bool DesignerWidget::dragLightTo(const QPoint& pos) {
+    const auto n = sphereNormal(pos.x(), pos.y(), kBig);
+    if (!n) return false;
+    // The light comes from the point dragged to: the normal there points at it. A drag during
+    // one press is one edit (the first move records the undo step).
+    StyleLibrary next = m_lib;
+    next.light = glm::normalize(*n);
+    m_lib = next;
+    m_modified = true;
+    refresh();
+    emit libraryChanged();
+    return true;
+}
+
+bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
+    if (watched == m_big) {
+        if (event->type() == QEvent::MouseButtonPress) {
+            m_undo.push_back(m_lib);
+            m_redo.clear();
+            dragLightTo(static_cast<QMouseEvent*>(event)->position().toPoint());
+            return true;
+        }
+        if (event->type() == QEvent::MouseMove && (static_cast<QMouseEvent*>(event)->buttons() & Qt::LeftButton)) {
+            dragLightTo(static_cast<QMouseEvent*>(event)->position().toPoint());
+            return true;
+        }
+        if (event->type() == QEvent::MouseButtonRelease) {
+            if (m_ct) renderPreview();
+            return true;
+        }
+    }
+    return QWidget::eventFilter(watched, event);
+}
+
+void DesignerWidget::addStyle() {
+    StyleLibrary n = m_lib;
+    Style s;
+    int k = 1;
+    while (n.indexOf("Style " + std::to_string(k)) >= 0) ++k;
+    s.name = "Style " + std::to_string(k);
+    n.styles.push_back(s);
+    m_selected = int(n.styles.size()) - 1;
+    apply(n);
+}
+
+void DesignerWidget::duplicateStyle() {
+    if (m_selected < 0) return;
+    StyleLibrary n = m_lib;
+    Style s = n.styles[std::size_t(m_selected)];
+    std::string base = s.name + " copy";
+    s.name = base;
+    for (int k = 2; n.indexOf(s.name) >= 0; ++k) s.name = base + " " + std::to_string(k);
+    n.styles.push_back(s);
+    m_selected = int(n.styles.size()) - 1;
+    apply(n);
+}
+
+void DesignerWidget::deleteStyle() {
+    if (m_selected < 0) return;
+    StyleLibrary n = m_lib;
+    const std::string name = n.styles[std::size_t(m_selected)].name;
+    for (StyleTransfer* t : {&n.ct, &n.mri})
+        for (const StyleRange& r : t->ranges)
+            if (r.style == name) {
+                fail(QString("'%1' is used by the style transfer function; change that range first").arg(QString::fromStdString(name)));
+                return;
+            }
+    n.styles.erase(n.styles.begin() + m_selected);
+    apply(n);
+}
+
+void DesignerWidget::renameStyle(const QString& name) {
+    if (m_selected < 0 || m_updating) return;
+    const std::string old = m_lib.styles[std::size_t(m_selected)].name, nn = name.trimmed().toStdString();
+    if (nn == old) return;
+    if (nn.empty() || m_lib.indexOf(nn) >= 0) {
+        fail(QString("a style needs a name no other style has ('%1')").arg(name));
+        refresh();
+        return;
+    }
+    StyleLibrary n = m_lib;
+    n.styles[std::size_t(m_selected)].name = nn;
+    for (StyleTransfer* t : {&n.ct, &n.mri})
+        for (StyleRange& r : t->ranges)
+            if (r.style == old) r.style = nn;
+    apply(n);
+}
+
+bool DesignerWidget::open(const QString& path) {
+    try {
+        setLibrary(loadLibrary(path.toStdString()), path); // the open library stays on error
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool DesignerWidget::saveAs(const QString& path) {
+    try {
+        saveLibrary(m_lib, path.toStdString());
+        m_path = path;
+        m_modified = false;
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool DesignerWidget::exportSphereMaps(const QString& folder) {
+    try {
+        for (const Style& s : m_lib.styles) {
+            QString base = QString::fromStdString(s.name);
+            base.replace(QRegularExpression("[^A-Za-z0-9-]"), "_");
+            writeSphereMapPng(synthesize(s, m_lib.light, 256), QDir(folder).filePath(base + ".png").toStdString());
+        }
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool DesignerWidget::renderPreview() {
+    if (!m_ct) return false;
+    try {
+        StyledRenderOptions o;
+        o.width = o.height = kPreview;
+        const viewer::RgbImage img = renderStyledCt(*m_ct, m_lib, o);
+        m_previewImage = QImage(img.rgb.data(), img.width, img.height, img.width * 3, QImage::Format_RGB888).copy();
+        m_preview->setPixmap(QPixmap::fromImage(m_previewImage));
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString::fromStdString(e.what()));
+        return false;
+    }
+}
+
+bool DesignerWidget::maybeSave() {
+    if (!m_modified) return true;
+    const auto r = QMessageBox::question(this, "Style designer", "The style library has unsaved changes. Save them?",
+                                         QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel);
+    if (r == QMessageBox::Cancel) return false;
+    if (r == QMessageBox::Save) {
+        const QString f = m_path.isEmpty() ? QFileDialog::getSaveFileName(this, "Save style library", "styles.json", "Style libraries (*.json)") : m_path;
+        return !f.isEmpty() && saveAs(f);
+    }
+    return true;
+}
+
+void DesignerWidget::fail(const QString& message) {
+    m_lastError = message;
+    auto* box = new QMessageBox(QMessageBox::Warning, "Style designer", message, QMessageBox::Ok, this);
+    box->setObjectName("styleError");
+    box->setAttribute(Qt::WA_DeleteOnClose);
+    box->open();
+}
+
+void DesignerWidget::refresh() {
+    m_updating = true;
+    // Every sphere re-synthesised under the shared light (10 styles at 128²: ~10 ms).
+    m_icons.clear();
+    m_list->clear();
+    for (const Style& s : m_lib.styles) {
+        m_icons.push_back(toImage(synthesize(s, m_lib.light, 128)).scaled(kIcon, kIcon, Qt::IgnoreAspectRatio, Qt::SmoothTransformation));
+        m_list->addItem(new QListWidgetItem(QIcon(QPixmap::fromImage(m_icons.back())), QString::fromStdString(s.name)));
+    }
+    m_list->setCurrentRow(m_selected);
+    if (m_selected >= 0) m_big->setPixmap(QPixmap::fromImage(toImage(synthesize(m_lib.styles[std::size_t(m_selected)], m_lib.light, kBig))));
+    else m_big->clear();
+    refreshEditors();
+    m_updating = false;
+}
+
+void DesignerWidget::refreshEditors() {
+    const bool have = m_selected >= 0;
+    for (QWidget* w : std::initializer_list<QWidget*>{m_name, m_colour, m_shaded, m_ambient, m_diffuse, m_specular, m_shininess, m_contour,
+                                                      m_contourColour, m_contourWidth, m_central, m_centralAmount, m_centralSoftness})
+        w->setEnabled(have);
+    if (have) {
+        const Style& s = m_lib.styles[std::size_t(m_selected)];
+        m_name->setText(QString::fromStdString(s.name));
+        paintButton(m_colour, s.colour);
+        paintButton(m_contourColour, s.contour.colour);
+        m_shaded->setChecked(s.shaded);
+        m_ambient->setValue(int(std::lround(s.ambient * 100)));
+        m_diffuse->setValue(int(std::lround(s.diffuse * 100)));
+        m_specular->setValue(int(std::lround(s.specular * 100)));
+        m_shininess->setValue(int(std::lround(s.shininess)));
+        m_contour->setChecked(s.contour.on);
+        m_contourWidth->setValue(int(std::lround(s.contour.width * 100)));
+        m_central->setChecked(s.central.on);
+        m_centralAmount->setValue(int(std::lround(s.central.amount * 100)));
+        m_centralSoftness->setValue(int(std::lround(s.central.softness * 100)));
+    }
+    m_ranges->setRowCount(int(m_lib.ct.ranges.size()));
+    for (int r = 0; r < int(m_lib.ct.ranges.size()); ++r) {
+        const StyleRange& x = m_lib.ct.ranges[std::size_t(r)];
+        const QStringList cells{QString::fromStdString(x.style), QString::number(x.lo), QString::number(x.hi), QString::number(x.opacity),
+                                QString::number(x.ramp)};
+        for (int c = 0; c < 5; ++c) m_ranges->setItem(r, c, new QTableWidgetItem(cells[c]));
+    }
+    // The CT histogram (log counts, −1000…2000 HU) with each range as a band of its style's colour.
+    const int W = 420, H = 90;
+    QImage hist(W, H, QImage::Format_RGB32);
+    hist.fill(QColor(30, 32, 38));
+    QPainter p(&hist);
+    const float lo = -1000.0f, hi = 2000.0f;
+    for (const StyleRange& x : m_lib.ct.ranges) {
+        const int i = m_lib.indexOf(x.style);
+        if (i < 0) continue;
+        const int x0 = int((x.lo - lo) / (hi - lo) * W), x1 = int((x.hi - lo) / (hi - lo) * W);
+        QColor c = toQColor(m_lib.styles[std::size_t(i)].colour);
+        c.setAlphaF(0.25 + 0.6 * x.opacity);
+        p.fillRect(QRect(x0, 0, std::max(1, x1 - x0), H), c);
+    }
+    if (m_ct) {
+        std::vector<double> bins(W, 0.0);
+        std::visit(
+            [&](const auto& v) {
+                for (std::size_t k = 0; k < v.size(); k += 7) {
+                    const int b = int((float(v[k]) - lo) / (hi - lo) * W);
+                    if (b >= 0 && b < W) bins[std::size_t(b)] += 1.0;
+                }
+            },
+            m_ct->buffer());
+        double top = 1.0;
+        for (double b : bins) top = std::max(top, std::log1p(b));
+        p.setPen(QColor(220, 220, 220));
+        for (int b = 0; b < W; ++b) p.drawLine(b, H - 1, b, H - 1 - int(std::log1p(bins[std::size_t(b)]) / top * (H - 4)));
+    }
+    p.end();
+    m_histogram->setPixmap(QPixmap::fromImage(hist));
+}
+
+} // namespace trephine::stylefx

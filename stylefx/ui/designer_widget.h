@@ -1,0 +1,96 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The style designer (reference Fig. 3.19–3.20): the library as small live spheres, the selected
+/// style as a large sphere whose click-drag moves the light all styles share, property editors,
+/// the style transfer function over the CT's histogram, a preview of the case rendered with the
+/// library, undo/redo and files. The widget only edits a StyleLibrary (plain data); synthesis and
+/// rendering are stylefx's core and render layers.
+#include <QImage>
+#include <QWidget>
+
+#include <vector>
+
+#include "simulation/image/image.h"
+#include "stylefx/core/style.h"
+
+class QListWidget;
+class QLabel;
+class QLineEdit;
+class QSlider;
+class QCheckBox;
+class QPushButton;
+class QTableWidget;
+
+namespace trephine::stylefx {
+
+class DesignerWidget : public QWidget {
+    Q_OBJECT
+  public:
+    explicit DesignerWidget(QWidget* parent = nullptr);
+
+    const StyleLibrary& library() const { return m_lib; }
+    /// Replaces the library (opening a file): clears the history, marks it unmodified.
+    void setLibrary(const StyleLibrary& lib, const QString& path = {});
+    /// The CT the preview renders and whose histogram the transfer editor shows (not owned).
+    void setPreviewVolume(const Image* ct);
+    int selected() const { return m_selected; }
+    void select(int index);
+    /// Every edit: records the previous library for undo, marks modified, refreshes the views.
+    void apply(const StyleLibrary& next);
+    void undo();
+    void redo();
+    bool isModified() const { return m_modified; }
+    /// Moves the shared light to the point of the large sphere under `pos` (widget coordinates
+    /// of the large sphere label); false outside the sphere.
+    bool dragLightTo(const QPoint& pos);
+    void addStyle();
+    void duplicateStyle();
+    void deleteStyle();
+    void renameStyle(const QString& name);
+    bool open(const QString& path);
+    bool saveAs(const QString& path);
+    bool exportSphereMaps(const QString& folder);
+    /// Renders the preview now (the CT with the library); returns false without a CT.
+    bool renderPreview();
+    /// Asks to save unsaved changes; false when the user cancels.
+    bool maybeSave();
+
+    QLabel* bigSphere() const { return m_big; }
+    QListWidget* styleList() const { return m_list; }
+    const QImage& previewImage() const { return m_previewImage; }
+    QImage iconImage(int index) const;
+    QString lastError() const { return m_lastError; }
+
+  signals:
+    void libraryChanged();
+
+  protected:
+    bool eventFilter(QObject* watched, QEvent* event) override;
+
+  private:
+    void refresh();
+    void refreshEditors();
+    void fail(const QString& message);
+    QImage toImage(const SphereMap& m) const;
+
+    StyleLibrary m_lib;
+    std::vector<StyleLibrary> m_undo, m_redo;
+    QString m_path, m_lastError;
+    bool m_modified = false, m_updating = false;
+    int m_selected = -1;
+    const Image* m_ct = nullptr;
+    std::vector<QImage> m_icons;
+    QImage m_previewImage;
+
+    QListWidget* m_list = nullptr;
+    QLabel *m_big = nullptr, *m_preview = nullptr, *m_histogram = nullptr;
+    QLineEdit* m_name = nullptr;
+    QPushButton *m_colour = nullptr, *m_contourColour = nullptr;
+    QSlider *m_ambient = nullptr, *m_diffuse = nullptr, *m_specular = nullptr, *m_shininess = nullptr;
+    QSlider *m_contourWidth = nullptr, *m_centralAmount = nullptr, *m_centralSoftness = nullptr;
+    QCheckBox *m_shaded = nullptr, *m_contour = nullptr, *m_central = nullptr;
+    QTableWidget* m_ranges = nullptr;
+};
+
+} // namespace trephine::stylefx
