@@ -98,9 +98,10 @@ __global__ void vertAKernel(int nv, const glm::mat3* tetA, const float* w, const
     if (v < nv) vertA[v] = vertexAffine(tetA, w, off, inc, v);
 }
 
+/// One block of threads per boundary face, striding over the face's bounding box.
 __global__ void rasterKernel(MeshView m, Camera cam, int slotCount, int arbitrary, std::uint64_t* layers) {
-    const int f = int(blockIdx.x * blockDim.x + threadIdx.x);
-    if (f < m.boundaryCount) rasterizeBoundaryFace(m, cam, f, slotCount, arbitrary, layers);
+    const int f = int(blockIdx.x);
+    if (f < m.boundaryCount) rasterizeBoundaryFace(m, cam, f, slotCount, arbitrary, layers, int(threadIdx.x), int(blockDim.x));
 }
 
 struct Counters {
@@ -241,7 +242,7 @@ class CudaRenderer final : public Renderer {
             m.vertA = m_vertA.ptr;
         }
         TETRAY_CUDA(cudaMemsetAsync(m_layers.ptr, 0xff, std::size_t(slotCount) * std::size_t(npix) * sizeof(std::uint64_t)));
-        rasterKernel<<<(m_nbf + 127) / 128, 128>>>(m, cam, slotCount, p.arbitraryOrientation, m_layers.ptr);
+        rasterKernel<<<m_nbf, 32>>>(m, cam, slotCount, p.arbitraryOrientation, m_layers.ptr);
         const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
         // One specialisation per (smooth ray, smooth gradients, mode): the Basic kernel carries

@@ -269,8 +269,12 @@ TREPHINE_HD glm::vec3 normalisedWeights(const FaceWeights& w) {
 /// Inserts boundary face `bf` into the per-pixel K-buffer `layers` (slot k of pixel p at
 /// layers[k·npix + p], keys = (float bits of t) << 32 | face index, smallest first). With
 /// `arbitrary`, faces are inserted regardless of orientation (2K slotCount; entries are the odd layers).
+///
+/// `lane` of `lanes` cooperating threads handles every lanes-th pixel of the face's bounding
+/// box (the CUDA backend gives each face a block, so a few huge faces of a coarse mesh do not
+/// serialise in a few threads); the CPU calls it with one lane.
 TREPHINE_HD void rasterizeBoundaryFace(const MeshView& m, const Camera& cam, int bf, int slotCount, int arbitrary,
-                                       std::uint64_t* layers) {
+                                       std::uint64_t* layers, int lane = 0, int lanes = 1) {
     const glm::ivec2 tf = m.bfaces[bf];
     const glm::ivec4 tv = m.tets[tf.x];
     const glm::ivec3 fl = faceLocal(tf.y);
@@ -292,8 +296,10 @@ TREPHINE_HD void rasterizeBoundaryFace(const MeshView& m, const Camera& cam, int
     const int x0 = glm::max(0, int(glm::floor(minX - 1.0f))), x1 = glm::min(cam.width - 1, int(glm::ceil(maxX + 1.0f)));
     const int y0 = glm::max(0, int(glm::floor(minY - 1.0f))), y1 = glm::min(cam.height - 1, int(glm::ceil(maxY + 1.0f)));
     const int npix = cam.width * cam.height;
-    for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) {
+    const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+    if (bw <= 0 || bh <= 0) return;
+    for (int q = lane; q < bw * bh; q += lanes) {
+            const int x = x0 + q % bw, y = y0 + q / bw;
             const glm::vec3 d = pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
             const FaceWeights w = faceWeights(d, r[0], r[1], r[2], g[0], g[1], g[2]);
             const bool front = w.wa >= 0.0f && w.wb >= 0.0f && w.wc >= 0.0f;
