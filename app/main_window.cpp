@@ -765,6 +765,16 @@ bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
     return QMainWindow::eventFilter(watched, event);
 }
 
+plan::Bounds MainWindow::planBounds() const {
+    plan::Bounds b; // no CT: anything goes
+    if (m_ct) {
+        const auto [lo, hi] = m_ct->geometry().patientBounds();
+        b.lo = lo - glm::dvec3(1.0);
+        b.hi = hi + glm::dvec3(1.0);
+    }
+    return b;
+}
+
 bool MainWindow::savePlanAs(const QString& file) {
     try {
         plan::savePlan(m_plan.plan(), file.toStdString());
@@ -778,12 +788,7 @@ bool MainWindow::savePlanAs(const QString& file) {
 
 bool MainWindow::openPlan(const QString& file) {
     try {
-        plan::Bounds b;
-        if (m_ct) {
-            const auto [lo, hi] = m_ct->geometry().patientBounds();
-            b.lo = lo - glm::dvec3(1.0);
-            b.hi = hi + glm::dvec3(1.0);
-        }
+        const plan::Bounds b = planBounds();
         m_plan.reset(plan::loadPlan(file.toStdString(), b)); // throws before touching the open plan
         statusBar()->showMessage("Plan " + file + " opened");
         return true;
@@ -806,12 +811,7 @@ bool MainWindow::exportMarkups(const QString& file) {
 
 bool MainWindow::importMarkups(const QString& file) {
     try {
-        plan::Bounds b;
-        if (m_ct) {
-            const auto [lo, hi] = m_ct->geometry().patientBounds();
-            b.lo = lo - glm::dvec3(1.0);
-            b.hi = hi + glm::dvec3(1.0);
-        }
+        const plan::Bounds b = planBounds();
         plan::Plan p = plan::importMarkups(file.toStdString(), b);
         p.caseName = m_caseName.toStdString();
         m_plan.apply(p, "import markups");

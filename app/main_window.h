@@ -120,6 +120,8 @@ class MainWindow : public QMainWindow {
     void renderSlices();
     void placeAt(const glm::dvec3& p);
     int paneOf(QObject* o) const;
+    /// Where plan points may lie: the CT's voxel-centre box ± 1 mm.
+    plan::Bounds planBounds() const;
 
     QStackedWidget* m_stack = nullptr;
     QActionGroup* m_modeGroup = nullptr;

@@ -26,14 +26,6 @@ std::string fmt3(const glm::dvec3& p) {
     return b;
 }
 
-std::string readText(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    if (!f) throw Error(path + ": cannot open (not found or not readable)");
-    std::ostringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
-
 json point(const glm::dvec3& p) { return json::array({p.x, p.y, p.z}); }
 
 glm::dvec3 readPoint(const json& j, const std::string& what) {
@@ -150,7 +142,7 @@ void savePlan(const Plan& p, const std::string& path) {
 }
 
 Plan loadPlan(const std::string& path, const Bounds& bounds) {
-    Plan p = fromJson(readText(path), path);
+    Plan p = fromJson(readTextFile(path), path);
     validate(p, bounds, path);
     return p;
 }
@@ -258,7 +250,7 @@ void exportMarkups(const Plan& p, const std::string& path) {
 }
 
 Plan importMarkups(const std::string& path, const Bounds& bounds) {
-    Plan p = fromMarkupsJson(readText(path), path);
+    Plan p = fromMarkupsJson(readTextFile(path), path);
     validate(p, bounds, path);
     return p;
 }

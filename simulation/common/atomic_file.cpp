@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <unistd.h>
 
 #include "simulation/common/error.h"
@@ -46,6 +47,14 @@ void writeTextAtomically(const std::string& path, const std::string& text) {
         const bool closed = std::fclose(f) == 0;
         if (!ok || !closed) throw Error(path + ": write failed (disk full?); the previous file is intact");
     });
+}
+
+std::string readTextFile(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw Error(path + ": cannot open (not found or not readable)");
+    std::ostringstream s;
+    s << f.rdbuf();
+    return s.str();
 }
 
 } // namespace trephine

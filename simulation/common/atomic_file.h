@@ -16,5 +16,7 @@ void writeAtomically(const std::string& path, const std::function<void(const std
 
 /// Writes `text` to `path` atomically (flushes and checks the stream; a full disk is an Error).
 void writeTextAtomically(const std::string& path, const std::string& text);
+/// The whole file as text; throws Error naming the path when it cannot be opened.
+std::string readTextFile(const std::string& path);
 
 } // namespace trephine

@@ -8,42 +8,13 @@
 #include <string>
 #include <tuple>
 
+#include "simulation/core/cuda_buffer.h"
 #include "simulation/fem/tled.h"
 
 namespace trephine::fem {
 namespace {
 
-void check(cudaError_t e, const char* what) {
-    if (e != cudaSuccess) throw Error(std::string("CUDA: ") + what + ": " + cudaGetErrorString(e));
-}
-#define TREPHINE_CUDA(x) check((x), #x)
-
-template <class T> struct DeviceBuffer {
-    T* ptr = nullptr;
-    std::size_t count = 0;
-    DeviceBuffer() = default;
-    DeviceBuffer(const DeviceBuffer&) = delete;
-    DeviceBuffer& operator=(const DeviceBuffer&) = delete;
-    ~DeviceBuffer() { cudaFree(ptr); }
-    void allocate(std::size_t n) {
-        if (n == count && ptr) return;
-        cudaFree(ptr);
-        ptr = nullptr;
-        count = n;
-        if (n) TREPHINE_CUDA(cudaMalloc(&ptr, n * sizeof(T)));
-    }
-    void upload(const std::vector<T>& v) {
-        allocate(v.size());
-        if (!v.empty()) TREPHINE_CUDA(cudaMemcpy(ptr, v.data(), v.size() * sizeof(T), cudaMemcpyHostToDevice));
-    }
-    void download(std::vector<T>& v) const {
-        v.resize(count);
-        if (count) TREPHINE_CUDA(cudaMemcpy(v.data(), ptr, count * sizeof(T), cudaMemcpyDeviceToHost));
-    }
-    void zero() {
-        if (count) TREPHINE_CUDA(cudaMemset(ptr, 0, count * sizeof(T)));
-    }
-};
+using cuda::DeviceBuffer;
 
 struct DeviceView {
     const glm::ivec4* __restrict__ tets;

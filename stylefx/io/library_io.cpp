@@ -12,14 +12,6 @@
 namespace trephine::stylefx {
 namespace {
 
-std::string readText(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    if (!f) throw Error(path + ": cannot open (not found or not readable)");
-    std::ostringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
-
 void loadTextures(StyleLibrary& lib, const std::filesystem::path& base, const std::string& what) {
     for (Style& s : lib.styles) {
         if (s.texturePath.empty()) continue;
@@ -56,7 +48,7 @@ std::shared_ptr<const Texture> loadTexture(const std::string& path) {
 }
 
 StyleLibrary loadLibrary(const std::string& path) {
-    StyleLibrary lib = fromJson(readText(path), path);
+    StyleLibrary lib = fromJson(readTextFile(path), path);
     loadTextures(lib, std::filesystem::path(path).parent_path(), path);
     return lib;
 }

@@ -31,20 +31,6 @@ Plan samplePlan() {
     return p;
 }
 
-void writeFile(const std::string& path, const std::string& text) {
-    std::ofstream f(path, std::ios::binary);
-    f << text;
-}
-
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return {};
-}
-
 } // namespace
 
 TEST(Plan, TrajectoryLengthAndAnglesFollowTheirDefinitions) {
@@ -74,30 +60,30 @@ TEST(Plan, JsonRoundTripIsExactAndAtomic) {
 TEST(Plan, BadPlanFilesAreRefusedNamingTheFileAndTheProblem) {
     const std::string dir = test::scratchDir("plan-bad");
     const std::string f = dir + "/plan.json";
-    writeFile(f, "{ this is not json");
-    EXPECT_NE(errorOf([&] { loadPlan(f); }).find("not valid JSON"), std::string::npos);
-    EXPECT_NE(errorOf([&] { loadPlan(f); }).find(f), std::string::npos);
+    test::writeFile(f, "{ this is not json");
+    EXPECT_NE(test::errorOf([&] { loadPlan(f); }).find("not valid JSON"), std::string::npos);
+    EXPECT_NE(test::errorOf([&] { loadPlan(f); }).find(f), std::string::npos);
     nlohmann::json j = nlohmann::json::parse(toJson(samplePlan()));
     j["version"] = 99;
-    writeFile(f, j.dump());
-    EXPECT_NE(errorOf([&] { loadPlan(f); }).find("version 99 is not supported"), std::string::npos);
+    test::writeFile(f, j.dump());
+    EXPECT_NE(test::errorOf([&] { loadPlan(f); }).find("version 99 is not supported"), std::string::npos);
     j["version"] = kPlanVersion;
     j["schema"] = "something-else";
-    writeFile(f, j.dump());
-    EXPECT_NE(errorOf([&] { loadPlan(f); }).find("not a Trephine plan"), std::string::npos);
+    test::writeFile(f, j.dump());
+    EXPECT_NE(test::errorOf([&] { loadPlan(f); }).find("not a Trephine plan"), std::string::npos);
     j["schema"] = "trephine-plan";
     j["trajectories"][0]["entry"] = {1.0, 2.0};
-    writeFile(f, j.dump());
-    EXPECT_NE(errorOf([&] { loadPlan(f); }).find("three numbers"), std::string::npos);
+    test::writeFile(f, j.dump());
+    EXPECT_NE(test::errorOf([&] { loadPlan(f); }).find("three numbers"), std::string::npos);
     // A point outside the image.
     savePlan(samplePlan(), f);
     Bounds b;
     b.lo = glm::dvec3(-50.0);
     b.hi = glm::dvec3(50.0);
-    const std::string e = errorOf([&] { loadPlan(f, b); });
+    const std::string e = test::errorOf([&] { loadPlan(f, b); });
     EXPECT_NE(e.find("outside the image"), std::string::npos) << e;
     EXPECT_NE(e.find("Left frontal"), std::string::npos) << e;
-    EXPECT_NE(errorOf([&] { loadPlan(dir + "/missing.json"); }).find("not found"), std::string::npos);
+    EXPECT_NE(test::errorOf([&] { loadPlan(dir + "/missing.json"); }).find("not found"), std::string::npos);
 }
 
 TEST(Plan, MarkupsExportHasWhatSlicerReadsAndImportsBack) {
@@ -138,7 +124,7 @@ TEST(Plan, MarkupsMadeInSlicerImportAndBadOnesAreRefused) {
       "markups": [{"type": "Line", "coordinateSystem": "LPS", "coordinateUnits": "mm", "name": "L",
         "controlPoints": [{"id": "1", "label": "L-1", "position": [10.0, -50.0, 60.0], "positionStatus": "defined"},
                           {"id": "2", "label": "L-2", "position": [5.0, -5.0, 5.0], "positionStatus": "defined"}]}]})";
-    writeFile(dir + "/s.mrk.json", slicer);
+    test::writeFile(dir + "/s.mrk.json", slicer);
     const Plan p = importMarkups(dir + "/s.mrk.json");
     ASSERT_EQ(p.trajectories.size(), 1u);
     EXPECT_EQ(*p.trajectories[0].entry, glm::dvec3(10.0, -50.0, 60.0));
@@ -146,21 +132,21 @@ TEST(Plan, MarkupsMadeInSlicerImportAndBadOnesAreRefused) {
 
     std::string ras = slicer;
     ras.replace(ras.find("\"LPS\""), 5, "\"RAS\"");
-    writeFile(dir + "/ras.mrk.json", ras);
-    std::string e = errorOf([&] { importMarkups(dir + "/ras.mrk.json"); });
+    test::writeFile(dir + "/ras.mrk.json", ras);
+    std::string e = test::errorOf([&] { importMarkups(dir + "/ras.mrk.json"); });
     EXPECT_NE(e.find("RAS"), std::string::npos) << e;
     EXPECT_NE(e.find(dir + "/ras.mrk.json"), std::string::npos) << e;
 
     nlohmann::json one = nlohmann::json::parse(slicer);
     one["markups"][0]["controlPoints"].erase(1);
-    writeFile(dir + "/one.mrk.json", one.dump());
-    e = errorOf([&] { importMarkups(dir + "/one.mrk.json"); });
+    test::writeFile(dir + "/one.mrk.json", one.dump());
+    e = test::errorOf([&] { importMarkups(dir + "/one.mrk.json"); });
     EXPECT_NE(e.find("lacks a target"), std::string::npos) << e;
 
-    writeFile(dir + "/junk.mrk.json", "[1, 2, 3]");
-    EXPECT_NE(errorOf([&] { importMarkups(dir + "/junk.mrk.json"); }).find("not a 3D Slicer markups file"), std::string::npos);
+    test::writeFile(dir + "/junk.mrk.json", "[1, 2, 3]");
+    EXPECT_NE(test::errorOf([&] { importMarkups(dir + "/junk.mrk.json"); }).find("not a 3D Slicer markups file"), std::string::npos);
     Plan empty;
-    EXPECT_NE(errorOf([&] { exportMarkups(empty, dir + "/e.mrk.json"); }).find("no complete trajectory"), std::string::npos);
+    EXPECT_NE(test::errorOf([&] { exportMarkups(empty, dir + "/e.mrk.json"); }).find("no complete trajectory"), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(dir + "/e.mrk.json"));
 }
 

@@ -39,20 +39,6 @@ glm::vec2 pixelOf(const glm::vec3& n, int size) {
     return {(0.5f * (n.x + 1.0f)) * float(size) - 0.5f, (0.5f * (1.0f - n.y)) * float(size) - 0.5f};
 }
 
-void writeFile(const std::string& path, const std::string& text) {
-    std::ofstream f(path, std::ios::binary);
-    f << text;
-}
-
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return {};
-}
-
 } // namespace
 
 TEST(Style, TheHighlightSitsWhereTheSharedLightReflectsForEveryShadedStyle) {
@@ -179,31 +165,31 @@ TEST(Style, LibraryRoundTripAndBadInputNamesTheFileAndTheProblem) {
     ASSERT_TRUE(back.styles[1].texture);
     EXPECT_NEAR(back.styles[1].texture->rgb[0].x, 200.0f / 255.0f, 1e-6f);
 
-    writeFile(dir + "/bad.json", "{ nope");
-    EXPECT_NE(errorOf([&] { loadLibrary(dir + "/bad.json"); }).find("not valid JSON"), std::string::npos);
+    test::writeFile(dir + "/bad.json", "{ nope");
+    EXPECT_NE(test::errorOf([&] { loadLibrary(dir + "/bad.json"); }).find("not valid JSON"), std::string::npos);
     std::string text = toJson(lib);
-    writeFile(dir + "/v9.json", std::string(text).replace(text.find("\"version\": 1"), 12, "\"version\": 9"));
-    EXPECT_NE(errorOf([&] { loadLibrary(dir + "/v9.json"); }).find("version 9 is not supported"), std::string::npos);
+    test::writeFile(dir + "/v9.json", std::string(text).replace(text.find("\"version\": 1"), 12, "\"version\": 9"));
+    EXPECT_NE(test::errorOf([&] { loadLibrary(dir + "/v9.json"); }).find("version 9 is not supported"), std::string::npos);
     StyleLibrary missing = lib;
     missing.styles[1].texturePath = "nowhere.png";
     saveLibrary(missing, dir + "/missing.json");
-    std::string e = errorOf([&] { loadLibrary(dir + "/missing.json"); });
+    std::string e = test::errorOf([&] { loadLibrary(dir + "/missing.json"); });
     EXPECT_NE(e.find("nowhere.png not found"), std::string::npos) << e;
     EXPECT_NE(e.find("'bone'"), std::string::npos) << e;
-    writeFile(dir + "/notimage.png", "this is text, not a PNG");
+    test::writeFile(dir + "/notimage.png", "this is text, not a PNG");
     StyleLibrary notImage = lib;
     notImage.styles[1].texturePath = "notimage.png";
     saveLibrary(notImage, dir + "/notimage.json");
-    e = errorOf([&] { loadLibrary(dir + "/notimage.json"); });
+    e = test::errorOf([&] { loadLibrary(dir + "/notimage.json"); });
     EXPECT_NE(e.find("not a readable PNG"), std::string::npos) << e;
     StyleLibrary reversed = lib;
     std::swap(reversed.ct.ranges[0].lo, reversed.ct.ranges[0].hi);
-    e = errorOf([&] { saveLibrary(reversed, dir + "/rev.json"); });
+    e = test::errorOf([&] { saveLibrary(reversed, dir + "/rev.json"); });
     EXPECT_NE(e.find("reversed"), std::string::npos) << e;
     EXPECT_FALSE(std::filesystem::exists(dir + "/rev.json"));
     StyleLibrary overlap = lib;
     overlap.ct.ranges[1].lo = 50.0f;
-    e = errorOf([&] { overlap.validate("lib"); });
+    e = test::errorOf([&] { overlap.validate("lib"); });
     EXPECT_NE(e.find("overlaps"), std::string::npos) << e;
 }
 

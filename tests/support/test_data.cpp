@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "tests/support/test_data.h"
+#include "simulation/common/error.h"
 
 #include <archive.h>
 #include <archive_entry.h>
@@ -83,6 +84,15 @@ std::string readFile(const std::string& path) {
 void writeFile(const std::string& path, const std::string& data) {
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
     f << data;
+}
+
+std::string errorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return {};
 }
 
 } // namespace trephine::test

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
+#include <functional>
 /// Builders of test inputs: InVesalius archives (good and broken), scratch folders, the paths of
 /// the packaged real scans and of the default case the ctest fixture builds.
 #include <string>
@@ -33,5 +34,8 @@ std::string defaultCaseDir();
 /// Reads a whole file.
 std::string readFile(const std::string& path);
 void writeFile(const std::string& path, const std::string& data);
+
+/// The message of the trephine::Error `f` throws, or "" when it throws none.
+std::string errorOf(const std::function<void()>& f);
 
 } // namespace trephine::test

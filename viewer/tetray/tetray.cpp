@@ -186,15 +186,8 @@ class CpuRenderer final : public Renderer {
         for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, cam, f, slotCount, p.arbitraryOrientation, m_layers.data());
 
         const HostVolume vol{m_voxels.data(), m_dims.x, m_dims.y, m_dims.z};
-        TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
         StyleView sv;
-        if (m_styles) {
-            sv = *m_styles;
-            sv.eyeRight = cam.right;
-            sv.eyeUp = cam.up;
-            sv.eyeBack = -cam.forward;
-            tf.styles = &sv;
-        }
+        const TransferView tf = transferView(cam, sv);
         out.width = cam.width;
         out.height = cam.height;
         out.rgba.assign(std::size_t(npix), glm::vec4(0.0f));
@@ -228,15 +221,8 @@ class CpuRenderer final : public Renderer {
         const HostVolume vol = s.sampleGrid ? HostVolume{m_grid.data(), m_gridGeom.dims.x, m_gridGeom.dims.y, m_gridGeom.dims.z}
                                             : HostVolume{m_voxels.data(), m_dims.x, m_dims.y, m_dims.z};
         if (!vol.data) throw Error("tetray: nothing to sample (no volume or no resampled grid)");
-        TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
         StyleView sv;
-        if (m_styles) {
-            sv = *m_styles;
-            sv.eyeRight = cam.right;
-            sv.eyeUp = cam.up;
-            sv.eyeBack = -cam.forward;
-            tf.styles = &sv;
-        }
+        const TransferView tf = transferView(cam, sv);
         out.width = cam.width;
         out.height = cam.height;
         out.rgba.assign(std::size_t(cam.width) * std::size_t(cam.height), glm::vec4(0.0f));
@@ -268,6 +254,18 @@ class CpuRenderer final : public Renderer {
     }
 
   private:
+    /// The transfer function, with the styles' eye basis taken from this frame's camera.
+    TransferView transferView(const Camera& cam, StyleView& sv) const {
+        TransferView tf{m_table.data(), int(m_table.size()), m_lo, m_hi};
+        if (m_styles) {
+            sv = *m_styles;
+            sv.eyeRight = cam.right;
+            sv.eyeUp = cam.up;
+            sv.eyeBack = -cam.forward;
+            tf.styles = &sv;
+        }
+        return tf;
+    }
     MeshView view() const {
         MeshView m = hostView(m_mesh, m_positions.empty() ? nullptr : &m_positions);
         m.disp = m_disp;

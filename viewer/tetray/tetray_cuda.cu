@@ -8,36 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "simulation/core/cuda_buffer.h"
 #include "viewer/tetray/tetray.h"
 
 namespace trephine::tetray {
 namespace {
 
-void check(cudaError_t e, const char* what) {
-    if (e != cudaSuccess) throw Error(std::string("CUDA (tetray): ") + what + ": " + cudaGetErrorString(e));
-}
-#define TETRAY_CUDA(x) check((x), #x)
-
-template <class T> struct DeviceBuffer {
-    T* ptr = nullptr;
-    std::size_t count = 0;
-    DeviceBuffer() = default;
-    DeviceBuffer(const DeviceBuffer&) = delete;
-    DeviceBuffer& operator=(const DeviceBuffer&) = delete;
-    ~DeviceBuffer() { cudaFree(ptr); }
-    void allocate(std::size_t n) {
-        if (n <= count && ptr) return;
-        cudaFree(ptr);
-        ptr = nullptr;
-        count = n;
-        if (n) TETRAY_CUDA(cudaMalloc(&ptr, n * sizeof(T)));
-    }
-    void upload(const std::vector<T>& v) {
-        allocate(v.size());
-        count = v.size();
-        if (!v.empty()) TETRAY_CUDA(cudaMemcpy(ptr, v.data(), v.size() * sizeof(T), cudaMemcpyHostToDevice));
-    }
-};
+using cuda::DeviceBuffer;
 
 /// Hardware-filtered sampling; the host branch exists only so the HD templates compile.
 struct TextureVolume {
@@ -67,7 +44,7 @@ struct Texture3D {
         if (d != dims || !array) {
             reset();
             const cudaChannelFormatDesc fmt = cudaCreateChannelDesc<float>();
-            TETRAY_CUDA(cudaMalloc3DArray(&array, &fmt, make_cudaExtent(std::size_t(d.x), std::size_t(d.y), std::size_t(d.z))));
+            TREPHINE_CUDA(cudaMalloc3DArray(&array, &fmt, make_cudaExtent(std::size_t(d.x), std::size_t(d.y), std::size_t(d.z))));
             cudaResourceDesc res{};
             res.resType = cudaResourceTypeArray;
             res.res.array.array = array;
@@ -76,7 +53,7 @@ struct Texture3D {
             td.filterMode = cudaFilterModeLinear;
             td.readMode = cudaReadModeElementType;
             td.normalizedCoords = 0;
-            TETRAY_CUDA(cudaCreateTextureObject(&tex, &res, &td, nullptr));
+            TREPHINE_CUDA(cudaCreateTextureObject(&tex, &res, &td, nullptr));
             dims = d;
         }
         cudaMemcpy3DParms cp{};
@@ -84,7 +61,7 @@ struct Texture3D {
         cp.dstArray = array;
         cp.extent = make_cudaExtent(std::size_t(d.x), std::size_t(d.y), std::size_t(d.z));
         cp.kind = fromDevice ? cudaMemcpyDeviceToDevice : cudaMemcpyHostToDevice;
-        TETRAY_CUDA(cudaMemcpy3D(&cp));
+        TREPHINE_CUDA(cudaMemcpy3D(&cp));
     }
 };
 
@@ -150,8 +127,8 @@ __global__ void resampleKernel(MeshView m, TextureVolume vol, GridGeometry g, fl
 class CudaRenderer final : public Renderer {
   public:
     CudaRenderer() {
-        TETRAY_CUDA(cudaEventCreate(&m_start));
-        TETRAY_CUDA(cudaEventCreate(&m_stop));
+        TREPHINE_CUDA(cudaEventCreate(&m_start));
+        TREPHINE_CUDA(cudaEventCreate(&m_stop));
         m_counters.allocate(1);
     }
     ~CudaRenderer() override {
@@ -234,14 +211,14 @@ class CudaRenderer final : public Renderer {
             m_opaque.upload(*opaque);
         }
         MeshView m = view();
-        TETRAY_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
-        TETRAY_CUDA(cudaEventRecord(m_start));
+        TREPHINE_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
+        TREPHINE_CUDA(cudaEventRecord(m_start));
         tetAKernel<<<(m_nt + 255) / 256, 256>>>(m, m_restA.ptr, m_tetA.ptr);
         if (p.smoothGradient) {
             vertAKernel<<<(m_nv + 255) / 256, 256>>>(m_nv, m_tetA.ptr, m_restVolume.ptr, m_incOffset.ptr, m_incTets.ptr, m_vertA.ptr);
             m.vertA = m_vertA.ptr;
         }
-        TETRAY_CUDA(cudaMemsetAsync(m_layers.ptr, 0xff, std::size_t(slotCount) * std::size_t(npix) * sizeof(std::uint64_t)));
+        TREPHINE_CUDA(cudaMemsetAsync(m_layers.ptr, 0xff, std::size_t(slotCount) * std::size_t(npix) * sizeof(std::uint64_t)));
         rasterKernel<<<m_nbf, 32>>>(m, cam, slotCount, p.arbitraryOrientation, m_layers.ptr);
         const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
@@ -263,14 +240,14 @@ class CudaRenderer final : public Renderer {
         default: TETRAY_LAUNCH(1, 1, 1); break;
         }
 #undef TETRAY_LAUNCH
-        TETRAY_CUDA(cudaGetLastError());
-        TETRAY_CUDA(cudaEventRecord(m_stop));
-        TETRAY_CUDA(cudaEventSynchronize(m_stop));
+        TREPHINE_CUDA(cudaGetLastError());
+        TREPHINE_CUDA(cudaEventRecord(m_stop));
+        TREPHINE_CUDA(cudaEventSynchronize(m_stop));
         float ms = 0;
-        TETRAY_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
+        TREPHINE_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
         download(cam, out);
         Counters c{};
-        TETRAY_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
+        TREPHINE_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
         out.milliseconds = ms;
         out.pixelsTraced = (long long)c.traced;
         out.pixelsSkipped = (long long)c.skipped;
@@ -285,35 +262,35 @@ class CudaRenderer final : public Renderer {
         if (!vol.tex) throw Error("tetray: nothing to sample (no volume or no resampled grid)");
         const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
-        TETRAY_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
-        TETRAY_CUDA(cudaEventRecord(m_start));
+        TREPHINE_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
+        TREPHINE_CUDA(cudaEventRecord(m_start));
         if (s.kind == 1)
             straightKernel<<<grid, block>>>(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
         else
             straightKernel<<<grid, block>>>(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
-        TETRAY_CUDA(cudaGetLastError());
-        TETRAY_CUDA(cudaEventRecord(m_stop));
-        TETRAY_CUDA(cudaEventSynchronize(m_stop));
+        TREPHINE_CUDA(cudaGetLastError());
+        TREPHINE_CUDA(cudaEventRecord(m_stop));
+        TREPHINE_CUDA(cudaEventSynchronize(m_stop));
         float ms = 0;
-        TETRAY_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
+        TREPHINE_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
         download(cam, out);
         Counters c{};
-        TETRAY_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
+        TREPHINE_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
         out.milliseconds = ms;
         out.samplesPerTracedRay = double(c.samples) / double(npix);
     }
     double resampleGrid(const GridGeometry& g) override {
         const std::size_t n = std::size_t(g.dims.x) * std::size_t(g.dims.y) * std::size_t(g.dims.z);
         m_grid.allocate(n);
-        TETRAY_CUDA(cudaEventRecord(m_start));
-        TETRAY_CUDA(cudaMemsetAsync(m_grid.ptr, 0, n * sizeof(float)));
+        TREPHINE_CUDA(cudaEventRecord(m_start));
+        TREPHINE_CUDA(cudaMemsetAsync(m_grid.ptr, 0, n * sizeof(float)));
         resampleKernel<<<(m_nt + 127) / 128, 128>>>(view(), TextureVolume{m_volume.tex}, g, m_grid.ptr);
-        TETRAY_CUDA(cudaGetLastError());
+        TREPHINE_CUDA(cudaGetLastError());
         m_gridTex.upload(m_grid.ptr, g.dims, true);
-        TETRAY_CUDA(cudaEventRecord(m_stop));
-        TETRAY_CUDA(cudaEventSynchronize(m_stop));
+        TREPHINE_CUDA(cudaEventRecord(m_stop));
+        TREPHINE_CUDA(cudaEventSynchronize(m_stop));
         float ms = 0;
-        TETRAY_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
+        TREPHINE_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
         return ms;
     }
 
@@ -324,8 +301,8 @@ class CudaRenderer final : public Renderer {
         out.height = cam.height;
         out.rgba.resize(npix);
         out.depth.resize(npix);
-        TETRAY_CUDA(cudaMemcpy(out.rgba.data(), m_rgba.ptr, npix * sizeof(glm::vec4), cudaMemcpyDeviceToHost));
-        TETRAY_CUDA(cudaMemcpy(out.depth.data(), m_depth.ptr, npix * sizeof(float), cudaMemcpyDeviceToHost));
+        TREPHINE_CUDA(cudaMemcpy(out.rgba.data(), m_rgba.ptr, npix * sizeof(glm::vec4), cudaMemcpyDeviceToHost));
+        TREPHINE_CUDA(cudaMemcpy(out.depth.data(), m_depth.ptr, npix * sizeof(float), cudaMemcpyDeviceToHost));
     }
     DeviceBuffer<glm::vec3> m_rest, m_vol, m_positions;
     DeviceBuffer<glm::ivec4> m_tets, m_nb;

@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// CUDA error checks and a typed device buffer, shared by the CUDA backends (FEM, ray caster).
+/// Only for .cu translation units.
+#include <cuda_runtime.h>
+
+#include <string>
+#include <vector>
+
+#include "simulation/common/error.h"
+
+namespace trephine::cuda {
+
+inline void check(cudaError_t e, const char* what) {
+    if (e != cudaSuccess) throw Error(std::string("CUDA: ") + what + ": " + cudaGetErrorString(e));
+}
+#define TREPHINE_CUDA(x) ::trephine::cuda::check((x), #x)
+
+/// `count` elements on the device; storage only grows (a smaller allocate keeps it).
+template <class T> struct DeviceBuffer {
+    T* ptr = nullptr;
+    std::size_t count = 0, capacity = 0;
+    DeviceBuffer() = default;
+    DeviceBuffer(const DeviceBuffer&) = delete;
+    DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+    ~DeviceBuffer() { cudaFree(ptr); }
+    void allocate(std::size_t n) {
+        if (n > capacity || !ptr) {
+            cudaFree(ptr);
+            ptr = nullptr;
+            capacity = n;
+            if (n) TREPHINE_CUDA(cudaMalloc(&ptr, n * sizeof(T)));
+        }
+        count = n;
+    }
+    void upload(const std::vector<T>& v) {
+        allocate(v.size());
+        if (!v.empty()) TREPHINE_CUDA(cudaMemcpy(ptr, v.data(), v.size() * sizeof(T), cudaMemcpyHostToDevice));
+    }
+    void download(std::vector<T>& v) const {
+        v.resize(count);
+        if (count) TREPHINE_CUDA(cudaMemcpy(v.data(), ptr, count * sizeof(T), cudaMemcpyDeviceToHost));
+    }
+    void zero() {
+        if (count) TREPHINE_CUDA(cudaMemset(ptr, 0, count * sizeof(T)));
+    }
+};
+
+} // namespace trephine::cuda
