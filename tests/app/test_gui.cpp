@@ -36,6 +36,13 @@ double brightFraction(const QImage& im, int lum) {
         for (int x = 0; x < im.width(); ++x) n += qGray(im.pixel(x, y)) > lum ? 1 : 0;
     return double(n) / (im.width() * im.height());
 }
+/// A left click (press and release) at widget position p.
+void click(QWidget* w, QPoint p) {
+    QMouseEvent press(QEvent::MouseButtonPress, p, w->mapToGlobal(p), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
+    QApplication::sendEvent(w, &press);
+    QMouseEvent rel(QEvent::MouseButtonRelease, p, w->mapToGlobal(p), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
+    QApplication::sendEvent(w, &rel);
+}
 } // namespace
 
 class TestGui : public QObject {
@@ -162,12 +169,6 @@ class TestGui : public QObject {
         auto* axial = m_window->sliceView(0);
         auto* coronal = m_window->sliceView(2);
         QTRY_VERIFY_WITH_TIMEOUT(axial->renderCount() > 0 && coronal->renderCount() > 0, 30000);
-        auto click = [](QWidget* w, QPoint p) {
-            QMouseEvent press(QEvent::MouseButtonPress, p, w->mapToGlobal(p), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
-            QApplication::sendEvent(w, &press);
-            QMouseEvent rel(QEvent::MouseButtonRelease, p, w->mapToGlobal(p), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
-            QApplication::sendEvent(w, &rel);
-        };
         // Target: a click right of centre in the axial pane (patient left, LPS +x).
         m_window->setPlacing(trephine::app::Placing::Target);
         const QPoint ta(axial->width() / 2 + 30, axial->height() / 2 - 10);
@@ -250,11 +251,7 @@ class TestGui : public QObject {
         QTRY_VERIFY_WITH_TIMEOUT(v3->renderCount() > 0, 30000);
         // 3D placement: the entry lands on the bone surface along the view ray.
         m_window->setPlacing(trephine::app::Placing::Entry);
-        const QPoint c(v3->width() / 2, v3->height() / 3);
-        QMouseEvent press(QEvent::MouseButtonPress, c, v3->mapToGlobal(c), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
-        QApplication::sendEvent(v3, &press);
-        QMouseEvent rel(QEvent::MouseButtonRelease, c, v3->mapToGlobal(c), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
-        QApplication::sendEvent(v3, &rel);
+        click(v3, QPoint(v3->width() / 2, v3->height() / 3));
         const auto& pl = m_window->planDocument().plan();
         QCOMPARE(int(pl.trajectories.size()), 1);
         QVERIFY2(pl.trajectories[0].entry.has_value(), "a click on the head in 3D places the entry");
@@ -268,12 +265,6 @@ class TestGui : public QObject {
         // A target in the axial slice through the crosshair, then drag it 40 px to the right.
         m_window->setPlacing(trephine::app::Placing::Target);
         auto* axial = m_window->sliceView(0);
-        auto click = [](QWidget* w, QPoint p, Qt::KeyboardModifiers mods = Qt::NoModifier) {
-            QMouseEvent a(QEvent::MouseButtonPress, p, w->mapToGlobal(p), Qt::LeftButton, Qt::LeftButton, mods);
-            QApplication::sendEvent(w, &a);
-            QMouseEvent b(QEvent::MouseButtonRelease, p, w->mapToGlobal(p), Qt::LeftButton, Qt::NoButton, mods);
-            QApplication::sendEvent(w, &b);
-        };
         const QPoint tp(axial->width() / 2, axial->height() / 2);
         click(axial, tp);
         const glm::dvec3 t0 = *m_window->planDocument().plan().trajectories[0].target;

@@ -98,32 +98,29 @@ TEST(TetRayOracle, RigidMotionEqualsTheInverseMotionOfCameraAndLight) {
     inv.forward = Rt * cam.forward;
     inv.right = Rt * cam.right;
     inv.up = Rt * cam.up;
+    // PSNR of the moved mesh seen by `cam` against the rest mesh seen by the inverse motion.
+    auto movedVsInverse = [&](const Params& p) {
+        Params pr = p;
+        pr.lightDir = Rt * p.lightDir;
+        Image a, b;
+        s.r->setPositions(moved);
+        s.r->render(cam, p, a);
+        s.r->setPositions(s.mesh.positions);
+        s.r->render(inv, pr, b);
+        return psnr(a, b);
+    };
     for (Mode mode : {Mode::Fvr, Mode::Isosurface})
         for (Illumination ill : {Illumination::GradientCorrection, Illumination::LightTransform})
             for (int smooth : {0, 1}) {
                 Params p = baseParams(mode);
                 p.illumination = ill;
                 p.smoothGradient = smooth;
-                Params pr = p;
-                pr.lightDir = Rt * p.lightDir;
-                Image a, b;
-                s.r->setPositions(moved);
-                s.r->render(cam, p, a);
-                s.r->setPositions(s.mesh.positions);
-                s.r->render(inv, pr, b);
-                EXPECT_GE(psnr(a, b), 40.0) << "mode " << int(mode) << " illumination " << int(ill) << " smooth " << smooth;
+                EXPECT_GE(movedVsInverse(p), 40.0) << "mode " << int(mode) << " illumination " << int(ill) << " smooth " << smooth;
             }
     // Without the correction the moved mesh is lit in the volume's frame: visibly different.
     Params p = baseParams(Mode::Isosurface);
     p.illumination = Illumination::Off;
-    Params pr = p;
-    pr.lightDir = Rt * p.lightDir;
-    Image a, b;
-    s.r->setPositions(moved);
-    s.r->render(cam, p, a);
-    s.r->setPositions(s.mesh.positions);
-    s.r->render(inv, pr, b);
-    EXPECT_LT(psnr(a, b), 32.0);
+    EXPECT_LT(movedVsInverse(p), 32.0);
 }
 
 namespace {

@@ -28,7 +28,8 @@ Params params(Mode mode, int smoothRay, int smoothGradient) {
 
 TEST(TetRayCuda, AgreesWithTheCpuBackend) {
     auto gpu = makeCudaRenderer();
-    if (!gpu) GTEST_SKIP() << "no CUDA device on this machine (the CPU backend is what CI checks)";
+    if (!gpu) GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none; the CPU backend's oracles run here, and this "
+                               "comparison runs with `ctest -L gpu` on the GPU machine (passed on an H100 and an H200)";
     auto cpu = makeCpuRenderer();
     const study::Phantom ph = study::makePhantom(kN);
     const TetMesh mesh = study::makeCubeMesh(8, kN, glm::vec3(0.0f), glm::vec3(float(kN - 1)));
@@ -53,7 +54,8 @@ TEST(TetRayCuda, AgreesWithTheCpuBackend) {
 }
 
 TEST(TetRayCuda, ReadsTheDeformationStraightFromTheFemDeviceBuffer) {
-    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << "no CUDA device on this machine";
+    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << "needs an NVIDIA GPU (the FEM's device buffer) and this machine has none; runs with "
+                                                         "`ctest -L gpu` on the GPU machine (passed on an H100 and an H200)";
     auto gpu = makeCudaRenderer();
     ASSERT_TRUE(gpu);
     const study::Phantom ph = study::makePhantom(kN);

@@ -240,15 +240,7 @@ class CudaRenderer final : public Renderer {
         default: TETRAY_LAUNCH(1, 1, 1); break;
         }
 #undef TETRAY_LAUNCH
-        TREPHINE_CUDA(cudaGetLastError());
-        TREPHINE_CUDA(cudaEventRecord(m_stop));
-        TREPHINE_CUDA(cudaEventSynchronize(m_stop));
-        float ms = 0;
-        TREPHINE_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
-        download(cam, out);
-        Counters c{};
-        TREPHINE_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
-        out.milliseconds = ms;
+        const Counters c = finishFrame(cam, out);
         out.pixelsTraced = (long long)c.traced;
         out.pixelsSkipped = (long long)c.skipped;
         out.tetsPerTracedRay = c.traced ? double(c.tets) / double(c.traced) : 0.0;
@@ -268,15 +260,7 @@ class CudaRenderer final : public Renderer {
             straightKernel<<<grid, block>>>(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
         else
             straightKernel<<<grid, block>>>(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
-        TREPHINE_CUDA(cudaGetLastError());
-        TREPHINE_CUDA(cudaEventRecord(m_stop));
-        TREPHINE_CUDA(cudaEventSynchronize(m_stop));
-        float ms = 0;
-        TREPHINE_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
-        download(cam, out);
-        Counters c{};
-        TREPHINE_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
-        out.milliseconds = ms;
+        const Counters c = finishFrame(cam, out);
         out.samplesPerTracedRay = double(c.samples) / double(npix);
     }
     double resampleGrid(const GridGeometry& g) override {
@@ -295,6 +279,20 @@ class CudaRenderer final : public Renderer {
     }
 
   private:
+    /// Waits for the frame's kernels, times them (events around the launches), downloads the
+    /// image and returns the counters.
+    Counters finishFrame(const Camera& cam, Image& out) {
+        TREPHINE_CUDA(cudaGetLastError());
+        TREPHINE_CUDA(cudaEventRecord(m_stop));
+        TREPHINE_CUDA(cudaEventSynchronize(m_stop));
+        float ms = 0;
+        TREPHINE_CUDA(cudaEventElapsedTime(&ms, m_start, m_stop));
+        download(cam, out);
+        Counters c{};
+        TREPHINE_CUDA(cudaMemcpy(&c, m_counters.ptr, sizeof(Counters), cudaMemcpyDeviceToHost));
+        out.milliseconds = ms;
+        return c;
+    }
     void download(const Camera& cam, Image& out) {
         const std::size_t npix = std::size_t(cam.width) * std::size_t(cam.height);
         out.width = cam.width;
