@@ -154,7 +154,7 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
     out << "\n## FPS and error per mesh size (Table 4.1 models; Fig. 4.21 FVR, Fig. 4.22 isosurface)\n";
     out << "| tets | vertices | coverage | variant | FVR FPS | FVR dB | iso FPS | iso dB | tets/ray | samples/ray |\n";
     out << "|---|---|---|---|---|---|---|---|---|---|\n";
-    double basicFvr520 = 0, basicIso520 = 0, basicFvrMs = 0;
+    double basicFvr520 = 0, basicIso520 = 0;
     int largest = 0;
     for (int target : o.tets) {
         const int cubes = study::cubesForTets(target);
@@ -220,8 +220,7 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
             return t;
         };
         Params base = studyParams(Mode::Fvr, o.step);
-        const Timing basic = row("ceil rounding, gradient correction F^-T (study default)", base);
-        basicFvrMs = basic.ms;
+        row("ceil rounding, gradient correction F^-T (study default)", base);
         { Params p = base; p.rounding = Rounding::Floor; row("floor rounding", p); }
         { Params p = base; p.rounding = Rounding::None; row("no rounding", p); }
         { Params p = base; p.illumination = Illumination::LightTransform; row("light/camera transformed by F^-1 (the reference's choice)", p); }
@@ -249,14 +248,12 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
 
         // The path the reference avoids: deform, resample into a grid, ray cast the grid.
         out << "\n## Resampling path vs inverse ray deformation, " << mesh.tetCount() << " tets, step " << o.step << "\n";
-        const float reach = glm::length(push.offset);
         GridGeometry g;
         g.h = 1.0f;
         glm::vec3 bmin(3e38f), bmax(-3e38f);
         for (const glm::vec3& p : pos) { bmin = glm::min(bmin, p); bmax = glm::max(bmax, p); }
         g.origin = bmin;
         g.dims = glm::ivec3(glm::ceil((bmax - bmin) / g.h)) + 1;
-        (void)reach;
         std::vector<double> rs;
         for (int i = 0; i < std::max(1, o.frames / 2); ++i) rs.push_back(r->resampleGrid(g));
         std::sort(rs.begin(), rs.end());
@@ -302,7 +299,6 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
     if (!o.csv.empty()) writeTextAtomically(o.csv, csv.str());
     out << "\nBasic FVR on " << largest << " tets: " << fmt("%.1f", basicFvr520) << " FPS, isosurface " << fmt("%.1f", basicIso520)
         << " FPS at " << o.size << "x" << o.size << " on " << device << " (" << r->name() << ")\n";
-    (void)basicFvrMs;
     return 0;
 }
 
