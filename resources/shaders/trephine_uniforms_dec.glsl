@@ -1,0 +1,13 @@
+// Trephine (resources/shaders/trephine_uniforms_dec.glsl): the uniforms of our extension of
+// VTK's GPU ray caster. Replaces the custom-uniforms declaration tag, so VTK sets these by name from the
+// shader property's custom uniforms (the sampler through its texture unit) without declaring them.
+uniform float trephine_jitter;           // jitter of the ray start, in steps (0: none, 1: one step)
+uniform int trephine_refineIterations;   // secant/bisection iterations of reference Eq. 3.6-3.7
+uniform int trephine_writeDepth;         // 1: the first opaque hit writes gl_FragDepth
+uniform int trephine_shadowMode;         // 0 none, 1 hard, 2 soft (filtered)
+uniform sampler2D trephine_shadowMap;    // light-space depth of the shadow casters
+uniform mat4 trephine_shadowMatrix;      // world -> shadow map [0,1]^3
+uniform float trephine_shadowBias;       // in shadow-map depth units
+uniform float trephine_softOffset;       // soft shadows: tap spacing, texels
+uniform float trephine_shadowTexel;      // 1 / shadow-map resolution
+uniform float trephine_shadowStrength;   // 1: no direct light in shadow, 0: no shadow

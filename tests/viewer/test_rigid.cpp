@@ -1,0 +1,353 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// RigidVolumeMapper (VTK's GPU ray caster extended): refined isosurface depth on an analytic
+// sphere, woodgrain, received shadows, depth compositing with polygons, sub-box updates.
+// Runs on Mesa llvmpipe under Xvfb (scripts/test).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkImageData.h>
+#include <vtkLight.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+
+#include "viewer/core/rigid_study.h"
+
+using namespace trephine::viewer;
+using namespace trephine::viewer::rigid;
+
+namespace {
+
+// Where tests leave their pictures for people to look at (TREPHINE_TEST_IMAGES, else none).
+void keep(const Frame& f, const char* name) {
+    if (const char* dir = std::getenv("TREPHINE_TEST_IMAGES")) {
+        std::filesystem::create_directories(dir);
+        writePng(f, std::string(dir) + "/" + name + ".png");
+    }
+}
+
+// World point of a pixel's depth.
+std::array<double, 3> unproject(vtkRenderer* ren, double x, double y, double z) {
+    ren->SetDisplayPoint(x, y, z);
+    ren->DisplayToWorld();
+    const double* w = ren->GetWorldPoint();
+    return {w[0] / w[3], w[1] / w[3], w[2] / w[3]};
+}
+
+struct DepthError {
+    double worst = 0, mean = 0;
+    int pixels = 0;
+};
+
+// Distance of the unprojected depth from the sphere surface, over pixels well inside the disc.
+DepthError sphereDepthError(Scene& s, const Frame& f, const std::array<double, 3>& c, double r) {
+    DepthError e;
+    double sum = 0;
+    for (int y = 0; y < f.height; y += 2)
+        for (int x = 0; x < f.width; x += 2) {
+            const float z = f.depth[std::size_t(y) * std::size_t(f.width) + std::size_t(x)];
+            if (z >= 1.0f) continue;
+            const auto p = unproject(s.renderer(), x + 0.5, y + 0.5, z);
+            const double d = std::sqrt((p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) +
+                                       (p[2] - c[2]) * (p[2] - c[2]));
+            // Skip the silhouette band, where a pixel's footprint straddles the rim.
+            const double dx = p[0] - c[0], dz = p[2] - c[2];
+            if (std::sqrt(dx * dx + dz * dz) > 0.9 * r) continue;
+            const double err = std::abs(d - r);
+            e.worst = std::max(e.worst, err);
+            sum += err;
+            ++e.pixels;
+        }
+    e.mean = e.pixels ? sum / e.pixels : 0;
+    return e;
+}
+
+} // namespace
+
+TEST(RigidMapper, RefinedIsosurfaceDepthMatchesTheSphere) {
+    // Sphere of radius 20 voxels, camera on −y; step 2 voxels.
+    const std::array<double, 3> c{32, 32, 32};
+    const double r = 20;
+    Scene s(160, 160);
+    auto vol = sphereVolume(64, r, c);
+    s.setInput(vol);
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.setSampleDistance(2.0);
+    s.lookAt({32, -120, 32}, {32, 32, 32}, {0, 0, 1});
+    s.mapper()->SetRefinementIterations(4);
+    const Frame refined = s.render();
+    keep(refined, "rigid_sphere_refined");
+    const DepthError er = sphereDepthError(s, refined, c, r);
+    ASSERT_GT(er.pixels, 500);
+    EXPECT_LT(er.worst, 0.05) << "mean " << er.mean;
+
+    s.mapper()->SetRefinementIterations(-1); // no refinement: the first sample past the surface
+    const Frame raw = s.render();
+    keep(raw, "rigid_sphere_unrefined");
+    const DepthError eu = sphereDepthError(s, raw, c, r);
+    ASSERT_GT(eu.pixels, 500);
+    EXPECT_GT(eu.worst, 0.5) << "the unrefined surface should be off by up to a step";
+    EXPECT_LT(eu.worst, 2.0 + 0.05);
+    std::printf("sphere depth error (voxels): refined worst %.4f mean %.4f; unrefined worst %.3f mean %.3f\n",
+                er.worst, er.mean, eu.worst, eu.mean);
+}
+
+TEST(RigidMapper, WoodgrainIsLowForTheRefinedSurfaceAndHighForStockVtk) {
+    const std::array<double, 3> c{32, 32, 32};
+    Scene s(200, 200);
+    auto vol = sphereVolume(64, 28, c, 0.6);
+    s.setInput(vol);
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.setSampleDistance(2.0);
+    s.lookAt({20, -90, 45}, {32, 32, 32}, {0, 0, 1});
+    const Frame ours = s.render();
+    s.useStockMapper(true);
+    const Frame stock = s.render();
+    s.useStockMapper(false);
+    s.setSampleDistance(0.1);
+    const Frame fine = s.render();
+    keep(ours, "rigid_woodgrain_refined_2mm");
+    keep(stock, "rigid_woodgrain_stock_2mm");
+    const double wo = woodgrain(ours), ws = woodgrain(stock), wf = woodgrain(fine);
+    std::printf("woodgrain energy at 2 voxels: refined %.3f, stock %.3f (refined at 0.1: %.3f)\n", wo, ws, wf);
+    EXPECT_LT(wo, 2.0 * wf + 0.05) << "refined at 2 voxels should be as smooth as at 0.1";
+    EXPECT_GT(ws, 5.0 * wo) << "stock VTK's rings should dominate";
+}
+
+namespace {
+
+// A triangulated UV sphere (polygons), radius r about c.
+vtkSmartPointer<vtkActor> sphereActor(const std::array<double, 3>& c, double r, int n = 24) {
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    auto polys = vtkSmartPointer<vtkCellArray>::New();
+    for (int i = 0; i <= n; ++i)
+        for (int j = 0; j < 2 * n; ++j) {
+            const double th = M_PI * i / n, ph = M_PI * j / n;
+            pts->InsertNextPoint(c[0] + r * std::sin(th) * std::cos(ph), c[1] + r * std::sin(th) * std::sin(ph),
+                                 c[2] + r * std::cos(th));
+        }
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < 2 * n; ++j) {
+            const vtkIdType a = i * 2 * n + j, b = i * 2 * n + (j + 1) % (2 * n);
+            const vtkIdType q[4] = {a, a + 2 * n, b + 2 * n, b};
+            polys->InsertNextCell(4, q);
+        }
+    auto pd = vtkSmartPointer<vtkPolyData>::New();
+    pd->SetPoints(pts);
+    pd->SetPolys(polys);
+    auto m = vtkSmartPointer<vtkPolyDataMapper>::New();
+    m->SetInputData(pd);
+    auto a = vtkSmartPointer<vtkActor>::New();
+    a->SetMapper(m);
+    a->GetProperty()->SetColor(0.3, 0.5, 0.9);
+    return a;
+}
+
+vtkSmartPointer<vtkActor> quadActor(const std::array<std::array<double, 3>, 4>& q, const std::array<double, 3>& rgb) {
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    for (const auto& p : q) pts->InsertNextPoint(p.data());
+    auto cells = vtkSmartPointer<vtkCellArray>::New();
+    const vtkIdType ids[4] = {0, 1, 2, 3};
+    cells->InsertNextCell(4, ids);
+    auto pd = vtkSmartPointer<vtkPolyData>::New();
+    pd->SetPoints(pts);
+    pd->SetPolys(cells);
+    auto m = vtkSmartPointer<vtkPolyDataMapper>::New();
+    m->SetInputData(pd);
+    auto a = vtkSmartPointer<vtkActor>::New();
+    a->SetMapper(m);
+    a->GetProperty()->SetColor(rgb[0], rgb[1], rgb[2]);
+    a->GetProperty()->SetLighting(false);
+    return a;
+}
+
+std::array<double, 3> pixelOf(vtkRenderer* ren, const std::array<double, 3>& w) {
+    ren->SetWorldPoint(w[0], w[1], w[2], 1.0);
+    ren->WorldToDisplay();
+    const double* d = ren->GetDisplayPoint();
+    return {d[0], d[1], d[2]};
+}
+
+double luminanceAt(const Frame& f, double x, double y) {
+    const int ix = int(x), iy = int(y);
+    if (ix < 0 || iy < 0 || ix >= f.width || iy >= f.height) return -1;
+    const std::size_t i = 3 * (std::size_t(iy) * std::size_t(f.width) + std::size_t(ix));
+    return 0.299 * f.rgb[i] + 0.587 * f.rgb[i + 1] + 0.114 * f.rgb[i + 2];
+}
+
+struct ShadowMeasure {
+    double inside = 0, outside = 0; // mean luminance on the slab well inside / outside the disc
+    double edgeWidth = 0;           // 10-90 % width of the far edge along +x, mm
+};
+
+// Slab top z = 24; caster sphere r = 6 at (24, 32, 40); light travelling along (1, 0, -1):
+// the shadow on the slab is the ellipse centred at (40, 32) with semi-axes 6·√2 (x) and 6 (y).
+ShadowMeasure measureShadow(Scene& s, const Frame& f) {
+    const double cx = 40, cy = 32, ax = 6 * std::sqrt(2.0), ay = 6, top = 24;
+    ShadowMeasure m;
+    int ni = 0, no = 0;
+    for (double x = 8; x <= 58; x += 0.5)
+        for (double y = 8; y <= 56; y += 0.5) {
+            const double e = std::sqrt((x - cx) * (x - cx) / (ax * ax) + (y - cy) * (y - cy) / (ay * ay));
+            if (x < 33 && std::abs(y - cy) < 9) continue; // the sphere itself hides the slab there
+            const auto p = pixelOf(s.renderer(), {x, y, top});
+            const double l = luminanceAt(f, p[0], p[1]);
+            if (l < 0) continue;
+            if (e < 0.7) m.inside += l, ++ni;
+            if (e > 1.4) m.outside += l, ++no;
+        }
+    m.inside /= std::max(1, ni);
+    m.outside /= std::max(1, no);
+    // Profile along y = cy across the far edge x = cx + ax.
+    std::vector<std::pair<double, double>> prof;
+    for (double x = cx + ax - 5; x <= cx + ax + 5; x += 0.05) {
+        const auto p = pixelOf(s.renderer(), {x, cy, top});
+        prof.emplace_back(x, luminanceAt(f, p[0], p[1]));
+    }
+    const double lo = m.inside, hi = m.outside;
+    double x10 = 0, x90 = 0;
+    for (const auto& [x, l] : prof) {
+        if (x10 == 0 && l > lo + 0.1 * (hi - lo)) x10 = x;
+        if (x90 == 0 && l > lo + 0.9 * (hi - lo)) x90 = x;
+    }
+    m.edgeWidth = x90 - x10;
+    return m;
+}
+
+} // namespace
+
+TEST(RigidMapper, PolygonCastsShadowOnTheVolumeHardAndSoftInBothModes) {
+    Scene s(240, 240);
+    auto vol = slabVolume(64, 40, 24);
+    s.setInput(vol);
+    s.setSampleDistance(0.5);
+    auto light = vtkSmartPointer<vtkLight>::New();
+    light->SetLightTypeToSceneLight();
+    light->SetPositional(false);
+    light->SetPosition(-1, 0, 1);
+    light->SetFocalPoint(0, 0, 0);
+    s.renderer()->RemoveAllLights();
+    s.renderer()->AddLight(light);
+    auto ball = sphereActor({24, 32, 40}, 6);
+    s.renderer()->AddActor(ball);
+    s.mapper()->AddShadowCaster(ball);
+    s.mapper()->SetShadowMapResolution(64);
+    s.mapper()->SetShadowStrength(1.0);
+    s.lookAt({32, 32, 150}, {32, 32, 24}, {0, 1, 0});
+    for (const bool iso : {true, false}) {
+        if (iso)
+            s.setIsosurfaces({400}, {{0.95, 0.92, 0.85}});
+        else
+            s.setComposite("CT-Bone");
+        s.mapper()->SetShadowModeToOff();
+        const Frame none = s.render();
+        s.mapper()->SetShadowModeToHard();
+        const Frame hard = s.render();
+        s.mapper()->SetShadowModeToSoft();
+        s.mapper()->SetSoftShadowOffset(3.0);
+        const Frame soft = s.render();
+        keep(hard, iso ? "rigid_shadow_hard_iso" : "rigid_shadow_hard_fvr");
+        keep(soft, iso ? "rigid_shadow_soft_iso" : "rigid_shadow_soft_fvr");
+        const ShadowMeasure mn = measureShadow(s, none), mh = measureShadow(s, hard), ms = measureShadow(s, soft);
+        std::printf("%s: no shadow in/out %.3f/%.3f; hard %.3f/%.3f edge %.2f mm; soft %.3f/%.3f edge %.2f mm\n",
+                    iso ? "iso" : "fvr", mn.inside, mn.outside, mh.inside, mh.outside, mh.edgeWidth, ms.inside,
+                    ms.outside, ms.edgeWidth);
+        EXPECT_NEAR(mn.inside, mn.outside, 0.05 * mn.outside) << "no shadow: the slab is evenly lit";
+        EXPECT_LT(mh.inside, 0.6 * mh.outside);
+        EXPECT_NEAR(mh.outside, mn.outside, 0.02) << "outside the disc the shadow changes nothing";
+        EXPECT_LT(ms.inside, 0.6 * ms.outside);
+        // In FVR the hard edge is already spread by the depth the light crosses at 45°.
+        if (iso)
+            EXPECT_GT(ms.edgeWidth, 1.5 * mh.edgeWidth + 0.3) << "the soft edge is wider";
+        else
+            EXPECT_GT(ms.edgeWidth, mh.edgeWidth + 0.3) << "the soft edge is wider";
+    }
+}
+
+TEST(RigidMapper, OpaquePolygonHalfInsideTheIsosurfaceIsCutByIt) {
+    // Sphere r = 20 about (32,32,32), camera on −y; a green quad at y = 22 facing the camera.
+    // The sphere's front is nearer than the quad within ρ < √(20² − 10²) ≈ 17.3 of the axis.
+    const std::array<double, 3> c{32, 32, 32};
+    Scene s(200, 200);
+    auto vol = sphereVolume(64, 20, c);
+    s.setInput(vol);
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.setSampleDistance(2.0);
+    s.renderer()->AddActor(quadActor({{{6, 22, 6}, {58, 22, 6}, {58, 22, 58}, {6, 22, 58}}}, {0, 1, 0}));
+    s.lookAt({32, -120, 32}, c, {0, 0, 1});
+    const Frame f = s.render();
+    keep(f, "rigid_depth_compositing");
+    int sphereIn = 0, quadOut = 0, nIn = 0, nOut = 0;
+    for (double a = 0; a < 2 * M_PI; a += M_PI / 18)
+        for (double rho : {4.0, 8.0, 12.0, 15.5, 18.8, 19.6, 22.0, 24.0}) {
+            const std::array<double, 3> w{c[0] + rho * std::cos(a), 22.0, c[2] + rho * std::sin(a)};
+            const auto p = pixelOf(s.renderer(), w);
+            const std::size_t i = 3 * (std::size_t(p[1]) * std::size_t(f.width) + std::size_t(p[0]));
+            const bool green = f.rgb[i + 1] > 0.9 && f.rgb[i] < 0.1 && f.rgb[i + 2] < 0.1;
+            if (rho < 16.5) ++nIn, sphereIn += !green;
+            if (rho > 18.3) ++nOut, quadOut += green;
+        }
+    EXPECT_EQ(sphereIn, nIn) << "where the sphere is in front, it hides the quad";
+    EXPECT_EQ(quadOut, nOut) << "where the quad is in front (or alone), it shows";
+    // The depth buffer holds the nearer of both: sphere depth within the cut, the quad's outside.
+    const auto centre = pixelOf(s.renderer(), {32, 12, 32});
+    const auto rim = pixelOf(s.renderer(), {32 + 19.0, 22, 32});
+    const float zc = f.depth[std::size_t(centre[1]) * std::size_t(f.width) + std::size_t(centre[0])];
+    const float zr = f.depth[std::size_t(rim[1]) * std::size_t(f.width) + std::size_t(rim[0])];
+    EXPECT_NEAR(zc, centre[2], 2e-4);
+    EXPECT_NEAR(zr, rim[2], 2e-4);
+}
+
+TEST(RigidMapper, SubBoxUpdateChangesExactlyItsRegion) {
+    const std::array<double, 3> c{32, 32, 32};
+    Scene s(160, 160);
+    auto vol = sphereVolume(64, 20, c);
+    s.setInput(vol);
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.setSampleDistance(1.0);
+    s.lookAt({32, -120, 32}, c, {0, 0, 1});
+    const Frame before = s.render();
+    // Drill a 12³ box out of the sphere's front, in place, without Modified().
+    const int box[6] = {26, 37, 8, 19, 26, 37};
+    for (int z = box[4]; z <= box[5]; ++z)
+        for (int y = box[2]; y <= box[3]; ++y)
+            for (int x = box[0]; x <= box[1]; ++x) *static_cast<short*>(vol->GetScalarPointer(x, y, z)) = -1000;
+    const long long uploaded0 = s.mapper()->GetSubExtentVoxelsUploaded();
+    ASSERT_TRUE(s.mapper()->UpdateSubExtent(s.renderer(), box));
+    EXPECT_EQ(s.mapper()->GetSubExtentVoxelsUploaded() - uploaded0, 12LL * 12 * 12);
+    const Frame after = s.render();
+    // The same volume uploaded whole.
+    vol->Modified();
+    const Frame full = s.render();
+    keep(after, "rigid_subbox_after");
+    EXPECT_GT(psnr(after, full), 60.0) << "the partial upload equals a full upload";
+    // Changes lie inside the box's screen rectangle (± 2 px), and there are changes.
+    double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+    for (int k = 0; k < 8; ++k) {
+        const auto p = pixelOf(s.renderer(), {double(box[k & 1 ? 1 : 0]) + (k & 1 ? 1.5 : -1.5),
+                                              double(box[2 + ((k >> 1) & 1)]) + ((k >> 1) & 1 ? 1.5 : -1.5),
+                                              double(box[4 + ((k >> 2) & 1)]) + ((k >> 2) & 1 ? 1.5 : -1.5)});
+        for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], p[std::size_t(a)]), hi[a] = std::max(hi[a], p[std::size_t(a)]);
+    }
+    int changedInside = 0, changedOutside = 0;
+    for (int y = 0; y < after.height; ++y)
+        for (int x = 0; x < after.width; ++x) {
+            const std::size_t i = 3 * (std::size_t(y) * std::size_t(after.width) + std::size_t(x));
+            const double d = std::abs(after.rgb[i] - before.rgb[i]) + std::abs(after.rgb[i + 1] - before.rgb[i + 1]) +
+                             std::abs(after.rgb[i + 2] - before.rgb[i + 2]);
+            if (d < 3.0 / 255) continue;
+            const bool in = x >= lo[0] - 2 && x <= hi[0] + 2 && y >= lo[1] - 2 && y <= hi[1] + 2;
+            (in ? changedInside : changedOutside)++;
+        }
+    EXPECT_GT(changedInside, 50);
+    EXPECT_EQ(changedOutside, 0);
+}

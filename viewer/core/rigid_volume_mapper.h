@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// RigidVolumeMapper: VTK's GPU ray caster (vtkOpenGLGPUVolumeRayCastMapper, VTK 9.1) extended
+/// with what a surgery simulator needs (reference chapter 3 and appendix A), through
+/// replacements of its tagged fragment shader (snippets in resources/shaders/trephine_*.glsl),
+/// so any VTK scene can use it in place of the stock mapper:
+///
+/// - **Refined direct isosurfaces** (blend mode ISOSURFACE_BLEND, the volume property's
+///   isovalues, colour and opacity from its transfer functions at each isovalue): every crossing
+///   is refined between the previous and the current sample by the secant/bisection iteration of
+///   reference Eq. 3.6-3.7 (RefinementIterations, default 4; 0 = one secant step; Refinement off =
+///   VTK's stock isosurface), shaded with the gradient at the refined point. The first hit that
+///   makes the pixel opaque writes its depth (WriteDepth), so polygons and the brain renderer
+///   drawn afterwards composite against the surface.
+/// - **Stochastic jittering** of the ray start along the ray (Jitter, in sample steps, 0..1), in
+///   every blend mode, from a per-pixel integer hash (white noise, no texture).
+/// - **Shadows received from polygonal actors** (AddShadowCaster): the casters are rendered from
+///   one directional light (ShadowLight, or the renderer's first non-head light, or a light from
+///   the camera's upper left) into a depth map; every shaded sample looks it up: hard (one
+///   compare) or soft (5×5 percentage-closer taps SoftShadowOffset texels apart). Volumes cast
+///   none. ShadowStrength scales the direct light lost in shadow.
+/// - **Partial updates** (UpdateSubExtent): after voxels of the input changed in place in a
+///   sub-box, only that box is re-uploaded to the 3D texture (glTexSubImage3D); the input is not
+///   marked modified, so VTK does not re-upload the volume.
+///
+/// Refinement, shadows in composite mode and the depth output apply to single-component scalar
+/// volumes (CT, MR), the only ones Trephine renders; other inputs render as the stock mapper does.
+/// In composite mode with shadows the sample compositing is ours (gradient opacity is ignored).
+#include <string>
+#include <vector>
+
+#include <vtkOpenGLGPUVolumeRayCastMapper.h>
+#include <vtkSmartPointer.h>
+
+class vtkActor;
+class vtkLight;
+class vtkTextureObject;
+class vtkOpenGLFramebufferObject;
+class vtkOpenGLVertexArrayObject;
+class vtkShaderProgram;
+
+namespace trephine::viewer {
+
+class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
+  public:
+    static RigidVolumeMapper* New();
+    vtkTypeMacro(RigidVolumeMapper, vtkOpenGLGPUVolumeRayCastMapper)
+    void PrintSelf(ostream& os, vtkIndent indent) override;
+
+    enum ShadowModes { ShadowsOff = 0, ShadowsHard = 1, ShadowsSoft = 2 };
+
+    ///@{
+    /// Intersection refinement of isosurfaces (default on). Off: VTK's stock isosurface.
+    vtkSetMacro(Refinement, bool);
+    vtkGetMacro(Refinement, bool);
+    vtkBooleanMacro(Refinement, bool);
+    ///@}
+    ///@{
+    /// Secant/bisection iterations per crossing (default 4, clamped to -1..16). 0: one secant
+    /// step; -1: no refinement at all (the first sample past the crossing, as VTK, with depth).
+    vtkSetClampMacro(RefinementIterations, int, -1, 16);
+    vtkGetMacro(RefinementIterations, int);
+    ///@}
+    ///@{
+    /// Jitter of the ray start in sample steps (0 = off, default; 1 = up to a whole step).
+    vtkSetClampMacro(Jitter, double, 0.0, 1.0);
+    vtkGetMacro(Jitter, double);
+    ///@}
+    ///@{
+    /// Refined isosurfaces write the depth of the first opaque hit (default on).
+    vtkSetMacro(WriteDepth, bool);
+    vtkGetMacro(WriteDepth, bool);
+    vtkBooleanMacro(WriteDepth, bool);
+    ///@}
+    ///@{
+    /// Received shadows: ShadowsOff (default), ShadowsHard, ShadowsSoft.
+    vtkSetClampMacro(ShadowMode, int, ShadowsOff, ShadowsSoft);
+    vtkGetMacro(ShadowMode, int);
+    void SetShadowModeToOff() { SetShadowMode(ShadowsOff); }
+    void SetShadowModeToHard() { SetShadowMode(ShadowsHard); }
+    void SetShadowModeToSoft() { SetShadowMode(ShadowsSoft); }
+    ///@}
+    ///@{
+    /// Soft shadows: spacing of the filter taps in shadow-map texels (default 1.5).
+    vtkSetClampMacro(SoftShadowOffset, double, 0.0, 64.0);
+    vtkGetMacro(SoftShadowOffset, double);
+    ///@}
+    ///@{
+    /// Share of the direct light lost in shadow (default 0.8).
+    vtkSetClampMacro(ShadowStrength, double, 0.0, 1.0);
+    vtkGetMacro(ShadowStrength, double);
+    ///@}
+    ///@{
+    /// Shadow-map size in texels (default 1024).
+    vtkSetClampMacro(ShadowMapResolution, int, 16, 8192);
+    vtkGetMacro(ShadowMapResolution, int);
+    ///@}
+    /// Depth bias of the shadow compare, in units of the shadow map's depth range (default 0.002).
+    vtkSetMacro(ShadowBias, double);
+    vtkGetMacro(ShadowBias, double);
+    /// Polygonal actors whose shadows the volume receives (their mapper's input must be polydata).
+    void AddShadowCaster(vtkActor* actor);
+    void RemoveShadowCaster(vtkActor* actor);
+    void RemoveAllShadowCasters();
+    /// The light that casts the shadows (its direction is used; position → focal point). nullptr:
+    /// the renderer's first switched-on light that is not a headlight, else one from the camera's
+    /// upper left.
+    void SetShadowLight(vtkLight* light);
+    vtkLight* GetShadowLight() const;
+
+    /// Re-uploads the voxels of `extent` (xmin,xmax,ymin,ymax,zmin,zmax, inclusive, in the input's
+    /// structured extent, clamped to it) from the input's scalars to the 3D texture. Returns false
+    /// (and does nothing) when no texture exists yet (before the first render) or the texture is
+    /// split into blocks; the caller then marks the input modified instead. Needs the render
+    /// window's context current (call it from a render or with MakeCurrent()).
+    bool UpdateSubExtent(vtkRenderer* ren, const int extent[6]);
+    /// The voxels uploaded by UpdateSubExtent calls so far (for tests and benchmarks).
+    vtkGetMacro(SubExtentVoxelsUploaded, long long);
+
+    void ReleaseGraphicsResources(vtkWindow* window) override;
+
+  protected:
+    RigidVolumeMapper();
+    ~RigidVolumeMapper() override;
+    void GPURender(vtkRenderer* ren, vtkVolume* vol) override;
+
+  private:
+    void UpdateReplacements(vtkVolume* vol, bool iso, bool shadows);
+    bool RenderShadowMap(vtkRenderer* ren, vtkVolume* vol);
+
+    bool Refinement = true;
+    int RefinementIterations = 4;
+    double Jitter = 0.0;
+    bool WriteDepth = true;
+    int ShadowMode = ShadowsOff;
+    double SoftShadowOffset = 1.5;
+    double ShadowStrength = 0.8;
+    double ShadowBias = 0.002;
+    int ShadowMapResolution = 1024;
+    long long SubExtentVoxelsUploaded = 0;
+    std::vector<vtkSmartPointer<vtkActor>> ShadowCasters;
+    vtkSmartPointer<vtkLight> ShadowLight;
+
+    // GL resources of the shadow map.
+    vtkSmartPointer<vtkTextureObject> ShadowDepth, ShadowColour;
+    vtkSmartPointer<vtkOpenGLFramebufferObject> ShadowFbo;
+    vtkSmartPointer<vtkOpenGLVertexArrayObject> ShadowVao;
+    vtkShaderProgram* ShadowProgram = nullptr; // owned by the window's shader cache
+    float ShadowMatrix[16] = {};
+    std::string ReplacementKey;
+
+    RigidVolumeMapper(const RigidVolumeMapper&) = delete;
+    void operator=(const RigidVolumeMapper&) = delete;
+};
+
+} // namespace trephine::viewer
