@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "bench/fem_bench.h"
+#include "bench/rigid_bench.h"
 #include "bench/tetray_bench.h"
 #include "planning/brain/brain_model.h"
 #include "planning/plan/plan.h"
@@ -190,6 +191,17 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     render->add_flag("--smooth-ray", smoothRay, "Brain: G1 Hermite rays (reference 4.4.2)");
     render->add_option("--push", pushMm, "Brain: a synthetic push (mm) down into the top of its right hemisphere");
     render->add_flag("--no-skull", noSkull, "Brain: hide the skull");
+    std::string skullMode = "fvr", shadows = "soft";
+    std::optional<double> sampleDistance, jitter;
+    std::optional<std::size_t> drill;
+    bool noRefine = false;
+    render->add_option("--skull-mode", skullMode, "3D CT: fvr (transfer function) | iso (the preset's refined isosurfaces)")
+        ->check(CLI::IsMember({"fvr", "iso"}));
+    render->add_option("--sample-distance", sampleDistance, "3D CT: ray step in mm (default 0.5)");
+    render->add_flag("--no-refine", noRefine, "3D CT isosurfaces: no intersection refinement (VTK's stock isosurface)");
+    render->add_option("--jitter", jitter, "3D CT: ray-start jitter in steps, 0..1 (default 1 for fvr, 0 for iso)");
+    render->add_option("--drill", drill, "3D: show burr N (0 = the smallest) 4 mm outside the plan's entry, casting its shadow");
+    render->add_option("--shadows", shadows, "3D: the drill's shadow: off | hard | soft")->check(CLI::IsMember({"off", "hard", "soft"}));
     std::string renderStyles;
     render->add_option("--styles", renderStyles, "3D: render the CT with this style library ('default': the built-in one)");
 
@@ -246,6 +258,19 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     benchTetray->add_option("--size", trOpt.size, "Viewport edge in pixels (default 1000)");
     benchTetray->add_option("--frames", trOpt.frames, "Timed frames per configuration");
     benchTetray->add_option("--svg", trOpt.svg, "Write a plot of FPS and error vs mesh size");
+
+    CLI::App* benchRigid = benchCmd->add_subcommand(
+        "rigid", "Rigid rendering study: stock vs refined isosurfaces, FVR with and without jitter, shadows, sub-box upload");
+    bench::RigidStudyOptions rgOpt;
+    bool rgQuick = false, rgNoAnalytic = false;
+    benchRigid->add_option("--case", rgOpt.caseDir, "Case folder whose CT to use (the default case)");
+    benchRigid->add_flag("--quick", rgQuick, "Small: 256x256, one frame, reference at 0.1 mm");
+    benchRigid->add_flag("--no-analytic", rgNoAnalytic, "Only the CT (no sphere, no Menger sponge)");
+    benchRigid->add_option("--size", rgOpt.size, "Viewport edge in pixels (default 1000)");
+    benchRigid->add_option("--frames", rgOpt.frames, "Timed frames per configuration (median)");
+    benchRigid->add_option("--svg", rgOpt.svg, "Write a plot of PSNR vs sample distance");
+    benchRigid->add_option("--csv", rgOpt.csv, "Write the rows as CSV");
+    benchRigid->add_option("--images", rgOpt.images, "Write the 2 mm isosurfaces and the drill's shadow as PNGs here");
 
     try {
         app.parse(argc, argv);
@@ -377,6 +402,16 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             std::printf("%s", plan::describe(p).c_str());
             return 0;
         }
+        if (*benchRigid) {
+            if (!viewer::haveDisplay()) throw Error("bench rigid needs an X display for OpenGL (run under xvfb-run -a)");
+            if (rgQuick) {
+                const int size = rgOpt.size;
+                rgOpt.size = 256, rgOpt.frames = 1, rgOpt.referenceStep = 0.1;
+                if (size != 1000) rgOpt.size = size;
+            }
+            rgOpt.analytic = !rgNoAnalytic;
+            return bench::runRigidStudy(rgOpt, std::cout);
+        }
         if (*benchTetray) {
             if (trQuick) {
                 const int size = trOpt.size;
@@ -391,6 +426,14 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             viewer::RenderOptions ro;
             std::tie(ro.width, ro.height) = parseSize(size);
             ro.preset = preset;
+            ro.volumeMode = skullMode == "iso" ? viewer::VolumeMode::Isosurface : viewer::VolumeMode::Composite;
+            ro.sampleDistance = sampleDistance;
+            ro.refine = !noRefine;
+            ro.jitter = jitter;
+            ro.drill = drill;
+            ro.shadows = shadows == "off" ? viewer::RigidVolumeMapper::ShadowsOff
+                         : shadows == "hard" ? viewer::RigidVolumeMapper::ShadowsHard
+                                             : viewer::RigidVolumeMapper::ShadowsSoft;
             if (window.size() == 2) {
                 ro.level = window[0];
                 ro.width_ = window[1];

@@ -140,6 +140,30 @@ void MainWindow::buildMenus() {
         if (m_brainLayer) showBrainVolume(true, iso);
     });
 
+    viewMenu->addSeparator();
+    // The skull in 3D: full volume rendering (jittered) or the preset's refined isosurface.
+    QAction* skullIso = viewMenu->addAction("Skull as refined &surface (isosurface)");
+    skullIso->setCheckable(true);
+    skullIso->setObjectName("skullIsoAction");
+    connect(skullIso, &QAction::toggled, this, [this](bool iso) {
+        m_volumeScene->setMode(iso ? viewer::VolumeMode::Isosurface : viewer::VolumeMode::Composite);
+        m_view3d->requestRender();
+    });
+    QAction* refine = viewMenu->addAction("Refine the &surface intersection");
+    refine->setCheckable(true);
+    refine->setChecked(true);
+    refine->setObjectName("refineAction");
+    connect(refine, &QAction::toggled, this, [this](bool on) {
+        m_volumeScene->mapper()->SetRefinement(on);
+        m_view3d->requestRender();
+    });
+    QMenu* steps = viewMenu->addMenu("3D sample &distance");
+    for (double mm : {0.25, 0.5, 1.0, 2.0})
+        steps->addAction(QString("%1 mm").arg(mm), this, [this, mm] {
+            m_volumeScene->setSampleDistance(mm);
+            m_view3d->requestRender();
+        });
+
     QMenu* help = menuBar()->addMenu("&Help");
     help->addAction("&About Trephine", this, [this] {
         QMessageBox::about(this, "About Trephine",

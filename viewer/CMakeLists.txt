@@ -8,7 +8,7 @@ endif()
 # viewer/core: scenes and off-screen rendering on VTK (no Qt).
 add_library(trephine_viewer_vtk STATIC
   core/vtk_image.cpp core/volume_preset.cpp core/scenes.cpp core/offscreen.cpp core/brain_layer.cpp
-  core/rigid_volume_mapper.cpp core/rigid_study.cpp)
+  core/rigid_volume_mapper.cpp core/rigid_study.cpp core/tool_model.cpp)
 target_include_directories(trephine_viewer_vtk PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(OpenGL REQUIRED) # RigidVolumeMapper calls GL 1.x entry points directly
 target_link_libraries(trephine_viewer_vtk

@@ -157,8 +157,22 @@ TEST(Presets, EmbeddedPresetsParseAndBadOnesAreRejected) {
     const auto names = builtinPresetNames();
     EXPECT_NE(std::find(names.begin(), names.end(), "CT-Bone"), names.end());
     EXPECT_NE(std::find(names.begin(), names.end(), "CT-Skin"), names.end());
+    for (const char* n : {"CT-Soft-Tissue", "MR-Default"})
+        EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
     const VolumePreset bone = builtinPreset("CT-Bone");
     EXPECT_GE(bone.scalarOpacity.size(), 3u);
+    ASSERT_EQ(bone.isosurfaces.size(), 1u);
+    EXPECT_DOUBLE_EQ(bone.isosurfaces[0].value, 400.0);
+    const VolumePreset skin = builtinPreset("CT-Skin");
+    ASSERT_EQ(skin.isosurfaces.size(), 2u);
+    EXPECT_LT(skin.isosurfaces[0].value, skin.isosurfaces[1].value);
+    EXPECT_LT(skin.isosurfaces[0].opacity, 1.0); // the skin is translucent over the bone
+    EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[0, 1]], "color": [[0,1,1,1]],
+        "isosurfaces": [{"value": 400}, {"value": 100}]})", "x.json"), Error);
+    EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[0, 1]], "color": [[0,1,1,1]],
+        "isosurfaces": [{"value": 400, "color": [1, 2, 0]}]})", "x.json"), Error);
+    EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[0, 1]], "color": [[0,1,1,1]],
+        "isosurfaces": [{"colour": 4}]})", "x.json"), Error);
     EXPECT_THROW(parseVolumePreset("{", "x.json"), Error);
     EXPECT_THROW(parseVolumePreset(R"({"color": [[0,1,1,1]]})", "x.json"), Error);
     EXPECT_THROW(parseVolumePreset(R"({"scalar_opacity": [[10, 0.5], [0, 0.2]], "color": [[0,1,1,1]]})", "x.json"), Error);

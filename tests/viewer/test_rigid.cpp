@@ -21,6 +21,7 @@
 #include <vtkRenderer.h>
 
 #include "viewer/core/rigid_study.h"
+#include "viewer/core/tool_model.h"
 
 using namespace trephine::viewer;
 using namespace trephine::viewer::rigid;
@@ -350,4 +351,26 @@ TEST(RigidMapper, SubBoxUpdateChangesExactlyItsRegion) {
         }
     EXPECT_GT(changedInside, 50);
     EXPECT_EQ(changedOutside, 0);
+}
+
+TEST(ToolModel, EveryBurrIsAClosedSurfaceWithItsTipAtTheOriginAndItsDiameter) {
+    for (const BurrSpec& b : standardBurrs()) {
+        vtkSmartPointer<vtkPolyData> pd = drillPolyData(b);
+        ASSERT_GT(pd->GetNumberOfPolys(), 100) << b.name;
+        double bounds[6];
+        pd->GetBounds(bounds);
+        EXPECT_NEAR(bounds[4], 0.0, 1e-9) << b.name << ": the tip is at the origin";
+        EXPECT_GT(bounds[5], 100.0) << b.name << ": the handpiece is along +z";
+        // The burr's widest part (below 3 diameters) has the burr's diameter.
+        double widest = 0;
+        for (vtkIdType i = 0; i < pd->GetNumberOfPoints(); ++i) {
+            double p[3];
+            pd->GetPoint(i, p);
+            if (p[2] < 3.0 * b.diameterMm) widest = std::max(widest, 2.0 * std::hypot(p[0], p[1]));
+        }
+        EXPECT_NEAR(widest, b.diameterMm, 0.02 * b.diameterMm) << b.name;
+    }
+    EXPECT_GE(standardBurrs().size(), 5u);
+    EXPECT_EQ(standardBurrs().front().diameterMm, 2.0);
+    EXPECT_EQ(standardBurrs().back().shape, BurrShape::Cylinder);
 }

@@ -87,6 +87,41 @@ SlicePlane trajectoryPlane(const glm::dvec3& entry, const glm::dvec3& target, do
     return p;
 }
 
+glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOverlay>& trajectories, double offsetMm) {
+    const TrajectoryOverlay* sel = nullptr;
+    for (const TrajectoryOverlay& t : trajectories)
+        if (t.entry && t.target && (!sel || t.selected)) sel = &t;
+    glm::dvec3 tip, axis;
+    if (sel) {
+        axis = glm::normalize(*sel->entry - *sel->target); // outward, from the target through the entry
+        tip = *sel->entry + axis * offsetMm;
+    } else {
+        // Above the top of the head: the most superior bone voxel of the central column.
+        const ImageGeometry& g = ct.geometry();
+        const glm::ivec3 d = g.dims;
+        glm::dvec3 p = g.centre();
+        double best = -1e300;
+        for (int k = 0; k < d.z; ++k)
+            if (ct.at(d.x / 2, d.y / 2, k) >= 400.0) {
+                const glm::dvec3 q = g.indexToPatient(glm::dvec3(d.x / 2, d.y / 2, k));
+                if (q.z > best) best = q.z, p = q;
+            }
+        axis = glm::dvec3(0, 0, 1);
+        tip = p + axis * offsetMm;
+    }
+    // Tilt the handpiece a little toward the viewer's right so its shaft does not hide the burr.
+    const glm::dvec3 ref = std::abs(axis.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 x = glm::normalize(glm::cross(ref, axis)), y = glm::cross(axis, x);
+    const glm::dvec3 z = glm::normalize(axis + 0.35 * x);
+    const glm::dvec3 xx = glm::normalize(glm::cross(y, z));
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(xx, 0);
+    m[1] = glm::dvec4(glm::cross(z, xx), 0);
+    m[2] = glm::dvec4(z, 0);
+    m[3] = glm::dvec4(tip, 1);
+    return m;
+}
+
 RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts) {
     if (!haveDisplay())
         throw Error("no X display for OpenGL: run under Xvfb (scripts/run does: xvfb-run -a trephine render …)");
@@ -118,6 +153,25 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
             renderer->ResetCameraClippingRange();
         }
         volume->setTrajectories(opts.trajectories);
+        volume->setMode(opts.volumeMode);
+        volume->setSampleDistance(opts.sampleDistance.value_or(0.5));
+        volume->mapper()->SetRefinement(opts.refine);
+        if (opts.jitter) volume->mapper()->SetJitter(*opts.jitter);
+        volume->mapper()->SetShadowMode(opts.shadows);
+        if (opts.drill) {
+            const auto burrs = standardBurrs();
+            if (*opts.drill >= burrs.size())
+                throw Error("drill " + std::to_string(*opts.drill) + " is not one of the " + std::to_string(burrs.size()) + " burrs");
+            const glm::dmat4 pose = drillPoseAboveEntry(image, opts.trajectories, 4.0);
+            volume->setDrill(burrs[*opts.drill], pose);
+            const glm::dvec3 tip(pose[3]);
+            vtkCamera* cam = renderer->GetActiveCamera();
+            const glm::dvec3 eye = tip + glm::normalize(glm::dvec3(-0.55, -1.0, 0.9)) * 240.0;
+            cam->SetFocalPoint(tip.x, tip.y, tip.z);
+            cam->SetPosition(eye.x, eye.y, eye.z);
+            cam->SetViewUp(0, 0, 1);
+            renderer->ResetCameraClippingRange();
+        }
     } else {
         const SliceOrientation o = view == ViewKind::Axial      ? SliceOrientation::Axial
                                    : view == ViewKind::Sagittal ? SliceOrientation::Sagittal

@@ -46,7 +46,20 @@ struct RenderOptions {
     /// one) sets the slices' cursor to its target and the trajectory view's axis.
     std::vector<TrajectoryOverlay> trajectories;
     double alongMm = -1.0; ///< trajectory view: distance from the entry (mm); < 0: half way
+    // 3D skull rendering (RigidVolumeMapper).
+    VolumeMode volumeMode = VolumeMode::Composite; ///< FVR or the preset's refined isosurfaces
+    std::optional<double> sampleDistance;          ///< mm (default 0.5)
+    bool refine = true;                            ///< isosurface refinement (off: VTK's stock)
+    std::optional<double> jitter;                  ///< steps (default: 1 in FVR, 0 for isosurfaces)
+    /// Show this burr (index into standardBurrs()) 4 mm outside the selected trajectory's entry,
+    /// along its axis (or above the top of the head without a plan), casting its shadow; the
+    /// camera then looks at it.
+    std::optional<std::size_t> drill;
+    int shadows = RigidVolumeMapper::ShadowsSoft; ///< shadow mode for the drill
 };
+
+/// Where the drill of `RenderOptions::drill` sits: tool frame (tool_model.h) → patient LPS mm.
+glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOverlay>& trajectories, double offsetMm);
 
 /// The plane perpendicular to entry→target at `alongMm` from the entry, oriented so that screen
 /// up is as close to superior (or anterior, for a vertical trajectory) as possible.

@@ -124,6 +124,7 @@ Scene::Scene(int width, int height) {
     light->SetPositional(false);
     light->SetPosition(-0.5, -1.0, 1.0);
     light->SetFocalPoint(0, 0, 0);
+    light->SetAmbientColor(1, 1, 1); // VTK's volume shading takes ambient from the light
     m_renderer->AddLight(light);
     m_property = vtkVolumeProperty::New();
     m_property->SetInterpolationTypeToLinear();

@@ -14,7 +14,7 @@
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkFloatArray.h>
-#include <vtkGPUVolumeRayCastMapper.h>
+#include <vtkLight.h>
 #include <vtkImageActor.h>
 #include <vtkImageData.h>
 #include <vtkImageMapper3D.h>
@@ -112,8 +112,12 @@ vtkSmartPointer<vtkActor> lineActor(vtkPolyData* poly, double width) {
 } // namespace
 
 struct VolumeScene::Impl {
-    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs, planes;
-    vtkSmartPointer<vtkGPUVolumeRayCastMapper> mapper = vtkSmartPointer<vtkGPUVolumeRayCastMapper>::New();
+    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs, planes, drill;
+    std::string drillName;
+    vtkSmartPointer<RigidVolumeMapper> mapper = vtkSmartPointer<RigidVolumeMapper>::New();
+    vtkSmartPointer<vtkLight> light = vtkSmartPointer<vtkLight>::New();
+    VolumePreset preset;
+    VolumeMode mode = VolumeMode::Composite;
     vtkSmartPointer<vtkVolume> volume = vtkSmartPointer<vtkVolume>::New();
     vtkSmartPointer<vtkVolumeProperty> property = vtkSmartPointer<vtkVolumeProperty>::New();
     vtkSmartPointer<vtkImageData> data;
@@ -124,7 +128,24 @@ VolumeScene::VolumeScene(vtkRenderer* renderer) : m_impl(std::make_unique<Impl>(
     m_impl->mapper->SetAutoAdjustSampleDistances(false);
     m_impl->mapper->SetSampleDistance(0.5);
     m_impl->mapper->SetBlendModeToComposite();
+    m_impl->mapper->SetJitter(1.0);
+    m_impl->mapper->SetShadowModeToSoft();
+    m_impl->mapper->SetShadowStrength(0.75);
     m_impl->volume->SetMapper(m_impl->mapper);
+    // The key light: from the camera's upper left, moving with the camera; it casts the shadows.
+    m_impl->light->SetLightTypeToCameraLight();
+    m_impl->light->SetPositional(false);
+    m_impl->light->SetPosition(-0.3, 0.4, 1.0);
+    m_impl->light->SetFocalPoint(0, 0, 0);
+    // VTK's volume shading takes the ambient term from the lights' ambient colour (black by
+    // default) as soon as the light is not a plain headlight: give it one.
+    m_impl->light->SetAmbientColor(1, 1, 1);
+    m_renderer->AddLight(m_impl->light);
+    // A fill light from the camera so that what faces the viewer stays readable.
+    auto fill = vtkSmartPointer<vtkLight>::New();
+    fill->SetLightTypeToHeadlight();
+    fill->SetIntensity(0.45);
+    m_renderer->AddLight(fill);
     m_impl->volume->SetProperty(m_impl->property);
     m_renderer->SetBackground(0.08, 0.09, 0.11);
     m_renderer->SetBackground2(0.20, 0.22, 0.26);
@@ -140,7 +161,9 @@ void VolumeScene::setImage(const Image& image, const VolumePreset& preset) {
     m_impl->geometry = image.geometry();
     m_impl->mapper->SetInputData(m_impl->data);
     m_impl->volume->SetUserMatrix(patientMatrix(image.geometry()));
-    applyPreset(preset, m_impl->property);
+    m_impl->preset = preset;
+    if (m_impl->mode == VolumeMode::Isosurface && preset.isosurfaces.empty()) m_impl->mode = VolumeMode::Composite;
+    setMode(m_impl->mode);
     if (!m_renderer->HasViewProp(m_impl->volume)) m_renderer->AddVolume(m_impl->volume);
 }
 
@@ -160,6 +183,71 @@ void VolumeScene::resetCamera() {
 void VolumeScene::setSampleDistance(double mm) { m_impl->mapper->SetSampleDistance(float(mm)); }
 
 vtkVolume* VolumeScene::volume() const { return m_impl->volume; }
+
+RigidVolumeMapper* VolumeScene::mapper() const { return m_impl->mapper; }
+
+VolumeMode VolumeScene::mode() const { return m_impl->mode; }
+
+void VolumeScene::setMode(VolumeMode mode) {
+    if (mode == VolumeMode::Isosurface) {
+        applyIsosurfacePreset(m_impl->preset, m_impl->property); // throws when it has none
+        m_impl->mapper->SetBlendModeToIsoSurface();
+        m_impl->mapper->SetJitter(0.0); // refinement makes the surface exact; no noise needed
+    } else {
+        if (!m_impl->preset.scalarOpacity.empty()) applyPreset(m_impl->preset, m_impl->property);
+        m_impl->mapper->SetBlendModeToComposite();
+        m_impl->mapper->SetJitter(1.0);
+    }
+    m_impl->mode = mode;
+}
+
+void VolumeScene::setDrill(const BurrSpec& burr, const std::optional<glm::dmat4>& toolToPatient) {
+    if (!toolToPatient) {
+        if (m_impl->drill) m_impl->drill->SetVisibility(false);
+        return;
+    }
+    if (!m_impl->drill || m_impl->drillName != burr.name) {
+        if (m_impl->drill) {
+            m_renderer->RemoveActor(m_impl->drill);
+            m_impl->mapper->RemoveShadowCaster(m_impl->drill);
+        }
+        auto m = vtkSmartPointer<vtkPolyDataMapper>::New();
+        m->SetInputData(drillPolyData(burr));
+        m_impl->drill = vtkSmartPointer<vtkActor>::New();
+        m_impl->drill->SetMapper(m);
+        m_impl->drill->GetProperty()->SetColor(0.78, 0.80, 0.84);
+        m_impl->drill->GetProperty()->SetSpecular(0.6);
+        m_impl->drill->GetProperty()->SetSpecularPower(40);
+        m_impl->drill->GetProperty()->SetDiffuse(0.7);
+        m_impl->drillName = burr.name;
+        m_renderer->AddActor(m_impl->drill);
+        m_impl->mapper->AddShadowCaster(m_impl->drill);
+    }
+    auto mat = vtkSmartPointer<vtkMatrix4x4>::New();
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) mat->SetElement(r, c, (*toolToPatient)[c][r]);
+    m_impl->drill->SetUserMatrix(mat);
+    m_impl->drill->SetVisibility(true);
+}
+
+vtkActor* VolumeScene::drillActor() const { return m_impl->drill; }
+
+long long VolumeScene::updateVoxels(const Image& image, const glm::ivec3& lo, const glm::ivec3& hi) {
+    vtkImageData* data = m_impl->data;
+    if (!data) return 0;
+    const glm::ivec3 d = image.geometry().dims;
+    int e[6];
+    for (int k = 0; k < 3; ++k) {
+        e[2 * k] = std::max(0, lo[k]);
+        e[2 * k + 1] = std::min(d[k] - 1, hi[k]);
+        if (e[2 * k] > e[2 * k + 1]) return 0;
+    }
+    copyVoxels(image, data, e);
+    if (m_impl->mapper->UpdateSubExtent(m_renderer, e))
+        return (long long)(e[1] - e[0] + 1) * (e[3] - e[2] + 1) * (e[5] - e[4] + 1);
+    data->Modified(); // no texture yet (or split into blocks): the next render uploads it whole
+    return (long long)d.x * d.y * d.z;
+}
 
 void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& colour, double cutX) {
     auto pts = vtkSmartPointer<vtkPoints>::New();

@@ -14,6 +14,8 @@
 
 #include "simulation/image/reslice.h"
 #include "simulation/mesh/tet_mesh.h"
+#include "viewer/core/rigid_volume_mapper.h"
+#include "viewer/core/tool_model.h"
 #include "viewer/core/volume_preset.h"
 
 class vtkRenderer;
@@ -34,7 +36,13 @@ struct TrajectoryOverlay {
     bool selected = false;
 };
 
-/// A volume rendered by VTK's GPU ray caster in the patient frame.
+/// How the 3D view draws the CT: full volume rendering with the preset's transfer functions, or
+/// the preset's refined isosurfaces (bone; skin and bone).
+enum class VolumeMode { Composite, Isosurface };
+
+/// A volume rendered by VTK's GPU ray caster, extended (RigidVolumeMapper: refined isosurfaces,
+/// jittering, the drill's shadow, sub-box updates), in the patient frame. One light, from the
+/// camera's upper left, shades the volume and the polygons and casts the shadows.
 class VolumeScene {
   public:
     explicit VolumeScene(vtkRenderer* renderer);
@@ -47,6 +55,19 @@ class VolumeScene {
     void setSampleDistance(double mm);
     vtkVolume* volume() const;
     vtkRenderer* renderer() const { return m_renderer; }
+    RigidVolumeMapper* mapper() const;
+    /// Composite (default; jittered by one step) or refined isosurfaces (the preset's; throws
+    /// Error when it has none). Refinement can be switched off on mapper() for comparisons.
+    void setMode(VolumeMode mode);
+    VolumeMode mode() const;
+    /// Shows the drill at `toolToPatient` (tool frame of tool_model.h → LPS mm), casting a soft
+    /// shadow on the volume; nullopt hides it.
+    void setDrill(const BurrSpec& burr, const std::optional<glm::dmat4>& toolToPatient);
+    vtkActor* drillActor() const;
+    /// The voxels of `image` (the image given to setImage, edited) in the index box [lo, hi]
+    /// changed: copies them into the scene's copy and re-uploads only that box to the GPU (the
+    /// whole volume when the box cannot be uploaded alone). Returns the voxels uploaded.
+    long long updateVoxels(const Image& image, const glm::ivec3& lo, const glm::ivec3& hi);
     /// Shows the boundary surface of a tetrahedral mesh (patient mm) as a polygonal actor, and
     /// cuts the volume away on the patient's right (x < `cutX`) so the mesh inside shows.
     void showMesh(const TetMesh& mesh, const std::array<double, 3>& colour, double cutX = 0.0);

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <vtkColorTransferFunction.h>
+#include <vtkContourValues.h>
 #include <vtkPiecewiseFunction.h>
 #include <vtkVolumeProperty.h>
 
@@ -61,6 +62,30 @@ VolumePreset parseVolumePreset(const std::string& text, const std::string& what)
         p.specular = s.value("specular", p.specular);
         p.specularPower = s.value("specular_power", p.specularPower);
     }
+    if (j.contains("isosurfaces")) {
+        const json& arr = j["isosurfaces"];
+        if (!arr.is_array()) throw Error(what + ": 'isosurfaces' must be an array");
+        for (const json& e : arr) {
+            if (!e.is_object() || !e.contains("value") || !e["value"].is_number())
+                throw Error(what + ": every isosurface needs a numeric 'value'");
+            VolumePreset::Isosurface iso;
+            iso.value = e["value"].get<double>();
+            iso.opacity = e.value("opacity", 1.0);
+            if (!(iso.opacity >= 0.0 && iso.opacity <= 1.0)) throw Error(what + ": isosurface opacity outside [0, 1]");
+            if (e.contains("color")) {
+                const json& c = e["color"];
+                if (!c.is_array() || c.size() != 3) throw Error(what + ": isosurface 'color' needs 3 numbers");
+                for (std::size_t k = 0; k < 3; ++k) {
+                    if (!c[k].is_number() || c[k].get<double>() < 0.0 || c[k].get<double>() > 1.0)
+                        throw Error(what + ": isosurface 'color' outside [0, 1]");
+                    iso.color[k] = c[k].get<double>();
+                }
+            }
+            if (!p.isosurfaces.empty() && iso.value <= p.isosurfaces.back().value)
+                throw Error(what + ": isosurface values must be increasing");
+            p.isosurfaces.push_back(iso);
+        }
+    }
     if (j.contains("window")) {
         p.windowLevel = j["window"].value("level", p.windowLevel);
         p.windowWidth = j["window"].value("width", p.windowWidth);
@@ -87,6 +112,17 @@ VolumePreset builtinPreset(const std::string& name) {
     throw Error("unknown volume preset '" + name + "' (known: " + known + ")");
 }
 
+namespace {
+void applyShading(const VolumePreset& p, vtkVolumeProperty* prop) {
+    prop->SetInterpolationTypeToLinear();
+    prop->ShadeOn();
+    prop->SetAmbient(p.ambient);
+    prop->SetDiffuse(p.diffuse);
+    prop->SetSpecular(p.specular);
+    prop->SetSpecularPower(p.specularPower);
+}
+} // namespace
+
 void applyPreset(const VolumePreset& p, vtkVolumeProperty* prop) {
     auto opacity = vtkSmartPointer<vtkPiecewiseFunction>::New();
     for (const auto& a : p.scalarOpacity) opacity->AddPoint(a[0], a[1]);
@@ -99,12 +135,23 @@ void applyPreset(const VolumePreset& p, vtkVolumeProperty* prop) {
         for (const auto& a : p.gradientOpacity) g->AddPoint(a[0], a[1]);
         prop->SetGradientOpacity(g);
     }
-    prop->SetInterpolationTypeToLinear();
-    prop->ShadeOn();
-    prop->SetAmbient(p.ambient);
-    prop->SetDiffuse(p.diffuse);
-    prop->SetSpecular(p.specular);
-    prop->SetSpecularPower(p.specularPower);
+    applyShading(p, prop);
+}
+
+void applyIsosurfacePreset(const VolumePreset& p, vtkVolumeProperty* prop) {
+    if (p.isosurfaces.empty()) throw Error("volume preset '" + p.name + "' has no isosurfaces");
+    auto opacity = vtkSmartPointer<vtkPiecewiseFunction>::New();
+    auto color = vtkSmartPointer<vtkColorTransferFunction>::New();
+    prop->GetIsoSurfaceValues()->SetNumberOfContours(int(p.isosurfaces.size()));
+    for (std::size_t i = 0; i < p.isosurfaces.size(); ++i) {
+        const auto& s = p.isosurfaces[i];
+        prop->GetIsoSurfaceValues()->SetValue(int(i), s.value);
+        opacity->AddPoint(s.value, s.opacity);
+        color->AddRGBPoint(s.value, s.color[0], s.color[1], s.color[2]);
+    }
+    prop->SetScalarOpacity(opacity);
+    prop->SetColor(color);
+    applyShading(p, prop);
 }
 
 } // namespace trephine::viewer

@@ -18,6 +18,13 @@ struct VolumePreset {
     std::vector<std::array<double, 2>> gradientOpacity;
     double ambient = 0.2, diffuse = 0.8, specular = 0.2, specularPower = 10.0;
     double windowLevel = 40, windowWidth = 400;
+    /// The preset's surfaces for the isosurface mode (increasing values), e.g. skin and bone.
+    struct Isosurface {
+        double value = 0;
+        std::array<double, 3> color{1, 1, 1};
+        double opacity = 1.0;
+    };
+    std::vector<Isosurface> isosurfaces;
 };
 
 /// Parses a preset JSON document; throws Error naming `what` on any problem.
@@ -27,6 +34,10 @@ VolumePreset builtinPreset(const std::string& name);
 std::vector<std::string> builtinPresetNames();
 /// Fills a VTK volume property (linear interpolation, shading on).
 void applyPreset(const VolumePreset& p, vtkVolumeProperty* prop);
+/// Fills a VTK volume property for the isosurface blend mode: the preset's isovalues, each with
+/// its colour and opacity (the transfer functions are evaluated only there). Throws Error when
+/// the preset has no isosurfaces.
+void applyIsosurfacePreset(const VolumePreset& p, vtkVolumeProperty* prop);
 
 /// Window/level presets for CT slices, in HU (as the planning UI offers them).
 struct WindowPreset {

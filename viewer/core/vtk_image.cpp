@@ -36,6 +36,19 @@ vtkSmartPointer<vtkImageData> toVtkImage(const Image& image) {
     return out;
 }
 
+void copyVoxels(const Image& image, vtkImageData* out, const int e[6]) {
+    const ImageGeometry& g = image.geometry();
+    const std::size_t voxel = image.byteSize() / (std::size_t(g.dims.x) * g.dims.y * g.dims.z);
+    const auto* src = static_cast<const unsigned char*>(image.data());
+    auto* dst = static_cast<unsigned char*>(out->GetScalarPointer());
+    const std::size_t row = std::size_t(e[1] - e[0] + 1) * voxel;
+    for (int z = e[4]; z <= e[5]; ++z)
+        for (int y = e[2]; y <= e[3]; ++y) {
+            const std::size_t off = ((std::size_t(z) * g.dims.y + std::size_t(y)) * g.dims.x + std::size_t(e[0])) * voxel;
+            std::memcpy(dst + off, src + off, row);
+        }
+}
+
 vtkSmartPointer<vtkMatrix4x4> patientMatrix(const ImageGeometry& g) {
     auto m = vtkSmartPointer<vtkMatrix4x4>::New();
     for (int r = 0; r < 3; ++r) {

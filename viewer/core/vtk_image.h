@@ -16,6 +16,9 @@ namespace trephine::viewer {
 
 /// Copies the pixels into a new vtkImageData (origin 0, spacing = image spacing).
 vtkSmartPointer<vtkImageData> toVtkImage(const Image& image);
+/// Copies the voxels of the index box `extent` (x0,x1,y0,y1,z0,z1 inclusive, inside the image)
+/// from `image` into `out`, a toVtkImage copy of it, in place and without marking it modified.
+void copyVoxels(const Image& image, vtkImageData* out, const int extent[6]);
 /// The prop matrix taking the vtkImageData above (index · spacing) to the patient frame.
 vtkSmartPointer<vtkMatrix4x4> patientMatrix(const ImageGeometry& g);
 

@@ -1,0 +1,384 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "bench/rigid_bench.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkImageData.h>
+#include <vtkMatrix4x4.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkVolume.h>
+
+#include "planning/case/patient_case.h"
+#include "simulation/common/error.h"
+#include "viewer/core/rigid_study.h"
+#include "viewer/core/tool_model.h"
+#include "viewer/core/vtk_image.h"
+
+namespace trephine::bench {
+
+using viewer::rigid::Frame;
+using viewer::rigid::Scene;
+
+namespace {
+
+struct Dataset {
+    std::string name;
+    vtkSmartPointer<vtkImageData> image;
+    std::vector<double> iso;
+    std::array<double, 3> dir{}; ///< from the focal point (the volume's centre) toward the eye
+    std::string fvrPreset = "CT-Bone";
+};
+
+struct Measure {
+    double db = 0, ms = 0;
+};
+
+struct Row {
+    double step = 0;
+    Measure stock, ours, fvr, fvrJitter;
+};
+
+std::array<double, 3> centreOf(vtkImageData* im) {
+    double b[6];
+    im->GetBounds(b);
+    return {0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])};
+}
+
+void aim(Scene& s, const Dataset& d) {
+    double b[6];
+    d.image->GetBounds(b);
+    const double diag = std::sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) + (b[5] - b[4]) * (b[5] - b[4]));
+    const auto c = centreOf(d.image);
+    const double n = std::sqrt(d.dir[0] * d.dir[0] + d.dir[1] * d.dir[1] + d.dir[2] * d.dir[2]);
+    const double dist = 1.9 * diag; // 30° view angle: the whole volume in view
+    s.lookAt({c[0] + dist * d.dir[0] / n, c[1] + dist * d.dir[1] / n, c[2] + dist * d.dir[2] / n}, c, {0, 0, 1});
+}
+
+std::vector<std::array<double, 3>> boneColours(std::size_t n) {
+    std::vector<std::array<double, 3>> c;
+    for (std::size_t i = 0; i < n; ++i) c.push_back(i + 1 == n ? std::array<double, 3>{0.95, 0.91, 0.82} : std::array<double, 3>{0.9, 0.7, 0.6});
+    return c;
+}
+
+Measure measure(Scene& s, const Frame& ref, int frames, Frame* keep = nullptr) {
+    Frame f = s.render(frames);
+    Measure m{viewer::rigid::psnr(f, ref), f.ms};
+    if (keep) *keep = std::move(f);
+    return m;
+}
+
+void setIso(Scene& s, const Dataset& d, bool stock, double step) {
+    s.setIsosurfaces(d.iso, boneColours(d.iso.size()));
+    s.useStockMapper(stock);
+    s.setSampleDistance(step);
+    s.mapper()->SetJitter(0.0);
+    s.mapper()->SetRefinement(true);
+    s.mapper()->SetRefinementIterations(4);
+}
+
+void setFvr(Scene& s, const Dataset& d, bool stock, double step, double jitter) {
+    s.setComposite(d.fvrPreset);
+    s.useStockMapper(stock);
+    s.setSampleDistance(step);
+    s.mapper()->SetJitter(jitter);
+}
+
+// Stock VTK's time to reach `db`: log-linear interpolation of its (step → dB, ms) curve; the
+// finest steps first. Returns < 0 when it never reaches it.
+double stockTimeAt(const std::vector<std::pair<double, Measure>>& curve, double db) {
+    // curve sorted by decreasing step (coarse to fine): dB rises.
+    for (std::size_t i = 0; i + 1 < curve.size(); ++i) {
+        const Measure& a = curve[i].second;
+        const Measure& b = curve[i + 1].second;
+        if (a.db >= db) return a.ms;
+        if (b.db >= db) {
+            const double t = (db - a.db) / (b.db - a.db);
+            return std::exp(std::log(a.ms) + t * (std::log(b.ms) - std::log(a.ms)));
+        }
+    }
+    return -1;
+}
+
+void writeSvg(const std::string& path, const std::vector<std::pair<std::string, std::vector<Row>>>& all,
+              const std::string& device) {
+    const int panelW = 360, H = 330, left = 50, top = 40, plotW = 280, plotH = 230;
+    const int W = panelW * int(all.size()) + 20;
+    std::ofstream s(path);
+    if (!s) throw Error("cannot write " + path);
+    s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
+      << "' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n";
+    s << "<text x='10' y='18' font-size='14'>Rigid rendering: PSNR vs sample distance (" << device << ")</text>\n";
+    const char* colours[4] = {"#c0392b", "#2471a3", "#7d3c98", "#229954"};
+    const char* labels[4] = {"stock VTK isosurface", "refined isosurface (ours)", "FVR", "FVR + jitter"};
+    for (std::size_t p = 0; p < all.size(); ++p) {
+        const int x0 = 10 + int(p) * panelW + left, y0 = top;
+        const auto& rows = all[p].second;
+        double lo = 1e9, hi = -1e9;
+        for (const Row& r : rows)
+            for (const Measure* m : {&r.stock, &r.ours, &r.fvr, &r.fvrJitter})
+                if (std::isfinite(m->db)) lo = std::min(lo, m->db), hi = std::max(hi, m->db);
+        lo = std::floor(lo / 5) * 5, hi = std::ceil(hi / 5) * 5 + 1e-9;
+        const double smin = rows.front().step, smax = rows.back().step;
+        auto X = [&](double st) { return x0 + plotW * (std::log2(st) - std::log2(smin)) / (std::log2(smax) - std::log2(smin)); };
+        auto Y = [&](double db) { return y0 + plotH * (1 - (std::min(db, hi) - lo) / (hi - lo)); };
+        s << "<text x='" << x0 << "' y='" << y0 - 6 << "'>" << all[p].first << "</text>\n";
+        s << "<rect x='" << x0 << "' y='" << y0 << "' width='" << plotW << "' height='" << plotH << "' fill='none' stroke='#888'/>\n";
+        for (double db = lo; db <= hi; db += 5)
+            s << "<text x='" << x0 - 30 << "' y='" << Y(db) + 4 << "'>" << int(db) << "</text>\n";
+        for (const Row& r : rows)
+            s << "<text x='" << X(r.step) - 10 << "' y='" << y0 + plotH + 16 << "'>" << r.step << "</text>\n";
+        s << "<text x='" << x0 + plotW / 2 - 60 << "' y='" << y0 + plotH + 32 << "'>sample distance (mm)</text>\n";
+        for (int k = 0; k < 4; ++k) {
+            s << "<polyline fill='none' stroke-width='2' stroke='" << colours[k] << "' points='";
+            for (const Row& r : rows) {
+                const Measure& m = k == 0 ? r.stock : k == 1 ? r.ours : k == 2 ? r.fvr : r.fvrJitter;
+                s << X(r.step) << "," << Y(m.db) << " ";
+            }
+            s << "'/>\n";
+            if (p == 0)
+                s << "<text x='" << x0 + 8 << "' y='" << y0 + plotH - 60 + 14 * k << "' fill='" << colours[k] << "'>"
+                  << labels[k] << "</text>\n";
+        }
+    }
+    s << "</svg>\n";
+}
+
+} // namespace
+
+int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
+    std::vector<Dataset> sets;
+    if (!opt.caseDir.empty()) {
+        const PatientCase pc = PatientCase::open(opt.caseDir);
+        sets.push_back({"default CT (iso 400 HU)", viewer::toVtkImage(pc.ct()), {400}, {-0.45, -0.85, 0.35}});
+    }
+    if (opt.analytic) {
+        sets.push_back({"rippled sphere (r 50 mm)", viewer::rigid::sphereVolume(128, 50, {63.5, 63.5, 63.5}, 0.5),
+                        {400}, {-0.4, -1.0, 0.45}});
+        sets.push_back({"Menger sponge (level 3)", viewer::rigid::mengerVolume(3, 5), {0}, {0.8, -1.0, 0.7}});
+    }
+    if (sets.empty()) throw Error("bench rigid: nothing to measure (give --case DIR or keep the analytic volumes)");
+    if (!opt.images.empty()) std::filesystem::create_directories(opt.images);
+
+    std::string device = "VTK GPU ray caster";
+    std::ostringstream csv;
+    csv << "dataset,step_mm,stock_db,stock_ms,ours_db,ours_ms,fvr_db,fvr_ms,fvr_jitter_db,fvr_jitter_ms\n";
+    std::vector<std::pair<std::string, std::vector<Row>>> all;
+    std::vector<std::string> summaries;
+
+    for (const Dataset& d : sets) {
+        Scene s(opt.size, opt.size);
+        s.setInput(d.image);
+        aim(s, d);
+        if (all.empty()) {
+            s.render(0);
+            const char* r = s.window()->ReportCapabilities();
+            if (r) {
+                const std::string caps(r);
+                const auto p = caps.find("OpenGL renderer string:");
+                if (p != std::string::npos) device = caps.substr(p + 24, caps.find('\n', p) - p - 24);
+            }
+            out << "Rigid rendering study, " << opt.size << "x" << opt.size << ", renderer: " << device << "\n"
+                << "PSNR (dB) against VTK's own rendering at a " << opt.referenceStep
+                << " mm step (isosurface vs the stock isosurface, FVR vs stock FVR without jitter); ms/frame median of "
+                << opt.frames << ".\n";
+        }
+        setIso(s, d, true, opt.referenceStep);
+        const Frame refIso = s.render(1);
+        setFvr(s, d, true, opt.referenceStep, 0.0);
+        const Frame refFvr = s.render(1);
+        out << "\n== " << d.name << " (" << d.image->GetDimensions()[0] << "x" << d.image->GetDimensions()[1] << "x"
+            << d.image->GetDimensions()[2] << " voxels; references " << refIso.ms << " / " << refFvr.ms << " ms) ==\n";
+        char line[256];
+        std::snprintf(line, sizeof line, "%8s | %18s | %18s | %18s | %18s\n", "step mm", "stock iso dB / ms",
+                      "refined iso dB / ms", "FVR dB / ms", "FVR+jitter dB / ms");
+        out << line;
+        std::vector<Row> rows;
+        std::vector<double> steps = opt.steps;
+        std::sort(steps.begin(), steps.end());
+        for (double step : steps) {
+            Row r;
+            r.step = step;
+            Frame keepStock, keepOurs;
+            setIso(s, d, true, step);
+            r.stock = measure(s, refIso, opt.frames, &keepStock);
+            setIso(s, d, false, step);
+            r.ours = measure(s, refIso, opt.frames, &keepOurs);
+            setFvr(s, d, false, step, 0.0);
+            r.fvr = measure(s, refFvr, opt.frames);
+            setFvr(s, d, false, step, 1.0);
+            r.fvrJitter = measure(s, refFvr, opt.frames);
+            std::snprintf(line, sizeof line, "%8.2f | %8.1f / %7.0f | %8.1f / %7.0f | %8.1f / %7.0f | %8.1f / %7.0f\n", step,
+                          r.stock.db, r.stock.ms, r.ours.db, r.ours.ms, r.fvr.db, r.fvr.ms, r.fvrJitter.db, r.fvrJitter.ms);
+            out << line << std::flush;
+            csv << '"' << d.name << "\"," << step << ',' << r.stock.db << ',' << r.stock.ms << ',' << r.ours.db << ','
+                << r.ours.ms << ',' << r.fvr.db << ',' << r.fvr.ms << ',' << r.fvrJitter.db << ',' << r.fvrJitter.ms << "\n";
+            if (!opt.images.empty() && std::abs(step - 2.0) < 1e-9) {
+                const std::string base = opt.images + "/" + std::string(1, char('a' + all.size()));
+                viewer::rigid::writePng(keepStock, base + "_stock_iso_2mm.png");
+                viewer::rigid::writePng(keepOurs, base + "_refined_iso_2mm.png");
+            }
+            rows.push_back(r);
+        }
+        // Refinement iterations at 2 mm.
+        out << "refinement iterations at 2 mm (dB / ms):";
+        for (int it : {-1, 0, 1, 2, 4, 8}) {
+            setIso(s, d, false, 2.0);
+            s.mapper()->SetRefinementIterations(it);
+            const Measure m = measure(s, refIso, opt.frames);
+            std::snprintf(line, sizeof line, "  %s %.1f / %.0f", it < 0 ? "none" : std::to_string(it).c_str(), m.db, m.ms);
+            out << line;
+        }
+        out << "\n";
+        // Speed-up at equal quality: stock VTK's time to reach our 2 mm PSNR, over our 2 mm time.
+        const auto at2 = std::find_if(rows.begin(), rows.end(), [](const Row& r) { return std::abs(r.step - 2.0) < 1e-9; });
+        if (at2 != rows.end()) {
+            std::vector<std::pair<double, Measure>> curve;
+            for (auto it = rows.rbegin(); it != rows.rend(); ++it) curve.emplace_back(it->step, it->stock);
+            double t = stockTimeAt(curve, at2->ours.db);
+            for (double finer : {0.125, 0.1}) { // go finer while stock VTK has not caught up
+                if (t > 0) break;
+                setIso(s, d, true, finer);
+                curve.emplace_back(finer, measure(s, refIso, opt.frames));
+                std::snprintf(line, sizeof line, "stock iso at %.3f mm: %.1f dB / %.0f ms\n", finer, curve.back().second.db,
+                              curve.back().second.ms);
+                out << line;
+                t = stockTimeAt(curve, at2->ours.db);
+            }
+            if (t > 0)
+                std::snprintf(line, sizeof line, "speedup at equal quality: %.1f (%s: stock VTK needs %.0f ms for the %.1f dB our refined isosurface reaches at 2 mm in %.0f ms)",
+                              t / at2->ours.ms, d.name.c_str(), t, at2->ours.db, at2->ours.ms);
+            else
+                std::snprintf(line, sizeof line, "speedup at equal quality: > %.1f (%s: stock VTK stays below %.1f dB even at %.2f mm, %.0f ms)",
+                              curve.back().second.ms / at2->ours.ms, d.name.c_str(), at2->ours.db, curve.back().first,
+                              curve.back().second.ms);
+            summaries.push_back(line);
+            out << line << "\n";
+        }
+        // Shadows from the drill: cost at 2 mm, refined isosurface and FVR.
+        {
+            setIso(s, d, false, 2.0);
+            const Frame f = s.render(1);
+            const int cx = f.width / 2, cy = f.height / 2;
+            const float z = f.depth[std::size_t(cy) * std::size_t(f.width) + std::size_t(cx)];
+            if (z < 1.0f) {
+                s.renderer()->SetDisplayPoint(cx, cy, z);
+                s.renderer()->DisplayToWorld();
+                const double* w = s.renderer()->GetWorldPoint();
+                double eye[3];
+                s.renderer()->GetActiveCamera()->GetPosition(eye);
+                double v[3] = {eye[0] - w[0] / w[3], eye[1] - w[1] / w[3], eye[2] - w[2] / w[3]};
+                const double vn = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+                for (double& x : v) x /= vn;
+                // Tool axis toward the eye, tip 6 mm off the surface.
+                auto pm = vtkSmartPointer<vtkPolyDataMapper>::New();
+                pm->SetInputData(viewer::drillPolyData(viewer::standardBurrs()[3]));
+                auto drill = vtkSmartPointer<vtkActor>::New();
+                drill->SetMapper(pm);
+                auto mat = vtkSmartPointer<vtkMatrix4x4>::New();
+                double ax[3] = {v[0], v[1], v[2]}, up[3] = {0, 0, 1};
+                double ux[3] = {up[1] * ax[2] - up[2] * ax[1], up[2] * ax[0] - up[0] * ax[2], up[0] * ax[1] - up[1] * ax[0]};
+                const double un = std::sqrt(ux[0] * ux[0] + ux[1] * ux[1] + ux[2] * ux[2]);
+                for (double& x : ux) x /= un;
+                const double uy[3] = {ax[1] * ux[2] - ax[2] * ux[1], ax[2] * ux[0] - ax[0] * ux[2], ax[0] * ux[1] - ax[1] * ux[0]};
+                for (int r = 0; r < 3; ++r) {
+                    mat->SetElement(r, 0, ux[r]);
+                    mat->SetElement(r, 1, uy[r]);
+                    mat->SetElement(r, 2, ax[r]);
+                    mat->SetElement(r, 3, w[r] / w[3] + 6.0 * ax[r]);
+                }
+                drill->SetUserMatrix(mat);
+                s.renderer()->AddActor(drill);
+                s.mapper()->AddShadowCaster(drill);
+                out << "drill shadow at 2 mm (ms/frame):";
+                for (const bool iso : {true, false}) {
+                    if (iso) setIso(s, d, false, 2.0);
+                    else setFvr(s, d, false, 2.0, 1.0);
+                    double ms[3];
+                    for (int mode = 0; mode < 3; ++mode) {
+                        s.mapper()->SetShadowMode(mode);
+                        Frame g = s.render(opt.frames);
+                        ms[mode] = g.ms;
+                        if (!opt.images.empty() && mode == 2 && all.empty())
+                            viewer::rigid::writePng(g, opt.images + "/a_drill_shadow_soft_" + (iso ? "iso" : "fvr") + ".png");
+                    }
+                    std::snprintf(line, sizeof line, "  %s none %.0f, hard %.0f, soft %.0f", iso ? "refined iso:" : "FVR+jitter:",
+                                  ms[0], ms[1], ms[2]);
+                    out << line;
+                }
+                out << "\n";
+                s.mapper()->SetShadowModeToOff();
+                s.mapper()->RemoveAllShadowCasters();
+                s.renderer()->RemoveActor(drill);
+            }
+        }
+        all.emplace_back(d.name, std::move(rows));
+    }
+
+    // Sub-box update against a full upload, on the first (largest) volume.
+    {
+        const Dataset& d = sets.front();
+        Scene s(256, 256);
+        s.setInput(d.image);
+        aim(s, d);
+        setIso(s, d, false, 1.0);
+        s.render(0);
+        int dims[3];
+        d.image->GetDimensions(dims);
+        std::vector<double> sub, full;
+        for (int i = 0; i < 20; ++i) {
+            const int x0 = (dims[0] - 32) / 2 + (i % 5), y0 = (dims[1] - 32) / 2, z0 = (dims[2] - 32) / 2;
+            const int e[6] = {x0, x0 + 31, y0, y0 + 31, z0, z0 + 31};
+            s.window()->MakeCurrent();
+            s.window()->WaitForCompletion();
+            auto t0 = std::chrono::steady_clock::now();
+            if (!s.mapper()->UpdateSubExtent(s.renderer(), e)) throw Error("bench rigid: the sub-box upload was refused");
+            s.window()->WaitForCompletion();
+            sub.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+            d.image->Modified();
+            t0 = std::chrono::steady_clock::now();
+            s.mapper()->PreLoadData(s.renderer(), s.volume());
+            s.window()->WaitForCompletion();
+            full.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::sort(sub.begin(), sub.end());
+        std::sort(full.begin(), full.end());
+        char line[256];
+        std::snprintf(line, sizeof line, "sub-box update (%s): 32^3 box %.3f ms vs full upload %.1f ms (%dx%dx%d), %.0fx faster",
+                      d.name.c_str(), sub[sub.size() / 2], full[full.size() / 2], dims[0], dims[1], dims[2],
+                      full[full.size() / 2] / std::max(1e-6, sub[sub.size() / 2]));
+        out << "\n" << line << "\n";
+        summaries.push_back(line);
+    }
+    if (!opt.csv.empty()) {
+        std::ofstream f(opt.csv);
+        if (!f) throw Error("cannot write " + opt.csv);
+        f << csv.str();
+    }
+    if (!opt.svg.empty()) writeSvg(opt.svg, all, device);
+    // The summary: every dataset's line, the sub-box line, and last the first dataset's (the
+    // default CT when given) speed-up at equal quality.
+    out << "\n";
+    for (const std::string& l : summaries) out << l << "\n";
+    for (const std::string& l : summaries)
+        if (l.rfind("speedup at equal quality", 0) == 0) {
+            out << l << "\n";
+            break;
+        }
+    return 0;
+}
+
+} // namespace trephine::bench
