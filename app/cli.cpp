@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/cli.h"
+#include "app/simulation.h"
 
 #include <cmath>
 #include <cctype>
@@ -259,6 +260,32 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     benchTetray->add_option("--frames", trOpt.frames, "Timed frames per configuration");
     benchTetray->add_option("--svg", trOpt.svg, "Write a plot of FPS and error vs mesh size");
 
+    CLI::App* simCmd = app.add_subcommand("sim", "The craniotomy simulation without the GUI");
+    simCmd->require_subcommand(1);
+    ReplayOptions rep;
+    CLI::App* simReplay = simCmd->add_subcommand("replay", "Run a recorded drilling trajectory headless and write the session report");
+    simReplay->add_option("--case", rep.caseDir, "Case folder")->required();
+    simReplay->add_option("--trajectory", rep.trajectory, "Trajectory CSV (t,x,y,z,qw,qx,qy,qz,buttons)")->required();
+    simReplay->add_option("--report", rep.report, "Write the session report (JSON) here");
+    simReplay->add_option("--plan", rep.planPath, "Plan (default: the case's plan.json when there is one)");
+    simReplay->add_option("--burr", rep.burr, "Burr index (0 = Round 2 mm; default 3 = Round 6 mm)");
+    simReplay->add_option("--frames", rep.frames, "Write PNG frames of the drilled skull into this folder");
+    simReplay->add_option("--frame-every", rep.frameEvery, "Seconds of session time between frames (default 1)");
+    simReplay->add_option("--frame-size", rep.frameSize, "Frame width in pixels (default 640)");
+    std::string demoCase, demoPlan, demoOut;
+    double demoSeconds = 20.0;
+    CLI::App* simDemo = simCmd->add_subcommand("demo-trajectory", "Write a scripted craniotomy around the plan's entry as a trajectory CSV");
+    simDemo->add_option("--case", demoCase, "Case folder")->required();
+    simDemo->add_option("--plan", demoPlan, "Plan (default: the case's plan.json)");
+    simDemo->add_option("--out", demoOut, "CSV to write")->required();
+    simDemo->add_option("--seconds", demoSeconds, "Duration (default 20)");
+    HapticsBenchOptions hb;
+    bool hbNoRender = false;
+    CLI::App* benchHaptics = benchCmd->add_subcommand("haptics", "Haptic loop: rate, period jitter and tick cost while drilling the case's CT");
+    benchHaptics->add_option("--case", hb.caseDir, "Case folder")->required();
+    benchHaptics->add_option("--plan", hb.planPath, "Plan (default: the case's plan.json)");
+    benchHaptics->add_option("--seconds", hb.seconds, "Session length (default 10)");
+    benchHaptics->add_flag("--no-render", hbNoRender, "Do not render meanwhile");
     CLI::App* benchRigid = benchCmd->add_subcommand(
         "rigid", "Rigid rendering study: stock vs refined isosurfaces, FVR with and without jitter, shadows, sub-box upload");
     bench::RigidStudyOptions rgOpt;
@@ -401,6 +428,12 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             plan::savePlan(p, planOut);
             std::printf("%s", plan::describe(p).c_str());
             return 0;
+        }
+        if (*simReplay) return runSimReplay(rep);
+        if (*simDemo) return runSimDemoTrajectory(demoCase, demoPlan, demoOut, demoSeconds);
+        if (*benchHaptics) {
+            hb.render = !hbNoRender;
+            return runHapticsBench(hb);
         }
         if (*benchRigid) {
             if (!viewer::haveDisplay()) throw Error("bench rigid needs an X display for OpenGL (run under xvfb-run -a)");

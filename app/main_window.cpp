@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/main_window.h"
 
+#include "app/simulation.h"
+#include "app/simulation_widget.h"
+
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
@@ -49,15 +52,6 @@ namespace {
 constexpr std::array<SliceOrientation, 3> kOrientations{SliceOrientation::Axial, SliceOrientation::Sagittal,
                                                           SliceOrientation::Coronal};
 
-QWidget* comingPage(const QString& title, const QString& text) {
-    auto* w = new QWidget;
-    auto* l = new QVBoxLayout(w);
-    auto* t = new QLabel("<h2>" + title + "</h2><p>" + text + "</p>");
-    t->setWordWrap(true);
-    t->setAlignment(Qt::AlignCenter);
-    l->addWidget(t);
-    return w;
-}
 } // namespace
 
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
@@ -66,15 +60,26 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     m_stack = new QStackedWidget(this);
     m_stack->addWidget(buildPlanningPage());
     {
-        QWidget* sim = comingPage(
-            "Simulation",
-            "The craniotomy trainer: drill the patient's skull with a 6-DoF device, then touch the brain. "
-            "Open a case and plan an entry point first; drilling arrives with the simulation issues.");
+        // Simulation: the craniotomy trainer (the skull drilled at 1 kHz, see SimulationWidget).
+        auto* sim = new QWidget;
+        auto* lay = new QVBoxLayout(sim);
+        lay->setContentsMargins(0, 0, 0, 0);
         m_simLabel = new QLabel("No trajectory handed over yet (Plan ▸ Start simulation).");
         m_simLabel->setObjectName("simulationTrajectory");
-        m_simLabel->setAlignment(Qt::AlignCenter);
         m_simLabel->setWordWrap(true);
-        sim->layout()->addWidget(m_simLabel);
+        lay->addWidget(m_simLabel);
+        m_simWidget = new SimulationWidget(sim);
+        m_simWidget->setObjectName("simulationWidget");
+        lay->addWidget(m_simWidget, 1);
+        connect(m_simWidget, &SimulationWidget::backToPlanning, this, [this] {
+            if (m_simWidget->running()) m_simWidget->finish();
+            if (isFullScreen()) showNormal();
+            setMode(Mode::Planning);
+        });
+        connect(m_simWidget, &SimulationWidget::finished, this, [this](const QString& text) {
+            m_simLabel->setText("Session finished. " + text);
+            statusBar()->showMessage("Session finished: the report is in the case folder (session_report.json)");
+        });
         m_stack->addWidget(sim);
     }
     m_designer = new stylefx::DesignerWidget;
@@ -859,6 +864,16 @@ bool MainWindow::startSimulation() {
                             .arg(t->entry->x, 0, 'f', 1).arg(t->entry->y, 0, 'f', 1).arg(t->entry->z, 0, 'f', 1)
                             .arg(t->lengthMm(), 0, 'f', 1));
     setMode(Mode::Simulation);
+    try {
+        const CraniotomySetup setup = makeCraniotomySetup(*m_ct, m_caseFolder, &*m_simTrajectory, true);
+        const std::string report = m_caseFolder.empty() ? std::string()
+                                                        : (std::filesystem::path(m_caseFolder) / "session_report.json").string();
+        m_simWidget->start(setup, report);
+        m_simWidget->view()->setFocus();
+    } catch (const std::exception& e) {
+        fail(QString("Start simulation: %1").arg(e.what()));
+        return false;
+    }
     return true;
 }
 

@@ -37,6 +37,8 @@ class DesignerWidget;
 
 namespace trephine::app {
 
+class SimulationWidget;
+
 enum class Mode { Planning = 0, Simulation = 1, StyleDesigner = 2 };
 /// What a left click in a slice pane does.
 enum class Placing { None = 0, Target = 1, Entry = 2 };
@@ -106,6 +108,7 @@ class MainWindow : public QMainWindow {
     /// Shows the three slice planes in the 3D pane.
     void showSlicePlanesIn3d(bool on);
     const std::optional<plan::Trajectory>& simulationTrajectory() const { return m_simTrajectory; }
+    SimulationWidget* simulationWidget() const { return m_simWidget; }
 
   private:
     void buildMenus();
@@ -143,6 +146,7 @@ class MainWindow : public QMainWindow {
     QDockWidget* m_trajDock = nullptr;
     QLabel* m_planLabel = nullptr;
     QLabel* m_simLabel = nullptr;
+    SimulationWidget* m_simWidget = nullptr;
     stylefx::DesignerWidget* m_designer = nullptr;
     QAction *m_placeTarget = nullptr, *m_placeEntry = nullptr, *m_undo = nullptr, *m_redo = nullptr;
     std::optional<plan::Trajectory> m_simTrajectory;

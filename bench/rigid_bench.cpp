@@ -44,12 +44,13 @@ struct Dataset {
 };
 
 struct Measure {
-    double db = 0, ms = 0;
+    double db = 0, ms = 0; ///< dB against the primary reference
+    double db2 = 0;        ///< isosurfaces: dB against the stock reference
 };
 
 struct Row {
     double step = 0;
-    Measure stock, ours, fvr, fvrJitter;
+    Measure stock, plain, ours, fvr, fvrJitter; ///< plain: refined without sub-steps
 };
 
 std::array<double, 3> centreOf(vtkImageData* im) {
@@ -74,20 +75,22 @@ std::vector<std::array<double, 3>> boneColours(std::size_t n) {
     return c;
 }
 
-Measure measure(Scene& s, const Frame& ref, int frames, Frame* keep = nullptr) {
+Measure measure(Scene& s, const Frame& ref, int frames, Frame* keep = nullptr, const Frame* ref2 = nullptr) {
     Frame f = s.render(frames);
-    Measure m{viewer::rigid::psnr(f, ref), f.ms};
+    Measure m{viewer::rigid::psnr(f, ref), f.ms, ref2 ? viewer::rigid::psnr(f, *ref2) : 0.0};
     if (keep) *keep = std::move(f);
     return m;
 }
 
-void setIso(Scene& s, const Dataset& d, bool stock, double step) {
+void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps = true) {
     s.setIsosurfaces(d.iso, boneColours(d.iso.size()));
     s.useStockMapper(stock);
     s.setSampleDistance(step);
     s.mapper()->SetJitter(0.0);
     s.mapper()->SetRefinement(true);
     s.mapper()->SetRefinementIterations(4);
+    s.mapper()->SetSubStepping(subSteps);
+    s.mapper()->SetSubStepVoxels(0.5);
 }
 
 void setFvr(Scene& s, const Dataset& d, bool stock, double step, double jitter) {
@@ -122,14 +125,15 @@ void writeSvg(const std::string& path, const std::vector<std::pair<std::string, 
     s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
       << "' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n";
     s << "<text x='10' y='18' font-size='14'>Rigid rendering: PSNR vs sample distance (" << device << ")</text>\n";
-    const char* colours[4] = {"#c0392b", "#2471a3", "#7d3c98", "#229954"};
-    const char* labels[4] = {"stock VTK isosurface", "refined isosurface (ours)", "FVR", "FVR + jitter"};
+    const char* colours[5] = {"#c0392b", "#e59866", "#2471a3", "#7d3c98", "#229954"};
+    const char* labels[5] = {"stock VTK isosurface", "refined, no sub-steps", "refined + sub-steps (ours)", "FVR",
+                             "FVR + jitter"};
     for (std::size_t p = 0; p < all.size(); ++p) {
         const int x0 = 10 + int(p) * panelW + left, y0 = top;
         const auto& rows = all[p].second;
         double lo = 1e9, hi = -1e9;
         for (const Row& r : rows)
-            for (const Measure* m : {&r.stock, &r.ours, &r.fvr, &r.fvrJitter})
+            for (const Measure* m : {&r.stock, &r.plain, &r.ours, &r.fvr, &r.fvrJitter})
                 if (std::isfinite(m->db)) lo = std::min(lo, m->db), hi = std::max(hi, m->db);
         lo = std::floor(lo / 5) * 5, hi = std::ceil(hi / 5) * 5 + 1e-9;
         const double smin = rows.front().step, smax = rows.back().step;
@@ -142,15 +146,15 @@ void writeSvg(const std::string& path, const std::vector<std::pair<std::string, 
         for (const Row& r : rows)
             s << "<text x='" << X(r.step) - 10 << "' y='" << y0 + plotH + 16 << "'>" << r.step << "</text>\n";
         s << "<text x='" << x0 + plotW / 2 - 60 << "' y='" << y0 + plotH + 32 << "'>sample distance (mm)</text>\n";
-        for (int k = 0; k < 4; ++k) {
+        for (int k = 0; k < 5; ++k) {
             s << "<polyline fill='none' stroke-width='2' stroke='" << colours[k] << "' points='";
             for (const Row& r : rows) {
-                const Measure& m = k == 0 ? r.stock : k == 1 ? r.ours : k == 2 ? r.fvr : r.fvrJitter;
+                const Measure& m = k == 0 ? r.stock : k == 1 ? r.plain : k == 2 ? r.ours : k == 3 ? r.fvr : r.fvrJitter;
                 s << X(r.step) << "," << Y(m.db) << " ";
             }
             s << "'/>\n";
             if (p == 0)
-                s << "<text x='" << x0 + 8 << "' y='" << y0 + plotH - 60 + 14 * k << "' fill='" << colours[k] << "'>"
+                s << "<text x='" << x0 + 8 << "' y='" << y0 + plotH - 74 + 14 * k << "' fill='" << colours[k] << "'>"
                   << labels[k] << "</text>\n";
         }
     }
@@ -175,12 +179,13 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
 
     std::string device = "VTK GPU ray caster";
     std::ostringstream csv;
-    csv << "dataset,step_mm,stock_db,stock_ms,ours_db,ours_ms,fvr_db,fvr_ms,fvr_jitter_db,fvr_jitter_ms\n";
+    csv << "dataset,step_mm,stock_db,stock_db_vs_stock_ref,stock_ms,refined_db,refined_db_vs_stock_ref,refined_ms,"
+           "refined_sub_db,refined_sub_db_vs_stock_ref,refined_sub_ms,fvr_db,fvr_ms,fvr_jitter_db,fvr_jitter_ms\n";
     std::vector<std::pair<std::string, std::vector<Row>>> all;
     std::vector<std::string> summaries;
 
+    Scene s(opt.size, opt.size); // one window for the whole study
     for (const Dataset& d : sets) {
-        Scene s(opt.size, opt.size);
         s.setInput(d.image);
         aim(s, d);
         if (all.empty()) {
@@ -192,19 +197,27 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
                 if (p != std::string::npos) device = caps.substr(p + 24, caps.find('\n', p) - p - 24);
             }
             out << "Rigid rendering study, " << opt.size << "x" << opt.size << ", renderer: " << device << "\n"
-                << "PSNR (dB) against VTK's own rendering at a " << opt.referenceStep
-                << " mm step (isosurface vs the stock isosurface, FVR vs stock FVR without jitter); ms/frame median of "
-                << opt.frames << ".\n";
+                << "PSNR (dB) against references rendered at a " << opt.referenceStep
+                << " mm step: isosurfaces against the converged surface (dB: our refined surface with sub-steps at that"
+                << " step, i.e. the exact trilinear isosurface shaded on it) and against VTK's stock isosurface (dB*); FVR"
+                << " against stock FVR without jitter. ms/frame: median of " << opt.frames << ".\n";
         }
-        setIso(s, d, true, opt.referenceStep);
+        // Isosurface references at the reference step: converged (our refined surface with
+        // sub-steps: the exact trilinear isosurface, shaded on it) and VTK's own.
+        setIso(s, d, false, opt.referenceStep);
         const Frame refIso = s.render(1);
+        setIso(s, d, true, opt.referenceStep);
+        const Frame refStock = s.render(1);
+        const double agreement = viewer::rigid::psnr(refStock, refIso);
         setFvr(s, d, true, opt.referenceStep, 0.0);
         const Frame refFvr = s.render(1);
         out << "\n== " << d.name << " (" << d.image->GetDimensions()[0] << "x" << d.image->GetDimensions()[1] << "x"
-            << d.image->GetDimensions()[2] << " voxels; references " << refIso.ms << " / " << refFvr.ms << " ms) ==\n";
-        char line[256];
-        std::snprintf(line, sizeof line, "%8s | %18s | %18s | %18s | %18s\n", "step mm", "stock iso dB / ms",
-                      "refined iso dB / ms", "FVR dB / ms", "FVR+jitter dB / ms");
+            << d.image->GetDimensions()[2] << " voxels; references " << refIso.ms << " / " << refStock.ms << " / "
+            << refFvr.ms << " ms; the two isosurface references agree to " << agreement << " dB) ==\n";
+        char line[512];
+        std::snprintf(line, sizeof line, "%7s | %-22s | %-22s | %-22s | %-14s | %-14s\n", "step mm",
+                      "stock iso dB/dB* ms", "refined dB/dB* ms", "refined+sub dB/dB* ms", "FVR dB ms",
+                      "FVR+jit dB ms");
         out << line;
         std::vector<Row> rows;
         std::vector<double> steps = opt.steps;
@@ -214,18 +227,23 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             r.step = step;
             Frame keepStock, keepOurs;
             setIso(s, d, true, step);
-            r.stock = measure(s, refIso, opt.frames, &keepStock);
+            r.stock = measure(s, refIso, opt.frames, &keepStock, &refStock);
+            setIso(s, d, false, step, false);
+            r.plain = measure(s, refIso, opt.frames, nullptr, &refStock);
             setIso(s, d, false, step);
-            r.ours = measure(s, refIso, opt.frames, &keepOurs);
+            r.ours = measure(s, refIso, opt.frames, &keepOurs, &refStock);
             setFvr(s, d, false, step, 0.0);
             r.fvr = measure(s, refFvr, opt.frames);
             setFvr(s, d, false, step, 1.0);
             r.fvrJitter = measure(s, refFvr, opt.frames);
-            std::snprintf(line, sizeof line, "%8.2f | %8.1f / %7.0f | %8.1f / %7.0f | %8.1f / %7.0f | %8.1f / %7.0f\n", step,
-                          r.stock.db, r.stock.ms, r.ours.db, r.ours.ms, r.fvr.db, r.fvr.ms, r.fvrJitter.db, r.fvrJitter.ms);
+            std::snprintf(line, sizeof line,
+                          "%7.2f | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f %7.0f  | %5.1f %7.0f\n",
+                          step, r.stock.db, r.stock.db2, r.stock.ms, r.plain.db, r.plain.db2, r.plain.ms, r.ours.db,
+                          r.ours.db2, r.ours.ms, r.fvr.db, r.fvr.ms, r.fvrJitter.db, r.fvrJitter.ms);
             out << line << std::flush;
-            csv << '"' << d.name << "\"," << step << ',' << r.stock.db << ',' << r.stock.ms << ',' << r.ours.db << ','
-                << r.ours.ms << ',' << r.fvr.db << ',' << r.fvr.ms << ',' << r.fvrJitter.db << ',' << r.fvrJitter.ms << "\n";
+            csv << '"' << d.name << "\"," << step;
+            for (const Measure* m : {&r.stock, &r.plain, &r.ours}) csv << ',' << m->db << ',' << m->db2 << ',' << m->ms;
+            csv << ',' << r.fvr.db << ',' << r.fvr.ms << ',' << r.fvrJitter.db << ',' << r.fvrJitter.ms << "\n";
             if (!opt.images.empty() && std::abs(step - 2.0) < 1e-9) {
                 const std::string base = opt.images + "/" + std::string(1, char('a' + all.size()));
                 viewer::rigid::writePng(keepStock, base + "_stock_iso_2mm.png");
@@ -242,29 +260,51 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             std::snprintf(line, sizeof line, "  %s %.1f / %.0f", it < 0 ? "none" : std::to_string(it).c_str(), m.db, m.ms);
             out << line;
         }
+        out << "\n" << "sub-step length at 2 mm (voxels: dB / ms):";
+        for (double sub : {0.0, 2.0, 1.0, 0.5, 0.25}) {
+            setIso(s, d, false, 2.0, sub > 0);
+            if (sub > 0) s.mapper()->SetSubStepVoxels(sub);
+            const Measure m = measure(s, refIso, opt.frames);
+            std::snprintf(line, sizeof line, "  %s %.1f / %.0f", sub > 0 ? std::to_string(sub).substr(0, 4).c_str() : "off", m.db, m.ms);
+            out << line;
+        }
         out << "\n";
         // Speed-up at equal quality: stock VTK's time to reach our 2 mm PSNR, over our 2 mm time.
         const auto at2 = std::find_if(rows.begin(), rows.end(), [](const Row& r) { return std::abs(r.step - 2.0) < 1e-9; });
         if (at2 != rows.end()) {
+            // Against either reference: stock VTK's (step → dB, ms) curve, coarse to fine, going
+            // finer while it has not caught up.
             std::vector<std::pair<double, Measure>> curve;
             for (auto it = rows.rbegin(); it != rows.rend(); ++it) curve.emplace_back(it->step, it->stock);
-            double t = stockTimeAt(curve, at2->ours.db);
-            for (double finer : {0.125, 0.1}) { // go finer while stock VTK has not caught up
-                if (t > 0) break;
+            auto withDb2 = [](std::vector<std::pair<double, Measure>> c) {
+                for (auto& [st, m] : c) m.db = m.db2;
+                return c;
+            };
+            double t = stockTimeAt(curve, at2->ours.db), t2 = stockTimeAt(withDb2(curve), at2->ours.db2);
+            for (double finer : {0.125, 0.1}) {
+                if (t > 0 && t2 > 0) break;
                 setIso(s, d, true, finer);
-                curve.emplace_back(finer, measure(s, refIso, opt.frames));
-                std::snprintf(line, sizeof line, "stock iso at %.3f mm: %.1f dB / %.0f ms\n", finer, curve.back().second.db,
-                              curve.back().second.ms);
+                curve.emplace_back(finer, measure(s, refIso, opt.frames, nullptr, &refStock));
+                std::snprintf(line, sizeof line, "stock iso at %.3f mm: %.1f / %.1f dB, %.0f ms\n", finer, curve.back().second.db,
+                              curve.back().second.db2, curve.back().second.ms);
                 out << line;
                 t = stockTimeAt(curve, at2->ours.db);
+                t2 = stockTimeAt(withDb2(curve), at2->ours.db2);
             }
-            if (t > 0)
-                std::snprintf(line, sizeof line, "speedup at equal quality: %.1f (%s: stock VTK needs %.0f ms for the %.1f dB our refined isosurface reaches at 2 mm in %.0f ms)",
-                              t / at2->ours.ms, d.name.c_str(), t, at2->ours.db, at2->ours.ms);
+            const double finest = curve.back().second.ms;
+            char vsStock[160];
+            if (t2 > 0)
+                std::snprintf(vsStock, sizeof vsStock, "%.1f against VTK's own reference", t2 / at2->ours.ms);
             else
-                std::snprintf(line, sizeof line, "speedup at equal quality: > %.1f (%s: stock VTK stays below %.1f dB even at %.2f mm, %.0f ms)",
-                              curve.back().second.ms / at2->ours.ms, d.name.c_str(), at2->ours.db, curve.back().first,
-                              curve.back().second.ms);
+                std::snprintf(vsStock, sizeof vsStock, "> %.1f against VTK's own reference", finest / at2->ours.ms);
+            if (t > 0)
+                std::snprintf(line, sizeof line,
+                              "speedup at equal quality: %.1f (%s: stock VTK needs %.0f ms for the %.1f dB our refined isosurface reaches at 2 mm in %.0f ms; %s)",
+                              t / at2->ours.ms, d.name.c_str(), t, at2->ours.db, at2->ours.ms, vsStock);
+            else
+                std::snprintf(line, sizeof line,
+                              "speedup at equal quality: > %.1f (%s: stock VTK stays below the %.1f dB of our 2 mm surface even at %.2f mm, %.0f ms; %s)",
+                              finest / at2->ours.ms, d.name.c_str(), at2->ours.db, curve.back().first, finest, vsStock);
             summaries.push_back(line);
             out << line << "\n";
         }
@@ -331,7 +371,6 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
     // Sub-box update against a full upload, on the first (largest) volume.
     {
         const Dataset& d = sets.front();
-        Scene s(256, 256);
         s.setInput(d.image);
         aim(s, d);
         setIso(s, d, false, 1.0);
@@ -348,16 +387,16 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             if (!s.mapper()->UpdateSubExtent(s.renderer(), e)) throw Error("bench rigid: the sub-box upload was refused");
             s.window()->WaitForCompletion();
             sub.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-            d.image->Modified();
+            const int whole[6] = {0, dims[0] - 1, 0, dims[1] - 1, 0, dims[2] - 1};
             t0 = std::chrono::steady_clock::now();
-            s.mapper()->PreLoadData(s.renderer(), s.volume());
+            s.mapper()->UpdateSubExtent(s.renderer(), whole); // every voxel through the same path
             s.window()->WaitForCompletion();
             full.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         }
         std::sort(sub.begin(), sub.end());
         std::sort(full.begin(), full.end());
-        char line[256];
-        std::snprintf(line, sizeof line, "sub-box update (%s): 32^3 box %.3f ms vs full upload %.1f ms (%dx%dx%d), %.0fx faster",
+        char line[512];
+        std::snprintf(line, sizeof line, "sub-box update (%s): 32^3 box %.3f ms vs the whole volume %.1f ms (%dx%dx%d, same glTexSubImage3D path, brick grid included), %.0fx faster",
                       d.name.c_str(), sub[sub.size() / 2], full[full.size() / 2], dims[0], dims[1], dims[2],
                       full[full.size() / 2] / std::max(1e-6, sub[sub.size() / 2]));
         out << "\n" << line << "\n";

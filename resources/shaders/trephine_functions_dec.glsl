@@ -97,3 +97,15 @@ vec3 trephine_refine(vec3 a, float va, vec3 b, float vb, float iso)
   float f = abs(d) > 1e-7 ? clamp((iso - va) / d, 0.0, 1.0) : 0.5;
   return mix(a, b, f);
 }
+
+// Can a crossing of an isovalue other than the interval [below, above] hold lie within a step
+// of texPos? The brick grid holds each brick's min and max over its trilinear support, dilated
+// by one brick, so a step shorter than a brick cannot leave what the lookup covers.
+bool trephine_mayCross(vec3 texPos, float below, float above)
+{
+  if (trephine_useBricks == 0) return true;
+  vec2 mm = texture3D(trephine_bricks, texPos * trephine_brickScale + trephine_brickOffset).rg;
+  vec2 r = in_scalarsRange[0];
+  mm = (mm - vec2(r.x)) / (r.y - r.x);
+  return mm.y >= above || mm.x <= below;
+}

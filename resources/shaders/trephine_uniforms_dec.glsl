@@ -11,3 +11,8 @@ uniform float trephine_shadowBias;       // in shadow-map depth units
 uniform float trephine_softOffset;       // soft shadows: tap spacing, texels
 uniform float trephine_shadowTexel;      // 1 / shadow-map resolution
 uniform float trephine_shadowStrength;   // 1: no direct light in shadow, 0: no shadow
+uniform int trephine_fineSteps;          // sub-steps per step where a brick may hold a crossing
+uniform int trephine_useBricks;          // 1: skip steps whose brick neighbourhood holds no crossing
+uniform sampler3D trephine_bricks;       // per brick (dilated by one): min, max raw scalar
+uniform vec3 trephine_brickScale;        // texture coordinate -> brick texture coordinate
+uniform vec3 trephine_brickOffset;

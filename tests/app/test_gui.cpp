@@ -17,6 +17,7 @@
 #include <vtkRenderer.h>
 
 #include "app/main_window.h"
+#include "app/simulation_widget.h"
 #include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
 #include "viewer/core/scenes.h"
@@ -233,6 +234,33 @@ class TestGui : public QObject {
         QCOMPARE(int(m_window->mode()), int(Mode::Simulation));
         QVERIFY(m_window->simulationTrajectory().has_value());
         QVERIFY(*m_window->simulationTrajectory() == t);
+        {
+            // The craniotomy trainer: aim at the skull in the middle of the view, press 2 mm in
+            // with the drill on; bone goes, the session report lands in the case folder.
+            trephine::app::SimulationWidget* sim = m_window->simulationWidget();
+            QVERIFY(sim && sim->running());
+            QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
+            const QSize vs = sim->view()->size() * sim->view()->devicePixelRatioF();
+            bool aimed = false;
+            for (int dy = 0; dy < 60 && !aimed; dy += 6) aimed = sim->aimAt(vs.width() / 2, vs.height() / 2 + dy, 2.0);
+            QVERIFY2(aimed, "the middle of the simulation view shows bone");
+            sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-sim-start.png"));
+            sim->setDrillOn(true);
+            QTRY_VERIFY_WITH_TIMEOUT(sim->boneRemovedMm3() > 1.0, 20000);
+            QVERIFY(sim->overlayText().contains("drill ON"));
+            sim->setBurr(1);
+            QVERIFY(sim->overlayText().contains("mm"));
+            QTest::qWait(300);
+            sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-sim-drilled.png"));
+            const trephine::drill::SessionReport r = sim->finish();
+            QVERIFY(!sim->running());
+            QVERIFY(r.boneRemovedMm3 > 1.0);
+            QVERIFY(r.hasPlan);
+            QVERIFY(r.ticks > 100);
+            QFile rep(QDir(folder).filePath("session_report.json"));
+            QVERIFY(rep.open(QIODevice::ReadOnly));
+            QVERIFY(rep.readAll().contains("bone_removed_mm3"));
+        }
         m_window->setMode(Mode::Planning);
         // Reopening the case restores the plan exactly.
         QVERIFY(m_window->openCase(folder));

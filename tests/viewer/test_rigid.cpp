@@ -92,6 +92,7 @@ TEST(RigidMapper, RefinedIsosurfaceDepthMatchesTheSphere) {
     EXPECT_LT(er.worst, 0.05) << "mean " << er.mean;
 
     s.mapper()->SetRefinementIterations(-1); // no refinement: the first sample past the surface
+    s.mapper()->SubSteppingOff();
     const Frame raw = s.render();
     keep(raw, "rigid_sphere_unrefined");
     const DepthError eu = sphereDepthError(s, raw, c, r);
@@ -100,6 +101,40 @@ TEST(RigidMapper, RefinedIsosurfaceDepthMatchesTheSphere) {
     EXPECT_LT(eu.worst, 2.0 + 0.05);
     std::printf("sphere depth error (voxels): refined worst %.4f mean %.4f; unrefined worst %.3f mean %.3f\n",
                 er.worst, er.mean, eu.worst, eu.mean);
+}
+
+TEST(RigidMapper, SubSteppingKeepsBoneThinnerThanTheStep) {
+    // A plate: values peak at 600 in its middle plane and fall by 200 a voxel, so the 400
+    // isosurface bounds a slab two voxels thick; tilted so rays cross it obliquely; step 5 voxels.
+    auto im = vtkSmartPointer<vtkImageData>::New();
+    im->SetDimensions(64, 64, 64);
+    im->AllocateScalars(VTK_SHORT, 1);
+    auto* p = static_cast<short*>(im->GetScalarPointer());
+    for (int z = 0; z < 64; ++z)
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) {
+                const double d = std::abs((y - 32.0) + 0.3 * (x - 32.0) + 0.2 * (z - 32.0)) / std::sqrt(1.13);
+                *p++ = short(std::lround(std::max(-1000.0, 600.0 - 200.0 * d)));
+            }
+    Scene s(160, 160);
+    s.setInput(im);
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.setSampleDistance(5.0);
+    s.lookAt({10, -100, 45}, {32, 32, 32}, {0, 0, 1});
+    auto coverage = [](const Frame& f) {
+        int hit = 0, all = 0;
+        for (int y = 50; y < 110; ++y)
+            for (int x = 50; x < 110; ++x, ++all) hit += f.depth[std::size_t(y) * 160 + std::size_t(x)] < 1.0f;
+        return double(hit) / all;
+    };
+    const Frame safe = s.render();
+    s.mapper()->SubSteppingOff();
+    const Frame plain = s.render();
+    keep(safe, "rigid_thin_plate_substeps");
+    keep(plain, "rigid_thin_plate_plain");
+    std::printf("thin plate coverage at a 5-voxel step: sub-stepping %.3f, plain %.3f\n", coverage(safe), coverage(plain));
+    EXPECT_GT(coverage(safe), 0.999);
+    EXPECT_LT(coverage(plain), 0.6) << "without sub-steps the coarse step misses most of the plate";
 }
 
 TEST(RigidMapper, WoodgrainIsLowForTheRefinedSurfaceAndHighForStockVtk) {
@@ -373,4 +408,33 @@ TEST(ToolModel, EveryBurrIsAClosedSurfaceWithItsTipAtTheOriginAndItsDiameter) {
     EXPECT_GE(standardBurrs().size(), 5u);
     EXPECT_EQ(standardBurrs().front().diameterMm, 2.0);
     EXPECT_EQ(standardBurrs().back().shape, BurrShape::Cylinder);
+}
+
+TEST(RigidMapper, JitterOffIsStockVtkAndJitterOnlyMovesRayStartsWithinAStep) {
+    const std::array<double, 3> c{32, 32, 32};
+    Scene s(160, 160);
+    auto vol = sphereVolume(64, 24, c, 0.3);
+    s.setInput(vol);
+    s.setComposite("CT-Bone");
+    s.setSampleDistance(2.0);
+    s.lookAt({20, -110, 45}, c, {0, 0, 1});
+    s.mapper()->SetJitter(0.0);
+    const Frame ours = s.render();
+    s.useStockMapper(true);
+    const Frame stock = s.render();
+    s.useStockMapper(false);
+    EXPECT_GT(psnr(ours, stock), 60.0) << "without jitter our composite path is VTK's";
+    s.mapper()->SetJitter(1.0);
+    const Frame jittered = s.render();
+    s.setSampleDistance(0.1);
+    s.mapper()->SetJitter(0.0);
+    const Frame fine = s.render();
+    keep(jittered, "rigid_fvr_jitter_2mm");
+    const double pj = psnr(jittered, ours);
+    EXPECT_LT(pj, 45.0) << "jitter changes the picture";
+    double mo = 0, mj = 0;
+    for (std::size_t i = 0; i < ours.rgb.size(); ++i) mo += ours.rgb[i], mj += jittered.rgb[i];
+    EXPECT_NEAR(mj / mo, 1.0, 0.05) << "but not its overall brightness";
+    std::printf("FVR at 2 voxels vs 0.1: no jitter %.1f dB, jitter %.1f dB (jittered vs not: %.1f dB)\n", psnr(ours, fine),
+                psnr(jittered, fine), pj);
 }

@@ -184,12 +184,19 @@ void Scene::setIsosurfaces(const std::vector<double>& values, const std::vector<
     }
     m_property->SetScalarOpacity(op);
     m_property->SetColor(col);
+    // The same shading whatever ran before (setComposite applies a preset's).
+    m_property->SetAmbient(0.2);
+    m_property->SetDiffuse(0.8);
+    m_property->SetSpecular(0.2);
+    m_property->SetSpecularPower(20);
+    m_property->DisableGradientOpacityOn();
 }
 
 void Scene::setComposite(const std::string& presetName) {
     m_ours->SetBlendModeToComposite();
     m_stock->SetBlendModeToComposite();
     applyPreset(builtinPreset(presetName), m_property);
+    m_property->DisableGradientOpacityOff();
 }
 
 void Scene::setSampleDistance(double mm) {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <vtk_glew.h>
 
@@ -32,6 +33,7 @@
 #include <vtkRenderer.h>
 #include <vtkShaderProgram.h>
 #include <vtkShaderProperty.h>
+#include <vtkTemplateAliasMacro.h>
 #include <vtkTextureObject.h>
 #include <vtkUniforms.h>
 #include <vtkVolume.h>
@@ -165,12 +167,101 @@ void RigidVolumeMapper::ReleaseGraphicsResources(vtkWindow* window) {
     if (ShadowColour) ShadowColour->ReleaseGraphicsResources(window);
     if (ShadowFbo) ShadowFbo->ReleaseGraphicsResources(window);
     if (ShadowVao) ShadowVao->ReleaseGraphicsResources();
+    if (BrickTexture) BrickTexture->ReleaseGraphicsResources(window);
+    BrickTexture = nullptr;
+    BricksDirty = true;
     ShadowDepth = nullptr;
     ShadowColour = nullptr;
     ShadowFbo = nullptr;
     ShadowVao = nullptr;
     ShadowProgram = nullptr;
     Superclass::ReleaseGraphicsResources(window);
+}
+
+void RigidVolumeMapper::BuildBricks(const int* box) {
+    auto* image = vtkImageData::SafeDownCast(GetInput());
+    int d[3];
+    image->GetDimensions(d);
+    const int B = BrickSize;
+    int nb[3];
+    for (int k = 0; k < 3; ++k) nb[k] = (d[k] + B - 1) / B;
+    const bool all = !box || nb[0] != BrickDims[0] || nb[1] != BrickDims[1] || nb[2] != BrickDims[2];
+    if (all) {
+        for (int k = 0; k < 3; ++k) BrickDims[k] = nb[k];
+        BrickRaw.assign(std::size_t(2) * nb[0] * nb[1] * nb[2], 0.0f);
+        BrickDilated = BrickRaw;
+    }
+    // Bricks to recompute: those whose support (one voxel beyond) meets the box.
+    int lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+        lo[k] = all ? 0 : std::max(0, (box[2 * k] - 1) / B);
+        hi[k] = all ? nb[k] - 1 : std::min(nb[k] - 1, (box[2 * k + 1] + 1) / B);
+    }
+    const void* ptr = image->GetScalarPointer();
+    const auto bidx = [&](int x, int y, int z) { return 2 * ((std::size_t(z) * nb[1] + std::size_t(y)) * nb[0] + std::size_t(x)); };
+    const auto scan = [&](const auto* v) {
+        using T = std::remove_cv_t<std::remove_pointer_t<decltype(v)>>;
+            for (int bz = lo[2]; bz <= hi[2]; ++bz)
+                for (int by = lo[1]; by <= hi[1]; ++by)
+                    for (int bx = lo[0]; bx <= hi[0]; ++bx) {
+                        double mn = std::numeric_limits<double>::max(), mx = -mn;
+                        const int x0 = std::max(0, bx * B - 1), x1 = std::min(d[0] - 1, (bx + 1) * B);
+                        const int y0 = std::max(0, by * B - 1), y1 = std::min(d[1] - 1, (by + 1) * B);
+                        const int z0 = std::max(0, bz * B - 1), z1 = std::min(d[2] - 1, (bz + 1) * B);
+                        for (int z = z0; z <= z1; ++z)
+                            for (int y = y0; y <= y1; ++y) {
+                                const T* row = v + (std::size_t(z) * d[1] + std::size_t(y)) * d[0];
+                                for (int x = x0; x <= x1; ++x) {
+                                    const double a = double(row[x]);
+                                    mn = std::min(mn, a);
+                                    mx = std::max(mx, a);
+                                }
+                            }
+                        BrickRaw[bidx(bx, by, bz)] = float(mn);
+                        BrickRaw[bidx(bx, by, bz) + 1] = float(mx);
+                    }
+    };
+    switch (image->GetScalarType()) {
+        vtkTemplateMacro(scan(static_cast<const VTK_TT*>(ptr)));
+    default: return;
+    }
+    // Dilate by BrickDilation bricks where anything changed.
+    const int D = BrickDilation;
+    for (int k = 0; k < 3; ++k) lo[k] = std::max(0, lo[k] - D), hi[k] = std::min(nb[k] - 1, hi[k] + D);
+    for (int bz = lo[2]; bz <= hi[2]; ++bz)
+        for (int by = lo[1]; by <= hi[1]; ++by)
+            for (int bx = lo[0]; bx <= hi[0]; ++bx) {
+                float mn = std::numeric_limits<float>::max(), mx = -mn;
+                for (int z = std::max(0, bz - D); z <= std::min(nb[2] - 1, bz + D); ++z)
+                    for (int y = std::max(0, by - D); y <= std::min(nb[1] - 1, by + D); ++y)
+                        for (int x = std::max(0, bx - D); x <= std::min(nb[0] - 1, bx + D); ++x) {
+                            mn = std::min(mn, BrickRaw[bidx(x, y, z)]);
+                            mx = std::max(mx, BrickRaw[bidx(x, y, z) + 1]);
+                        }
+                BrickDilated[bidx(bx, by, bz)] = mn;
+                BrickDilated[bidx(bx, by, bz) + 1] = mx;
+            }
+    BricksDirty = true;
+}
+
+void RigidVolumeMapper::UploadBricks(vtkOpenGLRenderWindow* rw) {
+    if (!BrickTexture) {
+        BrickTexture = vtkSmartPointer<vtkTextureObject>::New();
+        BrickTexture->SetContext(rw);
+    }
+    BrickTexture->SetWrapS(vtkTextureObject::ClampToEdge);
+    BrickTexture->SetWrapT(vtkTextureObject::ClampToEdge);
+    BrickTexture->SetWrapR(vtkTextureObject::ClampToEdge);
+    BrickTexture->SetMinificationFilter(vtkTextureObject::Nearest);
+    BrickTexture->SetMagnificationFilter(vtkTextureObject::Nearest);
+    if (BrickDilated.empty()) {
+        const float none[2] = {0, 0};
+        BrickTexture->Create3DFromRaw(1, 1, 1, 2, VTK_FLOAT, const_cast<float*>(none));
+    } else {
+        BrickTexture->Create3DFromRaw(unsigned(BrickDims[0]), unsigned(BrickDims[1]), unsigned(BrickDims[2]), 2, VTK_FLOAT,
+                                      BrickDilated.data());
+    }
+    BricksDirty = false;
 }
 
 void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadows) {
@@ -347,6 +438,36 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     }
     UpdateReplacements(vol, iso, shadows);
 
+    // Thin-surface-safe stepping: the brick grid, rebuilt when the input changed.
+    auto* image = vtkImageData::SafeDownCast(GetInput());
+    bool useBricks = false;
+    int fineSteps = 1;
+    if (iso && SubStepping && image) {
+        double sp[3];
+        image->GetSpacing(sp);
+        const double minSpacing = std::max(1e-9, std::min({std::abs(sp[0]), std::abs(sp[1]), std::abs(sp[2])}));
+        const double stepVoxels = double(GetSampleDistance()) / minSpacing;
+        fineSteps = std::clamp(int(std::ceil(stepVoxels / SubStepVoxels - 1e-9)), 1, 64);
+        // Dilate by as many bricks as a step spans, so a step cannot leave what one lookup covers.
+        const int dilation = std::max(1, int(std::ceil(stepVoxels / double(BrickSize) - 1e-9)));
+        useBricks = dilation <= 4;
+        const vtkMTimeType t = std::max(image->GetMTime(), image->GetPointData()->GetScalars()->GetMTime());
+        if (useBricks && (BrickDilated.empty() || t > BrickBuiltFor || dilation != BrickDilation)) {
+            BrickDilation = dilation;
+            BuildBricks(nullptr);
+            BrickBuiltFor = t;
+        }
+    }
+    if (!BrickTexture || BricksDirty) UploadBricks(rw);
+    const int* dims = image ? image->GetDimensions() : nullptr;
+    float brickScale[3] = {1, 1, 1}, brickOffset[3] = {0, 0, 0};
+    if (dims && BrickDims[0] > 0)
+        for (int k = 0; k < 3; ++k) {
+            const double span = double(BrickSize) * BrickDims[k];
+            brickScale[k] = float(dims[k] / span);
+            brickOffset[k] = float(-0.5 / span);
+        }
+
     const bool writeDepth = iso && WriteDepth;
     vtkUniforms* fu = vol->GetShaderProperty()->GetFragmentCustomUniforms();
     fu->SetUniformf("trephine_jitter", float(Jitter));
@@ -358,8 +479,14 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     fu->SetUniformf("trephine_softOffset", float(SoftShadowOffset));
     fu->SetUniformf("trephine_shadowTexel", 1.0f / float(std::max(1u, ShadowDepth->GetWidth())));
     fu->SetUniformf("trephine_shadowStrength", float(ShadowStrength));
+    fu->SetUniformi("trephine_fineSteps", fineSteps);
+    fu->SetUniformi("trephine_useBricks", useBricks ? 1 : 0);
+    fu->SetUniform3f("trephine_brickScale", brickScale);
+    fu->SetUniform3f("trephine_brickOffset", brickOffset);
     ShadowDepth->Activate();
     fu->SetUniformi("trephine_shadowMap", ShadowDepth->GetTextureUnit());
+    BrickTexture->Activate();
+    fu->SetUniformi("trephine_bricks", BrickTexture->GetTextureUnit());
 
     vtkOpenGLState* ost = rw->GetState();
     if (writeDepth) {
@@ -377,6 +504,7 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     } else {
         Superclass::GPURender(ren, vol);
     }
+    BrickTexture->Deactivate();
     ShadowDepth->Deactivate();
 }
 
@@ -426,6 +554,7 @@ bool RigidVolumeMapper::UpdateSubExtent(vtkRenderer* ren, const int extent[6]) {
     glPixelStorei(GL_UNPACK_ALIGNMENT, alignment);
     tex->Deactivate();
     SubExtentVoxelsUploaded += (long long)(e[1] - e[0] + 1) * (e[3] - e[2] + 1) * (e[5] - e[4] + 1);
+    if (!BrickDilated.empty()) BuildBricks(e); // uploaded with the next render
     return glGetError() == GL_NO_ERROR;
 }
 

@@ -39,6 +39,7 @@ class vtkTextureObject;
 class vtkOpenGLFramebufferObject;
 class vtkOpenGLVertexArrayObject;
 class vtkShaderProgram;
+class vtkOpenGLRenderWindow;
 
 namespace trephine::viewer {
 
@@ -61,6 +62,20 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     /// step; -1: no refinement at all (the first sample past the crossing, as VTK, with depth).
     vtkSetClampMacro(RefinementIterations, int, -1, 16);
     vtkGetMacro(RefinementIterations, int);
+    ///@}
+    ///@{
+    /// Thin-surface-safe stepping for isosurfaces (default on): a grid of bricks (4³ voxels, each
+    /// with the min and max over its trilinear support, dilated by as many bricks as a step
+    /// spans) tells which steps
+    /// may hold a crossing; those are walked in sub-steps of SubStepVoxels voxels, the others
+    /// taken whole. So a coarse step neither misses bone thinner than the step nor pays for fine
+    /// steps away from the surface. Off: every step is taken whole (crossings within one step
+    /// that enter and leave are missed).
+    vtkSetMacro(SubStepping, bool);
+    vtkGetMacro(SubStepping, bool);
+    vtkBooleanMacro(SubStepping, bool);
+    vtkSetClampMacro(SubStepVoxels, double, 0.05, 8.0);
+    vtkGetMacro(SubStepVoxels, double);
     ///@}
     ///@{
     /// Jitter of the ray start in sample steps (0 = off, default; 1 = up to a whole step).
@@ -127,9 +142,20 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
 
   private:
     void UpdateReplacements(vtkVolume* vol, bool iso, bool shadows);
+    void BuildBricks(const int* extent); // nullptr: all; else the bricks a voxel box touches
+    void UploadBricks(vtkOpenGLRenderWindow* rw);
     bool RenderShadowMap(vtkRenderer* ren, vtkVolume* vol);
 
     bool Refinement = true;
+    bool SubStepping = true;
+    double SubStepVoxels = 0.5;
+    static constexpr int BrickSize = 4;
+    int BrickDilation = 1; // in bricks: covers one step
+    std::vector<float> BrickRaw, BrickDilated; // (min, max) per brick
+    int BrickDims[3] = {0, 0, 0};
+    vtkMTimeType BrickBuiltFor = 0;
+    vtkSmartPointer<vtkTextureObject> BrickTexture;
+    bool BricksDirty = true;
     int RefinementIterations = 4;
     double Jitter = 0.0;
     bool WriteDepth = true;

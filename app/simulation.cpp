@@ -1,0 +1,289 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "app/simulation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <cstdlib>
+#include <thread>
+
+#include <vtkCamera.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+
+#include "app/cli.h"
+#include "planning/case/image_io.h"
+#include "planning/plan/plan.h"
+#include "simulation/common/atomic_file.h"
+#include "simulation/common/error.h"
+#include "simulation/devices/input_device.h"
+#include "simulation/drill/session.h"
+#include "simulation/haptics/haptic_loop.h"
+#include "viewer/core/offscreen.h"
+#include "viewer/core/scenes.h"
+
+namespace trephine::app {
+namespace fs = std::filesystem;
+
+drill::BurrGeometry burrGeometry(const viewer::BurrSpec& b) {
+    drill::BurrGeometry g;
+    g.radius = 0.5 * b.diameterMm;
+    g.kind = b.shape == viewer::BurrShape::Round    ? drill::BurrKind::Round
+             : b.shape == viewer::BurrShape::Acorn ? drill::BurrKind::Acorn
+                                                   : drill::BurrKind::Cylinder;
+    return g;
+}
+
+CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir, const plan::Trajectory* t, bool hadPlan) {
+    CraniotomySetup s;
+    s.ct = ct;
+    if (!caseDir.empty())
+        for (const auto& [file, slot] : {std::pair{"brain_mask_ct.nrrd", &s.brainMask}, std::pair{"cavity.nrrd", &s.cavity}}) {
+            const fs::path p = fs::path(caseDir) / file;
+            if (!fs::exists(p)) continue;
+            Image m = readImage(p.string()).image;
+            if (m.geometry().dims != s.ct.geometry().dims)
+                throw Error(p.string() + ": not on the CT's grid (rebuild the case's brain model)");
+            *slot = std::move(m);
+        }
+    if (t && t->complete() && t->lengthMm() > 0) {
+        s.outward = -t->direction();
+        s.craniotomy = drill::Craniotomy{*t->entry, s.outward, t->craniotomyRadiusMm};
+        // The plan's entry is on the skin: drilling starts where the trajectory meets the bone.
+        s.entry = *t->entry;
+        for (double d = -20.0; d < t->lengthMm(); d += 0.25) {
+            const glm::dvec3 p = *t->entry - s.outward * d;
+            if (s.ct.samplePatient(p, -1000.0) >= 400.0) {
+                s.entry = p;
+                break;
+            }
+        }
+    } else {
+        // The top of the head: the most superior bone voxel of the central column.
+        const ImageGeometry& g = s.ct.geometry();
+        double best = -1e300;
+        s.entry = g.centre();
+        for (int k = 0; k < g.dims.z; ++k)
+            if (s.ct.at(g.dims.x / 2, g.dims.y / 2, k) >= 400.0) {
+                const glm::dvec3 q = g.indexToPatient(glm::dvec3(g.dims.x / 2, g.dims.y / 2, k));
+                if (q.z > best) best = q.z, s.entry = q;
+            }
+        s.outward = {0, 0, 1};
+        s.note = hadPlan ? "the plan has no complete trajectory: starting at the top of the head"
+                         : "no plan: starting at the top of the head (drilling outside a craniotomy is not assessed)";
+    }
+    return s;
+}
+
+CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::string& planPath) {
+    const PatientCase c = PatientCase::open(caseDir);
+    std::string path = planPath;
+    if (path.empty() && fs::exists(fs::path(caseDir) / "plan.json")) path = (fs::path(caseDir) / "plan.json").string();
+    const plan::Trajectory* t = nullptr;
+    plan::Plan p;
+    if (!path.empty()) {
+        p = plan::loadPlan(path, caseBounds(c));
+        t = p.current();
+        if (!t || !t->complete())
+            for (const plan::Trajectory& x : p.trajectories)
+                if (x.complete()) t = &x;
+    }
+    return makeCraniotomySetup(c.ct(), caseDir, t, !path.empty());
+}
+
+glm::dmat4 toolMatrix(const drill::ToolPose& p) {
+    const glm::dvec3 z = glm::normalize(p.axis);
+    const glm::dvec3 ref = std::abs(z.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 x = glm::normalize(glm::cross(ref, z)), y = glm::cross(z, x);
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(x, 0);
+    m[1] = glm::dvec4(y, 0);
+    m[2] = glm::dvec4(z, 0);
+    m[3] = glm::dvec4(p.tip, 1);
+    return m;
+}
+
+namespace {
+
+/// An off-screen view of the drilled skull: refined bone isosurface, the drill with its shadow.
+struct SkullView {
+    vtkSmartPointer<vtkRenderWindow> window = vtkSmartPointer<vtkRenderWindow>::New();
+    vtkSmartPointer<vtkRenderer> renderer = vtkSmartPointer<vtkRenderer>::New();
+    std::unique_ptr<viewer::VolumeScene> scene;
+    SkullView(const Image& ct, const CraniotomySetup& s, int size, const viewer::BurrSpec& burr, double stepMm = 1.0) {
+        window->SetOffScreenRendering(1);
+        window->SetSize(size, size * 3 / 4);
+        window->SetMultiSamples(0);
+        window->AddRenderer(renderer);
+        scene = std::make_unique<viewer::VolumeScene>(renderer);
+        scene->setImage(ct, viewer::builtinPreset("CT-Bone"));
+        scene->setMode(viewer::VolumeMode::Isosurface);
+        scene->setSampleDistance(stepMm);
+        if (s.craniotomy) {
+            viewer::TrajectoryOverlay o;
+            o.entry = s.craniotomy->centre;
+            o.target = s.craniotomy->centre - s.craniotomy->normal * 60.0;
+            o.craniotomyRadiusMm = s.craniotomy->radiusMm;
+            scene->setTrajectories({o});
+        }
+        vtkCamera* cam = renderer->GetActiveCamera();
+        const glm::dvec3 ref = std::abs(s.outward.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
+        const glm::dvec3 eye = s.entry + glm::normalize(s.outward * 1.0 + glm::normalize(glm::cross(s.outward, glm::cross(ref, s.outward))) * 0.45) * 170.0;
+        cam->SetFocalPoint(s.entry.x, s.entry.y, s.entry.z);
+        cam->SetPosition(eye.x, eye.y, eye.z);
+        cam->SetViewUp(ref.x, ref.y, ref.z);
+        cam->SetViewAngle(30);
+        renderer->ResetCameraClippingRange();
+        scene->setDrill(burr, toolMatrix({s.entry + s.outward * 10.0, s.outward}));
+    }
+    void render() {
+        renderer->ResetCameraClippingRange();
+        window->Render();
+    }
+};
+
+} // namespace
+
+int runSimReplay(const ReplayOptions& o) {
+    const auto burrs = viewer::standardBurrs();
+    if (o.burr >= burrs.size()) throw Error("--burr " + std::to_string(o.burr) + ": there are " + std::to_string(burrs.size()) + " burrs");
+    CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
+    if (!s.note.empty()) std::fprintf(stderr, "sim replay: %s\n", s.note.c_str());
+    const drill::Trajectory traj = drill::readTrajectoryCsv(o.trajectory);
+    drill::BoneField bone(s.ct);
+    drill::DrillSimulator sim(bone);
+    sim.setBurr(burrGeometry(burrs[o.burr]));
+    sim.setWatch(s.brainMask ? &*s.brainMask : nullptr, s.cavity ? &*s.cavity : nullptr);
+    sim.setCraniotomy(s.craniotomy);
+    std::unique_ptr<SkullView> view;
+    Image work = s.ct;
+    if (!o.frames.empty()) {
+        if (!viewer::haveDisplay()) throw Error("sim replay --frames needs an X display for OpenGL (run under xvfb-run -a)");
+        fs::create_directories(o.frames);
+        view = std::make_unique<SkullView>(work, s, o.frameSize, burrs[o.burr]);
+    }
+    double nextFrame = 0;
+    int frame = 0;
+    auto shoot = [&](double t, const drill::ToolPose& proxy) {
+        const drill::VoxelBox box = bone.takeChanged();
+        if (!box.empty()) {
+            bone.writeInto(work, s.ct, box);
+            view->scene->updateVoxels(work, box.lo, box.hi);
+        }
+        view->scene->setDrill(burrs[o.burr], toolMatrix(proxy));
+        view->render();
+        char name[64];
+        std::snprintf(name, sizeof name, "frame_%03d_%06.2fs.png", frame++, t);
+        viewer::writePng(viewer::capture(view->window), (fs::path(o.frames) / name).string());
+    };
+    if (view) shoot(0.0, sim.proxy());
+    drill::SessionReport r = drill::replaySession(sim, traj, 1000.0, s.craniotomy.has_value(), burrs[o.burr].name,
+                                                  [&](double t, const drill::TickResult& tick) {
+                                                      if (view && t + 1e-9 >= nextFrame + o.frameEvery) {
+                                                          nextFrame += o.frameEvery;
+                                                          shoot(t, tick.proxy);
+                                                      }
+                                                  });
+    if (!s.note.empty()) r.warnings = s.note + "; " + r.warnings;
+    if (view) shoot(traj.duration(), sim.proxy());
+    if (!o.report.empty()) writeTextAtomically(o.report, r.toJson());
+    std::printf("%s", r.text().c_str());
+    return 0;
+}
+
+int runSimDemoTrajectory(const std::string& caseDir, const std::string& planPath, const std::string& out, double seconds) {
+    const CraniotomySetup s = loadCraniotomySetup(caseDir, planPath);
+    if (!s.note.empty()) std::fprintf(stderr, "sim demo-trajectory: %s\n", s.note.c_str());
+    // Press 3 mm into the bone where the outline runs, half the craniotomy's radius (the flap).
+    const double radius = s.craniotomy ? 0.5 * s.craniotomy->radiusMm : 8.0;
+    const drill::Trajectory t = drill::makeCraniotomyTrajectory(s.entry, s.outward, radius, 3.0, seconds, 1000.0, 1);
+    drill::writeTrajectoryCsv(t, out);
+    std::printf("wrote %zu samples (%.1f s) to %s\n", t.samples.size(), t.duration(), out.c_str());
+    return 0;
+}
+
+int runHapticsBench(const HapticsBenchOptions& o) {
+    CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
+    const auto burrs = viewer::standardBurrs();
+    drill::BoneField bone(s.ct);
+    drill::DrillSimulator sim(bone);
+    sim.setBurr(burrGeometry(burrs[3]));
+    sim.setWatch(s.brainMask ? &*s.brainMask : nullptr, s.cavity ? &*s.cavity : nullptr);
+    sim.setCraniotomy(s.craniotomy);
+    const double radius = s.craniotomy ? 0.5 * s.craniotomy->radiusMm : 8.0;
+    drill::Trajectory traj = drill::makeCraniotomyTrajectory(s.entry, s.outward, radius, 3.0, o.seconds, 1000.0, 1);
+    sim.reset(traj.samples.front().pose());
+    devices::ScriptedDevice dev(std::move(traj));
+    haptics::HapticLoop loop(sim, dev);
+    loop.setDuration(o.seconds);
+    std::unique_ptr<SkullView> view;
+    Image work = s.ct;
+    if (o.render) {
+        if (!viewer::haveDisplay()) throw Error("bench haptics renders meanwhile: it needs an X display (xvfb-run -a), or pass --no-render");
+        // Software OpenGL takes every core it is given; leave one to the haptic thread.
+        if (!std::getenv("LP_NUM_THREADS")) setenv("LP_NUM_THREADS", "1", 1);
+        view = std::make_unique<SkullView>(work, s, o.size, burrs[3], 2.0);
+        view->render();
+    }
+    std::printf("Haptics benchmark: a %.0f s scripted craniotomy on the case's CT (%s), 1 kHz loop, %s\n", o.seconds,
+                burrs[3].name.c_str(), o.render ? "rendering the skull meanwhile" : "no rendering");
+    const auto t0 = std::chrono::steady_clock::now();
+    loop.start();
+    int frames = 0;
+    long long applied = 0;
+    std::vector<double> frameMs;
+    while (loop.running()) {
+        if (!view) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            continue;
+        }
+        // Apply the bone changes the haptic thread handed over, then draw.
+        drill::BoneField::Delta d;
+        drill::VoxelBox box;
+        const glm::ivec3 dims = s.ct.geometry().dims;
+        while (loop.boneChanges().pop(d)) {
+            const int i = int(d.index % std::uint32_t(dims.x)), j = int((d.index / std::uint32_t(dims.x)) % std::uint32_t(dims.y)),
+                      k = int(d.index / (std::uint32_t(dims.x) * std::uint32_t(dims.y)));
+            std::visit([&](auto& px) { px[d.index] = std::decay_t<decltype(px[0])>(std::lround(bone.ctValue(s.ct.at(i, j, k), d.occupancy))); },
+                       work.buffer());
+            box.include(glm::ivec3(i, j, k));
+            ++applied;
+        }
+        if (!box.empty()) view->scene->updateVoxels(work, box.lo, box.hi);
+        haptics::HapticSnapshot snap;
+        if (loop.latest(snap)) view->scene->setDrill(burrs[3], toolMatrix(snap.tick.proxy));
+        const auto f0 = std::chrono::steady_clock::now();
+        view->render();
+        view->window->WaitForCompletion();
+        frameMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count());
+        ++frames;
+    }
+    loop.stop();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const haptics::HapticTiming& tm = loop.timing();
+    const double p50 = haptics::HapticTiming::percentile(tm.periodUs, 50), p99 = haptics::HapticTiming::percentile(tm.periodUs, 99),
+                 pmax = haptics::HapticTiming::percentile(tm.periodUs, 100);
+    const double c50 = haptics::HapticTiming::percentile(tm.costUs, 50), c99 = haptics::HapticTiming::percentile(tm.costUs, 99),
+                 cmax = haptics::HapticTiming::percentile(tm.costUs, 100);
+    double meanPeriod = 0;
+    for (float p : tm.periodUs) meanPeriod += p;
+    meanPeriod = tm.periodUs.empty() ? 0.0 : meanPeriod / double(tm.periodUs.size());
+    const double rate = meanPeriod > 0 ? 1e6 / meanPeriod : 0.0;
+    std::printf("ticks %zu, %.1f Hz sustained (mean period), %.2f s wall with start-up and the last frame; %s priority\n",
+                tm.costUs.size(), rate, wall, loop.realtime() ? "real-time SCHED_FIFO" : "normal");
+    if (std::getenv("LP_NUM_THREADS")) std::printf("(software OpenGL limited to %s thread(s))\n", std::getenv("LP_NUM_THREADS"));
+    std::printf("period us: p50 %.1f, p99 %.1f, max %.1f\n", p50, p99, pmax);
+    std::printf("tick cost us (collision + removal): p50 %.1f, p99 %.1f, max %.1f; headroom at p99 %.1fx\n", c50, c99, cmax,
+                1000.0 / std::max(1e-3, c99));
+    std::printf("bone removed %.0f mm3; contact ticks %lld; render frames %d (%.1f FPS, median %.0f ms); voxel changes handed over %lld, dropped %lld\n",
+                sim.stats().removedMm3, sim.stats().contactTicks, frames, frames / wall,
+                frameMs.empty() ? 0.0 : haptics::HapticTiming::percentile(std::vector<float>(frameMs.begin(), frameMs.end()), 50),
+                applied, loop.droppedDeltas());
+    std::printf("haptics: %.0f Hz, p99 period %.3f ms, p99 tick cost %.3f ms (%.1fx headroom)\n", rate, p99 / 1000.0,
+                c99 / 1000.0, 1000.0 / std::max(1e-3, c99));
+    return 0;
+}
+
+} // namespace trephine::app

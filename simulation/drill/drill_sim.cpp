@@ -1,0 +1,358 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "simulation/drill/drill_sim.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace trephine::drill {
+
+namespace {
+
+double sdRoundCone(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, double r1, double r2) {
+    // Exact distance to the convex hull of two spheres (centres a, b; radii r1, r2).
+    const glm::dvec3 ba = b - a;
+    const double l2 = glm::dot(ba, ba);
+    const double rr = r1 - r2;
+    const double a2 = l2 - rr * rr;
+    const double il2 = 1.0 / l2;
+    const glm::dvec3 pa = p - a;
+    const double y = glm::dot(pa, ba);
+    const double z = y - l2;
+    const glm::dvec3 w = pa * l2 - ba * y;
+    const double x2 = glm::dot(w, w);
+    const double y2 = y * y * l2;
+    const double z2 = z * z * l2;
+    const double k = (rr > 0 ? 1.0 : rr < 0 ? -1.0 : 0.0) * rr * rr * x2;
+    if ((z > 0 ? 1.0 : -1.0) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - r2;
+    if ((y > 0 ? 1.0 : -1.0) * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - r1;
+    return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - r1;
+}
+
+} // namespace
+
+double BurrGeometry::sdf(const glm::dvec3& p) const {
+    const double r = radius;
+    switch (kind) {
+    case BurrKind::Round: return glm::length(p - glm::dvec3(0, 0, r)) - r;
+    case BurrKind::Cylinder: return sdRoundCone(p, {0, 0, r}, {0, 0, 1.5 * r}, r, r);
+    case BurrKind::Acorn: return sdRoundCone(p, {0, 0, 0.45 * r}, {0, 0, 1.15 * r}, 0.45 * r, r);
+    }
+    return 1e9;
+}
+
+glm::dvec3 BurrGeometry::centre() const {
+    switch (kind) {
+    case BurrKind::Round: return {0, 0, radius};
+    case BurrKind::Cylinder: return {0, 0, 1.25 * radius};
+    case BurrKind::Acorn: return {0, 0, 0.9 * radius};
+    }
+    return {0, 0, radius};
+}
+
+double BurrGeometry::boundingRadius() const {
+    switch (kind) {
+    case BurrKind::Round: return radius;
+    case BurrKind::Cylinder: return 1.25 * radius;
+    case BurrKind::Acorn: return 1.3 * radius;
+    }
+    return radius;
+}
+
+void BurrGeometry::shell(double spacing, std::vector<glm::dvec3>& points, std::vector<glm::dvec3>& normals) const {
+    points.clear();
+    normals.clear();
+    const double R = boundingRadius();
+    const int n = std::max(64, int(std::ceil(1.6 * 4.0 * M_PI * R * R / (spacing * spacing))));
+    const glm::dvec3 c = centre();
+    const double golden = M_PI * (3.0 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+        // Fibonacci directions; the head is star-shaped about its centre: bisect along each.
+        const double y = 1.0 - 2.0 * (i + 0.5) / n, rr = std::sqrt(std::max(0.0, 1.0 - y * y)), th = golden * i;
+        const glm::dvec3 d(rr * std::cos(th), rr * std::sin(th), y);
+        double lo = 0.0, hi = 2.0 * R + 1e-6;
+        for (int it = 0; it < 40; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (sdf(c + d * mid) < 0 ? lo : hi) = mid;
+        }
+        const glm::dvec3 p = c + d * (0.5 * (lo + hi));
+        const double h = 1e-4 * R;
+        glm::dvec3 g(sdf(p + glm::dvec3(h, 0, 0)) - sdf(p - glm::dvec3(h, 0, 0)),
+                     sdf(p + glm::dvec3(0, h, 0)) - sdf(p - glm::dvec3(0, h, 0)),
+                     sdf(p + glm::dvec3(0, 0, h)) - sdf(p - glm::dvec3(0, 0, h)));
+        points.push_back(p);
+        normals.push_back(glm::length(g) > 0 ? glm::normalize(g) : d);
+    }
+}
+
+namespace {
+glm::dmat3 frameOf(const glm::dvec3& axis) {
+    const glm::dvec3 z = glm::normalize(axis);
+    const glm::dvec3 ref = std::abs(z.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 x = glm::normalize(glm::cross(ref, z));
+    return glm::dmat3(x, glm::cross(z, x), z);
+}
+bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+} // namespace
+
+glm::dvec3 ToolPose::toWorld(const glm::dvec3& local) const { return tip + frameOf(axis) * local; }
+glm::dvec3 ToolPose::vectorToWorld(const glm::dvec3& local) const { return frameOf(axis) * local; }
+glm::dvec3 ToolPose::toLocal(const glm::dvec3& world) const { return glm::transpose(frameOf(axis)) * (world - tip); }
+
+DrillSimulator::DrillSimulator(BoneField& bone, const DrillParams& params) : m_bone(bone), m_p(params) {
+    const glm::dvec3 s = glm::abs(bone.geometry().spacing);
+    m_voxel = std::min({s.x, s.y, s.z});
+    setBurr(m_burr);
+}
+
+void DrillSimulator::setBurr(const BurrGeometry& burr) {
+    m_burr = burr;
+    m_burr.shell(m_p.shellSpacingVoxels * m_voxel, m_shell, m_shellNormals);
+}
+
+void DrillSimulator::setWatch(const Image* brainMask, const Image* cavity) {
+    m_brain = brainMask;
+    m_cavity = cavity;
+}
+
+double DrillSimulator::penetration(const ToolPose& pose) const {
+    double worst = -1.0;
+    const glm::dmat3 f = frameOf(pose.axis);
+    for (const glm::dvec3& s : m_shell) worst = std::max(worst, double(m_bone.sample(pose.tip + f * s)) - m_p.contactLevel);
+    return worst;
+}
+
+bool DrillSimulator::resolve(ToolPose& pose, glm::dvec3* normal) const {
+    const glm::dmat3 f = frameOf(pose.axis);
+    // Pass over every shell point once: the active set (near or past the contact level) is all
+    // the pushes and the bisection need to look at; a push moves the burr away from the bone.
+    std::vector<int>& active = m_active;
+    active.clear();
+    for (std::size_t i = 0; i < m_shell.size(); ++i)
+        if (double(m_bone.sample(pose.tip + f * m_shell[i])) > m_p.contactLevel - 0.35) active.push_back(int(i));
+    auto activeInside = [&](const glm::dvec3& tip) {
+        for (int i : active)
+            if (double(m_bone.sample(tip + f * m_shell[std::size_t(i)])) > m_p.contactLevel) return true;
+        return false;
+    };
+    bool first = true;
+    for (int it = 0; it < m_p.maxResolveIterations; ++it) {
+        glm::dvec3 push(0.0);
+        double deepest = 0.0;
+        int inside = 0;
+        for (int i : active) {
+            const glm::dvec3 p = pose.tip + f * m_shell[std::size_t(i)];
+            const double phi = double(m_bone.sample(p)) - m_p.contactLevel;
+            if (phi <= 0.0) continue;
+            const glm::dvec3 g = m_bone.gradient(p);
+            const double gl = glm::length(g);
+            ++inside;
+            if (!(gl > 1e-9)) continue; // deep in flat bone: no direction here; the others decide
+            // mm along −∇φ to the contact level (first order); the surface ramp is at least a
+            // voxel wide, so a weak gradient (saturated bone) must not claim a long way out.
+            const double depth = std::min(phi / std::max(gl, 0.5 / m_voxel), m_voxel);
+            push += (-g / gl) * depth;
+            deepest = std::max(deepest, depth);
+        }
+        if (inside == 0) break;
+        const double pl = glm::length(push);
+        if (!(pl > 0.0)) return false;
+        const glm::dvec3 n = push / pl;
+        if (first && normal) *normal = n;
+        first = false;
+        const glm::dvec3 before = pose.tip;
+        pose.tip += n * (deepest + 0.01 * m_voxel);
+        if (!activeInside(pose.tip)) {
+            // First-order depths overshoot where the surface ramp bends: bisect back to the
+            // contact along the push (the proxy rests on the surface, so the force is smooth).
+            glm::dvec3 in = before, out = pose.tip;
+            for (int b = 0; b < 5; ++b) {
+                const glm::dvec3 mid = 0.5 * (in + out);
+                (activeInside(mid) ? in : out) = mid;
+            }
+            pose.tip = out;
+            break;
+        }
+    }
+    return !anyInside(pose); // every point, once: the proxy never ends inside bone
+}
+
+bool DrillSimulator::anyInside(const ToolPose& pose) const {
+    const glm::dmat3 f = frameOf(pose.axis);
+    for (const glm::dvec3& s : m_shell)
+        if (double(m_bone.sample(pose.tip + f * s)) > m_p.contactLevel) return true;
+    return false;
+}
+
+void DrillSimulator::reset(const ToolPose& pose) {
+    m_proxy = pose;
+    m_proxy.axis = glm::normalize(pose.axis);
+    if (anyInside(m_proxy)) resolve(m_proxy, nullptr);
+    m_lastDevice.reset();
+}
+
+TickResult DrillSimulator::fault() {
+    TickResult r;
+    r.proxy = m_proxy;
+    r.fault = true;
+    ++m_stats.faults;
+    m_lastDevice.reset();
+    return r;
+}
+
+TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillOn, double speed) {
+    if (!finite(deviceIn.tip) || !finite(deviceIn.axis) || !(glm::length(deviceIn.axis) > 1e-9) || !(dt > 0) ||
+        !std::isfinite(dt) || !std::isfinite(speed))
+        return fault();
+    ToolPose device = deviceIn;
+    device.axis = glm::normalize(device.axis);
+    m_time += dt;
+    ++m_stats.ticks;
+    TickResult r;
+
+    // Follow the device in sub-steps of at most a quarter voxel (tip and burr centre).
+    const glm::dvec3 c0 = m_proxy.toWorld(m_burr.centre()), c1 = device.toWorld(m_burr.centre());
+    const double dist = std::max(glm::length(device.tip - m_proxy.tip), glm::length(c1 - c0));
+    const int n = std::clamp(int(std::ceil(dist / (0.25 * m_voxel))), 1, 256);
+    bool resolved = false;
+    glm::dvec3 normal(0.0);
+    // Far from any bone: jump (nothing to collide with along the way).
+    const double reach = m_burr.boundingRadius() + dist + m_voxel;
+    if (double(m_bone.maxInSphere(0.5 * (c0 + c1), reach)) <= m_p.contactLevel) {
+        m_proxy = device;
+    } else {
+        for (int i = 1; i <= n; ++i) {
+            // Aim at the device from wherever the proxy is now (it may have slid along bone).
+            const double share = 1.0 / double(n - i + 1);
+            ToolPose cand;
+            cand.tip = m_proxy.tip + (device.tip - m_proxy.tip) * share;
+            cand.axis = glm::normalize(glm::mix(m_proxy.axis, device.axis, share));
+            if (anyInside(cand)) {
+                glm::dvec3 nrm(0.0);
+                if (!resolve(cand, &nrm)) break; // stay at the last free pose
+                resolved = true;
+                normal = nrm;
+                m_proxy = cand;
+                break; // held by bone: the rest of the way is blocked too (slides ≤ a sub-step a tick)
+            }
+            m_proxy = cand;
+        }
+    }
+    r.proxy = m_proxy;
+
+    // Contact: the device is held back by bone, and the proxy rests on it. The contact normal:
+    // the field's gradient over the shell points near the contact level.
+    const glm::dvec3 sep = m_proxy.tip - device.tip;
+    const double sepLen = glm::length(sep);
+    const glm::dmat3 fr = frameOf(m_proxy.axis);
+    glm::dvec3 gsum(0.0), psum(0.0);
+    double nearest = -1.0, wsum = 0.0;
+    if (resolved || sepLen > 1e-3 * m_voxel) {
+        const double band = 0.25;
+        for (const glm::dvec3& sp : m_shell) {
+            const glm::dvec3 p = m_proxy.tip + fr * sp;
+            const double phi = double(m_bone.sample(p));
+            nearest = std::max(nearest, phi - m_p.contactLevel);
+            const double w = phi - (m_p.contactLevel - band);
+            if (w > 0) psum += w * p, wsum += w;
+        }
+        // The field's gradient at the weighted centre of the contact patch: sampling-independent
+        // (an average of per-point gradients leans toward wherever the shell has more points).
+        if (wsum > 0) gsum = m_bone.gradient(psum / wsum);
+    }
+    r.contact = (resolved || sepLen > 1e-3 * m_voxel) && nearest > -0.05;
+    if (r.contact) {
+        if (glm::length(gsum) > 1e-12) normal = -glm::normalize(gsum);
+        else if (!resolved) normal = sepLen > 0 ? sep / sepLen : glm::dvec3(0.0);
+        r.normal = normal;
+        r.penetrationMm = std::max(0.0, glm::dot(sep, normal));
+        glm::dvec3 f = m_p.stiffnessNPerMm * sep;
+        if (m_lastDevice) {
+            const glm::dvec3 v = (device.tip - *m_lastDevice) / dt;
+            f -= m_p.dampingNsPerMm * glm::dot(v, normal) * normal;
+        }
+        if (drillOn && m_p.vibrationN > 0) f += m_p.vibrationN * std::sin(2.0 * M_PI * m_p.vibrationHz * m_time) * normal;
+        const double fl = glm::length(f);
+        if (fl > m_p.maxForceN) f *= m_p.maxForceN / fl;
+        if (!finite(f)) return fault();
+        r.force = f;
+        ++m_stats.contactTicks;
+        const double mag = glm::length(f);
+        m_stats.maxForceN = std::max(m_stats.maxForceN, mag);
+        m_stats.sumForceN += mag;
+        m_stats.forceSamples.push_back(float(mag));
+        if (drillOn && speed > 0) r.removedMm3 = removeBone(mag, dt, std::clamp(speed, 0.0, 1.0));
+    }
+    m_lastDevice = device.tip;
+    watch(r);
+    return r;
+}
+
+double DrillSimulator::removeBone(double forceN, double dt, double speed) {
+    const double maxStep = m_p.removalPerNs * forceN * speed * dt;
+    if (!(maxStep > 0)) return 0.0;
+    const glm::dvec3 c = m_proxy.toWorld(m_burr.centre());
+    const double R = m_burr.boundingRadius() + m_voxel;
+    const glm::dvec3 q = m_bone.toIndex(c);
+    const glm::dvec3 rad = glm::dvec3(R) / glm::abs(m_bone.geometry().spacing) + 1.0;
+    const glm::ivec3 lo = glm::max(glm::ivec3(glm::floor(q - rad)), glm::ivec3(0));
+    const glm::ivec3 hi = glm::min(glm::ivec3(glm::ceil(q + rad)), m_bone.dims() - 1);
+    double removed = 0, outside = 0;
+    const double vv = m_bone.voxelVolume();
+    const glm::dmat3 toLocal = glm::transpose(frameOf(m_proxy.axis));
+    for (int k = lo.z; k <= hi.z; ++k)
+        for (int j = lo.y; j <= hi.y; ++j)
+            for (int i = lo.x; i <= hi.x; ++i) {
+                if (m_bone.at(i, j, k) <= 0.0f) continue;
+                const glm::dvec3 p = m_bone.toPatient(glm::dvec3(i, j, k));
+                // Share of the voxel the burr covers: linear in its signed distance over a voxel.
+                const double cover = std::clamp(0.5 - m_burr.sdf(toLocal * (p - m_proxy.tip)) / m_voxel, 0.0, 1.0);
+                if (cover <= 0.0) continue;
+                const double dm = m_bone.removeAt(i, j, k, float(1.0 - cover), float(maxStep * cover));
+                if (dm <= 0) continue;
+                removed += dm * vv;
+                if (m_craniotomy) {
+                    const Craniotomy& cr = *m_craniotomy;
+                    const glm::dvec3 d = p - cr.centre;
+                    const glm::dvec3 inPlane = d - glm::dot(d, cr.normal) * cr.normal;
+                    if (glm::length(inPlane) > cr.radiusMm) {
+                        outside += dm * vv;
+                        const glm::dmat3 f = frameOf(cr.normal);
+                        m_outsideCells.insert({int(std::floor(glm::dot(inPlane, f[0]))), int(std::floor(glm::dot(inPlane, f[1])))});
+                    }
+                }
+            }
+    m_stats.removedMm3 += removed;
+    m_stats.removedOutsidePlanMm3 += outside;
+    m_stats.outsideAreaMm2 = double(m_outsideCells.size());
+    return removed;
+}
+
+void DrillSimulator::watch(TickResult& r) {
+    if (!m_brain && !m_cavity) return;
+    const glm::dmat3 f = frameOf(m_proxy.axis);
+    auto inside = [](const Image* m, const glm::dvec3& p) {
+        const glm::ivec3 ijk(glm::round(m->geometry().patientToIndex(p)));
+        return m->geometry().containsIndex(ijk) && m->at(ijk.x, ijk.y, ijk.z) > 0.0;
+    };
+    bool brain = false;
+    double depth = 0;
+    for (std::size_t s = 0; s < m_shell.size(); s += 3) {
+        const glm::dvec3 p = m_proxy.tip + f * m_shell[s];
+        if (m_brain && !brain && inside(m_brain, p)) brain = true;
+        if (m_cavity && inside(m_cavity, p)) {
+            // How deep: back along the tool axis until out of the cavity.
+            double t = 0;
+            while (t < 30.0 && inside(m_cavity, p + m_proxy.axis * t)) t += 0.25;
+            depth = std::max(depth, t);
+        }
+    }
+    r.brainContact = brain;
+    r.cavityDepthMm = depth;
+    if (brain) ++m_stats.brainContactTicks;
+    if (brain && !m_wasBrainContact) ++m_stats.brainContactEvents;
+    m_wasBrainContact = brain;
+    m_stats.maxCavityDepthMm = std::max(m_stats.maxCavityDepthMm, depth);
+}
+
+} // namespace trephine::drill

@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The craniotomy's physics (pure core, one haptic tick at a time, reference section 5.2):
+/// the spinning burr against the CT's bone field, without any surface extraction.
+///
+/// - Collision: a point shell on the burr's surface (spacing below half a voxel) samples the
+///   bone field. The proxy (god object) follows the device in sub-steps no longer than a quarter
+///   voxel; after each, penetrating shell points push it out along the field's gradient until
+///   none is inside; if that fails it stays at its last free pose. So the proxy never ends
+///   inside bone, slides along surfaces, and cannot tunnel through thin bone.
+/// - Force: spring–damper between proxy and device, clamped to `maxForceN`, plus an optional
+///   vibration while the drill runs; zero on any fault (non-finite input, device lost).
+/// - Removal: while the drill runs and touches bone, every voxel the burr covers (partial
+///   coverage from the burr's signed distance, so surfaces stay smooth) loses bone at a rate set
+///   by the contact force and the drill's speed, down to what the burr leaves of it.
+/// - Watching: contacts with the brain (its mask on the CT grid) and penetration past the inner
+///   table into the intracranial cavity; drilling outside the planned craniotomy.
+/// Frames: patient LPS mm; the tool's tip and axis (from the tip toward the handle).
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "simulation/drill/bone_field.h"
+
+namespace trephine::drill {
+
+enum class BurrKind { Round, Acorn, Cylinder };
+
+/// A burr's head as a signed distance (mm) in the tool frame: tip at the origin, axis +z.
+struct BurrGeometry {
+    BurrKind kind = BurrKind::Round;
+    double radius = 2.0; ///< mm (half the diameter)
+    double sdf(const glm::dvec3& p) const;
+    /// Points on the head's surface, spaced at most `spacing` mm (tool frame), with outward normals.
+    void shell(double spacing, std::vector<glm::dvec3>& points, std::vector<glm::dvec3>& normals) const;
+    double boundingRadius() const; ///< about centre()
+    glm::dvec3 centre() const;     ///< a point on the axis inside the head
+};
+
+struct ToolPose {
+    glm::dvec3 tip{0.0};
+    glm::dvec3 axis{0, 0, 1}; ///< unit, from the tip toward the handle
+    glm::dvec3 toWorld(const glm::dvec3& local) const;
+    glm::dvec3 vectorToWorld(const glm::dvec3& local) const;
+    glm::dvec3 toLocal(const glm::dvec3& world) const;
+};
+
+/// The planned craniotomy: a disc on the skull around the entry, perpendicular to the trajectory.
+struct Craniotomy {
+    glm::dvec3 centre{0.0};
+    glm::dvec3 normal{0, 0, 1}; ///< outward (target → entry)
+    double radiusMm = 15.0;
+};
+
+struct DrillParams {
+    double stiffnessNPerMm = 0.6;   ///< spring between proxy and device
+    double dampingNsPerMm = 0.002;  ///< on the device's velocity while in contact
+    double maxForceN = 4.0;         ///< the clamp: never more than this to the hand
+    double removalPerNs = 6.0;      ///< occupancy removed per second per newton at full speed
+    double vibrationN = 0.0;        ///< amplitude of the drill's vibration (0: off)
+    double vibrationHz = 180.0;
+    double shellSpacingVoxels = 0.6;
+    /// The proxy keeps its shell where the bone occupancy is at most this: a little past the
+    /// bone's 0.5 level, so the burr overlaps the surface voxels it cuts.
+    double contactLevel = 0.7;
+    int maxResolveIterations = 12;
+};
+
+/// What one tick did.
+struct TickResult {
+    ToolPose proxy;
+    glm::dvec3 force{0.0};     ///< on the device (N), clamped
+    bool contact = false;
+    glm::dvec3 normal{0.0};    ///< contact normal (out of the bone), when in contact
+    double penetrationMm = 0;  ///< device behind the proxy, along the normal
+    double removedMm3 = 0;     ///< this tick
+    bool brainContact = false;
+    double cavityDepthMm = 0;  ///< how far the burr reaches into the intracranial cavity
+    bool fault = false;
+};
+
+/// Running totals for the session report.
+struct DrillStats {
+    long long ticks = 0, contactTicks = 0, brainContactTicks = 0, faults = 0;
+    double removedMm3 = 0, removedOutsidePlanMm3 = 0;
+    double maxForceN = 0, sumForceN = 0;
+    double maxCavityDepthMm = 0;
+    int brainContactEvents = 0;
+    std::vector<float> forceSamples; ///< |F| per contact tick (for percentiles)
+    double outsideAreaMm2 = 0;       ///< craniotomy-plane area (1 mm² cells) drilled outside the plan
+};
+
+class DrillSimulator {
+  public:
+    DrillSimulator(BoneField& bone, const DrillParams& params = {});
+    void setBurr(const BurrGeometry& burr); ///< changeable at any moment
+    const BurrGeometry& burr() const { return m_burr; }
+    /// The brain mask and intracranial cavity, on the CT grid (0/1); nullptr: not watched.
+    void setWatch(const Image* brainMask, const Image* cavity);
+    void setCraniotomy(const std::optional<Craniotomy>& c) { m_craniotomy = c; }
+    /// Resets the proxy to a pose (must be free of bone; moved out along the gradient if not).
+    void reset(const ToolPose& pose);
+
+    /// One haptic tick of `dt` seconds: the device pose, whether the drill runs, its speed (0..1).
+    TickResult step(const ToolPose& device, double dt, bool drillOn, double speed = 1.0);
+    /// A fault (device lost, non-finite input): zero force, the proxy stays.
+    TickResult fault();
+
+    const ToolPose& proxy() const { return m_proxy; }
+    const DrillStats& stats() const { return m_stats; }
+    BoneField& bone() { return m_bone; }
+    /// Deepest penetration of any shell point into bone (mm) at a pose (≤ 0 when free).
+    double penetration(const ToolPose& pose) const;
+
+  private:
+    bool resolve(ToolPose& pose, glm::dvec3* normal) const;
+    bool anyInside(const ToolPose& pose) const;
+    double removeBone(double forceN, double dt, double speed);
+    void watch(TickResult& r);
+
+    BoneField& m_bone;
+    DrillParams m_p;
+    BurrGeometry m_burr;
+    std::vector<glm::dvec3> m_shell, m_shellNormals;
+    ToolPose m_proxy;
+    std::optional<glm::dvec3> m_lastDevice;
+    const Image* m_brain = nullptr;
+    const Image* m_cavity = nullptr;
+    std::optional<Craniotomy> m_craniotomy;
+    bool m_wasBrainContact = false;
+    double m_time = 0;
+    double m_voxel = 1.0; ///< smallest spacing (mm)
+    DrillStats m_stats;
+    std::set<std::pair<int, int>> m_outsideCells;
+    mutable std::vector<int> m_active; ///< shell points near the bone (scratch of resolve)
+};
+
+} // namespace trephine::drill

@@ -1,0 +1,152 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "simulation/drill/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "simulation/common/atomic_file.h"
+#include "simulation/common/error.h"
+
+namespace trephine::drill {
+
+TrajectorySample Trajectory::at(double t) const {
+    if (samples.empty()) return {};
+    if (t <= samples.front().t) return samples.front();
+    if (t >= samples.back().t) return samples.back();
+    const auto it = std::upper_bound(samples.begin(), samples.end(), t,
+                                     [](double v, const TrajectorySample& s) { return v < s.t; });
+    const TrajectorySample& b = *it;
+    const TrajectorySample& a = *(it - 1);
+    const double u = (t - a.t) / (b.t - a.t);
+    TrajectorySample s;
+    s.t = t;
+    s.tip = glm::mix(a.tip, b.tip, u);
+    s.orientation = glm::slerp(a.orientation, b.orientation, u);
+    s.buttons = a.buttons;
+    return s;
+}
+
+namespace {
+std::vector<std::string> splitCsv(const std::string& line) {
+    std::vector<std::string> out;
+    std::string cur;
+    for (char c : line) {
+        if (c == ',') {
+            out.push_back(cur);
+            cur.clear();
+        } else if (c != '\r' && c != ' ' && c != '\t') {
+            cur += c;
+        }
+    }
+    out.push_back(cur);
+    return out;
+}
+} // namespace
+
+Trajectory parseTrajectoryCsv(const std::string& text, const std::string& what) {
+    std::istringstream in(text);
+    std::string line;
+    int lineNo = 0;
+    std::map<std::string, int> col;
+    const char* required[] = {"t", "x", "y", "z", "qw", "qx", "qy", "qz", "buttons"};
+    Trajectory tr;
+    while (std::getline(in, line)) {
+        ++lineNo;
+        if (line.empty() || line[0] == '#') continue;
+        const std::vector<std::string> f = splitCsv(line);
+        if (col.empty()) {
+            for (std::size_t i = 0; i < f.size(); ++i) col[f[i]] = int(i);
+            std::string missing;
+            for (const char* r : required)
+                if (!col.count(r)) missing += (missing.empty() ? "" : ", ") + std::string(r);
+            if (!missing.empty()) throw Error(what + ": line " + std::to_string(lineNo) + ": missing column(s) " + missing);
+            continue;
+        }
+        auto num = [&](const char* name) {
+            const int c = col[name];
+            if (c >= int(f.size()) || f[std::size_t(c)].empty())
+                throw Error(what + ": line " + std::to_string(lineNo) + ": no value for '" + name + "'");
+            char* end = nullptr;
+            const double v = std::strtod(f[std::size_t(c)].c_str(), &end);
+            if (end == f[std::size_t(c)].c_str() || *end != '\0')
+                throw Error(what + ": line " + std::to_string(lineNo) + ": '" + f[std::size_t(c)] + "' is not a number (" + name + ")");
+            if (!std::isfinite(v)) throw Error(what + ": line " + std::to_string(lineNo) + ": " + name + " is not finite");
+            return v;
+        };
+        TrajectorySample s;
+        s.t = num("t");
+        s.tip = {num("x"), num("y"), num("z")};
+        s.orientation = glm::dquat(num("qw"), num("qx"), num("qy"), num("qz"));
+        const double b = num("buttons");
+        if (b < 0 || b > 4294967295.0 || b != std::floor(b))
+            throw Error(what + ": line " + std::to_string(lineNo) + ": buttons must be a non-negative integer");
+        s.buttons = std::uint32_t(b);
+        const double qn = glm::length(s.orientation);
+        if (!(qn > 1e-6)) throw Error(what + ": line " + std::to_string(lineNo) + ": the orientation quaternion is zero");
+        s.orientation = s.orientation / qn;
+        if (!tr.samples.empty() && !(s.t > tr.samples.back().t))
+            throw Error(what + ": line " + std::to_string(lineNo) + ": time " + std::to_string(s.t) +
+                        " does not increase (previous " + std::to_string(tr.samples.back().t) + ")");
+        tr.samples.push_back(s);
+    }
+    if (col.empty()) throw Error(what + ": empty (no header line)");
+    if (tr.samples.size() < 2) throw Error(what + ": needs at least two samples");
+    return tr;
+}
+
+Trajectory readTrajectoryCsv(const std::string& path) { return parseTrajectoryCsv(readTextFile(path), path); }
+
+std::string trajectoryToCsv(const Trajectory& t) {
+    std::string out = "t,x,y,z,qw,qx,qy,qz,buttons\n";
+    char line[256];
+    for (const TrajectorySample& s : t.samples) {
+        std::snprintf(line, sizeof line, "%.6f,%.5f,%.5f,%.5f,%.7f,%.7f,%.7f,%.7f,%u\n", s.t, s.tip.x, s.tip.y, s.tip.z,
+                      s.orientation.w, s.orientation.x, s.orientation.y, s.orientation.z, s.buttons);
+        out += line;
+    }
+    return out;
+}
+
+void writeTrajectoryCsv(const Trajectory& t, const std::string& path) {
+    const std::string text = trajectoryToCsv(t);
+    writeTextAtomically(path, text);
+}
+
+Trajectory makeCraniotomyTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
+                                    double depthMm, double durationS, double rateHz, int turns, double approachMm) {
+    const glm::dvec3 n = glm::normalize(outwardNormal);
+    const glm::dvec3 ref = std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 u = glm::normalize(glm::cross(ref, n)), v = glm::cross(n, u);
+    // The tool points along −n (tip into the head): its axis (tip → handle) is +n.
+    // The rotation taking +z to n (half-angle construction; 180° about x when n = −z).
+    const glm::dvec3 z(0, 0, 1);
+    const double c = glm::dot(z, n);
+    const glm::dquat q = c < -0.999999 ? glm::dquat(0, 1, 0, 0)
+                                       : glm::normalize(glm::dquat(1.0 + c, glm::cross(z, n).x, glm::cross(z, n).y, glm::cross(z, n).z));
+    Trajectory tr;
+    const int count = std::max(2, int(durationS * rateHz));
+    for (int i = 0; i < count; ++i) {
+        const double t = double(i) / rateHz, s = t / durationS;
+        TrajectorySample smp;
+        smp.t = t;
+        smp.orientation = q;
+        glm::dvec3 p;
+        if (s < 0.1) { // approach to the outline's start, outside the skin
+            const double a = s / 0.1;
+            p = entry + n * (approachMm * (1 - a)) + u * (radiusMm * a);
+        } else { // drill on, press in, trace the circle
+            const double a = (s - 0.1) / 0.9, th = 2.0 * M_PI * turns * a;
+            const double press = -depthMm * std::min(1.0, a * 6.0);
+            p = entry + n * press + (u * std::cos(th) + v * std::sin(th)) * radiusMm;
+            smp.buttons = 1;
+        }
+        smp.tip = p;
+        tr.samples.push_back(smp);
+    }
+    return tr;
+}
+
+} // namespace trephine::drill

@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// Recorded tool trajectories (session recording, replay, tests, benchmarks): CSV with a header
+/// naming the columns `t,x,y,z,qw,qx,qy,qz,buttons` (any order, extra columns ignored): time in
+/// seconds (strictly increasing), the tool tip in patient LPS mm, the tool's orientation as a
+/// unit quaternion (the tool axis, tip → handle, is the rotated +z), and a button bitmask
+/// (bit 0: drill on). Bad files give an Error naming the file, line and problem.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include "simulation/drill/drill_sim.h"
+
+namespace trephine::drill {
+
+struct TrajectorySample {
+    double t = 0;
+    glm::dvec3 tip{0.0};
+    glm::dquat orientation{1, 0, 0, 0};
+    std::uint32_t buttons = 0;
+    ToolPose pose() const { return {tip, glm::normalize(orientation * glm::dvec3(0, 0, 1))}; }
+};
+
+struct Trajectory {
+    std::vector<TrajectorySample> samples;
+    double duration() const { return samples.empty() ? 0.0 : samples.back().t - samples.front().t; }
+    /// The state at time t (position linear, orientation slerp, buttons of the earlier sample);
+    /// clamped to the ends.
+    TrajectorySample at(double t) const;
+};
+
+Trajectory parseTrajectoryCsv(const std::string& text, const std::string& what);
+Trajectory readTrajectoryCsv(const std::string& path);
+std::string trajectoryToCsv(const Trajectory& t);
+/// Writes atomically (temporary name, then rename).
+void writeTrajectoryCsv(const Trajectory& t, const std::string& path);
+
+/// A scripted craniotomy for tests and benchmarks: approach the entry from `approachMm` outside
+/// along the normal, drill on, press into the bone and trace `turns` circles of `radiusMm`
+/// around the entry (the bone flap's outline), `durationS` seconds at `rateHz` samples.
+Trajectory makeCraniotomyTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
+                                    double depthMm, double durationS, double rateHz = 1000.0, int turns = 2,
+                                    double approachMm = 10.0);
+
+} // namespace trephine::drill

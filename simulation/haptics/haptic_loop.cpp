@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "simulation/haptics/haptic_loop.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <pthread.h>
+#include <sched.h>
+
+namespace trephine::haptics {
+
+double HapticTiming::percentile(std::vector<float> v, double p) {
+    if (v.empty()) return 0.0;
+    const std::size_t k = std::min(v.size() - 1, std::size_t(std::floor(p / 100.0 * double(v.size() - 1) + 0.5)));
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+    return v[k];
+}
+
+HapticLoop::HapticLoop(drill::DrillSimulator& sim, devices::InputDevice& device, double rateHz)
+    : m_sim(sim), m_device(device), m_period(std::chrono::nanoseconds(std::int64_t(1e9 / rateHz))), m_dt(1.0 / rateHz) {}
+
+HapticLoop::~HapticLoop() { stop(); }
+
+void HapticLoop::start() {
+    if (m_running.load()) return;
+    m_stop.store(false);
+    m_running.store(true);
+    m_timing.periodUs.clear();
+    m_timing.costUs.clear();
+    m_timing.periodUs.reserve(1 << 16);
+    m_timing.costUs.reserve(1 << 16);
+    m_thread = std::thread([this] { run(); });
+}
+
+void HapticLoop::stop() {
+    m_stop.store(true);
+    if (m_thread.joinable()) m_thread.join();
+    m_running.store(false);
+}
+
+void HapticLoop::setBurr(const drill::BurrGeometry& b) { m_burrIn.write(b); }
+
+void HapticLoop::run() {
+    // Real-time priority where allowed (root or CAP_SYS_NICE); otherwise an ordinary thread.
+    {
+        sched_param sp{};
+        sp.sched_priority = std::max(1, sched_get_priority_max(SCHED_FIFO) - 10);
+        m_realtime.store(pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0);
+    }
+    using clock = std::chrono::steady_clock;
+    m_log.reserve(1 << 16);
+    m_sim.bone().setChangeLog(&m_log);
+    auto next = clock::now();
+    auto lastStart = next;
+    long long index = 0;
+    double t = 0;
+    while (!m_stop.load(std::memory_order_relaxed)) {
+        next += m_period;
+        // Sleep to just before the tick, then spin: sleeping alone overshoots by tens of µs.
+        std::this_thread::sleep_until(next - std::chrono::microseconds(150));
+        while (clock::now() < next) {
+        }
+        const auto t0 = clock::now();
+        if (index > 0) m_timing.periodUs.push_back(float(std::chrono::duration<double, std::micro>(t0 - lastStart).count()));
+        lastStart = t0;
+
+        drill::BurrGeometry burr;
+        if (m_burrIn.read(burr)) m_sim.setBurr(burr);
+        HapticSnapshot snap;
+        snap.device = m_device.poll(t);
+        if (!snap.device.connected) {
+            snap.tick = m_sim.fault(); // force to zero in this very tick
+            m_device.setForce(glm::dvec3(0.0));
+            m_paused.store(true);
+        } else if (m_paused.load()) {
+            if (m_resume.exchange(false)) m_paused.store(false); // the proxy waits where it was
+            snap.tick.proxy = m_sim.proxy();
+            m_device.setForce(glm::dvec3(0.0));
+        } else {
+            snap.drillOn = (snap.device.buttons & devices::DrillButton) != 0;
+            snap.tick = m_sim.step(snap.device.pose, m_dt, snap.drillOn, 1.0);
+            if (snap.tick.fault) m_paused.store(true);
+            m_device.setForce(snap.tick.fault ? glm::dvec3(0.0) : snap.tick.force);
+        }
+        for (const drill::BoneField::Delta& d : m_log)
+            if (!m_changes.push(d)) m_dropped.fetch_add(1);
+        m_log.clear();
+        snap.paused = m_paused.load();
+        snap.removedMm3 = m_sim.stats().removedMm3;
+        snap.time = t;
+        snap.index = index;
+        m_out.write(snap);
+        m_timing.costUs.push_back(float(std::chrono::duration<double, std::micro>(clock::now() - t0).count()));
+        ++index;
+        t += m_dt;
+        m_time.store(t);
+        if (m_duration >= 0 && t >= m_duration) break;
+        // Overran by more than a period (a stall): restart the schedule instead of bursting.
+        if (clock::now() - next > m_period) next = clock::now();
+    }
+    m_sim.bone().setChangeLog(nullptr);
+    m_running.store(false);
+}
+
+} // namespace trephine::haptics

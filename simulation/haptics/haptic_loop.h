@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// The haptic loop: its own thread at a fixed rate (1 kHz by default; sleep to just before the
+/// tick, then spin, so the period's jitter stays in microseconds), polling the device, stepping
+/// the drill and handing the result to the render thread through a lock-free triple buffer. It
+/// never waits for rendering. A lost device or a fault zeroes the force within the tick and
+/// pauses the session until resume().
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "simulation/devices/input_device.h"
+#include "simulation/haptics/triple_buffer.h"
+#include "simulation/drill/drill_sim.h"
+
+namespace trephine::haptics {
+
+/// Single-producer single-consumer ring of fixed capacity (a power of two); push fails when full.
+template <class T> class SpscRing {
+  public:
+    explicit SpscRing(std::size_t capacityPow2 = std::size_t(1) << 20) : m_buf(capacityPow2), m_mask(capacityPow2 - 1) {}
+    bool push(const T& v) {
+        const std::size_t h = m_head.load(std::memory_order_relaxed);
+        if (h - m_tail.load(std::memory_order_acquire) > m_mask) return false;
+        m_buf[h & m_mask] = v;
+        m_head.store(h + 1, std::memory_order_release);
+        return true;
+    }
+    bool pop(T& v) {
+        const std::size_t t = m_tail.load(std::memory_order_relaxed);
+        if (t == m_head.load(std::memory_order_acquire)) return false;
+        v = m_buf[t & m_mask];
+        m_tail.store(t + 1, std::memory_order_release);
+        return true;
+    }
+
+  private:
+    std::vector<T> m_buf;
+    std::size_t m_mask;
+    std::atomic<std::size_t> m_head{0}, m_tail{0};
+};
+
+struct HapticSnapshot {
+    drill::TickResult tick;
+    devices::DeviceState device;
+    double time = 0;
+    long long index = 0;
+    bool paused = false;
+    bool drillOn = false;
+    double removedMm3 = 0; ///< the session's total so far
+};
+
+struct HapticTiming {
+    std::vector<float> periodUs, costUs; ///< per tick
+    /// p-th percentile (0..100) of a sample.
+    static double percentile(std::vector<float> v, double p);
+};
+
+class HapticLoop {
+  public:
+    HapticLoop(drill::DrillSimulator& sim, devices::InputDevice& device, double rateHz = 1000.0);
+    ~HapticLoop();
+    void start();
+    void stop(); ///< joins the thread
+    bool running() const { return m_running.load(); }
+    /// The newest tick (render/UI thread).
+    bool latest(HapticSnapshot& out) { return m_out.read(out); }
+    /// Changes the burr (from the UI thread; applied at the next tick).
+    void setBurr(const drill::BurrGeometry& b);
+    void resume() { m_resume.store(true); }
+    bool paused() const { return m_paused.load(); }
+    /// Stops the session after `seconds` of session time (benchmarks, replays); < 0: never.
+    void setDuration(double seconds) { m_duration = seconds; }
+    const HapticTiming& timing() const { return m_timing; } ///< after stop()
+    double sessionTime() const { return m_time.load(); }
+    /// Whether the loop got real-time (SCHED_FIFO) priority.
+    bool realtime() const { return m_realtime.load(); }
+    /// Bone changes for the render thread, in order (drain with pop()); lossless unless the
+    /// ring overflowed (then `droppedDeltas()` > 0 and the renderer should resynchronise).
+    SpscRing<drill::BoneField::Delta>& boneChanges() { return m_changes; }
+    long long droppedDeltas() const { return m_dropped.load(); }
+
+  private:
+    void run();
+    drill::DrillSimulator& m_sim;
+    devices::InputDevice& m_device;
+    std::chrono::nanoseconds m_period;
+    double m_dt;
+    std::thread m_thread;
+    std::atomic<bool> m_running{false}, m_stop{false}, m_resume{false}, m_paused{false}, m_realtime{false};
+    std::atomic<double> m_time{0.0};
+    double m_duration = -1.0;
+    TripleBuffer<HapticSnapshot> m_out;
+    TripleBuffer<drill::BurrGeometry> m_burrIn;
+    HapticTiming m_timing;
+    SpscRing<drill::BoneField::Delta> m_changes{std::size_t(1) << 22};
+    std::vector<drill::BoneField::Delta> m_log;
+    std::atomic<long long> m_dropped{0};
+};
+
+} // namespace trephine::haptics
