@@ -109,13 +109,11 @@ namespace {
 
 /// An off-screen view of the drilled skull: refined bone isosurface, the drill with its shadow.
 struct SkullView {
-    vtkSmartPointer<vtkRenderWindow> window = vtkSmartPointer<vtkRenderWindow>::New();
+    vtkSmartPointer<vtkRenderWindow> window;
     vtkSmartPointer<vtkRenderer> renderer = vtkSmartPointer<vtkRenderer>::New();
     std::unique_ptr<viewer::VolumeScene> scene;
-    SkullView(const Image& ct, const CraniotomySetup& s, int size, const viewer::BurrSpec& burr, double stepMm = 1.0) {
-        window->SetOffScreenRendering(1);
-        window->SetSize(size, size * 3 / 4);
-        window->SetMultiSamples(0);
+    SkullView(const Image& ct, const CraniotomySetup& s, int size, const viewer::BurrSpec& burr, double stepMm = 1.0)
+        : window(viewer::newOffscreenWindow(size, size * 3 / 4)) {
         window->AddRenderer(renderer);
         scene = std::make_unique<viewer::VolumeScene>(renderer);
         scene->setImage(ct, viewer::builtinPreset("CT-Bone"));

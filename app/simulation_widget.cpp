@@ -93,6 +93,7 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_device = std::make_unique<devices::ManualDevice>();
     publishDevice();
     m_loop = std::make_unique<haptics::HapticLoop>(*m_sim, *m_device);
+    m_loop->setRecording(true);
     m_loop->start();
     m_timer->start();
     frame();
@@ -119,6 +120,12 @@ drill::SessionReport SimulationWidget::finish() {
         try {
             writeTextAtomically(m_reportPath, r.toJson());
             text += QString("Report saved to %1").arg(QString::fromStdString(m_reportPath));
+            // The session's recording, next to the report: `trephine sim replay` reruns it.
+            if (m_loop->recording().samples.size() >= 2) {
+                const std::string rec = m_reportPath.substr(0, m_reportPath.rfind('.')) + "_trajectory.csv";
+                drill::writeTrajectoryCsv(m_loop->recording(), rec);
+                text += QString("; recording %1").arg(QString::fromStdString(rec));
+            }
         } catch (const std::exception& e) {
             text += QString("The report could not be saved: %1").arg(e.what());
         }

@@ -11,8 +11,9 @@ add_library(trephine_viewer_vtk STATIC
   core/rigid_volume_mapper.cpp core/rigid_study.cpp core/tool_model.cpp)
 target_include_directories(trephine_viewer_vtk PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(OpenGL REQUIRED) # RigidVolumeMapper calls GL 1.x entry points directly
+find_package(X11 REQUIRED)    # one shared X connection for off-screen windows
 target_link_libraries(trephine_viewer_vtk
-  PUBLIC trephine_image trephine_mesh trephine_tetray ${VTK_LIBRARIES} OpenGL::GL
+  PUBLIC trephine_image trephine_mesh trephine_tetray ${VTK_LIBRARIES} OpenGL::GL X11::X11
   PRIVATE trephine_resources nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_viewer_vtk)
 vtk_module_autoinit(TARGETS trephine_viewer_vtk MODULES ${VTK_LIBRARIES})

@@ -115,17 +115,22 @@ void writeTrajectoryCsv(const Trajectory& t, const std::string& path) {
     writeTextAtomically(path, text);
 }
 
+glm::dquat orientationOf(const glm::dvec3& axis) {
+    // Half-angle construction; 180° about x when the axis is −z.
+    const glm::dvec3 z(0, 0, 1), n = glm::normalize(axis);
+    const double c = glm::dot(z, n);
+    if (c < -0.999999) return glm::dquat(0, 1, 0, 0);
+    const glm::dvec3 v = glm::cross(z, n);
+    return glm::normalize(glm::dquat(1.0 + c, v.x, v.y, v.z));
+}
+
 Trajectory makeCraniotomyTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
                                     double depthMm, double durationS, double rateHz, int turns, double approachMm) {
     const glm::dvec3 n = glm::normalize(outwardNormal);
     const glm::dvec3 ref = std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
     const glm::dvec3 u = glm::normalize(glm::cross(ref, n)), v = glm::cross(n, u);
     // The tool points along −n (tip into the head): its axis (tip → handle) is +n.
-    // The rotation taking +z to n (half-angle construction; 180° about x when n = −z).
-    const glm::dvec3 z(0, 0, 1);
-    const double c = glm::dot(z, n);
-    const glm::dquat q = c < -0.999999 ? glm::dquat(0, 1, 0, 0)
-                                       : glm::normalize(glm::dquat(1.0 + c, glm::cross(z, n).x, glm::cross(z, n).y, glm::cross(z, n).z));
+    const glm::dquat q = orientationOf(n);
     Trajectory tr;
     const int count = std::max(2, int(durationS * rateHz));
     for (int i = 0; i < count; ++i) {

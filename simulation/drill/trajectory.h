@@ -33,6 +33,9 @@ struct Trajectory {
     TrajectorySample at(double t) const;
 };
 
+/// The rotation taking +z to `axis` (the tool's orientation for a trajectory sample).
+glm::dquat orientationOf(const glm::dvec3& axis);
+
 Trajectory parseTrajectoryCsv(const std::string& text, const std::string& what);
 Trajectory readTrajectoryCsv(const std::string& path);
 std::string trajectoryToCsv(const Trajectory& t);

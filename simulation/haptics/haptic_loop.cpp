@@ -28,6 +28,8 @@ void HapticLoop::start() {
     m_timing.periodUs.clear();
     m_timing.costUs.clear();
     m_timing.periodUs.reserve(1 << 16);
+    m_recording.samples.clear();
+    if (m_record) m_recording.samples.reserve(std::size_t(1) << 18); // 4 minutes before the first reallocation
     m_timing.costUs.reserve(1 << 16);
     m_thread = std::thread([this] { run(); });
 }
@@ -68,6 +70,14 @@ void HapticLoop::run() {
         if (m_burrIn.read(burr)) m_sim.setBurr(burr);
         HapticSnapshot snap;
         snap.device = m_device.poll(t);
+        if (m_record) {
+            drill::TrajectorySample rs;
+            rs.t = t;
+            rs.tip = snap.device.pose.tip;
+            rs.orientation = drill::orientationOf(snap.device.pose.axis);
+            rs.buttons = snap.device.connected ? snap.device.buttons : 0u;
+            m_recording.samples.push_back(rs);
+        }
         if (!snap.device.connected) {
             snap.tick = m_sim.fault(); // force to zero in this very tick
             m_device.setForce(glm::dvec3(0.0));

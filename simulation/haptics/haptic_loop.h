@@ -77,6 +77,10 @@ class HapticLoop {
     void setDuration(double seconds) { m_duration = seconds; }
     const HapticTiming& timing() const { return m_timing; } ///< after stop()
     double sessionTime() const { return m_time.load(); }
+    /// Records every tick's device state (set before start()); the recording replays the
+    /// session exactly (`sim replay`), since the simulation is deterministic in its inputs.
+    void setRecording(bool on) { m_record = on; }
+    const drill::Trajectory& recording() const { return m_recording; } ///< after stop()
     /// Whether the loop got real-time (SCHED_FIFO) priority.
     bool realtime() const { return m_realtime.load(); }
     /// Bone changes for the render thread, in order (drain with pop()); lossless unless the
@@ -98,6 +102,8 @@ class HapticLoop {
     TripleBuffer<drill::BurrGeometry> m_burrIn;
     HapticTiming m_timing;
     SpscRing<drill::BoneField::Delta> m_changes{std::size_t(1) << 22};
+    bool m_record = false;
+    drill::Trajectory m_recording;
     std::vector<drill::BoneField::Delta> m_log;
     std::atomic<long long> m_dropped{0};
 };

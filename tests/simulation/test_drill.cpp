@@ -367,3 +367,26 @@ TEST(TripleBuffer, TheReaderGetsTheNewestAndNothingTwice) {
     }
     w.join();
 }
+
+TEST(HapticLoop, ALiveSessionsRecordingReplaysToTheSameResult) {
+    const Trajectory script = makeCraniotomyTrajectory({0, 0, 0}, {0, 0, 1}, 3.0, 2.0, 1.0, 1000.0, 1, 3.0);
+    BoneField bone = slab(48, 0.5, 0.0);
+    DrillSimulator sim(bone);
+    sim.setBurr({BurrKind::Round, 2.0});
+    sim.reset(script.samples.front().pose());
+    devices::ScriptedDevice dev(script);
+    haptics::HapticLoop loop(sim, dev);
+    loop.setRecording(true);
+    loop.setDuration(1.0);
+    loop.start();
+    while (loop.running()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    loop.stop();
+    ASSERT_GT(sim.stats().removedMm3, 0.1);
+    const Trajectory rec = parseTrajectoryCsv(trajectoryToCsv(loop.recording()), "recording.csv");
+    ASSERT_GT(rec.samples.size(), 500u);
+    BoneField again = slab(48, 0.5, 0.0);
+    DrillSimulator replay(again);
+    replay.setBurr({BurrKind::Round, 2.0});
+    replaySession(replay, rec, 1000.0, false, "Round 4 mm");
+    EXPECT_NEAR(replay.stats().removedMm3, sim.stats().removedMm3, 0.01 * sim.stats().removedMm3);
+}

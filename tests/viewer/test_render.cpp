@@ -208,10 +208,7 @@ TEST(Render, BrainLayerCompositesBehindOpaquePolygonsAndOverTheBackground) {
     const Image mri(g, std::move(v), Modality::MR);
     const TetMesh mesh = tetray::study::makeCubeMesh(4, n, glm::vec3(0.0f), glm::vec3(float(n - 1)));
 
-    auto window = vtkSmartPointer<vtkRenderWindow>::New();
-    window->SetOffScreenRendering(1);
-    window->SetSize(size, size);
-    window->SetMultiSamples(0);
+    auto window = newOffscreenWindow(size, size);
     auto ren = vtkSmartPointer<vtkRenderer>::New();
     ren->SetBackground(0, 0, 0);
     window->AddRenderer(ren);

@@ -13,6 +13,11 @@
 #include <vtkImageData.h>
 #include <vtkPNGReader.h>
 #include <vtkPNGWriter.h>
+
+#include <chrono>
+#include <thread>
+
+#include <X11/Xlib.h>
 #include <vtkPointData.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
@@ -49,6 +54,26 @@ const char* toString(ViewKind v) {
 bool haveDisplay() {
     const char* d = std::getenv("DISPLAY");
     return d && *d;
+}
+
+vtkSmartPointer<vtkRenderWindow> newOffscreenWindow(int width, int height) {
+    static Display* shared = [] {
+        Display* d = nullptr;
+        for (int attempt = 0; attempt < 20 && !d; ++attempt) {
+            d = XOpenDisplay(nullptr);
+            if (!d) std::this_thread::sleep_for(std::chrono::milliseconds(250));
+        }
+        return d; // kept for the process's life: VTK does not close a display it did not open
+    }();
+    if (!shared)
+        throw Error(std::string("cannot open the X display '") + (std::getenv("DISPLAY") ? std::getenv("DISPLAY") : "") +
+                    "' for OpenGL (run under Xvfb: xvfb-run -a …)");
+    auto window = vtkSmartPointer<vtkRenderWindow>::New();
+    window->SetDisplayId(shared);
+    window->SetOffScreenRendering(1);
+    window->SetSize(width, height);
+    window->SetMultiSamples(0);
+    return window;
 }
 
 RgbImage capture(vtkRenderWindow* window) {
@@ -128,10 +153,7 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
     if (opts.width < 16 || opts.height < 16 || opts.width > 8192 || opts.height > 8192)
         throw Error("render size " + std::to_string(opts.width) + "x" + std::to_string(opts.height) +
                     " is out of range (16..8192)");
-    auto window = vtkSmartPointer<vtkRenderWindow>::New();
-    window->SetOffScreenRendering(1);
-    window->SetSize(opts.width, opts.height);
-    window->SetMultiSamples(0);
+    auto window = newOffscreenWindow(opts.width, opts.height);
     auto renderer = vtkSmartPointer<vtkRenderer>::New();
     window->AddRenderer(renderer);
     std::unique_ptr<VolumeScene> volume;

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <vtkSmartPointer.h>
+
 #include "simulation/image/reslice.h"
 #include "simulation/mesh/tet_mesh.h"
 #include "viewer/core/scenes.h"
@@ -78,5 +80,11 @@ RgbImage readPng(const std::string& path);
 
 /// True when an X display is reachable (VTK's OpenGL on Linux needs one, real or Xvfb).
 bool haveDisplay();
+
+/// A new off-screen VTK render window (w×h, no multisampling) on the process's one X
+/// connection, opened once with retries: VTK opens a connection per window and aborts the process
+/// when one is refused, which Xvfb does now and then under load. Throws Error when no display
+/// can be opened.
+vtkSmartPointer<vtkRenderWindow> newOffscreenWindow(int width, int height);
 
 } // namespace trephine::viewer

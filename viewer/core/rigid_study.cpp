@@ -23,6 +23,7 @@
 
 #include "simulation/common/error.h"
 
+#include "viewer/core/offscreen.h"
 #include "viewer/core/volume_preset.h"
 
 namespace trephine::viewer::rigid {
@@ -110,10 +111,9 @@ vtkSmartPointer<vtkImageData> mengerVolume(int level, int cell) {
 }
 
 Scene::Scene(int width, int height) {
-    m_window = vtkRenderWindow::New();
-    m_window->SetOffScreenRendering(1);
-    m_window->SetSize(width, height);
-    m_window->SetMultiSamples(0);
+    const vtkSmartPointer<vtkRenderWindow> window = newOffscreenWindow(width, height);
+    m_window = window;
+    m_window->Register(nullptr); // held until the destructor's Delete()
     m_renderer = vtkRenderer::New();
     m_renderer->SetBackground(0, 0, 0);
     m_window->AddRenderer(m_renderer);
