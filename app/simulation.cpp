@@ -61,15 +61,7 @@ CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir,
             }
         }
     } else {
-        // The top of the head: the most superior bone voxel of the central column.
-        const ImageGeometry& g = s.ct.geometry();
-        double best = -1e300;
-        s.entry = g.centre();
-        for (int k = 0; k < g.dims.z; ++k)
-            if (s.ct.at(g.dims.x / 2, g.dims.y / 2, k) >= 400.0) {
-                const glm::dvec3 q = g.indexToPatient(glm::dvec3(g.dims.x / 2, g.dims.y / 2, k));
-                if (q.z > best) best = q.z, s.entry = q;
-            }
+        s.entry = viewer::topOfHead(s.ct);
         s.outward = {0, 0, 1};
         s.note = hadPlan ? "the plan has no complete trajectory: starting at the top of the head"
                          : "no plan: starting at the top of the head (drilling outside a craniotomy is not assessed)";
@@ -240,13 +232,8 @@ int runHapticsBench(const HapticsBenchOptions& o) {
         // Apply the bone changes the haptic thread handed over, then draw.
         drill::BoneField::Delta d;
         drill::VoxelBox box;
-        const glm::ivec3 dims = s.ct.geometry().dims;
         while (loop.boneChanges().pop(d)) {
-            const int i = int(d.index % std::uint32_t(dims.x)), j = int((d.index / std::uint32_t(dims.x)) % std::uint32_t(dims.y)),
-                      k = int(d.index / (std::uint32_t(dims.x) * std::uint32_t(dims.y)));
-            std::visit([&](auto& px) { px[d.index] = std::decay_t<decltype(px[0])>(std::lround(bone.ctValue(s.ct.at(i, j, k), d.occupancy))); },
-                       work.buffer());
-            box.include(glm::ivec3(i, j, k));
+            bone.writeDelta(work, s.ct, d, box);
             ++applied;
         }
         if (!box.empty()) view->scene->updateVoxels(work, box.lo, box.hi);
@@ -261,10 +248,10 @@ int runHapticsBench(const HapticsBenchOptions& o) {
     loop.stop();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const haptics::HapticTiming& tm = loop.timing();
-    const double p50 = haptics::HapticTiming::percentile(tm.periodUs, 50), p99 = haptics::HapticTiming::percentile(tm.periodUs, 99),
-                 pmax = haptics::HapticTiming::percentile(tm.periodUs, 100);
-    const double c50 = haptics::HapticTiming::percentile(tm.costUs, 50), c99 = haptics::HapticTiming::percentile(tm.costUs, 99),
-                 cmax = haptics::HapticTiming::percentile(tm.costUs, 100);
+    const double p50 = drill::percentile(tm.periodUs, 50), p99 = drill::percentile(tm.periodUs, 99),
+                 pmax = drill::percentile(tm.periodUs, 100);
+    const double c50 = drill::percentile(tm.costUs, 50), c99 = drill::percentile(tm.costUs, 99),
+                 cmax = drill::percentile(tm.costUs, 100);
     double meanPeriod = 0;
     for (float p : tm.periodUs) meanPeriod += p;
     meanPeriod = tm.periodUs.empty() ? 0.0 : meanPeriod / double(tm.periodUs.size());
@@ -277,7 +264,7 @@ int runHapticsBench(const HapticsBenchOptions& o) {
                 1000.0 / std::max(1e-3, c99));
     std::printf("bone removed %.0f mm3; contact ticks %lld; render frames %d (%.1f FPS, median %.0f ms); voxel changes handed over %lld, dropped %lld\n",
                 sim.stats().removedMm3, sim.stats().contactTicks, frames, frames / wall,
-                frameMs.empty() ? 0.0 : haptics::HapticTiming::percentile(std::vector<float>(frameMs.begin(), frameMs.end()), 50),
+                frameMs.empty() ? 0.0 : drill::percentile(std::vector<float>(frameMs.begin(), frameMs.end()), 50),
                 applied, loop.droppedDeltas());
     std::printf("haptics: %.0f Hz, p99 period %.3f ms, p99 tick cost %.3f ms (%.1fx headroom)\n", rate, p99 / 1000.0,
                 c99 / 1000.0, 1000.0 / std::max(1e-3, c99));

@@ -108,12 +108,12 @@ drill::SessionReport SimulationWidget::finish() {
     const haptics::HapticTiming& tm = m_loop->timing();
     r = drill::makeReport(*m_sim, m_loop->sessionTime(), 1e-3, m_setup->craniotomy.has_value(),
                           viewer::standardBurrs()[m_burr].name);
-    r.rateHz = tm.costUs.empty() ? 0.0 : 1e6 / std::max(1.0, haptics::HapticTiming::percentile(tm.periodUs, 50));
-    r.periodP50Us = haptics::HapticTiming::percentile(tm.periodUs, 50);
-    r.periodP99Us = haptics::HapticTiming::percentile(tm.periodUs, 99);
-    r.periodMaxUs = haptics::HapticTiming::percentile(tm.periodUs, 100);
-    r.costP50Us = haptics::HapticTiming::percentile(tm.costUs, 50);
-    r.costP99Us = haptics::HapticTiming::percentile(tm.costUs, 99);
+    r.rateHz = tm.costUs.empty() ? 0.0 : 1e6 / std::max(1.0, drill::percentile(tm.periodUs, 50));
+    r.periodP50Us = drill::percentile(tm.periodUs, 50);
+    r.periodP99Us = drill::percentile(tm.periodUs, 99);
+    r.periodMaxUs = drill::percentile(tm.periodUs, 100);
+    r.costP50Us = drill::percentile(tm.costUs, 50);
+    r.costP99Us = drill::percentile(tm.costUs, 99);
     if (!m_setup->note.empty()) r.warnings = m_setup->note + "; " + r.warnings;
     QString text = QString::fromStdString(r.text());
     if (!m_reportPath.empty()) {
@@ -200,14 +200,7 @@ void SimulationWidget::frame() {
     // Bone the haptic thread removed → the session's CT copy → the 3D texture (that box only).
     drill::BoneField::Delta d;
     drill::VoxelBox box;
-    const glm::ivec3 dims = m_work->geometry().dims;
-    while (m_loop->boneChanges().pop(d)) {
-        const int i = int(d.index % std::uint32_t(dims.x)), j = int((d.index / std::uint32_t(dims.x)) % std::uint32_t(dims.y)),
-                  k = int(d.index / (std::uint32_t(dims.x) * std::uint32_t(dims.y)));
-        const double v = m_bone->ctValue(m_setup->ct.at(i, j, k), d.occupancy);
-        std::visit([&](auto& px) { px[d.index] = std::decay_t<decltype(px[0])>(std::lround(v)); }, m_work->buffer());
-        box.include(glm::ivec3(i, j, k));
-    }
+    while (m_loop->boneChanges().pop(d)) m_bone->writeDelta(*m_work, m_setup->ct, d, box);
     if (!box.empty()) m_scene->updateVoxels(*m_work, box.lo, box.hi);
     haptics::HapticSnapshot snap;
     if (m_loop->latest(snap)) {

@@ -135,6 +135,15 @@ double BoneField::ctValue(double orig, float occupancy, double airHu) const {
     return orig <= airHu ? orig : airHu + (orig - airHu) * left;
 }
 
+void BoneField::writeDelta(Image& ctCopy, const Image& original, const Delta& d, VoxelBox& box) const {
+    const glm::ivec3 dims = m_geometry.dims;
+    const std::uint32_t nx = std::uint32_t(dims.x), ny = std::uint32_t(dims.y);
+    const glm::ivec3 ijk(int(d.index % nx), int((d.index / nx) % ny), int(d.index / (nx * ny)));
+    const double v = ctValue(original.at(ijk.x, ijk.y, ijk.z), d.occupancy);
+    std::visit([&](auto& px) { px[d.index] = std::decay_t<decltype(px[0])>(std::lround(v)); }, ctCopy.buffer());
+    box.include(ijk);
+}
+
 VoxelBox BoneField::takeChanged() {
     const VoxelBox b = m_changed;
     m_changed = VoxelBox{};

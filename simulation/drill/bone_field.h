@@ -63,6 +63,9 @@ class BoneField {
     /// The CT value of a voxel whose original value is `originalHu` and whose occupancy is now
     /// `occupancy` (see writeInto); reads only the ramp, so any thread may call it.
     double ctValue(double originalHu, float occupancy, double airHu = -1000.0) const;
+    /// Applies one handed-over change to a CT copy (as writeInto does) and grows `box` by its
+    /// voxel; reads only the ramp and the grid, so the render thread may call it.
+    void writeDelta(Image& ctCopy, const Image& original, const Delta& d, VoxelBox& box) const;
     /// The voxels changed since the last call (and clears it).
     VoxelBox takeChanged();
     /// Writes the occupancy into a CT copy (same grid): voxels of `box` get
@@ -77,10 +80,7 @@ class BoneField {
     glm::dvec3 toPatient(const glm::dvec3& ijk) const { return m_geometry.indexToPatient(ijk); }
 
   private:
-    std::size_t index(int i, int j, int k) const {
-        return (std::size_t(k) * std::size_t(m_geometry.dims.y) + std::size_t(j)) * std::size_t(m_geometry.dims.x) +
-               std::size_t(i);
-    }
+    std::size_t index(int i, int j, int k) const { return m_geometry.linearIndex(i, j, k); }
     ImageGeometry m_geometry;
     glm::dmat4 m_toIndex{1.0};
     glm::dmat3 m_gradToPatient{1.0}; ///< index-space gradient → patient-space gradient

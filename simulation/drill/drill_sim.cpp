@@ -113,6 +113,9 @@ void DrillSimulator::setBurr(const BurrGeometry& burr) {
 void DrillSimulator::setWatch(const Image* brainMask, const Image* cavity) {
     m_brain = brainMask;
     m_cavity = cavity;
+    // Patient → index once here, not per lookup in the haptic tick.
+    if (m_brain) m_brainToIndex = glm::inverse(m_brain->geometry().indexToPatientMatrix());
+    if (m_cavity) m_cavityToIndex = glm::inverse(m_cavity->geometry().indexToPatientMatrix());
 }
 
 double DrillSimulator::penetration(const ToolPose& pose) const {
@@ -331,19 +334,19 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed) {
 void DrillSimulator::watch(TickResult& r) {
     if (!m_brain && !m_cavity) return;
     const glm::dmat3 f = frameOf(m_proxy.axis);
-    auto inside = [](const Image* m, const glm::dvec3& p) {
-        const glm::ivec3 ijk(glm::round(m->geometry().patientToIndex(p)));
+    auto inside = [](const Image* m, const glm::dmat4& toIndex, const glm::dvec3& p) {
+        const glm::ivec3 ijk(glm::round(glm::dvec3(toIndex * glm::dvec4(p, 1.0))));
         return m->geometry().containsIndex(ijk) && m->at(ijk.x, ijk.y, ijk.z) > 0.0;
     };
     bool brain = false;
     double depth = 0;
     for (std::size_t s = 0; s < m_shell.size(); s += 3) {
         const glm::dvec3 p = m_proxy.tip + f * m_shell[s];
-        if (m_brain && !brain && inside(m_brain, p)) brain = true;
-        if (m_cavity && inside(m_cavity, p)) {
+        if (m_brain && !brain && inside(m_brain, m_brainToIndex, p)) brain = true;
+        if (m_cavity && inside(m_cavity, m_cavityToIndex, p)) {
             // How deep: back along the tool axis until out of the cavity.
             double t = 0;
-            while (t < 30.0 && inside(m_cavity, p + m_proxy.axis * t)) t += 0.25;
+            while (t < 30.0 && inside(m_cavity, m_cavityToIndex, p + m_proxy.axis * t)) t += 0.25;
             depth = std::max(depth, t);
         }
     }

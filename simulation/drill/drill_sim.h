@@ -131,6 +131,7 @@ class DrillSimulator {
     std::optional<glm::dvec3> m_lastDevice;
     const Image* m_brain = nullptr;
     const Image* m_cavity = nullptr;
+    glm::dmat4 m_brainToIndex{1.0}, m_cavityToIndex{1.0};
     std::optional<Craniotomy> m_craniotomy;
     bool m_wasBrainContact = false;
     double m_time = 0;

@@ -20,13 +20,14 @@ std::string jsonString(const std::string& s) {
     }
     return o + "\"";
 }
-double pct(std::vector<float> v, double p) {
+} // namespace
+
+double percentile(std::vector<float> v, double p) {
     if (v.empty()) return 0.0;
     const std::size_t k = std::min(v.size() - 1, std::size_t(std::floor(p / 100.0 * double(v.size() - 1) + 0.5)));
     std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
     return v[k];
 }
-} // namespace
 
 SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt, bool hasPlan, const std::string& burr) {
     const DrillStats& s = sim.stats();
@@ -40,7 +41,7 @@ SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt,
     r.brainContacts = s.brainContactEvents;
     r.brainContactS = double(s.brainContactTicks) * dt;
     r.meanForceN = s.contactTicks ? s.sumForceN / double(s.contactTicks) : 0.0;
-    r.p95ForceN = pct(s.forceSamples, 95);
+    r.p95ForceN = percentile(s.forceSamples, 95);
     r.maxForceN = s.maxForceN;
     r.ticks = s.ticks;
     r.contactTicks = s.contactTicks;

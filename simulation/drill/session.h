@@ -27,6 +27,9 @@ struct SessionReport {
     std::string text() const; ///< a few lines for people
 };
 
+/// The p-th percentile (0..100, nearest rank) of a sample; 0 when empty.
+double percentile(std::vector<float> v, double p);
+
 SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt, bool hasPlan, const std::string& burr);
 
 /// Replays `t` at `rateHz` ticks (the same trajectory always gives the same result); `onTick`

@@ -9,13 +9,6 @@
 
 namespace trephine::haptics {
 
-double HapticTiming::percentile(std::vector<float> v, double p) {
-    if (v.empty()) return 0.0;
-    const std::size_t k = std::min(v.size() - 1, std::size_t(std::floor(p / 100.0 * double(v.size() - 1) + 0.5)));
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    return v[k];
-}
-
 HapticLoop::HapticLoop(drill::DrillSimulator& sim, devices::InputDevice& device, double rateHz)
     : m_sim(sim), m_device(device), m_period(std::chrono::nanoseconds(std::int64_t(1e9 / rateHz))), m_dt(1.0 / rateHz) {}
 

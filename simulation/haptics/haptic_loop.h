@@ -55,9 +55,7 @@ struct HapticSnapshot {
 };
 
 struct HapticTiming {
-    std::vector<float> periodUs, costUs; ///< per tick
-    /// p-th percentile (0..100) of a sample.
-    static double percentile(std::vector<float> v, double p);
+    std::vector<float> periodUs, costUs; ///< per tick (drill::percentile summarises them)
 };
 
 class HapticLoop {

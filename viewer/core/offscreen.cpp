@@ -112,6 +112,19 @@ SlicePlane trajectoryPlane(const glm::dvec3& entry, const glm::dvec3& target, do
     return p;
 }
 
+glm::dvec3 topOfHead(const Image& ct, double boneHu) {
+    const ImageGeometry& g = ct.geometry();
+    const glm::ivec3 d = g.dims;
+    glm::dvec3 p = g.centre();
+    double best = -1e300;
+    for (int k = 0; k < d.z; ++k)
+        if (ct.at(d.x / 2, d.y / 2, k) >= boneHu) {
+            const glm::dvec3 q = g.indexToPatient(glm::dvec3(d.x / 2, d.y / 2, k));
+            if (q.z > best) best = q.z, p = q;
+        }
+    return p;
+}
+
 glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOverlay>& trajectories, double offsetMm) {
     const TrajectoryOverlay* sel = nullptr;
     for (const TrajectoryOverlay& t : trajectories)
@@ -121,18 +134,8 @@ glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOver
         axis = glm::normalize(*sel->entry - *sel->target); // outward, from the target through the entry
         tip = *sel->entry + axis * offsetMm;
     } else {
-        // Above the top of the head: the most superior bone voxel of the central column.
-        const ImageGeometry& g = ct.geometry();
-        const glm::ivec3 d = g.dims;
-        glm::dvec3 p = g.centre();
-        double best = -1e300;
-        for (int k = 0; k < d.z; ++k)
-            if (ct.at(d.x / 2, d.y / 2, k) >= 400.0) {
-                const glm::dvec3 q = g.indexToPatient(glm::dvec3(d.x / 2, d.y / 2, k));
-                if (q.z > best) best = q.z, p = q;
-            }
         axis = glm::dvec3(0, 0, 1);
-        tip = p + axis * offsetMm;
+        tip = topOfHead(ct) + axis * offsetMm;
     }
     // Tilt the handpiece a little toward the viewer's right so its shaft does not hide the burr.
     const glm::dvec3 ref = std::abs(axis.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);

@@ -60,6 +60,10 @@ struct RenderOptions {
     int shadows = RigidVolumeMapper::ShadowsSoft; ///< shadow mode for the drill
 };
 
+/// The top of the head: the most superior voxel ≥ `boneHu` of the CT's central column (the
+/// volume's centre when there is none). Drilling starts here without a plan.
+glm::dvec3 topOfHead(const Image& ct, double boneHu = 400.0);
+
 /// Where the drill of `RenderOptions::drill` sits: tool frame (tool_model.h) → patient LPS mm.
 glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOverlay>& trajectories, double offsetMm);
 

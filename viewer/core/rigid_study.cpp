@@ -155,17 +155,12 @@ Scene::~Scene() {
 }
 
 void Scene::useStockMapper(bool stock) {
-    vtkGPUVolumeRayCastMapper* m = stock ? static_cast<vtkGPUVolumeRayCastMapper*>(m_stock) : m_ours;
-    m->SetBlendMode(m_volume->GetMapper() ? static_cast<vtkGPUVolumeRayCastMapper*>(m_volume->GetMapper())->GetBlendMode()
-                                          : vtkVolumeMapper::COMPOSITE_BLEND);
-    m->SetSampleDistance(static_cast<vtkGPUVolumeRayCastMapper*>(m_volume->GetMapper())->GetSampleDistance());
-    if (m_input) m->SetInputData(m_input);
-    m_volume->SetMapper(m);
+    // Both mappers get the blend mode, sample distance and input from the setters: just swap.
+    m_volume->SetMapper(stock ? static_cast<vtkGPUVolumeRayCastMapper*>(m_stock) : m_ours);
     m_volume->SetShaderProperty(stock ? m_stockShader : m_oursShader);
 }
 
 void Scene::setInput(vtkImageData* image) {
-    m_input = image;
     m_ours->SetInputData(image);
     m_stock->SetInputData(image);
 }

@@ -76,7 +76,6 @@ class Scene {
     RigidVolumeMapper* m_ours;
     vtkSmartPointer<vtkOpenGLGPUVolumeRayCastMapper> m_stock;
     vtkSmartPointer<vtkShaderProperty> m_oursShader, m_stockShader; // replacements live in the property
-    vtkImageData* m_input = nullptr;
 };
 
 /// Writes a frame as an 8-bit RGB PNG (throws Error naming the file when it cannot).
