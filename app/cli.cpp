@@ -272,13 +272,14 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     simReplay->add_option("--frames", rep.frames, "Write PNG frames of the drilled skull into this folder");
     simReplay->add_option("--frame-every", rep.frameEvery, "Seconds of session time between frames (default 1)");
     simReplay->add_option("--frame-size", rep.frameSize, "Frame width in pixels (default 640)");
-    std::string demoCase, demoPlan, demoOut;
-    double demoSeconds = 20.0;
+    DemoTrajectoryOptions demo;
     CLI::App* simDemo = simCmd->add_subcommand("demo-trajectory", "Write a scripted craniotomy around the plan's entry as a trajectory CSV");
-    simDemo->add_option("--case", demoCase, "Case folder")->required();
-    simDemo->add_option("--plan", demoPlan, "Plan (default: the case's plan.json)");
-    simDemo->add_option("--out", demoOut, "CSV to write")->required();
-    simDemo->add_option("--seconds", demoSeconds, "Duration (default 20)");
+    simDemo->add_option("--case", demo.caseDir, "Case folder")->required();
+    simDemo->add_option("--plan", demo.planPath, "Plan (default: the case's plan.json)");
+    simDemo->add_option("--out", demo.out, "CSV to write")->required();
+    simDemo->add_option("--seconds", demo.seconds, "Duration (default 20); with --flap, seconds per turn");
+    simDemo->add_flag("--flap", demo.flap, "The whole craniotomy: cut the outline through the skull, then lift the bone flap");
+    simDemo->add_option("--burr", demo.burr, "With --flap: the burr to lay the cut out for (default 3 = Round 6 mm)");
     HapticsBenchOptions hb;
     bool hbNoRender = false;
     CLI::App* benchHaptics = benchCmd->add_subcommand("haptics", "Haptic loop: rate, period jitter and tick cost while drilling the case's CT");
@@ -430,7 +431,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             return 0;
         }
         if (*simReplay) return runSimReplay(rep);
-        if (*simDemo) return runSimDemoTrajectory(demoCase, demoPlan, demoOut, demoSeconds);
+        if (*simDemo) return runSimDemoTrajectory(demo);
         if (*benchHaptics) {
             hb.render = !hbNoRender;
             return runHapticsBench(hb);

@@ -51,6 +51,7 @@ CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir,
     if (t && t->complete() && t->lengthMm() > 0) {
         s.outward = -t->direction();
         s.craniotomy = drill::Craniotomy{*t->entry, s.outward, t->craniotomyRadiusMm};
+        s.flap = *s.craniotomy;
         // The plan's entry is on the skin: drilling starts where the trajectory meets the bone.
         s.entry = *t->entry;
         for (double d = -20.0; d < t->lengthMm(); d += 0.25) {
@@ -65,8 +66,32 @@ CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir,
         s.outward = {0, 0, 1};
         s.note = hadPlan ? "the plan has no complete trajectory: starting at the top of the head"
                          : "no plan: starting at the top of the head (drilling outside a craniotomy is not assessed)";
+        s.flap = drill::Craniotomy{s.entry, s.outward, 15.0};
     }
     return s;
+}
+
+void configureSimulator(drill::DrillSimulator& sim, const CraniotomySetup& s, const viewer::BurrSpec& burr) {
+    sim.setBurr(burrGeometry(burr));
+    sim.setWatch(s.brainMask ? &*s.brainMask : nullptr, s.cavity ? &*s.cavity : nullptr);
+    sim.setCraniotomy(s.craniotomy);
+    sim.setFlapOutline(s.flap);
+}
+
+double skullThicknessMm(const CraniotomySetup& s) {
+    double bone = -1, soft = 0;
+    for (double d = 0; d < 40.0; d += 0.1) {
+        const bool isBone = s.ct.samplePatient(s.entry - s.outward * d, -1000.0) >= 400.0;
+        if (isBone) {
+            bone = d;
+            soft = 0;
+        } else if (bone >= 0 && (soft += 0.1) >= 2.0) {
+            break;
+        } else if (bone < 0 && d > 3.0) {
+            return 0.0;
+        }
+    }
+    return std::max(0.0, bone);
 }
 
 CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::string& planPath) {
@@ -144,9 +169,7 @@ int runSimReplay(const ReplayOptions& o) {
     const drill::Trajectory traj = drill::readTrajectoryCsv(o.trajectory);
     drill::BoneField bone(s.ct);
     drill::DrillSimulator sim(bone);
-    sim.setBurr(burrGeometry(burrs[o.burr]));
-    sim.setWatch(s.brainMask ? &*s.brainMask : nullptr, s.cavity ? &*s.cavity : nullptr);
-    sim.setCraniotomy(s.craniotomy);
+    configureSimulator(sim, s, burrs[o.burr]);
     std::unique_ptr<SkullView> view;
     Image work = s.ct;
     if (!o.frames.empty()) {
@@ -169,13 +192,16 @@ int runSimReplay(const ReplayOptions& o) {
         viewer::writePng(viewer::capture(view->window), (fs::path(o.frames) / name).string());
     };
     if (view) shoot(0.0, sim.proxy());
+    std::vector<drill::FlapResult> flaps;
     drill::SessionReport r = drill::replaySession(sim, traj, 1000.0, s.craniotomy.has_value(), burrs[o.burr].name,
                                                   [&](double t, const drill::TickResult& tick) {
                                                       if (view && t + 1e-9 >= nextFrame + o.frameEvery) {
                                                           nextFrame += o.frameEvery;
                                                           shoot(t, tick.proxy);
                                                       }
-                                                  });
+                                                  },
+                                                  &flaps);
+    for (const drill::FlapResult& f : flaps) std::printf("lift flap: %s\n", f.message.c_str());
     if (!s.note.empty()) r.warnings = s.note + "; " + r.warnings;
     if (view) shoot(traj.duration(), sim.proxy());
     if (!o.report.empty()) writeTextAtomically(o.report, r.toJson());
@@ -183,14 +209,56 @@ int runSimReplay(const ReplayOptions& o) {
     return 0;
 }
 
-int runSimDemoTrajectory(const std::string& caseDir, const std::string& planPath, const std::string& out, double seconds) {
-    const CraniotomySetup s = loadCraniotomySetup(caseDir, planPath);
+int runSimDemoTrajectory(const DemoTrajectoryOptions& o) {
+    const CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
     if (!s.note.empty()) std::fprintf(stderr, "sim demo-trajectory: %s\n", s.note.c_str());
-    // Press 3 mm into the bone where the outline runs, half the craniotomy's radius (the flap).
-    const double radius = s.craniotomy ? 0.5 * s.craniotomy->radiusMm : 8.0;
-    const drill::Trajectory t = drill::makeCraniotomyTrajectory(s.entry, s.outward, radius, 3.0, seconds, 1000.0, 1);
-    drill::writeTrajectoryCsv(t, out);
-    std::printf("wrote %zu samples (%.1f s) to %s\n", t.samples.size(), t.duration(), out.c_str());
+    drill::Trajectory t;
+    if (o.flap) {
+        const auto burrs = viewer::standardBurrs();
+        if (o.burr >= burrs.size()) throw Error("--burr " + std::to_string(o.burr) + ": there are " + std::to_string(burrs.size()) + " burrs");
+        const double thick = skullThicknessMm(s);
+        if (thick <= 0) throw Error("sim demo-trajectory --flap: no bone under the entry to cut through");
+        // The burr's outer edge runs on the outline. Around it the cut goes as deep as the skull's
+        // inner surface under each point of the circle (the head curves away from the entry's
+        // plane, and its thickness varies) and 1.5 mm more (the proxy lags the hand while it cuts).
+        const double radius = std::max(2.0, s.flap.radiusMm - 0.5 * burrs[o.burr].diameterMm);
+        glm::dvec3 u, v;
+        drill::circleFrame(s.outward, u, v);
+        std::vector<double> depth(72);
+        for (std::size_t i = 0; i < depth.size(); ++i) {
+            const double th = 2.0 * M_PI * double(i) / double(depth.size());
+            const glm::dvec3 p0 = s.entry + (u * std::cos(th) + v * std::sin(th)) * radius;
+            double inner = thick; // where the bone ends below p0 (mm along −normal from the entry's plane)
+            bool inBone = false;
+            double soft = 0;
+            for (double d = -15.0; d < 40.0; d += 0.1) {
+                const bool b = s.ct.samplePatient(p0 - s.outward * d, -1000.0) >= 400.0;
+                if (b) {
+                    inBone = true;
+                    inner = d;
+                    soft = 0;
+                } else if (inBone && (soft += 0.1) >= 2.0) {
+                    break;
+                }
+            }
+            depth[i] = inner + 1.5;
+        }
+        auto depthAt = [&depth](double th) {
+            const double x = std::fmod(th / (2.0 * M_PI) + 1.0, 1.0) * double(depth.size());
+            const std::size_t i = std::size_t(x) % depth.size(), j = (i + 1) % depth.size();
+            const double f = x - std::floor(x);
+            return depth[i] * (1 - f) + depth[j] * f;
+        };
+        t = drill::makeFlapTrajectory(s.entry, s.outward, radius, depthAt, o.seconds);
+        const auto [lo, hi] = std::minmax_element(depth.begin(), depth.end());
+        std::printf("skull %.1f mm thick under the entry: cutting a %.1f mm circle %.1f to %.1f mm deep (following the "
+                    "skull) in 5 turns and 3 cleaning rounds, then lifting the flap\n", thick, radius, *lo, *hi);
+    } else {
+        // Press 3 mm into the bone where the outline runs, half the craniotomy's radius.
+        t = drill::makeCraniotomyTrajectory(s.entry, s.outward, 0.5 * s.flap.radiusMm, 3.0, o.seconds, 1000.0, 1);
+    }
+    drill::writeTrajectoryCsv(t, o.out);
+    std::printf("wrote %zu samples (%.1f s) to %s\n", t.samples.size(), t.duration(), o.out.c_str());
     return 0;
 }
 
@@ -199,10 +267,8 @@ int runHapticsBench(const HapticsBenchOptions& o) {
     const auto burrs = viewer::standardBurrs();
     drill::BoneField bone(s.ct);
     drill::DrillSimulator sim(bone);
-    sim.setBurr(burrGeometry(burrs[3]));
-    sim.setWatch(s.brainMask ? &*s.brainMask : nullptr, s.cavity ? &*s.cavity : nullptr);
-    sim.setCraniotomy(s.craniotomy);
-    const double radius = s.craniotomy ? 0.5 * s.craniotomy->radiusMm : 8.0;
+    configureSimulator(sim, s, burrs[3]);
+    const double radius = 0.5 * s.flap.radiusMm;
     drill::Trajectory traj = drill::makeCraniotomyTrajectory(s.entry, s.outward, radius, 3.0, o.seconds, 1000.0, 1);
     sim.reset(traj.samples.front().pose());
     devices::ScriptedDevice dev(std::move(traj));

@@ -17,7 +17,8 @@ namespace trephine::app {
 struct CraniotomySetup {
     Image ct;                                  ///< the case's CT (original)
     std::optional<Image> brainMask, cavity;    ///< on the CT grid, when the case has them
-    std::optional<drill::Craniotomy> craniotomy;
+    std::optional<drill::Craniotomy> craniotomy;   ///< the plan's (none: drilling outside is not assessed)
+    drill::Craniotomy flap;                       ///< where the bone flap is lifted: the plan's, else 15 mm at the entry
     glm::dvec3 entry{0.0}, outward{0, 0, 1};   ///< where drilling starts (on the bone), and out of the head
     std::string note;                          ///< e.g. "no plan: starting at the top of the head"
 };
@@ -31,6 +32,11 @@ CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir,
                                     bool hadPlan);
 
 drill::BurrGeometry burrGeometry(const viewer::BurrSpec& b);
+/// Gives a simulator the session's burr, brain and cavity watch, plan and flap outline.
+void configureSimulator(drill::DrillSimulator& sim, const CraniotomySetup& s, const viewer::BurrSpec& burr);
+/// The skull's thickness (mm) under the entry along the inward normal: bone (≥ 400 HU) from the
+/// entry until 2 mm of soft tissue follow; 0 when the entry is not on bone.
+double skullThicknessMm(const CraniotomySetup& s);
 /// The drill model's matrix (tool_model.h frame → patient) for a tool pose.
 glm::dmat4 toolMatrix(const drill::ToolPose& p);
 
@@ -42,9 +48,16 @@ struct ReplayOptions {
 };
 int runSimReplay(const ReplayOptions& o);
 
-/// Writes the demonstration craniotomy trajectory (the plan's outline) as CSV.
-int runSimDemoTrajectory(const std::string& caseDir, const std::string& planPath, const std::string& out,
-                         double seconds);
+struct DemoTrajectoryOptions {
+    std::string caseDir, planPath, out;
+    double seconds = 20.0;   ///< the shallow demo's length; with `flap`, seconds per turn
+    bool flap = false;       ///< the whole craniotomy: cut through the skull and lift the flap
+    std::size_t burr = 3;    ///< the burr the cut is laid out for (its radius keeps it inside the outline)
+};
+/// Writes a demonstration craniotomy trajectory as CSV: by default a shallow 3 mm groove on half
+/// the outline's radius; with `flap`, the whole craniotomy on the outline (makeFlapTrajectory,
+/// as deep as the skull under the entry plus 1.5 mm) ending with the flap lifted.
+int runSimDemoTrajectory(const DemoTrajectoryOptions& o);
 
 struct HapticsBenchOptions {
     std::string caseDir, planPath;

@@ -7,6 +7,7 @@
 #include <QKeyEvent>
 #include <QLabel>
 #include <QMouseEvent>
+#include <QThread>
 #include <QTimer>
 #include <QVBoxLayout>
 #include <QWheelEvent>
@@ -14,8 +15,10 @@
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
 
+#include "app/burr_menu.h"
 #include "app/simulation.h"
 #include "simulation/common/atomic_file.h"
+#include "simulation/devices/hid_device.h"
 #include "simulation/devices/input_device.h"
 #include "simulation/haptics/haptic_loop.h"
 #include "viewer/core/scenes.h"
@@ -39,6 +42,12 @@ SimulationWidget::SimulationWidget(QWidget* parent) : QWidget(parent) {
     m_overlay->move(12, 12);
     m_overlay->setText("No session: plan an entry, then Plan ▸ Start simulation.");
     m_overlay->adjustSize();
+    m_menu = new BurrMenu(m_view);
+    {
+        std::vector<std::string> names;
+        for (const viewer::BurrSpec& b : viewer::standardBurrs()) names.push_back(b.name);
+        m_menu->setBurrs(names);
+    }
     m_timer = new QTimer(this);
     m_timer->setInterval(33);
     connect(m_timer, &QTimer::timeout, this, [this] { frame(); });
@@ -47,6 +56,37 @@ SimulationWidget::SimulationWidget(QWidget* parent) : QWidget(parent) {
 
 SimulationWidget::~SimulationWidget() {
     if (m_loop) m_loop->stop();
+}
+
+void SimulationWidget::setHidBackend(std::unique_ptr<devices::HidBackend> b) {
+    m_hid = std::move(b);
+    m_hidSet = true;
+}
+
+QString SimulationWidget::deviceName() const {
+    if (m_spaceMouse) return QString::fromStdString(m_spaceMouse->name());
+    return "mouse and keyboard";
+}
+
+void SimulationWidget::liftFlap() {
+    if (m_loop) m_loop->requestLiftFlap();
+}
+
+void SimulationWidget::setSkinVisible(bool on) {
+    m_skin = on;
+    if (m_scene) m_scene->setPreset(viewer::builtinPreset(on ? "CT-Skin" : "CT-Bone"));
+    if (m_view) m_view->requestRender();
+}
+
+void SimulationWidget::openMenu() {
+    m_menu->open(int(m_burr));
+}
+
+void SimulationWidget::closeMenu(bool take) {
+    if (!m_menu->isOpen()) return;
+    m_menu->close();
+    m_menuByDevice = false;
+    if (take) setBurr(std::size_t(m_menu->selected()));
 }
 
 bool SimulationWidget::running() const { return m_loop && m_loop->running(); }
@@ -58,11 +98,9 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_work = std::make_unique<Image>(setup.ct);
     m_bone = std::make_unique<drill::BoneField>(setup.ct);
     m_sim = std::make_unique<drill::DrillSimulator>(*m_bone);
-    m_sim->setBurr(burrGeometry(viewer::standardBurrs()[m_burr]));
-    m_sim->setWatch(m_setup->brainMask ? &*m_setup->brainMask : nullptr, m_setup->cavity ? &*m_setup->cavity : nullptr);
-    m_sim->setCraniotomy(m_setup->craniotomy);
+    configureSimulator(*m_sim, *m_setup, viewer::standardBurrs()[m_burr]);
     m_scene = std::make_unique<viewer::VolumeScene>(m_view->renderer());
-    m_scene->setImage(*m_work, viewer::builtinPreset("CT-Bone"));
+    m_scene->setImage(*m_work, viewer::builtinPreset(m_skin ? "CT-Skin" : "CT-Bone"));
     m_scene->setMode(viewer::VolumeMode::Isosurface);
     m_scene->setSampleDistance(1.0);
     if (m_setup->craniotomy) {
@@ -92,7 +130,26 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_scene->setDrill(viewer::standardBurrs()[m_burr], toolMatrix({m_target, m_axis}));
     m_device = std::make_unique<devices::ManualDevice>();
     publishDevice();
-    m_loop = std::make_unique<haptics::HapticLoop>(*m_sim, *m_device);
+    // A SpaceMouse when one is there and readable; mouse and keyboard otherwise (and always for
+    // the camera-free aiming). The device moves in the view's frame: x right, y into the screen.
+    m_spaceMouse.reset();
+    if (!m_hidSet) m_hid = devices::makeHidapiBackend();
+    m_flapMessage.clear();
+    if (m_hid && !devices::SpaceMouseDevice::find(*m_hid).empty()) {
+        double fp[3], pos[3];
+        cam->GetFocalPoint(fp);
+        cam->GetPosition(pos);
+        const glm::dvec3 fwd = glm::normalize(glm::dvec3(fp[0] - pos[0], fp[1] - pos[1], fp[2] - pos[2]));
+        const glm::dvec3 right = glm::normalize(glm::cross(fwd, up)), vup = glm::cross(right, fwd);
+        devices::SpaceMouseConfig cfg;
+        cfg.toPatient = glm::dmat3(right, fwd, vup);
+        m_spaceMouse = std::make_unique<devices::SpaceMouseDevice>(std::move(m_hid), drill::ToolPose{m_target, m_axis}, cfg);
+        m_hidSet = false;
+        // Give it a moment to open, so the session does not start paused for nothing.
+        for (int i = 0; i < 50 && !m_spaceMouse->connected(); ++i) QThread::msleep(10);
+    }
+    devices::InputDevice& dev = m_spaceMouse ? static_cast<devices::InputDevice&>(*m_spaceMouse) : *m_device;
+    m_loop = std::make_unique<haptics::HapticLoop>(*m_sim, dev);
     m_loop->setRecording(true);
     m_loop->start();
     m_timer->start();
@@ -211,7 +268,21 @@ void SimulationWidget::frame() {
         m_brainWarning = snap.tick.brainContact;
         m_breach = snap.tick.cavityDepthMm > 0;
         m_removed = snap.removedMm3;
+        // The SpaceMouse's menu button holds the burr menu open; its twist turns it.
+        const bool menuHeld = (snap.device.buttons & devices::MenuButton) != 0;
+        if (menuHeld && !m_menu->isOpen()) {
+            openMenu();
+            m_menuByDevice = true;
+        }
+        if (menuHeld && m_menuByDevice) m_menu->twist(snap.device.twist, m_timer->interval() * 1e-3);
+        if (!menuHeld && m_menuByDevice) closeMenu(true);
     }
+    drill::FlapResult flap;
+    if (m_loop->lastFlap(flap)) {
+        m_flapMessage = QString::fromStdString(flap.message);
+        m_flapFrames = 200; // about 6 s
+    }
+    if (m_flapFrames > 0 && --m_flapFrames == 0) m_flapMessage.clear();
     const double f = glm::length(m_force);
     const int bars = int(std::lround(std::clamp(f / 4.0, 0.0, 1.0) * 20));
     QString warn;
@@ -219,8 +290,11 @@ void SimulationWidget::frame() {
     if (m_brainWarning) warn += "WARNING: the burr touches the brain!\n";
     if (m_breach) warn += "WARNING: past the inner table (dura)!\n";
     if (!m_setup->note.empty()) warn += QString::fromStdString(m_setup->note) + "\n";
+    if (!m_flapMessage.isEmpty()) warn += m_flapMessage + "\n";
+    if (m_spaceMouse) warn += "device: " + QString::fromStdString(m_spaceMouse->status()) + "\n";
     m_overlay->setText(QString("%1  [%2]   drill %3\nforce %4 N  %5\nbone removed %9 mm³   time %6 s   press %7 mm\n"
-                               "(mouse: aim, wheel: press, Space: drill, 1-9: burr, End: finish, Esc: planning)\n%8")
+                               "(mouse: aim, wheel: press, Space: drill, Tab/1-9: burr, F: lift flap, K: skin, "
+                               "End: finish, Esc: planning)\n%8")
                            .arg(QString::fromStdString(viewer::standardBurrs()[m_burr].name))
                            .arg(m_burr + 1)
                            .arg(m_drillOn ? "ON" : "off")
@@ -240,21 +314,45 @@ bool SimulationWidget::eventFilter(QObject* watched, QEvent* event) {
     switch (event->type()) {
     case QEvent::MouseMove: {
         auto* e = static_cast<QMouseEvent*>(event);
+        if (m_menu->isOpen()) {
+            m_menu->pointAt(m_menu->mapFrom(m_view, e->position().toPoint()));
+            return true;
+        }
         m_mouse = e->position().toPoint();
         aimAt(int(e->position().x() * dpr), int((m_view->height() - e->position().y()) * dpr), m_depthMm);
         return true;
     }
     case QEvent::Wheel: {
         auto* e = static_cast<QWheelEvent*>(event);
+        if (m_menu->isOpen()) {
+            m_menu->step(e->angleDelta().y() > 0 ? -1 : 1);
+            return true;
+        }
         m_depthMm = std::clamp(m_depthMm + (e->angleDelta().y() > 0 ? 0.5 : -0.5), -5.0, 15.0);
         if (m_mouse) aimAt(int(m_mouse->x() * dpr), int((m_view->height() - m_mouse->y()) * dpr), m_depthMm);
         return true;
     }
-    case QEvent::MouseButtonPress: case QEvent::MouseButtonRelease: case QEvent::MouseButtonDblClick:
+    case QEvent::MouseButtonPress:
+        if (m_menu->isOpen()) closeMenu(static_cast<QMouseEvent*>(event)->button() == Qt::LeftButton);
         return true; // the camera stays put while drilling
+    case QEvent::MouseButtonRelease: case QEvent::MouseButtonDblClick:
+        return true;
     case QEvent::KeyPress: {
         auto* e = static_cast<QKeyEvent*>(event);
-        if (e->key() == Qt::Key_Space) setDrillOn(!m_drillOn);
+        if (m_menu->isOpen()) { // the menu has the keys while it is open
+            switch (e->key()) {
+            case Qt::Key_Left: case Qt::Key_Up: m_menu->step(-1); break;
+            case Qt::Key_Right: case Qt::Key_Down: m_menu->step(1); break;
+            case Qt::Key_Return: case Qt::Key_Enter: case Qt::Key_Space: case Qt::Key_Tab: closeMenu(true); break;
+            case Qt::Key_Escape: closeMenu(false); break;
+            default: break;
+            }
+            return true;
+        }
+        if (e->key() == Qt::Key_Tab) openMenu();
+        else if (e->key() == Qt::Key_F) liftFlap();
+        else if (e->key() == Qt::Key_K) setSkinVisible(!m_skin);
+        else if (e->key() == Qt::Key_Space) setDrillOn(!m_drillOn);
         else if (e->key() >= Qt::Key_1 && e->key() <= Qt::Key_9) setBurr(std::size_t(e->key() - Qt::Key_1));
         else if (e->key() == Qt::Key_BracketLeft) setBurr(m_burr > 0 ? m_burr - 1 : 0);
         else if (e->key() == Qt::Key_BracketRight) setBurr(m_burr + 1);

@@ -6,9 +6,13 @@
 /// (burr, drill on/off, force gauge, bone removed, time, warnings). The haptic loop runs in its
 /// own thread at 1 kHz; this widget renders at ~30 Hz from what the loop hands over.
 ///
-/// Mouse and keyboard (any laptop): move the mouse over the skull to place the burr, wheel to
-/// press in (or lift), Space drill on/off, 1–9 or [ ] choose the burr, R resume after a pause,
-/// F11 full screen, End finish (report), Esc back to planning.
+/// Devices: a SpaceMouse when one is plugged in and readable (docs/devices.md), else mouse and
+/// keyboard (any laptop): move the mouse over the skull to place the burr, wheel to press in (or
+/// lift), Space drill on/off. Either way: Tab (or the SpaceMouse's right button) opens the burr
+/// menu (Fig. 5.5: turn it with the wheel, arrows or the cap's twist, take with a click, Enter or
+/// releasing the button), 1–9 or [ ] choose directly, F lifts the bone flap once the outline is
+/// cut through, K shows the skin translucent or hides it, R resumes after a pause, F11 full
+/// screen, End finish (report), Esc back to planning.
 #include <memory>
 #include <optional>
 #include <string>
@@ -27,8 +31,11 @@ class VtkViewWidget;
 class VolumeScene;
 } // namespace viewer
 namespace devices {
+class InputDevice;
 class ManualDevice;
-}
+class SpaceMouseDevice;
+class HidBackend;
+} // namespace devices
 namespace haptics {
 class HapticLoop;
 }
@@ -37,6 +44,7 @@ class HapticLoop;
 namespace trephine::app {
 
 struct CraniotomySetup;
+class BurrMenu;
 
 class SimulationWidget : public QWidget {
     Q_OBJECT
@@ -62,6 +70,17 @@ class SimulationWidget : public QWidget {
     double boneRemovedMm3() const;
     viewer::VtkViewWidget* view() const { return m_view; }
     QString overlayText() const;
+    /// Asks the haptic loop to lift the bone flap (the result shows in the overlay).
+    void liftFlap();
+    /// Skin shown translucent over the bone (CT-Skin) or hidden (CT-Bone, the default).
+    void setSkinVisible(bool on);
+    bool skinVisible() const { return m_skin; }
+    BurrMenu* burrMenu() const { return m_menu; }
+    /// The HID backend the next start() looks for a SpaceMouse with (default: hidapi; tests give
+    /// a scripted one; nullptr: mouse and keyboard only).
+    void setHidBackend(std::unique_ptr<devices::HidBackend> b);
+    /// The device the session runs with ("SpaceMouse …" or "mouse and keyboard").
+    QString deviceName() const;
 
   signals:
     void finished(const QString& reportText);
@@ -73,6 +92,8 @@ class SimulationWidget : public QWidget {
   private:
     void frame();
     void publishDevice();
+    void openMenu();
+    void closeMenu(bool take);
 
     viewer::VtkViewWidget* m_view = nullptr;
     QLabel* m_overlay = nullptr;
@@ -83,6 +104,14 @@ class SimulationWidget : public QWidget {
     std::unique_ptr<drill::BoneField> m_bone;
     std::unique_ptr<drill::DrillSimulator> m_sim;
     std::unique_ptr<devices::ManualDevice> m_device;
+    std::unique_ptr<devices::SpaceMouseDevice> m_spaceMouse;
+    std::unique_ptr<devices::HidBackend> m_hid;
+    bool m_hidSet = false;
+    BurrMenu* m_menu = nullptr;
+    bool m_menuByDevice = false;
+    bool m_skin = false;
+    QString m_flapMessage;
+    int m_flapFrames = 0;
     std::unique_ptr<haptics::HapticLoop> m_loop;
     std::string m_reportPath;
     std::size_t m_burr = 3;

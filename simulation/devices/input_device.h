@@ -12,12 +12,15 @@
 
 namespace trephine::devices {
 
-enum Button : std::uint32_t { DrillButton = 1u, MenuButton = 2u };
+/// Buttons as the haptic loop and recordings see them (a trajectory's `buttons` column).
+/// LiftFlapButton: a rising edge lifts the bone flap (recorded, so replays lift it too).
+enum Button : std::uint32_t { DrillButton = 1u, MenuButton = 2u, LiftFlapButton = 4u };
 
 struct DeviceState {
     bool connected = true;
     drill::ToolPose pose;
     std::uint32_t buttons = 0;
+    double twist = 0; ///< turn of the device's cap about its vertical axis (−1..1; the burr menu)
 };
 
 class InputDevice {

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "simulation/drill/drill_sim.h"
 
+#include "simulation/drill/flap.h"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -292,7 +294,7 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
 }
 
 double DrillSimulator::removeBone(double forceN, double dt, double speed) {
-    const double maxStep = m_p.removalPerNs * forceN * speed * dt;
+    const double maxStep = m_p.removalPerNs * std::max(forceN, m_p.idleCutN) * speed * dt;
     if (!(maxStep > 0)) return 0.0;
     const glm::dvec3 c = m_proxy.toWorld(m_burr.centre());
     const double R = m_burr.boundingRadius() + m_voxel;
@@ -356,6 +358,23 @@ void DrillSimulator::watch(TickResult& r) {
     if (brain && !m_wasBrainContact) ++m_stats.brainContactEvents;
     m_wasBrainContact = brain;
     m_stats.maxCavityDepthMm = std::max(m_stats.maxCavityDepthMm, depth);
+}
+
+FlapResult DrillSimulator::liftFlap() { return liftFlap(FlapParams{}); }
+
+FlapResult DrillSimulator::liftFlap(const FlapParams& p) {
+    const std::optional<Craniotomy>& outline = m_flapOutline ? m_flapOutline : m_craniotomy;
+    if (!outline) {
+        FlapResult r;
+        r.message = "No craniotomy is planned: there is no flap to lift (plan one in Planning).";
+        return r;
+    }
+    FlapResult r = drill::liftFlap(m_bone, *outline, p);
+    if (r.lifted) {
+        m_stats.flapLifted = true;
+        m_stats.flapMm3 += r.volumeMm3;
+    }
+    return r;
 }
 
 } // namespace trephine::drill

@@ -61,7 +61,10 @@ struct DrillParams {
     double stiffnessNPerMm = 0.6;   ///< spring between proxy and device
     double dampingNsPerMm = 0.002;  ///< on the device's velocity while in contact
     double maxForceN = 4.0;         ///< the clamp: never more than this to the hand
-    double removalPerNs = 6.0;      ///< occupancy removed per second per newton at full speed
+    double removalPerNs = 20.0;     ///< occupancy removed per second per newton at full speed
+    /// A spinning burr cuts what it overlaps at least as fast as if pressed with this force: bone
+    /// films thinner than the contact level (which the proxy passes without force) still go.
+    double idleCutN = 0.25;
     double vibrationN = 0.0;        ///< amplitude of the drill's vibration (0: off)
     double vibrationHz = 180.0;
     double shellSpacingVoxels = 0.6;
@@ -93,7 +96,12 @@ struct DrillStats {
     int brainContactEvents = 0;
     std::vector<float> forceSamples; ///< |F| per contact tick (for percentiles)
     double outsideAreaMm2 = 0;       ///< craniotomy-plane area (1 mm² cells) drilled outside the plan
+    bool flapLifted = false;
+    double flapMm3 = 0;              ///< bone that came away with the flap (not in removedMm3)
 };
+
+struct FlapParams;
+struct FlapResult;
 
 class DrillSimulator {
   public:
@@ -103,6 +111,9 @@ class DrillSimulator {
     /// The brain mask and intracranial cavity, on the CT grid (0/1); nullptr: not watched.
     void setWatch(const Image* brainMask, const Image* cavity);
     void setCraniotomy(const std::optional<Craniotomy>& c) { m_craniotomy = c; }
+    /// The outline liftFlap() looks inside; unset: the planned craniotomy's (a session without a
+    /// plan still gets a flap where its default entry is).
+    void setFlapOutline(const std::optional<Craniotomy>& c) { m_flapOutline = c; }
     /// Resets the proxy to a pose (must be free of bone; moved out along the gradient if not).
     void reset(const ToolPose& pose);
 
@@ -114,6 +125,9 @@ class DrillSimulator {
     const ToolPose& proxy() const { return m_proxy; }
     const DrillStats& stats() const { return m_stats; }
     BoneField& bone() { return m_bone; }
+    /// Lifts the planned craniotomy's bone flap if the outline is cut through (see flap.h).
+    FlapResult liftFlap(const FlapParams& p);
+    FlapResult liftFlap();
     /// Deepest penetration of any shell point into bone (mm) at a pose (≤ 0 when free).
     double penetration(const ToolPose& pose) const;
 
@@ -132,7 +146,7 @@ class DrillSimulator {
     const Image* m_brain = nullptr;
     const Image* m_cavity = nullptr;
     glm::dmat4 m_brainToIndex{1.0}, m_cavityToIndex{1.0};
-    std::optional<Craniotomy> m_craniotomy;
+    std::optional<Craniotomy> m_craniotomy, m_flapOutline;
     bool m_wasBrainContact = false;
     double m_time = 0;
     double m_voxel = 1.0; ///< smallest spacing (mm)

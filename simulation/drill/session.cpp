@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "simulation/drill/session.h"
 
+#include "simulation/drill/flap.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -46,6 +48,8 @@ SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt,
     r.ticks = s.ticks;
     r.contactTicks = s.contactTicks;
     r.faults = s.faults;
+    r.flapLifted = s.flapLifted;
+    r.flapMm3 = s.flapMm3;
     r.burr = burr;
     if (!hasPlan) r.warnings += "no plan: drilling outside the craniotomy not assessed; ";
     if (r.deepestCavityPenetrationMm > 0) r.warnings += "the burr passed the inner table (dura breach); ";
@@ -63,11 +67,12 @@ std::string SessionReport::toJson() const {
                   "  \"deepest_penetration_past_inner_table_mm\": %.2f,\n  \"brain_contacts\": %d,\n"
                   "  \"brain_contact_s\": %.3f,\n  \"force_n\": {\"mean\": %.3f, \"p95\": %.3f, \"max\": %.3f},\n"
                   "  \"ticks\": %lld,\n  \"contact_ticks\": %lld,\n  \"faults\": %lld,\n"
+                  "  \"bone_flap\": {\"lifted\": %s, \"volume_mm3\": %.3f},\n"
                   "  \"haptics\": {\"rate_hz\": %.1f, \"period_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, "
                   "\"tick_cost_us\": {\"p50\": %.1f, \"p99\": %.1f}},\n  \"warnings\": %s\n}\n",
                   durationS, jsonString(burr).c_str(), boneRemovedMm3, hasPlan ? "true" : "false", removedOutsidePlanMm3,
                   outsidePlanAreaMm2, deepestCavityPenetrationMm, brainContacts, brainContactS, meanForceN, p95ForceN,
-                  maxForceN, ticks, contactTicks, faults, rateHz, periodP50Us, periodP99Us, periodMaxUs, costP50Us,
+                  maxForceN, ticks, contactTicks, faults, flapLifted ? "true" : "false", flapMm3, rateHz, periodP50Us, periodP99Us, periodMaxUs, costP50Us,
                   costP99Us, jsonString(warnings).c_str());
     return b;
 }
@@ -76,26 +81,35 @@ std::string SessionReport::text() const {
     char b[1024];
     std::snprintf(b, sizeof b,
                   "session %.1f s with %s: %.0f mm³ of bone removed%s; deepest past the inner table %.1f mm; "
-                  "%d brain contact(s) (%.2f s); force mean %.2f N, p95 %.2f N, max %.2f N%s%s\n",
+                  "%d brain contact(s) (%.2f s); force mean %.2f N, p95 %.2f N, max %.2f N; %s%s%s\n",
                   durationS, burr.c_str(), boneRemovedMm3,
                   hasPlan ? (" (" + std::to_string(int(std::lround(removedOutsidePlanMm3))) + " mm³ outside the plan, " +
                              std::to_string(int(std::lround(outsidePlanAreaMm2))) + " mm²)").c_str()
                           : " (no plan)",
                   deepestCavityPenetrationMm, brainContacts, brainContactS, meanForceN, p95ForceN, maxForceN,
+                  flapLifted ? ("bone flap lifted (" + std::to_string(int(std::lround(flapMm3))) + " mm³)").c_str()
+                             : "bone flap not lifted",
                   warnings.empty() ? "" : "\nwarnings: ", warnings.c_str());
     return b;
 }
 
 SessionReport replaySession(DrillSimulator& sim, const Trajectory& t, double rateHz, bool hasPlan, const std::string& burr,
-                            const std::function<void(double, const TickResult&)>& onTick) {
+                            const std::function<void(double, const TickResult&)>& onTick, std::vector<FlapResult>* flaps) {
     const double dt = 1.0 / rateHz;
     const double t0 = t.samples.front().t, dur = t.duration();
     sim.reset(t.at(t0).pose());
     const long long n = (long long)std::floor(dur * rateHz + 1e-9);
+    bool liftWasDown = false;
     for (long long k = 1; k <= n; ++k) {
         const double time = double(k) * dt;
         const TrajectorySample s = t.at(t0 + time);
         const TickResult r = sim.step(s.pose(), dt, (s.buttons & 1u) != 0, 1.0);
+        const bool liftDown = (s.buttons & 4u) != 0; // devices::LiftFlapButton, as the haptic loop
+        if (liftDown && !liftWasDown) {
+            FlapResult f = sim.liftFlap();
+            if (flaps) flaps->push_back(std::move(f));
+        }
+        liftWasDown = liftDown;
         if (onTick) onTick(time, r);
     }
     return makeReport(sim, dur, dt, hasPlan, burr);

@@ -20,6 +20,8 @@ struct SessionReport {
     double brainContactS = 0;
     double meanForceN = 0, p95ForceN = 0, maxForceN = 0;
     long long ticks = 0, contactTicks = 0, faults = 0;
+    bool flapLifted = false;
+    double flapMm3 = 0; ///< bone that came away with the flap
     std::string burr, warnings;
     // Timing of a live session (zero for replays).
     double rateHz = 0, periodP50Us = 0, periodP99Us = 0, periodMaxUs = 0, costP50Us = 0, costP99Us = 0;
@@ -34,7 +36,9 @@ SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt,
 
 /// Replays `t` at `rateHz` ticks (the same trajectory always gives the same result); `onTick`
 /// (optional) sees every tick. The device pose is the trajectory's, interpolated.
+/// Presses of the LiftFlapButton (4) lift the flap; their results go to `flaps` when given.
 SessionReport replaySession(DrillSimulator& sim, const Trajectory& t, double rateHz, bool hasPlan, const std::string& burr,
-                            const std::function<void(double time, const TickResult&)>& onTick = {});
+                            const std::function<void(double time, const TickResult&)>& onTick = {},
+                            std::vector<FlapResult>* flaps = nullptr);
 
 } // namespace trephine::drill

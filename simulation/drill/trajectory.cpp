@@ -124,11 +124,71 @@ glm::dquat orientationOf(const glm::dvec3& axis) {
     return glm::normalize(glm::dquat(1.0 + c, v.x, v.y, v.z));
 }
 
+void circleFrame(const glm::dvec3& outwardNormal, glm::dvec3& u, glm::dvec3& v) {
+    const glm::dvec3 n = glm::normalize(outwardNormal);
+    const glm::dvec3 ref = std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    u = glm::normalize(glm::cross(ref, n));
+    v = glm::cross(n, u);
+}
+
+Trajectory makeFlapTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
+                              const std::function<double(double)>& depthAt, double secondsPerTurn, double rateHz, int turns,
+                              double approachMm) {
+    const glm::dvec3 n = glm::normalize(outwardNormal);
+    glm::dvec3 u, v;
+    circleFrame(n, u, v);
+    const glm::dquat q = orientationOf(n);
+    Trajectory tr;
+    double t = 0;
+    const double dt = 1.0 / rateHz;
+    auto add = [&](const glm::dvec3& p, std::uint32_t buttons) {
+        TrajectorySample s;
+        s.t = t;
+        s.tip = p;
+        s.orientation = q;
+        s.buttons = buttons;
+        tr.samples.push_back(s);
+        t += dt;
+    };
+    auto onCircle = [&](double th, double press) { return entry - n * press + (u * std::cos(th) + v * std::sin(th)) * radiusMm; };
+    // Approach: from outside down to the outline's start, drill off.
+    const int approach = std::max(2, int(0.1 * secondsPerTurn * rateHz));
+    for (int i = 0; i < approach; ++i) {
+        const double a = double(i) / (approach - 1);
+        add(glm::mix(entry + n * approachMm, onCircle(0.0, 0.0), a), 0u);
+    }
+    // Layered turns: the press deepens with the angle, full depth when the last turn begins.
+    const int perTurn = std::max(8, int(secondsPerTurn * rateHz));
+    const double full = turns > 1 ? double(turns - 1) / double(turns) : 1.0 / 6.0;
+    for (int i = 0; i < perTurn * turns; ++i) {
+        const double a = double(i) / double(perTurn * turns), th = 2.0 * M_PI * turns * a;
+        add(onCircle(th, depthAt(std::fmod(th, 2.0 * M_PI)) * std::min(1.0, a / full)), 1u);
+    }
+    // Cleaning rounds, lifting the burr 1.5 mm each time.
+    for (double lift : {0.0, 1.5, 3.0})
+        for (int i = 0; i < perTurn; ++i) {
+            const double th = 2.0 * M_PI * double(i) / perTurn;
+            add(onCircle(th, std::max(0.0, depthAt(th) - lift)), 1u);
+        }
+    // Lift clear along the normal (drill off), then press "lift flap" for a tenth of a second.
+    const glm::dvec3 from = tr.samples.back().tip, to = entry + n * (approachMm + 6.0);
+    const int up = std::max(2, int(0.5 * rateHz));
+    for (int i = 1; i <= up; ++i) add(glm::mix(from, to, double(i) / up), 0u);
+    for (int i = 0; i < int(0.2 * rateHz); ++i) add(to, i < int(0.1 * rateHz) ? 4u : 0u);
+    return tr;
+}
+
+Trajectory makeFlapTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm, double depthMm,
+                              double secondsPerTurn, double rateHz, int turns, double approachMm) {
+    return makeFlapTrajectory(entry, outwardNormal, radiusMm, [depthMm](double) { return depthMm; }, secondsPerTurn, rateHz,
+                              turns, approachMm);
+}
+
 Trajectory makeCraniotomyTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
                                     double depthMm, double durationS, double rateHz, int turns, double approachMm) {
     const glm::dvec3 n = glm::normalize(outwardNormal);
-    const glm::dvec3 ref = std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
-    const glm::dvec3 u = glm::normalize(glm::cross(ref, n)), v = glm::cross(n, u);
+    glm::dvec3 u, v;
+    circleFrame(n, u, v);
     // The tool points along −n (tip into the head): its axis (tip → handle) is +n.
     const glm::dquat q = orientationOf(n);
     Trajectory tr;
@@ -144,7 +204,8 @@ Trajectory makeCraniotomyTrajectory(const glm::dvec3& entry, const glm::dvec3& o
             p = entry + n * (approachMm * (1 - a)) + u * (radiusMm * a);
         } else { // drill on, press in, trace the circle
             const double a = (s - 0.1) / 0.9, th = 2.0 * M_PI * turns * a;
-            const double press = -depthMm * std::min(1.0, a * 6.0);
+            const double full = turns > 1 ? double(turns - 1) / double(turns) : 1.0 / 6.0;
+            const double press = -depthMm * std::min(1.0, a / full);
             p = entry + n * press + (u * std::cos(th) + v * std::sin(th)) * radiusMm;
             smp.buttons = 1;
         }

@@ -7,6 +7,7 @@
 /// unit quaternion (the tool axis, tip → handle, is the rotated +z), and a button bitmask
 /// (bit 0: drill on). Bad files give an Error naming the file, line and problem.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -42,9 +43,28 @@ std::string trajectoryToCsv(const Trajectory& t);
 /// Writes atomically (temporary name, then rename).
 void writeTrajectoryCsv(const Trajectory& t, const std::string& path);
 
+/// The in-plane axes of the craniotomy circles about an outward normal (angle 0 along `u`).
+void circleFrame(const glm::dvec3& outwardNormal, glm::dvec3& u, glm::dvec3& v);
+
+/// A whole craniotomy, ending with the flap lifted: an approach, then `turns` layered circles of
+/// `radiusMm` about the entry whose press (along −normal, from the entry's plane) deepens with
+/// the angle to `depthAt(angle)` when the last turn begins, then three cleaning rounds lifting
+/// the burr 1.5 mm each time (the walls of the groove, where a burr that broke through in places
+/// ran under a last shelf), then the burr lifted clear and the LiftFlapButton (4) pressed.
+/// `depthAt` follows the skull (angle in radians about the normal, 0 along circleFrame's u).
+Trajectory makeFlapTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
+                              const std::function<double(double)>& depthAt, double secondsPerTurn, double rateHz = 1000.0,
+                              int turns = 5, double approachMm = 6.0);
+/// The same with one depth all round (a flat plate).
+Trajectory makeFlapTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm, double depthMm,
+                              double secondsPerTurn, double rateHz = 1000.0, int turns = 5, double approachMm = 6.0);
+
 /// A scripted craniotomy for tests and benchmarks: approach the entry from `approachMm` outside
 /// along the normal, drill on, press into the bone and trace `turns` circles of `radiusMm`
-/// around the entry (the bone flap's outline), `durationS` seconds at `rateHz` samples.
+/// around the entry (the bone flap's outline), `durationS` seconds at `rateHz` samples. The press
+/// deepens with the angle travelled and reaches `depthMm` when the last turn begins (within the
+/// first sixth of a single turn), so a cut of several turns goes down layer by layer, as a
+/// surgeon's does, instead of plunging through the skull and running under it.
 Trajectory makeCraniotomyTrajectory(const glm::dvec3& entry, const glm::dvec3& outwardNormal, double radiusMm,
                                     double depthMm, double durationS, double rateHz = 1000.0, int turns = 2,
                                     double approachMm = 10.0);

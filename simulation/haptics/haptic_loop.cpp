@@ -63,6 +63,13 @@ void HapticLoop::run() {
         if (m_burrIn.read(burr)) m_sim.setBurr(burr);
         HapticSnapshot snap;
         snap.device = m_device.poll(t);
+        // A lift request from the UI holds the flap button down for a few ticks (so a replay at
+        // the same rate sees the press whatever its rounding of time).
+        if (m_liftRequest.exchange(false)) m_liftHold = 5;
+        if (m_liftHold > 0) {
+            --m_liftHold;
+            snap.device.buttons |= devices::LiftFlapButton;
+        }
         if (m_record) {
             drill::TrajectorySample rs;
             rs.t = t;
@@ -85,6 +92,13 @@ void HapticLoop::run() {
             if (snap.tick.fault) m_paused.store(true);
             m_device.setForce(snap.tick.fault ? glm::dvec3(0.0) : snap.tick.force);
         }
+        const bool liftDown = snap.device.connected && (snap.device.buttons & devices::LiftFlapButton) != 0;
+        if (liftDown && !m_liftWasDown) { // a one-off flood fill of a few ms: the tick overruns once
+            m_flapOut.write(m_sim.liftFlap());
+            ++m_flapAttempts;
+        }
+        m_liftWasDown = liftDown;
+        snap.flapAttempts = m_flapAttempts;
         for (const drill::BoneField::Delta& d : m_log)
             if (!m_changes.push(d)) m_dropped.fetch_add(1);
         m_log.clear();

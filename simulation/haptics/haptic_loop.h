@@ -16,6 +16,7 @@
 #include "simulation/devices/input_device.h"
 #include "simulation/haptics/triple_buffer.h"
 #include "simulation/drill/drill_sim.h"
+#include "simulation/drill/flap.h"
 
 namespace trephine::haptics {
 
@@ -52,6 +53,7 @@ struct HapticSnapshot {
     bool paused = false;
     bool drillOn = false;
     double removedMm3 = 0; ///< the session's total so far
+    int flapAttempts = 0;  ///< lift attempts so far (lastFlap() tells the newest result)
 };
 
 struct HapticTiming {
@@ -70,6 +72,11 @@ class HapticLoop {
     /// Changes the burr (from the UI thread; applied at the next tick).
     void setBurr(const drill::BurrGeometry& b);
     void resume() { m_resume.store(true); }
+    /// Asks the loop to lift the bone flap at its next tick (UI thread); the attempt is recorded
+    /// as a LiftFlapButton press, and its result comes through lastFlap().
+    void requestLiftFlap() { m_liftRequest.store(true); }
+    /// The newest lift attempt's result (UI thread); false when nothing new.
+    bool lastFlap(drill::FlapResult& out) { return m_flapOut.read(out); }
     bool paused() const { return m_paused.load(); }
     /// Stops the session after `seconds` of session time (benchmarks, replays); < 0: never.
     void setDuration(double seconds) { m_duration = seconds; }
@@ -93,7 +100,11 @@ class HapticLoop {
     std::chrono::nanoseconds m_period;
     double m_dt;
     std::thread m_thread;
-    std::atomic<bool> m_running{false}, m_stop{false}, m_resume{false}, m_paused{false}, m_realtime{false};
+    std::atomic<bool> m_running{false}, m_stop{false}, m_resume{false}, m_paused{false}, m_realtime{false},
+        m_liftRequest{false};
+    TripleBuffer<drill::FlapResult> m_flapOut;
+    int m_liftHold = 0, m_flapAttempts = 0;
+    bool m_liftWasDown = false;
     std::atomic<double> m_time{0.0};
     double m_duration = -1.0;
     TripleBuffer<HapticSnapshot> m_out;

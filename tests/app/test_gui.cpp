@@ -16,11 +16,14 @@
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
 
+#include "app/burr_menu.h"
 #include "app/main_window.h"
+#include "app/simulation.h"
 #include "app/simulation_widget.h"
 #include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
 #include "viewer/core/scenes.h"
+#include "tests/support/fake_hid.h"
 #include "tests/support/test_data.h"
 #include "viewer/qt/vtk_view_widget.h"
 
@@ -252,14 +255,81 @@ class TestGui : public QObject {
             QVERIFY(sim->overlayText().contains("mm"));
             QTest::qWait(300);
             sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-sim-drilled.png"));
+            // The burr menu (Fig. 5.5): Tab opens it on the current burr, the wheel turns it, Enter takes it.
+            auto key = [&](int k) {
+                QKeyEvent e(QEvent::KeyPress, k, Qt::NoModifier);
+                QApplication::sendEvent(sim->view(), &e);
+            };
+            key(Qt::Key_Tab);
+            QVERIFY(sim->burrMenu()->isOpen());
+            QCOMPARE(sim->burrMenu()->selected(), 1);
+            const QPoint mid(sim->view()->width() / 2, sim->view()->height() / 2);
+            for (int i = 0; i < 2; ++i) {
+                QWheelEvent w(QPointF(mid), QPointF(sim->view()->mapToGlobal(mid)), QPoint(), QPoint(0, -120), Qt::NoButton,
+                              Qt::NoModifier, Qt::NoScrollPhase, false);
+                QApplication::sendEvent(sim->view(), &w);
+            }
+            QCOMPARE(sim->burrMenu()->selected(), 3);
+            sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-sim-menu.png"));
+            m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-sim-menu-window.png"));
+            key(Qt::Key_Return);
+            QVERIFY(!sim->burrMenu()->isOpen());
+            QCOMPARE(int(sim->burr()), 3);
+            key(Qt::Key_Tab);
+            key(Qt::Key_Right);
+            key(Qt::Key_Escape); // Esc keeps the old burr
+            QVERIFY(!sim->burrMenu()->isOpen());
+            QCOMPARE(int(sim->burr()), 3);
+            // A 2 mm groove does not free the flap: F says so and changes nothing.
+            const double removed = sim->boneRemovedMm3();
+            sim->setDrillOn(false);
+            key(Qt::Key_F);
+            QTRY_VERIFY_WITH_TIMEOUT(sim->overlayText().contains("still attached"), 5000);
+            QVERIFY(sim->boneRemovedMm3() < removed + 1.0);
+            // Skin translucent over the bone, and hidden again.
+            key(Qt::Key_K);
+            QVERIFY(sim->skinVisible());
+            QTest::qWait(200);
+            sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-sim-skin.png"));
+            key(Qt::Key_K);
+            QVERIFY(!sim->skinVisible());
             const trephine::drill::SessionReport r = sim->finish();
             QVERIFY(!sim->running());
             QVERIFY(r.boneRemovedMm3 > 1.0);
             QVERIFY(r.hasPlan);
             QVERIFY(r.ticks > 100);
+            QVERIFY(!r.flapLifted);
             QFile rep(QDir(folder).filePath("session_report.json"));
             QVERIFY(rep.open(QIODevice::ReadOnly));
             QVERIFY(rep.readAll().contains("bone_removed_mm3"));
+
+            // The same session with a SpaceMouse (a scripted HID bus): it is chosen over the mouse,
+            // its cap moves the burr, the right button holds the menu open and the twist turns it.
+            auto bus = std::make_shared<trephine::testing_support::FakeBus>();
+            bus->devices = {trephine::testing_support::kSpaceMouse};
+            sim->setHidBackend(std::make_unique<trephine::testing_support::FakeBackend>(bus));
+            const trephine::app::CraniotomySetup setup = trephine::app::makeCraniotomySetup(*m_window->ct(), folder.toStdString(), &t, true);
+            sim->start(setup, QDir(folder).filePath("session_report_spacemouse.json").toStdString());
+            QVERIFY(sim->deviceName().contains("SpaceMouse Compact"));
+            QTRY_VERIFY_WITH_TIMEOUT(sim->overlayText().contains("using SpaceMouse Compact"), 5000);
+            bus->push({3, 2, 0}); // right button down
+            QTRY_VERIFY_WITH_TIMEOUT(sim->burrMenu()->isOpen(), 5000);
+            const int first = sim->burrMenu()->selected();
+            bus->push(trephine::testing_support::sixAxis(0, 0, 0, 0, 0, 350)); // twist
+            QTRY_VERIFY_WITH_TIMEOUT(sim->burrMenu()->selected() != first, 5000);
+            bus->push(trephine::testing_support::sixAxis(0, 0, 0, 0, 0, 0));
+            QTest::qWait(100);
+            const int chosen = sim->burrMenu()->selected();
+            bus->push({3, 0, 0}); // released: taken
+            QTRY_VERIFY_WITH_TIMEOUT(!sim->burrMenu()->isOpen(), 5000);
+            QCOMPARE(int(sim->burr()), chosen);
+            {
+                std::lock_guard<std::mutex> l(bus->m);
+                bus->unplugged = true;
+            }
+            QTRY_VERIFY_WITH_TIMEOUT(sim->overlayText().contains("PAUSED"), 5000);
+            QVERIFY(sim->overlayText().contains("unplugged"));
+            sim->finish();
         }
         m_window->setMode(Mode::Planning);
         // Reopening the case restores the plan exactly.

@@ -5,9 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <deque>
 #include <functional>
+#include <mutex>
 #include <thread>
 
+#include "simulation/devices/hid_device.h"
+#include "tests/support/fake_hid.h"
 #include "simulation/devices/input_device.h"
 #include "simulation/devices/spacemouse.h"
 #include "simulation/drill/session.h"
@@ -389,4 +393,211 @@ TEST(HapticLoop, ALiveSessionsRecordingReplaysToTheSameResult) {
     replay.setBurr({BurrKind::Round, 2.0});
     replaySession(replay, rec, 1000.0, false, "Round 4 mm");
     EXPECT_NEAR(replay.stats().removedMm3, sim.stats().removedMm3, 0.01 * sim.stats().removedMm3);
+}
+
+namespace {
+// A skull-like plate: bone for |z| ≤ 3 mm (ramps one voxel wide), on a 0.5 mm grid 40 mm wide.
+BoneField plate() {
+    const ImageGeometry g = grid(80, 0.5);
+    std::vector<float> occ(g.voxelCount());
+    for (int k = 0; k < 80; ++k)
+        for (int j = 0; j < 80; ++j)
+            for (int i = 0; i < 80; ++i)
+                occ[g.linearIndex(i, j, k)] = float(std::clamp(0.5 + (3.0 - std::abs(g.indexToPatient({i, j, k}).z)) / 0.5, 0.0, 1.0));
+    return BoneField(g, std::move(occ));
+}
+// Cuts the annulus r ∈ [r0, r1] through the plate, except the sector |angle − 90°| < bridgeDeg/2.
+void cutRing(BoneField& b, double r0, double r1, double bridgeDeg) {
+    const glm::ivec3 d = b.dims();
+    for (int k = 0; k < d.z; ++k)
+        for (int j = 0; j < d.y; ++j)
+            for (int i = 0; i < d.x; ++i) {
+                const glm::dvec3 p = b.toPatient({i, j, k});
+                const double r = std::hypot(p.x, p.y), a = glm::degrees(std::atan2(p.y, p.x));
+                if (r >= r0 && r <= r1 && std::abs(a - 90.0) >= 0.5 * bridgeDeg) b.removeAt(i, j, k, 0.f, 1.f);
+            }
+}
+} // namespace
+
+TEST(Flap, AnIntactOrBridgedOutlineKeepsTheFlapAndSaysWhereItHolds) {
+    const Craniotomy plan{{0, 0, 3}, {0, 0, 1}, 8.0};
+    BoneField intact = plate();
+    const double before = intact.boneVolume();
+    FlapResult r = liftFlap(intact, plan);
+    EXPECT_FALSE(r.lifted);
+    EXPECT_TRUE(r.attached);
+    EXPECT_GE(r.attachedDeg, 350.0) << r.message;
+    EXPECT_DOUBLE_EQ(intact.boneVolume(), before) << "nothing may change while the flap holds";
+
+    BoneField bridged = plate();
+    cutRing(bridged, 7.0, 9.0, 20.0); // a 20° bridge left at 90°
+    const double cut = bridged.boneVolume();
+    r = liftFlap(bridged, plan);
+    EXPECT_FALSE(r.lifted);
+    EXPECT_TRUE(r.attached);
+    EXPECT_GT(r.attachedDeg, 0.0);
+    EXPECT_LE(r.attachedDeg, 120.0) << "only the bridge's side of the rim is reached: " << r.message;
+    EXPECT_TRUE(has(r.message, "still attached")) << r.message;
+    EXPECT_DOUBLE_EQ(bridged.boneVolume(), cut);
+
+    // A search cylinder wider than the scan: bone running out of the CT holds the flap too.
+    BoneField edge = plate();
+    FlapParams wide;
+    wide.marginMm = 30.0; // radius 38 mm, the grid is 40 mm wide
+    const FlapResult e = liftFlap(edge, plan, wide);
+    EXPECT_TRUE(e.attached);
+    EXPECT_FALSE(e.lifted);
+}
+
+TEST(Flap, ACompleteCutLiftsExactlyTheDiscInside) {
+    BoneField b = plate();
+    cutRing(b, 7.0, 9.0, 0.0);
+    const double before = b.boneVolume();
+    const Craniotomy plan{{0, 0, 3}, {0, 0, 1}, 8.0};
+    const FlapResult r = liftFlap(b, plan);
+    ASSERT_TRUE(r.lifted) << r.message;
+    const double disc = M_PI * 7.0 * 7.0 * 6.0; // the plate's 6 mm inside r = 7 mm
+    EXPECT_NEAR(r.volumeMm3, disc, 0.05 * disc);
+    EXPECT_NEAR(before - b.boneVolume(), r.volumeMm3, 1e-6 * disc);
+    const glm::ivec3 d = b.dims();
+    for (int k = 0; k < d.z; ++k)
+        for (int j = 0; j < d.y; ++j)
+            for (int i = 0; i < d.x; ++i) {
+                const glm::dvec3 p = b.toPatient({i, j, k});
+                const double rr = std::hypot(p.x, p.y);
+                if (rr < 6.5) ASSERT_EQ(b.at(i, j, k), 0.f) << "bone left in the flap at " << p.x << "," << p.y << "," << p.z;
+                if (rr > 9.5) {
+                    const float want = float(std::clamp(0.5 + (3.0 - std::abs(p.z)) / 0.5, 0.0, 1.0));
+                    ASSERT_EQ(b.at(i, j, k), want) << "the skull around the opening must not change";
+                }
+            }
+    // Lifting again finds nothing.
+    const FlapResult again = liftFlap(b, plan);
+    EXPECT_FALSE(again.lifted);
+    EXPECT_FALSE(again.attached);
+}
+
+TEST(Flap, DrillingTheOutlineThenPressingLiftInAReplayLiftsIt) {
+    // The burr traces the outline five times, deeper each time down to 7.5 mm (the 6 mm plate, its
+    // ramp and the proxy's lag behind the hand), cleans the groove's walls, lifts off and presses
+    // "lift flap"; the report says the flap came away.
+    BoneField b = plate();
+    DrillParams fast;
+    fast.removalPerNs = 30.0; // a sharp burr: the test's minute of drilling cuts through
+    DrillSimulator sim(b, fast);
+    sim.setBurr({BurrKind::Round, 1.5});
+    const Craniotomy plan{{0, 0, 3}, {0, 0, 1}, 8.0};
+    sim.setCraniotomy(plan);
+    const Trajectory t = makeFlapTrajectory({0, 0, 3}, {0, 0, 1}, 8.0, 7.5, 10.0);
+    const SessionReport rep = replaySession(sim, t, 1000.0, true, "round 3 mm");
+    EXPECT_TRUE(rep.flapLifted) << rep.text();
+    EXPECT_GT(rep.flapMm3, 0.6 * M_PI * 6.5 * 6.5 * 6.0) << rep.text();
+    EXPECT_TRUE(has(rep.toJson(), "\"bone_flap\": {\"lifted\": true")) << rep.toJson();
+}
+
+namespace {
+bool waitFor(const std::function<bool()>& f, double seconds = 3.0) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+        if (f()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return f();
+}
+} // namespace
+
+TEST(SpaceMouseDevice, MissingOrDeniedDevicesSayWhatToDo) {
+    auto bus = std::make_shared<testing_support::FakeBus>();
+    bus->devices = {{"/dev/hidraw1", 0x046d, 0xc52b, "a keyboard receiver"}}; // not a SpaceMouse
+    devices::SpaceMouseConfig cfg;
+    cfg.rescanMs = 20;
+    {
+        devices::SpaceMouseDevice dev(std::make_unique<testing_support::FakeBackend>(bus), down({0, 0, 10}), cfg);
+        ASSERT_TRUE(waitFor([&] { return has(dev.status(), "no SpaceMouse found"); })) << dev.status();
+        EXPECT_FALSE(dev.poll(0.0).connected);
+    }
+    bus->devices.push_back(testing_support::kSpaceMouse);
+    bus->openError = "access to /dev/hidraw7 is denied: install the udev rule " + std::string(devices::kUdevRuleHelp);
+    devices::SpaceMouseDevice dev(std::make_unique<testing_support::FakeBackend>(bus), down({0, 0, 10}), cfg);
+    ASSERT_TRUE(waitFor([&] { return has(dev.status(), "denied"); })) << dev.status();
+    EXPECT_TRUE(has(dev.status(), "udev")) << dev.status();
+    EXPECT_FALSE(dev.poll(0.0).connected);
+    // The rule installed, the device replugged: it is picked up without a restart.
+    {
+        std::lock_guard<std::mutex> l(bus->m);
+        bus->openError.clear();
+    }
+    ASSERT_TRUE(waitFor([&] { return dev.connected(); })) << dev.status();
+    EXPECT_TRUE(has(dev.status(), "SpaceMouse Compact")) << dev.status();
+}
+
+TEST(SpaceMouseDevice, ReportsMoveTheToolButtonsDrillAndTheMenuHoldsItStill) {
+    auto bus = std::make_shared<testing_support::FakeBus>();
+    bus->devices = {testing_support::kSpaceMouse};
+    devices::SpaceMouseDevice dev(std::make_unique<testing_support::FakeBackend>(bus), down({0, 0, 10}), {});
+    ASSERT_TRUE(waitFor([&] { return dev.connected(); })) << dev.status();
+    double t = 0;
+    devices::DeviceState s = dev.poll(t);
+    ASSERT_TRUE(s.connected);
+    // Full deflection to the right (+x) for 0.5 s at 1 kHz: 40 mm/s → about 20 mm.
+    bus->push(testing_support::sixAxis(350, 0, 0, 0, 0, 0));
+    ASSERT_TRUE(waitFor([&] { return dev.poll(t += 1e-3).pose.tip.x > 0; }));
+    const double x0 = dev.poll(t).pose.tip.x;
+    for (int i = 0; i < 500; ++i) s = dev.poll(t += 1e-3);
+    EXPECT_NEAR(s.pose.tip.x - x0, 20.0, 0.5);
+    EXPECT_NEAR(s.pose.tip.y, 0.0, 1e-9);
+    EXPECT_NEAR(s.pose.tip.z, 10.0, 1e-9);
+    EXPECT_EQ(s.buttons, 0u);
+    // Within the dead zone nothing moves.
+    bus->push(testing_support::sixAxis(8, -10, 5, 0, 0, 0));
+    ASSERT_TRUE(waitFor([&] { const double a = dev.poll(t += 1e-3).pose.tip.x; return dev.poll(t += 1e-3).pose.tip.x == a; }));
+    const glm::dvec3 still = dev.poll(t += 1e-3).pose.tip;
+    for (int i = 0; i < 100; ++i) s = dev.poll(t += 1e-3);
+    EXPECT_EQ(s.pose.tip, still);
+    // Left button: the drill (dead-man); right button: the menu, the tool frozen, twist reported.
+    bus->push({3, 1, 0});
+    ASSERT_TRUE(waitFor([&] { return dev.poll(t += 1e-3).buttons == devices::DrillButton; }));
+    bus->push(testing_support::sixAxis(350, 0, 0, 0, 0, -175));
+    bus->push({3, 2, 0});
+    ASSERT_TRUE(waitFor([&] { return (dev.poll(t += 1e-3).buttons & devices::MenuButton) != 0; }));
+    const glm::dvec3 held = dev.poll(t += 1e-3).pose.tip;
+    for (int i = 0; i < 100; ++i) s = dev.poll(t += 1e-3);
+    EXPECT_EQ(s.pose.tip, held) << "the tool must not move while the menu is open";
+    EXPECT_NEAR(s.twist, -0.5, 1e-9);
+    EXPECT_EQ(s.buttons, devices::MenuButton);
+}
+
+TEST(SpaceMouseDevice, UnpluggedMidSessionPausesTheLoopAndComesBack) {
+    auto bus = std::make_shared<testing_support::FakeBus>();
+    bus->devices = {testing_support::kSpaceMouse};
+    devices::SpaceMouseConfig cfg;
+    cfg.rescanMs = 20;
+    auto dev = std::make_unique<devices::SpaceMouseDevice>(std::make_unique<testing_support::FakeBackend>(bus), down({0, 0, 10}), cfg);
+    ASSERT_TRUE(waitFor([&] { return dev->connected(); }));
+    BoneField b = slab(32, 0.5, 0.0);
+    DrillSimulator sim(b);
+    sim.reset(down({0, 0, 10}));
+    haptics::HapticLoop loop(sim, *dev);
+    loop.start();
+    haptics::HapticSnapshot snap;
+    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && snap.index > 20; }));
+    EXPECT_FALSE(snap.paused);
+    {
+        std::lock_guard<std::mutex> l(bus->m);
+        bus->unplugged = true;
+    }
+    ASSERT_TRUE(waitFor([&] { return loop.paused(); })) << dev->status();
+    loop.latest(snap);
+    EXPECT_EQ(snap.tick.force, glm::dvec3(0.0));
+    EXPECT_TRUE(has(dev->status(), "unplugged")) << dev->status();
+    {
+        std::lock_guard<std::mutex> l(bus->m);
+        bus->unplugged = false;
+    }
+    ASSERT_TRUE(waitFor([&] { return dev->connected(); })) << dev->status();
+    EXPECT_TRUE(has(dev->status(), "reconnected")) << dev->status();
+    EXPECT_TRUE(loop.paused()) << "a replugged device waits for the trainee to resume";
+    loop.resume();
+    ASSERT_TRUE(waitFor([&] { return !loop.paused(); }));
+    loop.stop();
 }

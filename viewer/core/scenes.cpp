@@ -167,6 +167,12 @@ void VolumeScene::setImage(const Image& image, const VolumePreset& preset) {
     if (!m_renderer->HasViewProp(m_impl->volume)) m_renderer->AddVolume(m_impl->volume);
 }
 
+void VolumeScene::setPreset(const VolumePreset& preset) {
+    m_impl->preset = preset;
+    if (m_impl->mode == VolumeMode::Isosurface && preset.isosurfaces.empty()) m_impl->mode = VolumeMode::Composite;
+    setMode(m_impl->mode);
+}
+
 void VolumeScene::resetCamera() {
     vtkCamera* cam = m_renderer->GetActiveCamera();
     const glm::dvec3 c = m_impl->geometry.centre();

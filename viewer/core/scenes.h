@@ -49,6 +49,8 @@ class VolumeScene {
     ~VolumeScene();
     /// Shows `image` with `preset`; the image is copied into VTK.
     void setImage(const Image& image, const VolumePreset& preset);
+    /// Changes the transfer functions and isosurfaces only (the volume stays on the GPU).
+    void setPreset(const VolumePreset& preset);
     /// Camera looking at the patient's face (from anterior), superior up, whole volume in view.
     void resetCamera();
     /// Sample distance of the ray caster, mm (smaller: slower, finer).
