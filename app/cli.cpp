@@ -287,6 +287,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     benchHaptics->add_option("--plan", hb.planPath, "Plan (default: the case's plan.json)");
     benchHaptics->add_option("--seconds", hb.seconds, "Session length (default 10)");
     benchHaptics->add_flag("--no-render", hbNoRender, "Do not render meanwhile");
+    benchHaptics->add_flag("--pin", hb.pin, "Pin the haptic thread to the last core and keep the renderer off it (for comparison)");
     CLI::App* benchRigid = benchCmd->add_subcommand(
         "rigid", "Rigid rendering study: stock vs refined isosurfaces, FVR with and without jitter, shadows, sub-box upload");
     bench::RigidStudyOptions rgOpt;

@@ -274,12 +274,16 @@ int runHapticsBench(const HapticsBenchOptions& o) {
     devices::ScriptedDevice dev(std::move(traj));
     haptics::HapticLoop loop(sim, dev);
     loop.setDuration(o.seconds);
+    loop.setPinCore(o.pin);
     std::unique_ptr<SkullView> view;
     Image work = s.ct;
+    bool keptOff = false;
     if (o.render) {
         if (!viewer::haveDisplay()) throw Error("bench haptics renders meanwhile: it needs an X display (xvfb-run -a), or pass --no-render");
         // Software OpenGL takes every core it is given; leave one to the haptic thread.
         if (!std::getenv("LP_NUM_THREADS")) setenv("LP_NUM_THREADS", "1", 1);
+        // And keep this thread and the renderer's off the core the haptic loop takes.
+        keptOff = o.pin && haptics::keepOffHapticCore();
         view = std::make_unique<SkullView>(work, s, o.size, burrs[3], 2.0);
         view->render();
     }
@@ -325,6 +329,8 @@ int runHapticsBench(const HapticsBenchOptions& o) {
     std::printf("ticks %zu, %.1f Hz sustained (mean period), %.2f s wall with start-up and the last frame; %s priority\n",
                 tm.costUs.size(), rate, wall, loop.realtime() ? "real-time SCHED_FIFO" : "normal");
     if (std::getenv("LP_NUM_THREADS")) std::printf("(software OpenGL limited to %s thread(s))\n", std::getenv("LP_NUM_THREADS"));
+    std::printf("haptic thread %s the last core; renderer %s\n", loop.pinned() ? "pinned to" : "not pinned to",
+                keptOff ? "kept off it" : "free to use every core");
     std::printf("period us: p50 %.1f, p99 %.1f, max %.1f\n", p50, p99, pmax);
     std::printf("tick cost us (collision + removal): p50 %.1f, p99 %.1f, max %.1f; headroom at p99 %.1fx\n", c50, c99, cmax,
                 1000.0 / std::max(1e-3, c99));

@@ -63,6 +63,7 @@ struct HapticsBenchOptions {
     std::string caseDir, planPath;
     double seconds = 10.0;
     bool render = true; ///< render the drilled skull continuously meanwhile (the real load)
+    bool pin = false;   ///< haptic thread on the last core, the renderer off it
     int size = 640;
 };
 int runHapticsBench(const HapticsBenchOptions& o);

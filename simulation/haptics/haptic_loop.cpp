@@ -6,8 +6,18 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/prctl.h>
 
 namespace trephine::haptics {
+
+bool keepOffHapticCore() {
+    const unsigned n = std::thread::hardware_concurrency();
+    if (n < 2) return false;
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (unsigned c = 0; c + 1 < n; ++c) CPU_SET(c, &set);
+    return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
+}
 
 HapticLoop::HapticLoop(drill::DrillSimulator& sim, devices::InputDevice& device, double rateHz)
     : m_sim(sim), m_device(device), m_period(std::chrono::nanoseconds(std::int64_t(1e9 / rateHz))), m_dt(1.0 / rateHz) {}
@@ -41,6 +51,16 @@ void HapticLoop::run() {
         sched_param sp{};
         sp.sched_priority = std::max(1, sched_get_priority_max(SCHED_FIFO) - 10);
         m_realtime.store(pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0);
+        // Wake-ups to the microsecond (the default timer slack is 50 µs), and the last core to
+        // ourselves where there are several (the renderer keeps to the others when told so).
+        prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+        const unsigned n = std::thread::hardware_concurrency();
+        if (m_pinCore && n >= 2) {
+            cpu_set_t set;
+            CPU_ZERO(&set);
+            CPU_SET(n - 1, &set);
+            m_pinned.store(pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0);
+        }
     }
     using clock = std::chrono::steady_clock;
     m_log.reserve(1 << 16);

@@ -60,6 +60,10 @@ struct HapticTiming {
     std::vector<float> periodUs, costUs; ///< per tick (drill::percentile summarises them)
 };
 
+/// Keeps the calling thread (and threads it creates later, e.g. a software renderer's) off the
+/// core the haptic loop pins itself to; false when there is a single core or it fails.
+bool keepOffHapticCore();
+
 class HapticLoop {
   public:
     HapticLoop(drill::DrillSimulator& sim, devices::InputDevice& device, double rateHz = 1000.0);
@@ -88,6 +92,11 @@ class HapticLoop {
     const drill::Trajectory& recording() const { return m_recording; } ///< after stop()
     /// Whether the loop got real-time (SCHED_FIFO) priority.
     bool realtime() const { return m_realtime.load(); }
+    /// Keep the loop on the last CPU core (default off: on the 2-core dev machine it measured no
+    /// better, see bench/results/haptics_dev.txt; set before start()); pinned() says whether it
+    /// took. Callers may keep their own threads off that core (keepOffHapticCore).
+    void setPinCore(bool on) { m_pinCore = on; }
+    bool pinned() const { return m_pinned.load(); }
     /// Bone changes for the render thread, in order (drain with pop()); lossless unless the
     /// ring overflowed (then `droppedDeltas()` > 0 and the renderer should resynchronise).
     SpscRing<drill::BoneField::Delta>& boneChanges() { return m_changes; }
@@ -101,7 +110,8 @@ class HapticLoop {
     double m_dt;
     std::thread m_thread;
     std::atomic<bool> m_running{false}, m_stop{false}, m_resume{false}, m_paused{false}, m_realtime{false},
-        m_liftRequest{false};
+        m_liftRequest{false}, m_pinned{false};
+    bool m_pinCore = false;
     TripleBuffer<drill::FlapResult> m_flapOut;
     int m_liftHold = 0, m_flapAttempts = 0;
     bool m_liftWasDown = false;
