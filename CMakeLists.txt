@@ -14,6 +14,8 @@ option(TREPHINE_CORE_ONLY "Build only the std+GLM(+CUDA) cores, their tests and 
 option(TREPHINE_ENABLE_CUDA "Build the CUDA backends when nvcc is found" ON)
 option(TREPHINE_BUILD_TESTS "Build the test suite" ON)
 option(TREPHINE_BUILD_BENCH "Build the benchmarks" ON)
+option(TREPHINE_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer on everything built (scripts/test --sanitize)" OFF)
+option(TREPHINE_FUZZ "libFuzzer targets for every parser (clang; scripts/fuzz); in a core build adds the parser libraries" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -24,6 +26,20 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(TrephineHelpers)
+
+# ---- Sanitizers and fuzzing (C and C++ only; nvcc never sees these flags) -----------------------
+if(TREPHINE_SANITIZE)
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fsanitize=address,undefined>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-sanitize-recover=undefined>
+                      $<$<COMPILE_LANGUAGE:C,CXX>:-fno-omit-frame-pointer>)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TREPHINE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "TREPHINE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fsanitize=fuzzer-no-link>)
+endif()
 
 # ---- GLM: the one dependency every core has -------------------------------------------------
 find_path(GLM_INCLUDE_DIR glm/glm.hpp DOC "folder holding glm/glm.hpp")
@@ -78,6 +94,20 @@ add_subdirectory(simulation)
 if(TREPHINE_CORE_ONLY)
   add_subdirectory(viewer) # only its pure cores
 endif()
+set(TREPHINE_ITK_COMPONENTS
+  ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKGDCM
+  ITKRegistrationMethodsv4 ITKOptimizersv4 ITKMetricsv4 ITKSmoothing ITKTransform
+  ITKIOTransformBase ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKSpatialObjects)
+if(TREPHINE_CORE_ONLY AND TREPHINE_FUZZ)
+  # The parsers' libraries on top of the cores: case files (ITK, libarchive), plans, styles.
+  find_package(ITK 5.2 REQUIRED COMPONENTS ${TREPHINE_ITK_COMPONENTS})
+  find_package(LibArchive REQUIRED)
+  find_package(pugixml REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+  add_subdirectory(planning)
+  add_subdirectory(stylefx)
+endif()
 if(NOT TREPHINE_CORE_ONLY)
   find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets Test)
   find_package(VTK 9.1 REQUIRED COMPONENTS
@@ -86,10 +116,7 @@ if(NOT TREPHINE_CORE_ONLY)
     RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2
     RenderingFreeType RenderingAnnotation
     FiltersCore FiltersGeneral ImagingGeneral IOXML)
-  find_package(ITK 5.2 REQUIRED COMPONENTS
-    ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta ITKIONIFTI ITKIOGDCM ITKGDCM
-    ITKRegistrationMethodsv4 ITKOptimizersv4 ITKMetricsv4 ITKSmoothing ITKTransform
-    ITKIOTransformBase ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKSpatialObjects)
+  find_package(ITK 5.2 REQUIRED COMPONENTS ${TREPHINE_ITK_COMPONENTS})
   find_package(PkgConfig REQUIRED)
   find_package(LibArchive REQUIRED)
   find_package(pugixml REQUIRED)
@@ -104,6 +131,9 @@ if(TREPHINE_BUILD_BENCH OR NOT TREPHINE_CORE_ONLY)
 endif()
 if(NOT TREPHINE_CORE_ONLY)
   add_subdirectory(app)
+endif()
+if(TREPHINE_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(TREPHINE_BUILD_TESTS)

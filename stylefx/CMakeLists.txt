@@ -7,6 +7,9 @@ target_include_directories(trephine_stylefx PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(trephine_stylefx PUBLIC trephine_common trephine_glm PRIVATE nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_stylefx)
 
+if(TREPHINE_CORE_ONLY)
+  return() # a fuzzing core build needs only the library JSON
+endif()
 add_library(trephine_stylefx_io STATIC io/library_io.cpp)
 target_link_libraries(trephine_stylefx_io PUBLIC trephine_stylefx PRIVATE trephine_viewer_vtk trephine_resources)
 trephine_warnings(trephine_stylefx_io)

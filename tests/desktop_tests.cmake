@@ -30,6 +30,7 @@ function(trephine_gtest name)
 endfunction()
 
 trephine_gtest(test_planning_readers SOURCES planning/test_readers.cpp LIBS trephine_case)
+target_compile_definitions(test_planning_readers PRIVATE TREPHINE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 trephine_gtest(test_planning_case SOURCES planning/test_case.cpp NEEDS_CASE
   LIBS trephine_case nlohmann_json::nlohmann_json)
 trephine_gtest(test_viewer_render SOURCES viewer/test_render.cpp NEEDS_CASE NEEDS_DISPLAY
@@ -50,3 +51,6 @@ trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LI
 trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
 trephine_gtest(test_stylefx SOURCES stylefx/test_style.cpp NEEDS_CASE LIBS trephine_stylefx_io trephine_stylefx_render trephine_case trephine_viewer_vtk)
 trephine_gtest(test_viewer_rigid SOURCES viewer/test_rigid.cpp NEEDS_DISPLAY LIBS trephine_viewer_vtk)
+trephine_gtest(test_planning_faults SOURCES planning/test_faults.cpp LIBS trephine_case trephine_plan trephine_stylefx_io)
+target_compile_definitions(test_planning_faults PRIVATE TREPHINE_BINARY="$<TARGET_FILE:trephine>")
+add_dependencies(test_planning_faults trephine)

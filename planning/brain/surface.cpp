@@ -14,17 +14,11 @@
 #include <vtkImageGaussianSmooth.h>
 #include <vtkImageResample.h>
 #include <vtkPointData.h>
-#include <vtkCellData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkQuadricDecimation.h>
-#include <vtkTetra.h>
 #include <vtkTriangleFilter.h>
-#include <vtkUnsignedCharArray.h>
-#include <vtkUnstructuredGrid.h>
 #include <vtkWindowedSincPolyDataFilter.h>
-#include <vtkXMLUnstructuredGridReader.h>
-#include <vtkXMLUnstructuredGridWriter.h>
 
 #include "simulation/common/atomic_file.h"
 #include "viewer/core/vtk_image.h"
@@ -104,86 +98,6 @@ SurfaceMesh maskSurface(const Image& maskIn, double resolutionMm) {
     while (polys->GetNextCell(npts, ids))
         if (npts == 3) out.triangles.push_back(glm::ivec3(int(ids[0]), int(ids[1]), int(ids[2])));
     return out;
-}
-
-void writeVtu(const TetMesh& m, const std::string& path) {
-    auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
-    auto pts = vtkSmartPointer<vtkPoints>::New();
-    pts->SetDataTypeToFloat();
-    pts->SetNumberOfPoints(vtkIdType(m.positions.size()));
-    for (std::size_t i = 0; i < m.positions.size(); ++i) pts->SetPoint(vtkIdType(i), m.positions[i].x, m.positions[i].y, m.positions[i].z);
-    grid->SetPoints(pts);
-    grid->Allocate(vtkIdType(m.tets.size()));
-    for (const glm::ivec4& t : m.tets) {
-        const vtkIdType ids[4] = {t.x, t.y, t.z, t.w};
-        grid->InsertNextCell(VTK_TETRA, 4, ids);
-    }
-    if (m.volumeCoords.size() == m.positions.size()) {
-        auto vc = vtkSmartPointer<vtkFloatArray>::New();
-        vc->SetName("volume_coords");
-        vc->SetNumberOfComponents(3);
-        vc->SetNumberOfTuples(vtkIdType(m.positions.size()));
-        for (std::size_t i = 0; i < m.volumeCoords.size(); ++i)
-            vc->SetTuple3(vtkIdType(i), m.volumeCoords[i].x, m.volumeCoords[i].y, m.volumeCoords[i].z);
-        grid->GetPointData()->AddArray(vc);
-    }
-    auto labels = vtkSmartPointer<vtkUnsignedCharArray>::New();
-    labels->SetName("label");
-    labels->SetNumberOfTuples(vtkIdType(m.tets.size()));
-    for (std::size_t t = 0; t < m.tets.size(); ++t) labels->SetValue(vtkIdType(t), m.labels.empty() ? 0 : m.labels[t]);
-    grid->GetCellData()->AddArray(labels);
-    writeAtomically(path, [&](const std::string& tmp) {
-        auto w = vtkSmartPointer<vtkXMLUnstructuredGridWriter>::New();
-        w->SetFileName(tmp.c_str());
-        w->SetInputData(grid);
-        w->SetDataModeToAppended();
-        w->SetCompressorTypeToZLib();
-        if (!w->Write()) throw Error(path + ": cannot write the VTU file");
-    });
-}
-
-TetMesh readVtu(const std::string& path) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw Error(path + ": file not found");
-    auto r = vtkSmartPointer<vtkXMLUnstructuredGridReader>::New();
-    if (!r->CanReadFile(path.c_str())) throw Error(path + ": not a VTK XML unstructured grid (.vtu)");
-    r->SetFileName(path.c_str());
-    r->Update();
-    vtkUnstructuredGrid* g = r->GetOutput();
-    if (!g || g->GetNumberOfCells() == 0) throw Error(path + ": holds no cells (truncated or corrupt?)");
-    TetMesh m;
-    m.positions.resize(std::size_t(g->GetNumberOfPoints()));
-    for (vtkIdType i = 0; i < g->GetNumberOfPoints(); ++i) {
-        double p[3];
-        g->GetPoint(i, p);
-        m.positions[std::size_t(i)] = glm::vec3(p[0], p[1], p[2]);
-    }
-    for (vtkIdType c = 0; c < g->GetNumberOfCells(); ++c) {
-        if (g->GetCellType(c) != VTK_TETRA)
-            throw Error(path + ": cell " + std::to_string(c) + " is not a tetrahedron (VTK type " + std::to_string(g->GetCellType(c)) + ")");
-        vtkIdType n;
-        const vtkIdType* ids;
-        g->GetCellPoints(c, n, ids);
-        glm::ivec4 t;
-        for (int k = 0; k < 4; ++k) {
-            if (ids[k] < 0 || ids[k] >= g->GetNumberOfPoints()) throw Error(path + ": cell " + std::to_string(c) + " has an out-of-range index");
-            t[k] = int(ids[k]);
-        }
-        m.tets.push_back(t);
-    }
-    if (auto* vc = g->GetPointData()->GetArray("volume_coords"); vc && vc->GetNumberOfComponents() == 3) {
-        m.volumeCoords.resize(m.positions.size());
-        for (std::size_t i = 0; i < m.positions.size(); ++i) {
-            const double* v = vc->GetTuple3(vtkIdType(i));
-            m.volumeCoords[i] = glm::vec3(v[0], v[1], v[2]);
-        }
-    }
-    m.labels.assign(m.tets.size(), 0);
-    if (auto* l = g->GetCellData()->GetArray("label"))
-        for (std::size_t t = 0; t < m.tets.size(); ++t) m.labels[t] = std::uint8_t(l->GetTuple1(vtkIdType(t)));
-    m.validate(path);
-    m.buildTopology();
-    return m;
 }
 
 } // namespace trephine::brain

@@ -2,10 +2,11 @@
 #pragma once
 /// @file
 /// Mask → closed triangle surface in the patient frame (VTK: Gaussian smoothing, flying edges,
-/// windowed-sinc smoothing, quadric decimation to a target), and VTU mesh files.
+/// windowed-sinc smoothing, quadric decimation to a target); VTU mesh files in mesh_vtu.h.
 #include <string>
 
 #include "simulation/image/image.h"
+#include "planning/brain/mesh_vtu.h"
 #include "simulation/mesh/tetgen_mesher.h"
 
 namespace trephine::brain {
@@ -15,9 +16,5 @@ namespace trephine::brain {
 /// Throws Error for an empty mask.
 SurfaceMesh maskSurface(const Image& mask, double resolutionMm);
 
-/// VTK XML unstructured grid (.vtu) with point data "volume_coords" (MRI voxel index) and cell
-/// data "label". Written atomically; reading checks cell types, indices and orientation.
-void writeVtu(const TetMesh& m, const std::string& path);
-TetMesh readVtu(const std::string& path);
 
 } // namespace trephine::brain

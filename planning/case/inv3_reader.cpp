@@ -29,20 +29,25 @@ std::string baseName(const char* entryPath) {
     return slash == std::string::npos ? s : s.substr(slash + 1);
 }
 
+/// libarchive's message; it has none for some failures (e.g. an input it cannot classify).
+std::string archiveMessage(archive* a) {
+    const char* m = archive_error_string(a);
+    return m ? m : "unrecognised archive format";
+}
+
 ArchivePtr openArchive(const std::string& path) {
     ArchivePtr a(archive_read_new());
     archive_read_support_filter_gzip(a.get());
     archive_read_support_filter_none(a.get());
     archive_read_support_format_tar(a.get());
     if (archive_read_open_filename(a.get(), path.c_str(), 1 << 16) != ARCHIVE_OK)
-        throw Error(path + ": cannot open as an InVesalius project (" + archive_error_string(a.get()) + ")");
+        throw Error(path + ": cannot open as an InVesalius project (" + archiveMessage(a.get()) + ")");
     return a;
 }
 
 [[noreturn]] void archiveError(const std::string& path, archive* a, const std::string& doing) {
-    const char* msg = archive_error_string(a);
-    throw Error(path + ": not a valid InVesalius project: archive is truncated or corrupt while " + doing +
-                " (" + (msg ? msg : "unknown libarchive error") + ")");
+    throw Error(path + ": not a valid InVesalius project: archive is truncated or corrupt while " + doing + " (" +
+                archiveMessage(a) + ")");
 }
 
 std::string readEntryText(const std::string& path, archive* a, const std::string& name, std::size_t maxBytes) {
@@ -64,7 +69,7 @@ struct MatrixInfo {
     glm::ivec3 dims{0}; // x, y, z
 };
 
-void swapBytes(void* data, std::size_t count, std::size_t size) {
+[[maybe_unused]] void swapBytes(void* data, std::size_t count, std::size_t size) {
     auto* p = static_cast<unsigned char*>(data);
     for (std::size_t i = 0; i < count; ++i, p += size)
         for (std::size_t a = 0, b = size - 1; a < b; ++a, --b) std::swap(p[a], p[b]);
@@ -156,7 +161,11 @@ LoadedImage readInv3(const std::string& path, const ProgressFn& progress) {
     }
     Modality modality = Modality::Unknown;
     if (const plist::Value* m = meta.find("modality"); m && m->string()) modality = modalityFromString(*m->string());
-    out.image = Image(g, mi.type, modality);
+    try {
+        out.image = Image(g, mi.type, modality); // checks the memory before allocating
+    } catch (const Error& e) {
+        throw Error(path + ": " + e.what());
+    }
 
     // Pass 2: the raw array, streamed straight into the image buffer.
     const std::size_t expected = out.image.byteSize();

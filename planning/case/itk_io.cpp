@@ -18,6 +18,14 @@
 #include <itkNrrdImageIO.h>
 
 #include "planning/case/image_io.h"
+#include "simulation/common/memory.h"
+#include <archive_entry.h>
+#include <archive.h>
+#include <cmath>
+#include <cstring>
+#include <cctype>
+#include <algorithm>
+#include <fstream>
 #include "planning/case/itk_convert.h"
 
 namespace trephine {
@@ -61,6 +69,141 @@ itk::IOComponentEnum toItk(PixelType t) {
 }
 
 /// Reads a plain file through the given ImageIO: header, checks, then the buffer.
+/// MetaIO (ITK 5.2) loops forever or leaks on some malformed headers (found by fuzz_itk_image):
+/// the header is checked here first. Every line up to ElementDataFile must read "Key = value";
+/// NDims (1–8) must come before DimSize, which needs NDims positive integers; ElementType must
+/// be a MET_ type. Throws Error naming the file and line.
+void checkMetaImageHeader(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw Error(path + ": cannot open");
+    std::string line;
+    int lineNo = 0, ndims = 0;
+    bool dimSize = false, type = false;
+    auto bad = [&](const std::string& why) { throw Error(path + ":" + std::to_string(lineNo) + ": malformed MetaImage header: " + why); };
+    while (std::getline(f, line)) {
+        ++lineNo;
+        if (lineNo > 200) bad("no ElementDataFile within 200 lines");
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (line.find_first_not_of(" \t") == std::string::npos) continue;
+        const auto eq = line.find('=');
+        if (eq == std::string::npos) bad("expected 'Key = value'");
+        std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+        auto trim = [](std::string& s) {
+            const auto a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
+            s = a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+        };
+        trim(key);
+        trim(value);
+        if (key.empty() || !std::all_of(key.begin(), key.end(), [](char c) { return std::isalnum((unsigned char)c) || c == '_'; }))
+            bad("bad key '" + key + "'");
+        if (key == "NDims") {
+            std::istringstream v(value);
+            if (!(v >> ndims) || ndims < 1 || ndims > 8) bad("NDims must be 1 to 8");
+        } else if (key == "DimSize") {
+            if (ndims == 0) bad("DimSize before NDims");
+            std::istringstream v(value);
+            long long d = 0;
+            int n = 0;
+            while (v >> d) {
+                if (d < 1) bad("DimSize values must be positive");
+                ++n;
+            }
+            if (n != ndims) bad("DimSize has " + std::to_string(n) + " values for NDims " + std::to_string(ndims));
+            dimSize = true;
+        } else if (key == "ElementType") {
+            if (value.rfind("MET_", 0) != 0) bad("ElementType '" + value + "' is not a MET_ type");
+            type = true;
+        } else if (key == "ElementDataFile") {
+            if (!dimSize || !type) bad("ElementDataFile before DimSize and ElementType");
+            return;
+        }
+    }
+    bad("no ElementDataFile line");
+}
+
+/// ITK 5.2's NIfTI reader runs an SVD on the header's orientation, which never ends when the
+/// quaternion or the sform holds NaN or infinity (found by fuzz_itk_image). The NIfTI-1 header's
+/// numbers are checked here first (dims, pixdim, quatern, srow: finite; dims positive). .nii.gz
+/// headers are read through libarchive's gzip filter.
+void checkNiftiHeader(const std::string& path, bool gz) {
+    unsigned char h[348] = {};
+    std::size_t got = 0;
+    if (gz) {
+        archive* a = archive_read_new();
+        archive_read_support_filter_gzip(a);
+        archive_read_support_format_raw(a);
+        archive_entry* e = nullptr;
+        if (archive_read_open_filename(a, path.c_str(), 1 << 14) == ARCHIVE_OK && archive_read_next_header(a, &e) == ARCHIVE_OK)
+            while (got < sizeof h) {
+                const la_ssize_t n = archive_read_data(a, h + got, sizeof h - got);
+                if (n <= 0) break;
+                got += std::size_t(n);
+            }
+        archive_read_free(a);
+    } else {
+        std::ifstream f(path, std::ios::binary);
+        f.read(reinterpret_cast<char*>(h), sizeof h);
+        got = std::size_t(f.gcount());
+    }
+    if (got < sizeof h) throw Error(path + ": NIfTI header is truncated (" + std::to_string(got) + " of 348 bytes)");
+    std::int32_t size;
+    std::memcpy(&size, h, 4);
+    const bool swap = size != 348;
+    auto i16 = [&](int off) {
+        std::uint16_t v;
+        std::memcpy(&v, h + off, 2);
+        if (swap) v = std::uint16_t(v >> 8 | v << 8);
+        return std::int16_t(v);
+    };
+    auto f32 = [&](int off) {
+        std::uint32_t v;
+        std::memcpy(&v, h + off, 4);
+        if (swap) v = __builtin_bswap32(v);
+        float r;
+        std::memcpy(&r, &v, 4);
+        return r;
+    };
+    if (swap && std::int32_t(__builtin_bswap32(std::uint32_t(size))) != 348)
+        throw Error(path + ": not a NIfTI-1 file (header size " + std::to_string(size) + ", expected 348)");
+    const int nd = i16(40);
+    if (nd < 1 || nd > 7) throw Error(path + ": NIfTI header has " + std::to_string(nd) + " dimensions (1 to 7 allowed)");
+    for (int d = 1; d <= nd; ++d)
+        if (i16(40 + 2 * d) < 1) throw Error(path + ": NIfTI header: dimension " + std::to_string(d) + " is not positive");
+    for (int k = 0; k < 8; ++k)
+        if (!std::isfinite(f32(76 + 4 * k))) throw Error(path + ": NIfTI header: pixdim holds NaN or infinity");
+    for (int off : {108, 112, 116}) // vox_offset, scl_slope, scl_inter
+        if (!std::isfinite(f32(off))) throw Error(path + ": NIfTI header: a scaling or offset field is NaN or infinite");
+    for (int k = 0; k < 6; ++k) // quatern_b/c/d, qoffset_x/y/z
+        if (!std::isfinite(f32(256 + 4 * k))) throw Error(path + ": NIfTI header: the qform orientation holds NaN or infinity");
+    for (int k = 0; k < 12; ++k) // srow_x/y/z
+        if (!std::isfinite(f32(280 + 4 * k))) throw Error(path + ": NIfTI header: the sform matrix holds NaN or infinity");
+    // Implausible but finite orientations hang the SVD as well (1e27 in a matrix, a zero
+    // determinant): voxel sizes up to 10 m, positions within 10 km, a matrix that inverts.
+    const int qcode = i16(252), scode = i16(254);
+    auto bad = [&](const char* what) { throw Error(path + ": NIfTI header: implausible " + std::string(what)); };
+    if (qcode > 0) {
+        for (int k = 1; k <= 3; ++k)
+            if (!(std::abs(f32(76 + 4 * k)) > 1e-6f && std::abs(f32(76 + 4 * k)) < 1e4f)) bad("voxel size (pixdim)");
+        const double b = f32(256), c = f32(260), d = f32(264);
+        if (b * b + c * c + d * d > 1.0 + 1e-4) bad("qform quaternion (|b,c,d| > 1)");
+        for (int k = 0; k < 3; ++k)
+            if (std::abs(f32(268 + 4 * k)) > 1e7f) bad("qform offset");
+    }
+    if (scode > 0) {
+        double m[3][3];
+        for (int r = 0; r < 3; ++r) {
+            for (int k = 0; k < 3; ++k) {
+                m[r][k] = f32(280 + 16 * r + 4 * k);
+                if (std::abs(m[r][k]) > 1e4) bad("sform matrix (voxel size over 10 m)");
+            }
+            if (std::abs(f32(280 + 16 * r + 12)) > 1e7f) bad("sform offset");
+        }
+        const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+        if (!(std::abs(det) > 1e-12)) bad("sform matrix (singular)");
+    }
+}
+
 LoadedImage readWithIo(itk::ImageIOBase* io, const std::string& path, const std::string& format) {
     LoadedImage out;
     out.meta.format = format;
@@ -92,7 +235,11 @@ LoadedImage readWithIo(itk::ImageIOBase* io, const std::string& path, const std:
         for (unsigned r = 0; r < 3; ++r) g.direction[int(a)][int(r)] = r < col.size() ? col[r] : 0.0;
     }
     g.validate(path);
-    out.image = Image(g, type);
+    try {
+        out.image = Image(g, type); // checks the memory before allocating
+    } catch (const Error& e) {
+        throw Error(path + ": " + e.what());
+    }
     const std::size_t expectBytes = out.image.byteSize();
     if (std::size_t(io->GetImageSizeInBytes()) != expectBytes)
         throw Error(path + ": header describes " + std::to_string(io->GetImageSizeInBytes()) + " bytes, expected " +
@@ -182,6 +329,21 @@ LoadedImage readDicomSeries(const std::string& folder, const std::string& series
     reader->SetImageIO(io);
     reader->SetFileNames(files);
     if (progress) progress(0.0, "reading DICOM series " + uid);
+    // Estimate before ITK allocates: one slice's header gives rows × columns; the reader holds
+    // the series as float, and we keep a copy (int16 or float) besides.
+    try {
+        auto first = itk::GDCMImageIO::New();
+        first->SetFileName(files.front());
+        first->ReadImageInformation();
+        const std::size_t slice = std::size_t(first->GetDimensions(0)) * std::size_t(first->GetDimensions(1));
+        checkAllocation(slice * files.size() * (sizeof(float) + sizeof(float)),
+                        "DICOM series " + uid + " (" + std::to_string(first->GetDimensions(0)) + "×" +
+                            std::to_string(first->GetDimensions(1)) + "×" + std::to_string(files.size()) + ")");
+    } catch (const itk::ExceptionObject& e) {
+        throw Error(folder + ": cannot read DICOM file " + files.front() + ": " + e.GetDescription());
+    } catch (const Error& e) {
+        throw Error(folder + ": " + e.what());
+    }
     try {
         reader->Update();
     } catch (const itk::ExceptionObject& e) {
@@ -232,12 +394,14 @@ LoadedImage readImage(const std::string& path, const ProgressFn& progress) {
     LoadedImage r;
     if (progress) progress(0.0, "reading " + path);
     if (endsWith(l, ".nii") || endsWith(l, ".nii.gz") || endsWith(l, ".hdr")) {
+        checkNiftiHeader(path, endsWith(l, ".gz"));
         auto io = itk::NiftiImageIO::New();
         r = readWithIo(io, path, "nifti");
     } else if (endsWith(l, ".nrrd") || endsWith(l, ".nhdr")) {
         auto io = itk::NrrdImageIO::New();
         r = readWithIo(io, path, "nrrd");
     } else if (endsWith(l, ".mha") || endsWith(l, ".mhd")) {
+        checkMetaImageHeader(path);
         auto io = itk::MetaImageIO::New();
         r = readWithIo(io, path, "metaimage");
     } else if (endsWith(l, ".dcm")) {

@@ -1,5 +1,10 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "planning/case/patient_case.h"
+#include <stdio.h>
+#include <fcntl.h>
+#include <cstring>
+#include <csignal>
+#include <cerrno>
 
 #include <chrono>
 #include <filesystem>
@@ -94,35 +99,43 @@ PatientCase PatientCase::open(const std::string& folder) {
     const std::string file = (fs::path(folder) / "case.json").string();
     std::error_code ec;
     if (!fs::is_directory(folder, ec)) throw Error(folder + ": case folder not found");
-    std::ifstream f(file);
-    if (!f) throw Error(file + ": not found (is " + folder + " a Trephine case?)");
-    json j;
-    try {
-        j = json::parse(f);
-    } catch (const json::exception& e) {
-        throw Error(file + ": not valid JSON (" + e.what() + ")");
-    }
-    if (!j.is_object() || j.value("format", "") != "trephine-case")
-        throw Error(file + ": not a Trephine case file (format must be 'trephine-case')");
-    if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() > kCaseVersion)
-        throw Error(file + ": unsupported case version (this build reads up to " + std::to_string(kCaseVersion) + ")");
-    if (!j.contains("volumes") || !j["volumes"].is_object() || !j["volumes"].contains("ct"))
-        throw Error(file + ": has no volumes.ct");
-    PatientCase c;
-    c.m_folder = folder;
-    c.m_name = j.value("name", fs::path(folder).filename().string());
-    const json& v = j["volumes"];
-    c.m_ct = volumeInfo(v["ct"], "ct", file);
-    if (v.contains("mri")) c.m_mri = volumeInfo(v["mri"], "mri", file);
-    if (v.contains("brain_mask")) c.m_brainMask = volumeInfo(v["brain_mask"], "brain_mask", file);
+    if (!fs::exists(file, ec)) throw Error(file + ": not found (is " + folder + " a Trephine case?)");
+    PatientCase c = fromJson(readTextFile(file), folder, file);
     for (const CaseVolumeInfo* vi : {&c.m_ct, c.m_mri ? &*c.m_mri : nullptr, c.m_brainMask ? &*c.m_brainMask : nullptr})
         if (vi && !fs::exists(fs::path(folder) / vi->file, ec))
             throw Error(file + ": names volume '" + vi->file + "', which is missing from the case folder");
-    if (v["ct"].contains("window") && v["ct"]["window"].is_array() && v["ct"]["window"].size() == 2) {
-        c.ctWindowLevel = v["ct"]["window"][0].get<double>();
-        c.ctWindowWidth = v["ct"]["window"][1].get<double>();
-    }
     return c;
+}
+
+PatientCase PatientCase::fromJson(const std::string& text, const std::string& folder, const std::string& file) {
+    json j;
+    try {
+        j = json::parse(text);
+    } catch (const json::exception& e) {
+        throw Error(file + ": not valid JSON (" + e.what() + ")");
+    }
+    try {
+        if (!j.is_object() || j.value("format", "") != "trephine-case")
+            throw Error(file + ": not a Trephine case file (format must be 'trephine-case')");
+        if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() > kCaseVersion)
+            throw Error(file + ": unsupported case version (this build reads up to " + std::to_string(kCaseVersion) + ")");
+        if (!j.contains("volumes") || !j["volumes"].is_object() || !j["volumes"].contains("ct"))
+            throw Error(file + ": has no volumes.ct");
+        PatientCase c;
+        c.m_folder = folder;
+        c.m_name = j.value("name", fs::path(folder).filename().string());
+        const json& v = j["volumes"];
+        c.m_ct = volumeInfo(v["ct"], "ct", file);
+        if (v.contains("mri")) c.m_mri = volumeInfo(v["mri"], "mri", file);
+        if (v.contains("brain_mask")) c.m_brainMask = volumeInfo(v["brain_mask"], "brain_mask", file);
+        if (v["ct"].contains("window") && v["ct"]["window"].is_array() && v["ct"]["window"].size() == 2) {
+            c.ctWindowLevel = v["ct"]["window"][0].get<double>();
+            c.ctWindowWidth = v["ct"]["window"][1].get<double>();
+        }
+        return c;
+    } catch (const json::exception& e) { // a field of the wrong type
+        throw Error(file + ": " + e.what());
+    }
 }
 
 const Image& PatientCase::ct() const {
@@ -173,6 +186,14 @@ CaseBuildResult buildCase(const CaseBuildOptions& opts, const std::string& outFo
     }
 
     fs::create_directories(out.parent_path(), ec);
+    // Leftovers of builds that were killed: their process is gone.
+    for (fs::directory_iterator it(out.parent_path(), ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string f = it->path().filename().string(), prefix = "." + out.filename().string() + ".building-";
+        if (f.rfind(prefix, 0) != 0) continue;
+        const long pid = std::strtol(f.c_str() + prefix.size(), nullptr, 10);
+        if (pid > 0 && pid != long(::getpid()) && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove_all(it->path(), ec);
+    }
+    ec.clear();
     const fs::path tmp = out.parent_path() / ("." + out.filename().string() + ".building-" + std::to_string(::getpid()));
     fs::remove_all(tmp, ec);
     if (!fs::create_directory(tmp, ec)) throw Error(tmp.string() + ": cannot create the case folder: " + ec.message());
@@ -236,19 +257,17 @@ CaseBuildResult buildCase(const CaseBuildOptions& opts, const std::string& outFo
                   {"created", nowIso()}, {"frame", "LPS mm"}, {"volumes", volumes}};
         writeTextAtomically((tmp / "case.json").string(), j.dump(2) + "\n");
 
-        // Swap in: the old case (if any) moves aside only after the new one is complete.
-        const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(::getpid()));
+        // Swap in, atomically: the complete new case and the old one trade places in one step
+        // (renameat2 RENAME_EXCHANGE), so a kill at any moment leaves one whole case at `out`.
         const bool hadOld = fs::exists(out, ec);
         if (hadOld) {
-            fs::rename(out, old, ec);
-            if (ec) throw Error(out.string() + ": cannot replace the existing case: " + ec.message());
+            if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, out.c_str(), RENAME_EXCHANGE) != 0)
+                throw Error(out.string() + ": cannot replace the existing case: " + std::strerror(errno));
+            fs::remove_all(tmp, ec); // now the old case
+        } else {
+            fs::rename(tmp, out, ec);
+            if (ec) throw Error(out.string() + ": cannot move the new case into place: " + ec.message());
         }
-        fs::rename(tmp, out, ec);
-        if (ec) {
-            if (hadOld) fs::rename(old, out, ec);
-            throw Error(out.string() + ": cannot move the new case into place: " + ec.message());
-        }
-        if (hadOld) fs::remove_all(old, ec);
     } catch (...) {
         fs::remove_all(tmp, ec);
         throw;

@@ -45,6 +45,9 @@ class PatientCase {
   public:
     /// Opens an existing case folder; throws Error naming the folder/file on any problem.
     static PatientCase open(const std::string& folder);
+    /// The case.json text of a case in `folder` (`file` names it in errors); does not look at
+    /// the folder's files (open() then checks that the volumes it names are there).
+    static PatientCase fromJson(const std::string& text, const std::string& folder, const std::string& file);
 
     const std::string& folder() const { return m_folder; }
     const std::string& name() const { return m_name; }

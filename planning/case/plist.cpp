@@ -42,7 +42,7 @@ Value parseNode(const pugi::xml_node& n, const std::string& what, int depth) {
                 haveKey = true;
             } else {
                 if (!haveKey) throw Error(what + ": plist dict has a value without a key");
-                d.emplace_back(key, parseNode(c, what, depth + 1));
+                d.push_back(DictEntry{key, parseNode(c, what, depth + 1)});
                 haveKey = false;
             }
         }

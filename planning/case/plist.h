@@ -14,8 +14,9 @@
 namespace trephine::plist {
 
 struct Value;
+struct DictEntry;
 using Array = std::vector<Value>;
-using Dict = std::vector<std::pair<std::string, Value>>; ///< keeps file order
+using Dict = std::vector<DictEntry>; ///< keeps file order (a vector of a struct: complete where it is used)
 
 struct Value {
     std::variant<std::monostate, std::string, double, long long, bool, Array, Dict> v;
@@ -30,6 +31,11 @@ struct Value {
     std::optional<double> number() const;
     const std::string* string() const { return std::get_if<std::string>(&v); }
     const Array* array() const { return std::get_if<Array>(&v); }
+};
+
+struct DictEntry {
+    std::string key;
+    Value value;
 };
 
 /// Parses a plist document. Throws trephine::Error naming `what` (usually the file) on

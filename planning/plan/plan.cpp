@@ -109,15 +109,15 @@ Plan fromJson(const std::string& text, const std::string& what) {
     } catch (const json::exception& e) {
         throw Error(what + ": not valid JSON (" + std::string(e.what()) + ")");
     }
-    if (!j.is_object() || j.value("schema", "") != kSchema) throw Error(what + ": not a Trephine plan (schema is not '" + kSchema + "')");
-    if (!j.contains("version") || !j["version"].is_number_integer()) throw Error(what + ": the plan has no version");
-    const int v = j["version"].get<int>();
-    if (v != kPlanVersion)
-        throw Error(what + ": plan version " + std::to_string(v) + " is not supported (this Trephine reads version " +
-                    std::to_string(kPlanVersion) + ")");
-    if (j.value("coordinateSystem", "LPS") != "LPS") throw Error(what + ": the plan's coordinate system must be LPS");
     Plan p;
-    try {
+    try { // every field read below may meet the wrong JSON type (found by fuzz_plan_json)
+        if (!j.is_object() || j.value("schema", "") != kSchema) throw Error(what + ": not a Trephine plan (schema is not '" + kSchema + "')");
+        if (!j.contains("version") || !j["version"].is_number_integer()) throw Error(what + ": the plan has no version");
+        const int v = j["version"].get<int>();
+        if (v != kPlanVersion)
+            throw Error(what + ": plan version " + std::to_string(v) + " is not supported (this Trephine reads version " +
+                        std::to_string(kPlanVersion) + ")");
+        if (j.value("coordinateSystem", "LPS") != "LPS") throw Error(what + ": the plan's coordinate system must be LPS");
         p.caseName = j.value("case", "");
         p.selected = j.value("selected", -1);
         if (!j.contains("trajectories") || !j["trajectories"].is_array()) throw Error(what + ": the plan has no 'trajectories' array");

@@ -17,6 +17,17 @@ inline void check(cudaError_t e, const char* what) {
 }
 #define TREPHINE_CUDA(x) ::trephine::cuda::check((x), #x)
 
+/// Estimate before allocating on the GPU: an Error naming the sizes when `bytes` exceeds what the
+/// device has free (a CT or mesh too large for the card), instead of a failed cudaMalloc later.
+inline void checkDeviceFits(std::size_t bytes, const char* what) {
+    std::size_t freeB = 0, totalB = 0;
+    if (cudaMemGetInfo(&freeB, &totalB) != cudaSuccess) return; // cudaMalloc will say what is wrong
+    if (bytes > freeB)
+        throw Error(std::string("GPU: ") + what + " needs " + std::to_string(bytes >> 20) + " MiB, but only " +
+                    std::to_string(freeB >> 20) + " MiB of the card's " + std::to_string(totalB >> 20) +
+                    " MiB are free (use the CPU path, or a smaller volume or mesh)");
+}
+
 /// `count` elements on the device; storage only grows (a smaller allocate keeps it).
 template <class T> struct DeviceBuffer {
     T* ptr = nullptr;
@@ -30,7 +41,10 @@ template <class T> struct DeviceBuffer {
             cudaFree(ptr);
             ptr = nullptr;
             capacity = n;
-            if (n) TREPHINE_CUDA(cudaMalloc(&ptr, n * sizeof(T)));
+            if (n) {
+                checkDeviceFits(n * sizeof(T), "a buffer");
+                TREPHINE_CUDA(cudaMalloc(&ptr, n * sizeof(T)));
+            }
         }
         count = n;
     }

@@ -43,6 +43,19 @@ void HapticLoop::stop() {
     m_running.store(false);
 }
 
+void HapticLoop::raiseFault(const std::string& reason) {
+    {
+        std::lock_guard<std::mutex> lock(m_faultMutex);
+        m_faultReason = reason;
+    }
+    m_faultRaised.store(true, std::memory_order_release);
+}
+
+std::string HapticLoop::faultReason() const {
+    std::lock_guard<std::mutex> lock(m_faultMutex);
+    return m_faultReason;
+}
+
 void HapticLoop::setBurr(const drill::BurrGeometry& b) { m_burrIn.write(b); }
 
 void HapticLoop::run() {
@@ -98,7 +111,11 @@ void HapticLoop::run() {
             rs.buttons = snap.device.connected ? snap.device.buttons : 0u;
             m_recording.samples.push_back(rs);
         }
-        if (!snap.device.connected) {
+        if (m_faultRaised.exchange(false, std::memory_order_acq_rel)) {
+            snap.tick = m_sim.fault(); // another part of the session failed: no force from now on
+            m_device.setForce(glm::dvec3(0.0));
+            m_paused.store(true);
+        } else if (!snap.device.connected) {
             snap.tick = m_sim.fault(); // force to zero in this very tick
             m_device.setForce(glm::dvec3(0.0));
             m_paused.store(true);

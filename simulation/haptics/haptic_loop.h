@@ -8,6 +8,7 @@
 /// pauses the session until resume().
 #include <array>
 #include <atomic>
+#include <mutex>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -76,6 +77,11 @@ class HapticLoop {
     /// Changes the burr (from the UI thread; applied at the next tick).
     void setBurr(const drill::BurrGeometry& b);
     void resume() { m_resume.store(true); }
+    /// A fault from another part of the session (e.g. the brain's FEM diverged): the next tick
+    /// sends zero force and the session pauses until resume(); `reason` is kept for the UI.
+    /// Any thread may call it.
+    void raiseFault(const std::string& reason);
+    std::string faultReason() const; ///< the last raised fault's reason ("" when none)
     /// Asks the loop to lift the bone flap at its next tick (UI thread); the attempt is recorded
     /// as a LiftFlapButton press, and its result comes through lastFlap().
     void requestLiftFlap() { m_liftRequest.store(true); }
@@ -110,7 +116,9 @@ class HapticLoop {
     double m_dt;
     std::thread m_thread;
     std::atomic<bool> m_running{false}, m_stop{false}, m_resume{false}, m_paused{false}, m_realtime{false},
-        m_liftRequest{false}, m_pinned{false};
+        m_liftRequest{false}, m_pinned{false}, m_faultRaised{false};
+    mutable std::mutex m_faultMutex; // raiseFault/faultReason only; the tick reads the atomic
+    std::string m_faultReason;
     bool m_pinCore = false;
     TripleBuffer<drill::FlapResult> m_flapOut;
     int m_liftHold = 0, m_flapAttempts = 0;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "simulation/image/image.h"
 
+#include "simulation/common/memory.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -121,6 +123,12 @@ std::size_t pixelSize(PixelType t) {
 Image::Image(const ImageGeometry& g, PixelType type, Modality m) : m_geometry(g), m_modality(m) {
     g.validate("image");
     const std::size_t n = g.voxelCount();
+    {
+        static const std::size_t bytesPer[] = {1, 2, 2, 4, 4}; // UInt8, Int16, UInt16, Int32, Float32
+        const std::size_t b = n * bytesPer[std::size_t(type)];
+        checkAllocation(b, "a " + std::to_string(g.dims.x) + "×" + std::to_string(g.dims.y) + "×" + std::to_string(g.dims.z) +
+                               " volume of " + std::string(toString(type)));
+    }
     switch (type) {
     case PixelType::UInt8: m_pixels = std::vector<std::uint8_t>(n); break;
     case PixelType::Int16: m_pixels = std::vector<std::int16_t>(n); break;

@@ -210,13 +210,14 @@ StyleLibrary fromJson(const std::string& text, const std::string& what) {
     } catch (const json::exception& e) {
         throw Error(what + ": not valid JSON (" + std::string(e.what()) + ")");
     }
-    if (!j.is_object() || j.value("schema", "") != kSchema) throw Error(what + ": not a Trephine style library (schema is not 'trephine-styles')");
-    if (!j.contains("version") || !j["version"].is_number_integer()) throw Error(what + ": the style library has no version");
-    if (j["version"].get<int>() != kLibraryVersion)
-        throw Error(what + ": style library version " + std::to_string(j["version"].get<int>()) + " is not supported (this Trephine reads version " +
-                    std::to_string(kLibraryVersion) + ")");
     StyleLibrary lib;
-    try {
+    try { // every field read below may meet the wrong JSON type (found by fuzz_style_json)
+        if (!j.is_object() || j.value("schema", "") != kSchema)
+            throw Error(what + ": not a Trephine style library (schema is not 'trephine-styles')");
+        if (!j.contains("version") || !j["version"].is_number_integer()) throw Error(what + ": the style library has no version");
+        if (j["version"].get<int>() != kLibraryVersion)
+            throw Error(what + ": style library version " + std::to_string(j["version"].get<int>()) +
+                        " is not supported (this Trephine reads version " + std::to_string(kLibraryVersion) + ")");
         lib.light = readVec(j.at("light"), what + ": 'light'");
         const float len = glm::length(lib.light);
         if (!(len > 0.0f)) throw Error(what + ": the light direction is zero");

@@ -71,6 +71,16 @@ TEST(Plan, BadPlanFilesAreRefusedNamingTheFileAndTheProblem) {
     j["schema"] = "something-else";
     test::writeFile(f, j.dump());
     EXPECT_NE(test::errorOf([&] { loadPlan(f); }).find("not a Trephine plan"), std::string::npos);
+    // Fields of the wrong JSON type are refused as malformed (fuzz_plan_json found a schema that
+    // was an array: an uncaught nlohmann::type_error, i.e. a crash).
+    for (const char* key : {"schema", "coordinateSystem", "case", "selected"}) {
+        nlohmann::json k = j;
+        if (std::string(key) != "schema") k["schema"] = "trephine-plan";
+        k[key] = nlohmann::json::array({1, 2});
+        test::writeFile(f, k.dump());
+        const std::string e = test::errorOf([&] { loadPlan(f); });
+        EXPECT_NE(e.find(f), std::string::npos) << key << ": " << e;
+    }
     j["schema"] = "trephine-plan";
     j["trajectories"][0]["entry"] = {1.0, 2.0};
     test::writeFile(f, j.dump());

@@ -2,6 +2,8 @@
 // Readers and writers on the real packaged scans and on every kind of bad input.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -268,4 +270,37 @@ TEST(ImageIo, WritingIntoAMissingFolderFailsCleanly) {
     const Image im = obliqueTestImage(PixelType::Int16);
     expectError([&] { writeImage(im, "/nonexistent-folder-xyz/a.nrrd"); }, {"/nonexistent-folder-xyz/a.nrrd", "does not exist"});
     expectError([&] { writeImage(im, scratchDir("w") + "/a.png"); }, {"a.png", ".nrrd or .mha"});
+}
+
+TEST(ReaderRegressions, InputsTheFuzzersFoundAreRejectedWithClearErrors) {
+    // Each of these once crashed, hung or leaked (fuzz/corpus/<target>/regression-*); the ITK
+    // ones carry the fuzz target's format byte first, stripped here.
+    const std::string corpus = std::string(TREPHINE_SOURCE_DIR) + "/fuzz/corpus/";
+    const std::string dir = scratchDir("fuzz-regressions");
+    auto strip = [&](const std::string& from, const std::string& to) {
+        const std::string bytes = readFile(corpus + from);
+        writeFile(dir + "/" + to, bytes.substr(1));
+        return dir + "/" + to;
+    };
+    // libarchive gives no message for an input it cannot classify: was a null string → crash.
+    expectError([&] { readImage(corpus + "fuzz_inv3/regression-inv3_no_error_string.inv3"); },
+                {"regression-inv3_no_error_string.inv3", "InVesalius"});
+    // A MetaImage header line without '=': ITK's MetaIO looped forever on it.
+    const std::string hang = strip("fuzz_itk_image/regression-mha_metaio_hang.bin", "hang.mha");
+    expectError([&] { readImage(hang); }, {"hang.mha", "malformed MetaImage header"});
+    // A NIfTI sform holding 1e27 and denormals: ITK's SVD of it never ended.
+    const std::string sform = strip("fuzz_itk_image/regression-nii_implausible_sform_hang.bin", "sform.nii");
+    expectError([&] { readImage(sform); }, {"sform.nii", "implausible sform"});
+    // NaN in the orientation, the same hang.
+    {
+        std::string bytes = readFile(corpus + "fuzz_itk_image/regression-nii_implausible_sform_hang.bin").substr(1);
+        const float nanF = std::numeric_limits<float>::quiet_NaN();
+        std::memcpy(&bytes[280], &nanF, 4);
+        writeFile(dir + "/nan.nii", bytes);
+        expectError([&] { readImage(dir + "/nan.nii"); }, {"nan.nii", "NaN"});
+    }
+    // A MetaImage whose data file does not match: MetaIO leaks (suppressed, fuzz/lsan.supp) and
+    // we report the file.
+    const std::string leak = strip("fuzz_itk_image/regression-mha_bad_datafile.bin", "leak.mha");
+    expectError([&] { readImage(leak); }, {"leak.mha"});
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <deque>
 #include <functional>
+#include <atomic>
 #include <mutex>
 #include <thread>
 
@@ -15,10 +16,17 @@
 #include "simulation/devices/input_device.h"
 #include "simulation/devices/spacemouse.h"
 #include "simulation/drill/session.h"
+#include "simulation/fem/tled.h"
 #include "simulation/haptics/haptic_loop.h"
+#include "simulation/mesh/tet_mesh.h"
 
 using namespace trephine;
 using namespace trephine::drill;
+using trephine::fem::FemOptions;
+using trephine::fem::FemState;
+using trephine::fem::Tissue;
+using trephine::fem::TledSolver;
+using trephine::fem::buildTledModel;
 
 namespace {
 
@@ -599,5 +607,58 @@ TEST(SpaceMouseDevice, UnpluggedMidSessionPausesTheLoopAndComesBack) {
     EXPECT_TRUE(loop.paused()) << "a replugged device waits for the trainee to resume";
     loop.resume();
     ASSERT_TRUE(waitFor([&] { return !loop.paused(); }));
+    loop.stop();
+}
+
+TEST(HapticLoop, AFemThatDivergesMidSessionCutsTheForceInTheNextTickAndPauses) {
+    // The drill presses on a slab (force on the hand) while a FEM thread steps a brain-like block
+    // at three times its critical step: the solver refuses the blow-up, the FEM thread raises the
+    // fault, the haptic loop's next tick has zero force and the session pauses with the reason;
+    // resume() goes on once the FEM is sane again.
+    BoneField b = slab(32, 0.5, 0.0);
+    DrillSimulator sim(b);
+    sim.reset(down({0, 0, 3}));
+    drill::Trajectory press;
+    for (int i = 0; i <= 4000; ++i) {
+        TrajectorySample smp;
+        smp.t = i * 1e-3;
+        smp.tip = {0, 0, std::max(-2.0, 3.0 - 5.0 * smp.t)}; // down onto the slab and 2 mm in
+        press.samples.push_back(smp);
+    }
+    devices::ScriptedDevice dev(press);
+    haptics::HapticLoop loop(sim, dev);
+    loop.start();
+    haptics::HapticSnapshot snap;
+    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && glm::length(snap.tick.force) > 0.5; }, 5.0)) << "the drill pushes on bone";
+
+    const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
+    FemOptions o;
+    o.timeStep = 3.0f * buildTledModel(mesh, {Tissue{}}).criticalTimeStep;
+    o.adaptiveStep = false; // no rescue by smaller steps: it diverges
+    std::atomic<long long> raisedAt{-1};
+    std::thread fem([&] {
+        TledSolver s(mesh, {Tissue{}}, o);
+        FemState st;
+        s.backend().getState(st);
+        for (std::size_t i = 0; i < st.u.size(); ++i) st.u[i] += glm::dvec3(1e-5 * std::sin(double(i)), 1e-5 * std::cos(3.0 * i), 0.0);
+        st.aux = st.u;
+        s.backend().setState(st);
+        for (int i = 0; i < 400; ++i)
+            if (!s.step(20)) {
+                haptics::HapticSnapshot now;
+                loop.latest(now);
+                raisedAt.store(now.index);
+                loop.raiseFault("the brain simulation diverged (" + s.status() + "): force is off");
+                return;
+            }
+    });
+    fem.join();
+    ASSERT_GE(raisedAt.load(), 0) << "the FEM at 3x its critical step must be refused";
+    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && snap.index >= raisedAt.load() + 3; }));
+    EXPECT_TRUE(snap.paused);
+    EXPECT_EQ(snap.tick.force, glm::dvec3(0.0));
+    EXPECT_TRUE(has(loop.faultReason(), "diverged")) << loop.faultReason();
+    loop.resume();
+    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && !snap.paused && glm::length(snap.tick.force) > 0.5; }, 5.0));
     loop.stop();
 }

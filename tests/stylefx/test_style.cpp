@@ -165,11 +165,16 @@ TEST(Style, LibraryRoundTripAndBadInputNamesTheFileAndTheProblem) {
     ASSERT_TRUE(back.styles[1].texture);
     EXPECT_NEAR(back.styles[1].texture->rgb[0].x, 200.0f / 255.0f, 1e-6f);
 
+    std::string e0;
     test::writeFile(dir + "/bad.json", "{ nope");
     EXPECT_NE(test::errorOf([&] { loadLibrary(dir + "/bad.json"); }).find("not valid JSON"), std::string::npos);
     std::string text = toJson(lib);
     test::writeFile(dir + "/v9.json", std::string(text).replace(text.find("\"version\": 1"), 12, "\"version\": 9"));
     EXPECT_NE(test::errorOf([&] { loadLibrary(dir + "/v9.json"); }).find("version 9 is not supported"), std::string::npos);
+    // A schema of the wrong JSON type (fuzz_style_json: an uncaught type_error, a crash) is refused.
+    test::writeFile(dir + "/schema.json", std::string(text).replace(text.find("\"trephine-styles\""), 17, "[1, 2]"));
+    e0 = test::errorOf([&] { loadLibrary(dir + "/schema.json"); });
+    EXPECT_NE(e0.find("schema.json"), std::string::npos) << e0;
     StyleLibrary missing = lib;
     missing.styles[1].texturePath = "nowhere.png";
     saveLibrary(missing, dir + "/missing.json");

@@ -44,6 +44,7 @@ struct Texture3D {
         if (d != dims || !array) {
             reset();
             const cudaChannelFormatDesc fmt = cudaCreateChannelDesc<float>();
+            cuda::checkDeviceFits(std::size_t(d.x) * std::size_t(d.y) * std::size_t(d.z) * sizeof(float), "the volume texture");
             TREPHINE_CUDA(cudaMalloc3DArray(&array, &fmt, make_cudaExtent(std::size_t(d.x), std::size_t(d.y), std::size_t(d.z))));
             cudaResourceDesc res{};
             res.resType = cudaResourceTypeArray;
