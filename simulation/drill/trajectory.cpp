@@ -74,6 +74,10 @@ Trajectory parseTrajectoryCsv(const std::string& text, const std::string& what) 
             if (end == f[std::size_t(c)].c_str() || *end != '\0')
                 throw Error(what + ": line " + std::to_string(lineNo) + ": '" + f[std::size_t(c)] + "' is not a number (" + name + ")");
             if (!std::isfinite(v)) throw Error(what + ": line " + std::to_string(lineNo) + ": " + name + " is not finite");
+            // A tool 1000 km away or a session of 30 years is a broken file (fuzz_trajectory_csv
+            // found 1e283 mm, which the writer could not even print in a line).
+            if (std::abs(v) > 1e9) throw Error(what + ": line " + std::to_string(lineNo) + ": " + name + " = " + f[std::size_t(c)].substr(0, 24) +
+                                               (f[std::size_t(c)].size() > 24 ? "…" : "") + " is out of range");
             return v;
         };
         TrajectorySample s;
@@ -103,8 +107,9 @@ std::string trajectoryToCsv(const Trajectory& t) {
     std::string out = "t,x,y,z,qw,qx,qy,qz,buttons\n";
     char line[256];
     for (const TrajectorySample& s : t.samples) {
-        std::snprintf(line, sizeof line, "%.6f,%.5f,%.5f,%.5f,%.7f,%.7f,%.7f,%.7f,%u\n", s.t, s.tip.x, s.tip.y, s.tip.z,
-                      s.orientation.w, s.orientation.x, s.orientation.y, s.orientation.z, s.buttons);
+        const int n = std::snprintf(line, sizeof line, "%.6f,%.5f,%.5f,%.5f,%.7f,%.7f,%.7f,%.7f,%u\n", s.t, s.tip.x, s.tip.y,
+                                    s.tip.z, s.orientation.w, s.orientation.x, s.orientation.y, s.orientation.z, s.buttons);
+        if (n < 0 || n >= int(sizeof line)) throw Error("trajectory sample at t = " + std::to_string(s.t) + " does not fit a CSV line (values out of range)");
         out += line;
     }
     return out;

@@ -288,6 +288,16 @@ TEST(Trajectory, CsvRoundTripsAndBadFilesNameTheLineAndProblem) {
         EXPECT_TRUE(has(e, "empty")) << e;
     }
     {
+        // A 290-digit coordinate (fuzz_trajectory_csv): parsed, it could not be written back into
+        // a line and corrupted the next one; now it is refused as out of range.
+        const std::string e = errorOf([&] { parseTrajectoryCsv(head + "0,0,0,0,1,0,0,0,0\n1," + std::string(290, '2') + ",0,0,1,0,0,0,0\n", "g.csv"); });
+        EXPECT_TRUE(has(e, "line 3")) << e;
+        EXPECT_TRUE(has(e, "out of range")) << e;
+        Trajectory far = t;
+        far.samples[3].tip.x = 1e200;
+        EXPECT_TRUE(has(errorOf([&] { trajectoryToCsv(far); }), "does not fit")) << "the writer refuses what it cannot print";
+    }
+    {
         const std::string e = errorOf([&] { readTrajectoryCsv("/nonexistent/x.csv"); });
         EXPECT_TRUE(has(e, "/nonexistent/x.csv")) << e;
     }

@@ -92,9 +92,10 @@ TEST(TledKernels, ForcesVanishAtRestUnderRigidMotionAndSumToZero) {
             glm::vec3 x[4], u[4]; // positions and displacements
             for (int a = 0; a < 4; ++a) x[a] = R * X[a] + d, u[a] = x[a] - X[a];
             const ElementForces f = elementForces(u[0], u[1], u[2], u[3], DmInv, V0, m, st);
-            // Float rounding of the rotated positions alone is a strain of ~1e-7 (forces ~1e-9 N here);
-            // a strain of 1e-3 gives ~3e-6 N.
-            for (int a = 0; a < 4; ++a) EXPECT_LT(glm::length(f.f[a]), 1e-8f) << "rigid motion gives no force";
+            // Float rounding of the rotated positions alone is a strain of ~1e-7 (forces ~1e-9 N with
+            // g++, up to 1.1e-8 N with clang's operation order); a strain of 1e-3 gives ~3e-6 N,
+            // a hundred times the bound.
+            for (int a = 0; a < 4; ++a) EXPECT_LT(glm::length(f.f[a]), 3e-8f) << "rigid motion gives no force";
             // A general deformation: forces sum to zero and their moment about the origin too.
             std::uniform_real_distribution<float> uni(-2e-4f, 2e-4f);
             for (int a = 0; a < 4; ++a) {
