@@ -280,12 +280,16 @@ class TestGui : public QObject {
             key(Qt::Key_Escape); // Esc keeps the old burr
             QVERIFY(!sim->burrMenu()->isOpen());
             QCOMPARE(int(sim->burr()), 3);
-            // A 2 mm groove does not free the flap: F says so and changes nothing.
-            const double removed = sim->boneRemovedMm3();
+            // A 2 mm groove does not free the flap: F says so and removes nothing (the drill is
+            // off first; the overlay's total settles within a few frames).
             sim->setDrillOn(false);
+            QTest::qWait(300);
+            const double removed = sim->boneRemovedMm3();
             key(Qt::Key_F);
             QTRY_VERIFY_WITH_TIMEOUT(sim->overlayText().contains("still attached"), 5000);
-            QVERIFY(sim->boneRemovedMm3() < removed + 1.0);
+            QTest::qWait(200);
+            QVERIFY2(sim->boneRemovedMm3() < removed + 0.01,
+                     qPrintable(QString("%1 mm³ before the lift attempt, %2 after").arg(removed).arg(sim->boneRemovedMm3())));
             // Skin translucent over the bone, and hidden again.
             key(Qt::Key_K);
             QVERIFY(sim->skinVisible());
