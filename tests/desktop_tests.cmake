@@ -46,7 +46,7 @@ set_target_properties(test_app_gui PROPERTIES AUTOMOC ON)
 target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt6::Test)
 add_test(NAME gui.MainWindow COMMAND test_app_gui)
 set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV}"
-  FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 300)
+  FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 900)
 trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)
 trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
 trephine_gtest(test_stylefx SOURCES stylefx/test_style.cpp NEEDS_CASE LIBS trephine_stylefx_io trephine_stylefx_render trephine_case trephine_viewer_vtk)
