@@ -45,7 +45,9 @@ add_executable(test_app_gui app/test_gui.cpp)
 set_target_properties(test_app_gui PROPERTIES AUTOMOC ON)
 target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt6::Test)
 add_test(NAME gui.MainWindow COMMAND test_app_gui)
-set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV}"
+# QtTest stops a test function after 5 min by default; the planning-to-simulation function runs
+# 4-6 min on 2 busy cores.
+set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV};QTEST_FUNCTION_TIMEOUT=840000"
   FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 900)
 trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)
 trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
