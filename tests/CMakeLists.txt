@@ -31,3 +31,7 @@ if(TREPHINE_HAVE_CUDA)
   target_link_libraries(test_viewer_tetray_cuda PRIVATE trephine_tetray trephine_fem GTest::gtest_main)
   gtest_discover_tests(test_viewer_tetray_cuda DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu")
 endif()
+
+add_executable(test_simulation_brain simulation/test_brain_sim.cpp)
+target_link_libraries(test_simulation_brain PRIVATE trephine_brain_sim GTest::gtest_main)
+gtest_discover_tests(test_simulation_brain DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")

@@ -290,6 +290,16 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
     }
     m_lastDevice = device.tip;
     watch(r);
+    if (BrainCoupling* b = brain()) { // the open skull: the brain pushes back on the tool's head
+        // The head as a sphere of the burr's radius touching its tip (exact for round burrs).
+        glm::dvec3 fb = b->toolForce(m_proxy.toWorld(glm::dvec3(0, 0, m_burr.radius)), m_burr.radius, dt);
+        if (!finite(fb) || b->failed()) fb = glm::dvec3(0.0);
+        r.brainForce = fb;
+        glm::dvec3 f = r.force + fb;
+        const double fl = glm::length(f);
+        if (fl > m_p.maxForceN) f *= m_p.maxForceN / fl;
+        r.force = f;
+    }
     return r;
 }
 

@@ -17,6 +17,7 @@
 /// - Watching: contacts with the brain (its mask on the CT grid) and penetration past the inner
 ///   table into the intracranial cavity; drilling outside the planned craniotomy.
 /// Frames: patient LPS mm; the tool's tip and axis (from the tip toward the handle).
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <set>
@@ -84,6 +85,7 @@ struct TickResult {
     double removedMm3 = 0;     ///< this tick
     bool brainContact = false;
     double cavityDepthMm = 0;  ///< how far the burr reaches into the intracranial cavity
+    glm::dvec3 brainForce{0.0}; ///< the deformable brain's part of `force` (N), once it is attached
     bool fault = false;
 };
 
@@ -102,6 +104,28 @@ struct DrillStats {
 
 struct FlapParams;
 struct FlapResult;
+
+/// What touching the brain did (the brain's FEM keeps these; see simulation/brain/brain_sim.h).
+struct BrainTouchStats {
+    double contactS = 0;          ///< time the tool's head deformed the brain
+    double peakForceN = 0;        ///< largest force the brain returned to the tool
+    double maxDisplacementMm = 0; ///< largest tissue displacement from rest
+    long long femSteps = 0;
+    int contacts = 0;             ///< separate touches
+    int dynamicElements = 0, brainElements = 0;
+};
+
+/// The deformable brain as the drill sees it once the skull is open: every tick the tool's head
+/// (a sphere, mm) goes in and the force on the tool (N) comes out. Called from the haptic
+/// thread: must not block.
+class BrainCoupling {
+  public:
+    virtual ~BrainCoupling() = default;
+    virtual glm::dvec3 toolForce(const glm::dvec3& centre, double radius, double dt) = 0;
+    virtual BrainTouchStats stats() const = 0;
+    virtual bool failed() const = 0;
+    virtual std::string failure() const = 0;
+};
 
 class DrillSimulator {
   public:
@@ -128,6 +152,10 @@ class DrillSimulator {
     /// Lifts the planned craniotomy's bone flap if the outline is cut through (see flap.h).
     FlapResult liftFlap(const FlapParams& p);
     FlapResult liftFlap();
+    /// The deformable brain (nullptr: none, as during the craniotomy). Any thread may attach or
+    /// detach it; the next tick uses it. The coupling must outlive its use.
+    void setBrain(BrainCoupling* brain) { m_brainCoupling.store(brain, std::memory_order_release); }
+    BrainCoupling* brain() const { return m_brainCoupling.load(std::memory_order_acquire); }
     /// Deepest penetration of any shell point into bone (mm) at a pose (≤ 0 when free).
     double penetration(const ToolPose& pose) const;
 
@@ -153,6 +181,7 @@ class DrillSimulator {
     DrillStats m_stats;
     std::set<std::pair<int, int>> m_outsideCells;
     mutable std::vector<int> m_active; ///< shell points near the bone (scratch of resolve)
+    std::atomic<BrainCoupling*> m_brainCoupling{nullptr};
 };
 
 } // namespace trephine::drill

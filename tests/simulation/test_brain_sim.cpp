@@ -1,0 +1,292 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// Touching the brain (simulation/brain): region extraction, sphere–triangle contact, the push
+// on a brain-sized slab, the active region against the full FEM, the local contact model and
+// the FEM thread.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "simulation/brain/brain_sim.h"
+#include "simulation/drill/bone_field.h"
+#include "simulation/drill/drill_sim.h"
+
+using namespace trephine;
+using namespace trephine::brainsim;
+
+namespace {
+
+// A slab of "brain" 60 × 60 × 30 mm with edges of 5 mm (the default brain mesh's size), its
+// bottom at z = 0, top at z = 30.
+TetMesh slab() { return makeBoxMesh(12, 12, 6, glm::vec3(60, 60, 30)); }
+
+BrainParams cpuParams(double radius = 0.0) {
+    BrainParams p;
+    p.preferGpu = false;
+    p.regionRadiusMm = radius;
+    p.baseFraction = 0.02; // the bottom face only
+    return p;
+}
+
+// Settles `s` with the tool at `tool` for `seconds`.
+void hold(BrainSimulator& s, const ToolSphere& tool, double seconds) {
+    s.setTool(tool);
+    for (double t = 0; t < seconds; t += s.params().batchS) ASSERT_TRUE(s.advance(s.params().batchS)) << s.failure();
+}
+
+// The tool's sphere (radius 4) pressed `depth` mm into the slab's top at (30, 30).
+ToolSphere pressed(double depth, double x = 30, double y = 30) { return {glm::dvec3(x, y, 30 + 4 - depth), 4.0, true}; }
+
+} // namespace
+
+TEST(BrainRegion, HoldsTheNodesSharedWithTheStillBrainAndKeepsOnlyTheOuterSurface) {
+    const TetMesh m = slab();
+    const std::vector<char> base = skullBaseVertices(m, 0.02);
+    int baseCount = 0;
+    for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+        baseCount += base[v];
+        if (base[v]) EXPECT_LT(m.positions[v].z, 0.01f);
+    }
+    EXPECT_EQ(baseCount, 13 * 13);
+    const Region r = makeRegion(m, glm::dvec3(30, 30, 30), 15.0, base);
+    EXPECT_GT(r.elements.size(), 50u);
+    EXPECT_LT(r.elements.size(), m.tetCount() / 4);
+    // Every held node either touches an element outside the region or lies on the base; every
+    // free node has all its elements inside.
+    std::vector<int> outside(m.vertexCount(), 0);
+    std::vector<char> in(m.tetCount(), 0);
+    for (int t : r.elements) in[std::size_t(t)] = 1;
+    for (std::size_t t = 0; t < m.tetCount(); ++t)
+        if (!in[t])
+            for (int k = 0; k < 4; ++k) outside[std::size_t(m.tets[t][k])] = 1;
+    std::vector<char> fixed(r.toFull.size(), 0);
+    for (int v : r.fixed) fixed[std::size_t(v)] = 1;
+    for (std::size_t v = 0; v < r.toFull.size(); ++v) {
+        const auto f = std::size_t(r.toFull[v]);
+        EXPECT_EQ(bool(fixed[v]), outside[f] || base[f]) << "region vertex " << v;
+    }
+    // The contact surface is the slab's outer surface: its triangles lie on the box's faces,
+    // here on the top (the region reaches no other face).
+    ASSERT_FALSE(r.surface.empty());
+    for (const glm::ivec3& f : r.surface)
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(r.mesh.positions[std::size_t(f[k])].z, 30.0f, 1e-4f);
+    // Radius 0: the whole brain, only the base held.
+    const Region all = makeRegion(m, glm::dvec3(0), 0.0, base);
+    EXPECT_EQ(all.elements.size(), m.tetCount());
+    EXPECT_EQ(all.fixed.size(), std::size_t(baseCount));
+    EXPECT_THROW(makeRegion(m, glm::dvec3(500, 500, 500), 10.0, base), Error);
+}
+
+TEST(BrainContact, ClosestPointOnTriangleMatchesADenseSearch) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-2, 2);
+    const glm::dvec3 a(0, 0, 0), b(1, 0, 0), c(0.3, 1.2, 0.1);
+    for (int i = 0; i < 300; ++i) {
+        const glm::dvec3 p(u(rng), u(rng), u(rng));
+        const glm::dvec3 q = closestPointOnTriangle(p, a, b, c);
+        double best = 1e9;
+        for (int s = 0; s <= 200; ++s)
+            for (int t = 0; s + t <= 200; ++t) {
+                const glm::dvec3 x = a + (b - a) * (s / 200.0) + (c - a) * (t / 200.0);
+                best = std::min(best, glm::length(p - x));
+            }
+        EXPECT_LE(glm::length(p - q), best + 1e-9);
+        EXPECT_GE(glm::length(p - q), best - 0.02);
+    }
+    // On a vertex, on an edge, inside: the point itself.
+    for (const glm::dvec3& p : {a, b, c, 0.5 * (a + b), (a + b + c) / 3.0})
+        EXPECT_LT(glm::length(closestPointOnTriangle(p, a, b, c) - p), 1e-12);
+}
+
+TEST(BrainTouch, APushDentsTheSurfaceTheForceGrowsWithDepthAndVanishesOnRelease) {
+    const TetMesh m = slab();
+    BrainSimulator s(m, glm::dvec3(30, 30, 30), cpuParams(25.0));
+    const Region& r = s.region();
+    hold(s, {glm::dvec3(30, 30, 40), 4.0, true}, 0.02); // above the surface: nothing
+    EXPECT_EQ(s.status().heldNodes, 0);
+    EXPECT_EQ(glm::length(s.status().force), 0.0);
+    double last = 0;
+    for (double depth : {1.0, 2.0, 4.0, 6.0}) {
+        hold(s, pressed(depth), 0.12);
+        const BrainStatus& st = s.status();
+        EXPECT_GT(st.heldNodes, 0) << depth;
+        // The tissue pushes the tool back up, harder the deeper it goes.
+        EXPECT_GT(st.force.z, last) << "depth " << depth;
+        EXPECT_LT(std::abs(st.force.x) + std::abs(st.force.y), 0.3 * st.force.z) << "depth " << depth;
+        last = st.force.z;
+        // The surface under the tool went down by about the depth; the held nodes did not move.
+        std::vector<glm::vec3> pos;
+        s.positions(pos);
+        double under = 0;
+        for (std::size_t v = 0; v < m.vertexCount(); ++v)
+            if (glm::length(glm::dvec2(m.positions[v].x - 30, m.positions[v].y - 30)) < 0.1 && m.positions[v].z > 29.9f)
+                under = double(m.positions[v].z - pos[v].z);
+        EXPECT_GT(under, 0.7 * depth) << depth;
+        EXPECT_LT(under, depth + 4.0 * (1 - std::cos(0.5))) << depth;
+        for (int v : r.fixed) EXPECT_EQ(pos[std::size_t(r.toFull[std::size_t(v)])], m.positions[std::size_t(r.toFull[std::size_t(v)])]);
+        const auto [minJ, inverted] = s.solver().inversionReport();
+        EXPECT_EQ(inverted, 0) << depth;
+        EXPECT_GT(minJ, 0.2f) << depth;
+    }
+    EXPECT_GT(last, 0.02); // newtons at 6 mm: a soft but noticeable push (E = 2 kPa)
+    EXPECT_LT(last, 2.0);
+    // Lift the tool: the force is zero at once and the dent recovers.
+    hold(s, {glm::dvec3(30, 30, 45), 4.0, true}, 0.15);
+    EXPECT_EQ(s.status().heldNodes, 0);
+    EXPECT_EQ(glm::length(s.status().force), 0.0);
+    EXPECT_LT(s.status().maxDisplacementMm, 0.3);
+    // Gone altogether: the same.
+    hold(s, {}, 0.01);
+    EXPECT_EQ(s.status().heldNodes, 0);
+}
+
+TEST(BrainTouch, ToolOnAVertexOrAnEdgeOfTheSurfacePushesStraightDown) {
+    const TetMesh m = slab();
+    // The top's vertices sit every 5 mm: (30, 30) is a vertex, (32.5, 30) an edge's middle,
+    // (31.7, 31.2) inside a triangle.
+    for (const glm::dvec2 xy : {glm::dvec2(30, 30), glm::dvec2(32.5, 30), glm::dvec2(31.7, 31.2)}) {
+        BrainSimulator s(m, glm::dvec3(30, 30, 30), cpuParams(25.0));
+        hold(s, pressed(3.0, xy.x, xy.y), 0.12);
+        const glm::dvec3 f = s.status().force;
+        EXPECT_TRUE(std::isfinite(f.x) && std::isfinite(f.y) && std::isfinite(f.z));
+        EXPECT_GT(f.z, 0.0) << xy.x << "," << xy.y;
+        EXPECT_LT(glm::length(glm::dvec2(f.x, f.y)), 0.35 * f.z) << xy.x << "," << xy.y;
+    }
+    // A tool centred exactly on the surface (zero distance to a triangle) is no special case.
+    BrainSimulator s(m, glm::dvec3(30, 30, 30), cpuParams(25.0));
+    hold(s, {glm::dvec3(30, 30, 30), 4.0, true}, 0.1);
+    EXPECT_GT(s.status().force.z, 0.0);
+    EXPECT_EQ(s.solver().inversionReport().second, 0);
+}
+
+TEST(BrainTouch, TheActiveRegionMatchesTheFullFemNearTheToolAndConvergesWithItsRadius) {
+    // A larger slab (80 × 80 × 40 mm, 12 288 tets), the tool pressed 4 mm into its top's middle.
+    const TetMesh m = makeBoxMesh(16, 16, 8, glm::vec3(80, 80, 40));
+    const glm::dvec3 top(40, 40, 40);
+    auto run = [&](double radius, std::vector<glm::vec3>& pos) {
+        BrainSimulator s(m, top, cpuParams(radius));
+        for (int k = 0; k < 200; ++k) {
+            const double depth = std::min(4.0, 0.04 * k);
+            s.setTool({top + glm::dvec3(0, 0, 4.0 - depth), 4.0, true});
+            EXPECT_TRUE(s.advance(1e-3)) << s.failure();
+        }
+        s.positions(pos);
+        return std::pair<double, int>(s.status().force.z, s.dynamicElements());
+    };
+    std::vector<glm::vec3> full;
+    const auto [fullForce, fullElements] = run(0.0, full);
+    double maxDisp = 0;
+    for (std::size_t v = 0; v < m.vertexCount(); ++v) maxDisp = std::max(maxDisp, double(glm::length(full[v] - m.positions[v])));
+    EXPECT_GT(maxDisp, 3.5);
+    double lastErr = 1e9;
+    for (double radius : {15.0, 25.0, 40.0}) {
+        std::vector<glm::vec3> part;
+        const auto [force, elements] = run(radius, part);
+        EXPECT_LT(elements, fullElements);
+        double worst = 0;
+        for (std::size_t v = 0; v < m.vertexCount(); ++v)
+            if (glm::length(glm::dvec3(m.positions[v]) - top) < 10.0) worst = std::max(worst, double(glm::length(full[v] - part[v])));
+        // Holding the region's border stiffens the brain by about (tool radius / region radius):
+        // the error near the tool falls as the region grows.
+        EXPECT_LT(worst, lastErr) << "radius " << radius;
+        lastErr = worst;
+        EXPECT_GT(force, fullForce) << "radius " << radius; // stiffer, never softer
+        if (radius == 40.0) {
+            // Stated tolerance at 40 mm: within 10 mm of the tool, 12 % of the dent; force 30 %.
+            EXPECT_LT(worst, 0.12 * maxDisp) << "worst " << worst << " mm of a " << maxDisp << " mm dent";
+            EXPECT_NEAR(force, fullForce, 0.30 * fullForce);
+        }
+    }
+}
+
+TEST(BrainTouch, LocalContactModelFollowsTheToolBetweenFemResultsAndNeverPulls) {
+    LocalContactModel lm;
+    EXPECT_EQ(glm::length(lm.force(pressed(1.0))), 0.0); // nothing known yet
+    BrainStatus a;
+    a.tool = pressed(2.0);
+    a.force = glm::dvec3(0, 0, 0.04);
+    a.heldNodes = 3;
+    lm.update(a);
+    BrainStatus b = a;
+    b.tool = pressed(3.0);
+    b.force = glm::dvec3(0, 0, 0.06); // 0.02 N/mm
+    lm.update(b);
+    EXPECT_NEAR(lm.stiffnessNPerMm(), 0.7 * 0.02 + 0.3 * 0.02, 1e-9);
+    // At the FEM's own tool the FEM's force, exactly; deeper: more, continuously; lifted: less,
+    // down to zero, never negative.
+    EXPECT_NEAR(lm.force(b.tool).z, 0.06, 1e-12);
+    double prev = 1e9;
+    for (double d = 3.5; d >= -3.0; d -= 0.25) {
+        const double fz = lm.force(pressed(d)).z;
+        EXPECT_LE(fz, prev + 1e-12);
+        EXPECT_GE(fz, 0.0);
+        EXPECT_LE(std::abs(fz - (prev > 1e8 ? fz : prev)), 0.02 * 0.25 + 1e-9); // no step beyond k·Δd
+        prev = fz;
+    }
+    EXPECT_EQ(lm.force(pressed(-2.0)).z, 0.0);
+    EXPECT_EQ(glm::length(lm.force(ToolSphere{})), 0.0);
+}
+
+TEST(BrainTouch, FemThreadServesTheHapticRateWithoutWaiting) {
+    const TetMesh m = slab();
+    auto sim = std::make_unique<BrainSimulator>(m, glm::dvec3(30, 30, 30), cpuParams(20.0));
+    BrainThread bt(std::move(sim));
+    bt.start();
+    // 0.6 s of haptic ticks at 1 kHz pushing 4 mm in over the first 0.3 s, then holding.
+    using clock = std::chrono::steady_clock;
+    auto next = clock::now();
+    double worstCallUs = 0;
+    glm::dvec3 f(0.0);
+    for (int k = 0; k < 600; ++k) {
+        next += std::chrono::milliseconds(1);
+        std::this_thread::sleep_until(next);
+        const double depth = std::min(4.0, 4.0 * k / 300.0);
+        const ToolSphere t = pressed(depth);
+        const auto c0 = clock::now();
+        f = bt.toolForce(t.centre, t.radius, 1e-3);
+        worstCallUs = std::max(worstCallUs, std::chrono::duration<double, std::micro>(clock::now() - c0).count());
+    }
+    bt.stop();
+    EXPECT_FALSE(bt.failed()) << bt.failure();
+    EXPECT_GT(bt.steps(), 50);
+    EXPECT_GT(f.z, 0.0);
+    std::vector<glm::vec3> pos;
+    EXPECT_TRUE(bt.latestPositions(pos));
+    EXPECT_EQ(pos.size(), m.vertexCount());
+    const drill::BrainTouchStats st = bt.stats();
+    EXPECT_GT(st.contactS, 0.1);
+    EXPECT_GT(st.peakForceN, 0.0);
+    EXPECT_GT(st.maxDisplacementMm, 1.0);
+    EXPECT_EQ(st.contacts, 1);
+    // The call only swaps buffers: far below a tick even on a loaded CI machine (a generous bound,
+    // it would be milliseconds if it waited for the FEM).
+    EXPECT_LT(worstCallUs, 900.0);
+}
+
+TEST(BrainTouch, DrillSimulatorAddsTheBrainsForceOnceAttached) {
+    // Air everywhere (no bone): the burr goes where the device is; the brain slab below it.
+    ImageGeometry g;
+    g.dims = glm::ivec3(8);
+    g.spacing = glm::dvec3(10.0);
+    g.origin = glm::dvec3(-10.0);
+    Image air(g, std::vector<std::int16_t>(512, -1000));
+    drill::BoneField bone(air);
+    drill::DrillSimulator d(bone);
+    drill::BurrGeometry burr;
+    burr.radius = 4.0;
+    d.setBurr(burr);
+    const drill::ToolPose pose{glm::dvec3(30, 30, 30 - 3.0), glm::dvec3(0, 0, 1)}; // the head's sphere 3 mm deep
+    d.reset(pose);
+    EXPECT_EQ(glm::length(d.step(pose, 1e-3, false).force), 0.0);
+    BrainSync brain(std::make_unique<BrainSimulator>(slab(), glm::dvec3(30, 30, 30), cpuParams(20.0)));
+    d.setBrain(&brain);
+    drill::TickResult r;
+    for (int k = 0; k < 150; ++k) r = d.step(pose, 1e-3, false);
+    EXPECT_GT(r.brainForce.z, 0.0);
+    EXPECT_EQ(r.force, r.brainForce);
+    EXPECT_GT(brain.stats().contactS, 0.1);
+    d.setBrain(nullptr);
+    EXPECT_EQ(glm::length(d.step(pose, 1e-3, false).force), 0.0);
+}
