@@ -272,6 +272,10 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     simReplay->add_option("--frames", rep.frames, "Write PNG frames of the drilled skull into this folder");
     simReplay->add_option("--frame-every", rep.frameEvery, "Seconds of session time between frames (default 1)");
     simReplay->add_option("--frame-size", rep.frameSize, "Frame width in pixels (default 640)");
+    bool repNoBrain = false, repCpu = false;
+    simReplay->add_flag("--no-brain", repNoBrain, "Keep the brain still after the flap is lifted (no FEM)");
+    simReplay->add_option("--fem-radius", rep.femRadiusMm, "The brain's dynamic region: elements within this of the opening (mm, default 35; 0: all)");
+    simReplay->add_flag("--cpu", repCpu, "The brain's FEM on the CPU even where there is a GPU");
     DemoTrajectoryOptions demo;
     CLI::App* simDemo = simCmd->add_subcommand("demo-trajectory", "Write a scripted craniotomy around the plan's entry as a trajectory CSV");
     simDemo->add_option("--case", demo.caseDir, "Case folder")->required();
@@ -280,6 +284,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     simDemo->add_option("--seconds", demo.seconds, "Duration (default 20); with --flap, seconds per turn");
     simDemo->add_flag("--flap", demo.flap, "The whole craniotomy: cut the outline through the skull, then lift the bone flap");
     simDemo->add_option("--burr", demo.burr, "With --flap: the burr to lay the cut out for (default 3 = Round 6 mm)");
+    simDemo->add_flag("--touch", demo.touch, "With --flap: then press the brain 6 mm through the opening and let go");
     HapticsBenchOptions hb;
     bool hbNoRender = false;
     CLI::App* benchHaptics = benchCmd->add_subcommand("haptics", "Haptic loop: rate, period jitter and tick cost while drilling the case's CT");
@@ -431,7 +436,14 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             std::printf("%s", plan::describe(p).c_str());
             return 0;
         }
-        if (*simReplay) return runSimReplay(rep);
+        if (*simReplay) {
+            rep.brain = !repNoBrain;
+            rep.gpu = !repCpu;
+            if (!(rep.femRadiusMm >= 0) || !std::isfinite(rep.femRadiusMm))
+                throw Error("--fem-radius " + std::to_string(rep.femRadiusMm) + ": must be 0 (all) or a positive radius in mm");
+            return runSimReplay(rep);
+        }
+        if (*simDemo && demo.touch && !demo.flap) throw Error("--touch needs --flap (the brain is reached through the opening)");
         if (*simDemo) return runSimDemoTrajectory(demo);
         if (*benchHaptics) {
             hb.render = !hbNoRender;

@@ -14,6 +14,7 @@
 #include <vtkRenderer.h>
 
 #include "app/cli.h"
+#include "planning/brain/mesh_vtu.h"
 #include "planning/case/image_io.h"
 #include "planning/plan/plan.h"
 #include "simulation/common/atomic_file.h"
@@ -21,6 +22,7 @@
 #include "simulation/devices/input_device.h"
 #include "simulation/drill/session.h"
 #include "simulation/haptics/haptic_loop.h"
+#include "viewer/core/brain_layer.h"
 #include "viewer/core/offscreen.h"
 #include "viewer/core/scenes.h"
 
@@ -110,6 +112,31 @@ CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::strin
     return makeCraniotomySetup(c.ct(), caseDir, t, !path.empty());
 }
 
+std::optional<glm::dvec3> brainSurfaceUnderFlap(const CraniotomySetup& s) {
+    if (!s.brainMask) return std::nullopt;
+    for (double d = -10.0; d < 80.0; d += 0.25) {
+        const glm::dvec3 p = s.flap.centre - s.flap.normal * d;
+        if (s.brainMask->samplePatient(p, 0.0) >= 0.5) return p;
+    }
+    return std::nullopt;
+}
+
+std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const std::string& caseDir, const CraniotomySetup& s,
+                                                             const brainsim::BrainParams& p) {
+    const fs::path f = fs::path(caseDir) / "brain.vtu";
+    if (!fs::exists(f)) throw Error(f.string() + ": the case has no brain model (run 'trephine case register --case " + caseDir + "')");
+    const TetMesh mesh = brain::readVtu(f.string());
+    // The region's centre: the brain's surface under the flap, else the mesh vertex nearest it.
+    glm::dvec3 c = s.flap.centre;
+    if (const auto surf = brainSurfaceUnderFlap(s)) c = *surf;
+    else {
+        double best = 1e300;
+        for (const glm::vec3& v : mesh.positions)
+            if (const double d = glm::length(glm::dvec3(v) - s.flap.centre); d < best) best = d, c = glm::dvec3(v);
+    }
+    return std::make_unique<brainsim::BrainSimulator>(mesh, c, p);
+}
+
 glm::dmat4 toolMatrix(const drill::ToolPose& p) {
     const glm::dvec3 z = glm::normalize(p.axis);
     const glm::dvec3 ref = std::abs(z.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
@@ -179,11 +206,41 @@ int runSimReplay(const ReplayOptions& o) {
     }
     double nextFrame = 0;
     int frame = 0;
+    // The brain: once the flap is lifted its FEM runs inside the ticks (deterministic), and the
+    // frames show it through the opening, drawn by the tetrahedral ray caster.
+    std::unique_ptr<brainsim::BrainSync> brain;
+    std::unique_ptr<viewer::BrainLayer> brainLayer;
+    std::optional<Image> mri;
+    const bool caseHasBrain = fs::exists(fs::path(o.caseDir) / "brain.vtu");
+    if (o.brain && !caseHasBrain) std::fprintf(stderr, "sim replay: the case has no brain model: the brain stays still\n");
+    auto onFlap = [&](const drill::FlapResult& f) {
+        if (!f.lifted || brain || !o.brain || !caseHasBrain) return;
+        brainsim::BrainParams bp;
+        bp.regionRadiusMm = o.femRadiusMm;
+        bp.preferGpu = o.gpu;
+        brain = std::make_unique<brainsim::BrainSync>(makeBrainSimulator(o.caseDir, s, bp));
+        sim.setBrain(brain.get());
+        std::printf("brain: FEM on %d of %d elements (within %.0f mm of the opening), %s, time step %.3g ms\n",
+                    brain->simulator().dynamicElements(), brain->simulator().brainElements(), o.femRadiusMm,
+                    brain->simulator().solver().backendName(), brain->simulator().timeStep() * 1e3);
+        if (view) {
+            if (!mri) mri = PatientCase::open(o.caseDir).mri();
+            brainLayer = std::make_unique<viewer::BrainLayer>();
+            TetMesh mesh = brain::readVtu((fs::path(o.caseDir) / "brain.vtu").string());
+            brainLayer->setBrain(mesh, *mri);
+            brainLayer->attach(view->renderer);
+        }
+    };
     auto shoot = [&](double t, const drill::ToolPose& proxy) {
         const drill::VoxelBox box = bone.takeChanged();
         if (!box.empty()) {
             bone.writeInto(work, s.ct, box);
             view->scene->updateVoxels(work, box.lo, box.hi);
+        }
+        if (brainLayer && brain) {
+            std::vector<glm::vec3> pos;
+            brain->simulator().positions(pos);
+            brainLayer->setPositions(pos);
         }
         view->scene->setDrill(burrs[o.burr], toolMatrix(proxy));
         view->render();
@@ -200,10 +257,11 @@ int runSimReplay(const ReplayOptions& o) {
                                                           shoot(t, tick.proxy);
                                                       }
                                                   },
-                                                  &flaps);
+                                                  &flaps, onFlap);
     for (const drill::FlapResult& f : flaps) std::printf("lift flap: %s\n", f.message.c_str());
     if (!s.note.empty()) r.warnings = s.note + "; " + r.warnings;
     if (view) shoot(traj.duration(), sim.proxy());
+    if (brainLayer) brainLayer->detach();
     if (!o.report.empty()) writeTextAtomically(o.report, r.toJson());
     std::printf("%s", r.text().c_str());
     return 0;
@@ -253,6 +311,30 @@ int runSimDemoTrajectory(const DemoTrajectoryOptions& o) {
         const auto [lo, hi] = std::minmax_element(depth.begin(), depth.end());
         std::printf("skull %.1f mm thick under the entry: cutting a %.1f mm circle %.1f to %.1f mm deep (following the "
                     "skull) in 5 turns and 3 cleaning rounds, then lifting the flap\n", thick, radius, *lo, *hi);
+        if (o.touch) {
+            const auto surf = brainSurfaceUnderFlap(s);
+            if (!surf) throw Error("sim demo-trajectory --touch: the case has no brain mask under the flap (build its brain model)");
+            // Through the opening to the brain, press 6 mm in over 2 s, hold, let go.
+            const glm::dquat q = drill::orientationOf(s.outward);
+            double tt = t.samples.back().t;
+            auto key = [&](double dtS, const glm::dvec3& tip) {
+                tt += dtS;
+                drill::TrajectorySample k;
+                k.t = tt;
+                k.tip = tip;
+                k.orientation = q;
+                t.samples.push_back(k);
+            };
+            key(0.5, t.samples.back().tip);
+            key(1.5, *surf + s.outward * 5.0);
+            key(1.0, *surf + s.outward * 0.5);
+            key(2.0, *surf - s.outward * 6.0);
+            key(1.0, *surf - s.outward * 6.0);
+            key(1.5, *surf + s.outward * 8.0);
+            key(0.5, *surf + s.outward * 8.0);
+            std::printf("then pressing the brain (surface %.1f mm under the flap's centre) 6 mm deep and letting go\n",
+                        glm::length(*surf - s.flap.centre));
+        }
     } else {
         // Press 3 mm into the bone where the outline runs, half the craniotomy's radius.
         t = drill::makeCraniotomyTrajectory(s.entry, s.outward, 0.5 * s.flap.radiusMm, 3.0, o.seconds, 1000.0, 1);

@@ -9,6 +9,7 @@
 
 #include "planning/case/patient_case.h"
 #include "planning/plan/plan.h"
+#include "simulation/brain/brain_sim.h"
 #include "simulation/drill/drill_sim.h"
 #include "viewer/core/tool_model.h"
 
@@ -37,6 +38,13 @@ void configureSimulator(drill::DrillSimulator& sim, const CraniotomySetup& s, co
 /// The skull's thickness (mm) under the entry along the inward normal: bone (≥ 400 HU) from the
 /// entry until 2 mm of soft tissue follow; 0 when the entry is not on bone.
 double skullThicknessMm(const CraniotomySetup& s);
+/// Where the brain's surface lies under the flap's centre (the first brain-mask voxel along the
+/// inward normal); nullopt without a brain mask or when the line misses the brain.
+std::optional<glm::dvec3> brainSurfaceUnderFlap(const CraniotomySetup& s);
+/// The brain's FEM for a session on the case's brain mesh (brain.vtu), its dynamic region around
+/// the brain's surface under the flap. Throws Error naming the file when the case has no brain model.
+std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const std::string& caseDir, const CraniotomySetup& s,
+                                                             const brainsim::BrainParams& p = {});
 /// The drill model's matrix (tool_model.h frame → patient) for a tool pose.
 glm::dmat4 toolMatrix(const drill::ToolPose& p);
 
@@ -45,6 +53,9 @@ struct ReplayOptions {
     std::size_t burr = 3;      ///< index into viewer::standardBurrs()
     double frameEvery = 1.0;   ///< seconds of session time between frames
     int frameSize = 640;
+    bool brain = true;         ///< once the flap is lifted, the brain deforms under the tool (cases with a brain model)
+    double femRadiusMm = 35.0; ///< the brain's dynamic region (≤ 0: the whole brain)
+    bool gpu = true;           ///< the brain's FEM on the GPU when there is one
 };
 int runSimReplay(const ReplayOptions& o);
 
@@ -52,6 +63,7 @@ struct DemoTrajectoryOptions {
     std::string caseDir, planPath, out;
     double seconds = 20.0;   ///< the shallow demo's length; with `flap`, seconds per turn
     bool flap = false;       ///< the whole craniotomy: cut through the skull and lift the flap
+    bool touch = false;      ///< with `flap`: then press the brain through the opening 6 mm and let go
     std::size_t burr = 3;    ///< the burr the cut is laid out for (its radius keeps it inside the outline)
 };
 /// Writes a demonstration craniotomy trajectory as CSV: by default a shallow 3 mm groove on half

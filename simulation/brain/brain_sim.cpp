@@ -121,6 +121,11 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     fem::FemOptions o;
     o.stress.model = fem::MaterialModel::NeoHookean;
     o.dampingAlpha = params.dampingAlpha;
+    o.massScaledStep = float(params.massScaledStepS);
+    o.threads = params.threads;
+    // Under a tool the compressed elements beside it would shrink the whole brain's step 25-fold
+    // (0.2 ms to 8 µs at a 6 mm push on the default brain); they get heavier instead.
+    o.dynamicMassScaling = params.massScaledStepS > 0;
     if (!backend && params.preferGpu) backend = fem::makeCudaBackend();
     const bool gpu = backend && std::string(backend->name()) != "cpu";
     o.assembly = gpu ? fem::Assembly::SlicedEll : fem::Assembly::Gather; // the fastest of each (bench/results/fem_h100.txt)
@@ -267,11 +272,12 @@ glm::dvec3 LocalContactModel::force(const ToolSphere& now) const {
     return m_last.force + (along - f0) * n;
 }
 
-void accumulate(drill::BrainTouchStats& st, bool& touching, const BrainStatus& s, const glm::dvec3& force, double dt) {
+void accumulate(drill::BrainTouchStats& st, double& apartS, const BrainStatus& s, const glm::dvec3& force, double dt) {
     const bool now = s.heldNodes > 0 || glm::length(force) > 1e-6;
     if (now) st.contactS += dt;
-    if (now && !touching) ++st.contacts;
-    touching = now;
+    // A new touch after 0.1 s apart (a surface grazed at its first node flickers in and out).
+    if (now && apartS > 0.1) ++st.contacts;
+    apartS = now ? 0.0 : apartS + dt;
     st.peakForceN = std::max(st.peakForceN, glm::length(force));
     st.maxDisplacementMm = std::max(st.maxDisplacementMm, s.maxDisplacementMm);
     st.femSteps = s.steps;
@@ -289,7 +295,7 @@ glm::dvec3 BrainSync::toolForce(const glm::dvec3& centre, double radius, double 
     const glm::dvec3 f = m_sim->status().ok ? m_model.force(tool) : glm::dvec3(0.0);
     m_stats.dynamicElements = m_sim->dynamicElements();
     m_stats.brainElements = m_sim->brainElements();
-    accumulate(m_stats, m_touching, m_sim->status(), f, dt);
+    accumulate(m_stats, m_apart, m_sim->status(), f, dt);
     return f;
 }
 
@@ -369,7 +375,7 @@ glm::dvec3 BrainThread::toolForce(const glm::dvec3& centre, double radius, doubl
         m_last = s;
     }
     const glm::dvec3 f = m_failed.load() ? glm::dvec3(0.0) : m_model.force(tool);
-    accumulate(m_stats, m_touching, m_last, f, dt);
+    accumulate(m_stats, m_apart, m_last, f, dt);
     if (++m_ticks % 16 == 0) { // hand the statistics over without ever waiting for the lock
         std::unique_lock<std::mutex> lock(m_statsMutex, std::try_to_lock);
         if (lock.owns_lock()) m_statsCopy = m_stats;

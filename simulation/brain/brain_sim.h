@@ -54,6 +54,10 @@ struct BrainParams {
     double releaseMm = 0.1;       ///< a held node is released once its triangles are this far from the tool
     double maxNodeSpeedMmPerS = 100.0; ///< the fastest a held node is moved (a tool that jumps in dents over a few batches)
     bool preferGpu = true;        ///< the CUDA backend when there is one
+    /// Selective mass scaling to this stable step (s; 0: off): a patient mesh's few slivers would
+    /// otherwise set a step of microseconds for the whole brain (the default brain: 5 µs).
+    double massScaledStepS = 4e-4;
+    int threads = 0;              ///< CPU backend's threads (0: all cores)
 };
 
 /// The part of the brain that can move.
@@ -154,11 +158,11 @@ class BrainSync : public drill::BrainCoupling {
     double m_pending = 0;
     LocalContactModel m_model;
     drill::BrainTouchStats m_stats;
-    bool m_touching = false;
+    double m_apart = 1e9; ///< seconds since the tool last touched
 };
 
 /// Keeps a coupling's statistics from the forces it returns and the FEM's results.
-void accumulate(drill::BrainTouchStats& st, bool& touching, const BrainStatus& s, const glm::dvec3& force, double dt);
+void accumulate(drill::BrainTouchStats& st, double& apartS, const BrainStatus& s, const glm::dvec3& force, double dt);
 
 /// Runs a BrainSimulator in its own thread, paced to real time.
 class BrainThread : public drill::BrainCoupling {
@@ -189,7 +193,7 @@ class BrainThread : public drill::BrainCoupling {
     haptics::TripleBuffer<BrainStatus> m_statusOut;
     LocalContactModel m_model;      // haptic thread only
     BrainStatus m_last;             // haptic thread: the newest FEM result
-    bool m_touching = false;
+    double m_apart = 1e9; ///< seconds since the tool last touched
     long long m_ticks = 0;
     drill::BrainTouchStats m_stats; // haptic thread; copied under m_statsMutex for others
     mutable std::mutex m_statsMutex, m_posMutex, m_faultMutex;

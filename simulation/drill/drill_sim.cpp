@@ -289,7 +289,8 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
         if (drillOn && speed > 0) r.removedMm3 = removeBone(mag, dt, std::clamp(speed, 0.0, 1.0));
     }
     m_lastDevice = device.tip;
-    watch(r);
+    // Once the brain is open to touch, only a running drill's contacts count as craniotomy faults.
+    watch(r, drillOn || !brain());
     if (BrainCoupling* b = brain()) { // the open skull: the brain pushes back on the tool's head
         // The head as a sphere of the burr's radius touching its tip (exact for round burrs).
         glm::dvec3 fb = b->toolForce(m_proxy.toWorld(glm::dvec3(0, 0, m_burr.radius)), m_burr.radius, dt);
@@ -343,7 +344,7 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed) {
     return removed;
 }
 
-void DrillSimulator::watch(TickResult& r) {
+void DrillSimulator::watch(TickResult& r, bool count) {
     if (!m_brain && !m_cavity) return;
     const glm::dmat3 f = frameOf(m_proxy.axis);
     auto inside = [](const Image* m, const glm::dmat4& toIndex, const glm::dvec3& p) {
@@ -364,6 +365,7 @@ void DrillSimulator::watch(TickResult& r) {
     }
     r.brainContact = brain;
     r.cavityDepthMm = depth;
+    if (!count) return; // touching the brain on purpose (the skull is open, the drill stopped)
     if (brain) ++m_stats.brainContactTicks;
     if (brain && !m_wasBrainContact) ++m_stats.brainContactEvents;
     m_wasBrainContact = brain;

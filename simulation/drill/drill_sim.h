@@ -163,7 +163,7 @@ class DrillSimulator {
     bool resolve(ToolPose& pose, glm::dvec3* normal) const;
     bool anyInside(const ToolPose& pose) const;
     double removeBone(double forceN, double dt, double speed);
-    void watch(TickResult& r);
+    void watch(TickResult& r, bool count);
 
     BoneField& m_bone;
     DrillParams m_p;

@@ -22,6 +22,11 @@ std::string jsonString(const std::string& s) {
     }
     return o + "\"";
 }
+std::string fmt(double v, int digits) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.*f", digits, v);
+    return b;
+}
 } // namespace
 
 double percentile(std::vector<float> v, double p) {
@@ -51,6 +56,18 @@ SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt,
     r.flapLifted = s.flapLifted;
     r.flapMm3 = s.flapMm3;
     r.burr = burr;
+    if (const BrainCoupling* b = sim.brain()) {
+        const BrainTouchStats bs = b->stats();
+        r.brainSimulated = true;
+        r.brainTouchS = bs.contactS;
+        r.brainPeakForceN = bs.peakForceN;
+        r.brainMaxDisplacementMm = bs.maxDisplacementMm;
+        r.brainTouches = bs.contacts;
+        r.femSteps = bs.femSteps;
+        r.femDynamicElements = bs.dynamicElements;
+        r.femBrainElements = bs.brainElements;
+        if (b->failed()) r.warnings += b->failure() + "; ";
+    }
     if (!hasPlan) r.warnings += "no plan: drilling outside the craniotomy not assessed; ";
     if (r.deepestCavityPenetrationMm > 0) r.warnings += "the burr passed the inner table (dura breach); ";
     if (r.brainContacts > 0) r.warnings += "the burr touched the brain; ";
@@ -59,7 +76,7 @@ SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt,
 }
 
 std::string SessionReport::toJson() const {
-    char b[2048];
+    char b[4096];
     std::snprintf(b, sizeof b,
                   "{\n  \"schema\": \"trephine-session-report\",\n  \"version\": 1,\n  \"duration_s\": %.3f,\n"
                   "  \"burr\": %s,\n  \"bone_removed_mm3\": %.3f,\n  \"plan\": %s,\n"
@@ -68,20 +85,23 @@ std::string SessionReport::toJson() const {
                   "  \"brain_contact_s\": %.3f,\n  \"force_n\": {\"mean\": %.3f, \"p95\": %.3f, \"max\": %.3f},\n"
                   "  \"ticks\": %lld,\n  \"contact_ticks\": %lld,\n  \"faults\": %lld,\n"
                   "  \"bone_flap\": {\"lifted\": %s, \"volume_mm3\": %.3f},\n"
+                  "  \"brain\": {\"simulated\": %s, \"touch_s\": %.3f, \"touches\": %d, \"peak_force_n\": %.4f, "
+                  "\"max_displacement_mm\": %.3f, \"fem_steps\": %lld, \"dynamic_elements\": %d, \"brain_elements\": %d},\n"
                   "  \"haptics\": {\"rate_hz\": %.1f, \"period_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, "
                   "\"tick_cost_us\": {\"p50\": %.1f, \"p99\": %.1f}},\n  \"warnings\": %s\n}\n",
                   durationS, jsonString(burr).c_str(), boneRemovedMm3, hasPlan ? "true" : "false", removedOutsidePlanMm3,
                   outsidePlanAreaMm2, deepestCavityPenetrationMm, brainContacts, brainContactS, meanForceN, p95ForceN,
-                  maxForceN, ticks, contactTicks, faults, flapLifted ? "true" : "false", flapMm3, rateHz, periodP50Us, periodP99Us, periodMaxUs, costP50Us,
+                  maxForceN, ticks, contactTicks, faults, flapLifted ? "true" : "false", flapMm3, brainSimulated ? "true" : "false",
+                  brainTouchS, brainTouches, brainPeakForceN, brainMaxDisplacementMm, femSteps, femDynamicElements, femBrainElements, rateHz, periodP50Us, periodP99Us, periodMaxUs, costP50Us,
                   costP99Us, jsonString(warnings).c_str());
     return b;
 }
 
 std::string SessionReport::text() const {
-    char b[1024];
+    char b[1400];
     std::snprintf(b, sizeof b,
                   "session %.1f s with %s: %.0f mm³ of bone removed%s; deepest past the inner table %.1f mm; "
-                  "%d brain contact(s) (%.2f s); force mean %.2f N, p95 %.2f N, max %.2f N; %s%s%s\n",
+                  "%d brain contact(s) (%.2f s); force mean %.2f N, p95 %.2f N, max %.2f N; %s%s%s%s\n",
                   durationS, burr.c_str(), boneRemovedMm3,
                   hasPlan ? (" (" + std::to_string(int(std::lround(removedOutsidePlanMm3))) + " mm³ outside the plan, " +
                              std::to_string(int(std::lround(outsidePlanAreaMm2))) + " mm²)").c_str()
@@ -89,12 +109,19 @@ std::string SessionReport::text() const {
                   deepestCavityPenetrationMm, brainContacts, brainContactS, meanForceN, p95ForceN, maxForceN,
                   flapLifted ? ("bone flap lifted (" + std::to_string(int(std::lround(flapMm3))) + " mm³)").c_str()
                              : "bone flap not lifted",
+                  brainSimulated ? ("\nbrain: touched " + std::to_string(brainTouches) + " time(s) for " + fmt(brainTouchS, 2) +
+                                    " s, peak force " + fmt(brainPeakForceN, 3) + " N, tissue displaced up to " +
+                                    fmt(brainMaxDisplacementMm, 1) + " mm (FEM: " + std::to_string(femDynamicElements) + " of " +
+                                    std::to_string(femBrainElements) + " elements dynamic, " + std::to_string(femSteps) + " steps)")
+                                       .c_str()
+                                 : "",
                   warnings.empty() ? "" : "\nwarnings: ", warnings.c_str());
     return b;
 }
 
 SessionReport replaySession(DrillSimulator& sim, const Trajectory& t, double rateHz, bool hasPlan, const std::string& burr,
-                            const std::function<void(double, const TickResult&)>& onTick, std::vector<FlapResult>* flaps) {
+                            const std::function<void(double, const TickResult&)>& onTick, std::vector<FlapResult>* flaps,
+                            const std::function<void(const FlapResult&)>& onFlap) {
     const double dt = 1.0 / rateHz;
     const double t0 = t.samples.front().t, dur = t.duration();
     sim.reset(t.at(t0).pose());
@@ -107,6 +134,7 @@ SessionReport replaySession(DrillSimulator& sim, const Trajectory& t, double rat
         const bool liftDown = (s.buttons & 4u) != 0; // devices::LiftFlapButton, as the haptic loop
         if (liftDown && !liftWasDown) {
             FlapResult f = sim.liftFlap();
+            if (onFlap) onFlap(f);
             if (flaps) flaps->push_back(std::move(f));
         }
         liftWasDown = liftDown;

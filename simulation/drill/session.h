@@ -22,6 +22,11 @@ struct SessionReport {
     long long ticks = 0, contactTicks = 0, faults = 0;
     bool flapLifted = false;
     double flapMm3 = 0; ///< bone that came away with the flap
+    // Touching the brain (once the flap is off and the brain's FEM runs).
+    bool brainSimulated = false;
+    double brainTouchS = 0, brainPeakForceN = 0, brainMaxDisplacementMm = 0;
+    int brainTouches = 0, femDynamicElements = 0, femBrainElements = 0;
+    long long femSteps = 0;
     std::string burr, warnings;
     // Timing of a live session (zero for replays).
     double rateHz = 0, periodP50Us = 0, periodP99Us = 0, periodMaxUs = 0, costP50Us = 0, costP99Us = 0;
@@ -36,9 +41,11 @@ SessionReport makeReport(const DrillSimulator& sim, double durationS, double dt,
 
 /// Replays `t` at `rateHz` ticks (the same trajectory always gives the same result); `onTick`
 /// (optional) sees every tick. The device pose is the trajectory's, interpolated.
-/// Presses of the LiftFlapButton (4) lift the flap; their results go to `flaps` when given.
+/// Presses of the LiftFlapButton (4) lift the flap; their results go to `flaps` when given, and
+/// `onFlap` (optional) sees each at once (a caller attaches the brain's FEM when one lifted).
 SessionReport replaySession(DrillSimulator& sim, const Trajectory& t, double rateHz, bool hasPlan, const std::string& burr,
                             const std::function<void(double time, const TickResult&)>& onTick = {},
-                            std::vector<FlapResult>* flaps = nullptr);
+                            std::vector<FlapResult>* flaps = nullptr,
+                            const std::function<void(const FlapResult&)>& onFlap = {});
 
 } // namespace trephine::drill

@@ -66,7 +66,7 @@ double TledModel::bytesPerStep(Assembly a) const {
     return bytes;
 }
 
-TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues) {
+TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues, float massScaledStep) {
     if (tissues.empty()) throw Error("FEM: no tissue parameters");
     for (const Tissue& t : tissues) {
         if (!(t.youngsModulus > 0) || !(t.density > 0))
@@ -85,6 +85,7 @@ TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues
     m.lame.resize(E);
     m.mass.assign(N, 0.0f);
     float dtCrit = std::numeric_limits<float>::max(), minEdge = std::numeric_limits<float>::max();
+    double restMass = 0, addedMass = 0;
     for (std::size_t e = 0; e < E; ++e) {
         const glm::ivec4 t = m.tets[e];
         const glm::dvec3 X0(m.restPositions[std::size_t(t.x)]), X1(m.restPositions[std::size_t(t.y)]),
@@ -108,9 +109,26 @@ TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues
         }
         const double h = 3.0 * V0 / maxArea;
         const double c = std::sqrt((m.lame[e].lambda + 2.0 * m.lame[e].mu) / tis.density);
-        m.elementCriticalStep.push_back(float(h / c));
-        dtCrit = std::min(dtCrit, float(h / c));
+        double crit = h / c;
+        restMass += tis.density * V0;
+        double elemMass = tis.density * V0;
+        if (massScaledStep > 0 && crit < massScaledStep) {
+            // Selective mass scaling: a sliver's density raised by (target / its step)² gives it
+            // the target step; its nodes gain the extra mass.
+            const double scale = double(massScaledStep) / crit;
+            const double extra = tis.density * V0 * (scale * scale - 1.0);
+            for (int a = 0; a < 4; ++a) m.mass[std::size_t(t[a])] += float(extra / 4.0);
+            addedMass += extra;
+            elemMass += extra;
+            ++m.massScaledElements;
+            crit = massScaledStep;
+        }
+        m.elementCriticalStep.push_back(float(crit));
+        m.elementMass.push_back(float(elemMass));
+        dtCrit = std::min(dtCrit, float(crit));
     }
+    m.baseMass = m.mass;
+    m.addedMassFraction = restMass > 0 ? addedMass / restMass : 0.0;
     m.criticalTimeStep = dtCrit;
     m.minEdge = minEdge;
 
@@ -174,6 +192,7 @@ class CpuBackend final : public FemBackend {
 #endif
     }
     void setState(const FemState& st) override { s = st; }
+    void setMasses(const std::vector<float>&) override {} // reads the model's masses, which the solver updated
     void getState(FemState& st) override { st = s; }
     const glm::dvec3* displacementBuffer() const override { return s.u.data(); }
     void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t,
@@ -272,7 +291,7 @@ std::unique_ptr<FemBackend> makeCpuBackend() { return std::make_unique<CpuBacken
 // ---- Solver -----------------------------------------------------------------------------------
 
 TledSolver::TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOptions opt, std::unique_ptr<FemBackend> backend)
-    : m_model(buildTledModel(mesh, tissues)), m_opt(opt), m_backend(backend ? std::move(backend) : makeCpuBackend()) {
+    : m_model(buildTledModel(mesh, tissues, opt.massScaledStep)), m_opt(opt), m_backend(backend ? std::move(backend) : makeCpuBackend()) {
     m_dtBase = m_dt = opt.timeStep > 0 ? opt.timeStep : opt.safety * m_model.criticalTimeStep;
     if (!(m_dt > 0) || !std::isfinite(m_dt)) throw Error("FEM: invalid time step");
     const std::size_t N = m_model.restPositions.size();
@@ -294,6 +313,7 @@ TledSolver::TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOpti
     glm::vec3 lo(1e30f), hi(-1e30f);
     for (const glm::vec3& p : m_model.restPositions) lo = glm::min(lo, p), hi = glm::max(hi, p);
     m_bodyDiagonal = glm::length(hi - lo);
+    for (float em : m_model.elementMass) m_bodyMass += double(em);
 }
 
 TledSolver::~TledSolver() = default;
@@ -345,12 +365,17 @@ TledSolver::Scan TledSolver::scan(const FemState& st) const {
     // smallest stretch σ is σ times shorter and, for neo-Hookean tissue, its tangent stiffness
     // along that axis grows like 1/σ², so its critical step shrinks roughly like σ².
     Scan out;
+    if (m_opt.dynamicMassScaling && m_opt.massScaledStep > 0) out.elementSteps.assign(m_model.tets.size(), 3.0e38f);
     float crit = std::numeric_limits<float>::max();
     const auto E = std::int64_t(m_model.tets.size());
 #pragma omp parallel for reduction(min : crit) schedule(static)
     for (std::int64_t ee = 0; ee < E; ++ee) {
         const auto e = std::size_t(ee);
         const glm::ivec4 t = m_model.tets[e];
+        // An element whose corners are all prescribed moves as told: it sets no stable step.
+        if (m_flags[std::size_t(t.x)] == kNodeConstrained && m_flags[std::size_t(t.y)] == kNodeConstrained &&
+            m_flags[std::size_t(t.z)] == kNodeConstrained && m_flags[std::size_t(t.w)] == kNodeConstrained)
+            continue;
         const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
                                                                    st.u[std::size_t(t.w)], m_model.DmInv[e]);
         const float J = glm::determinant(F);
@@ -366,9 +391,31 @@ TledSolver::Scan TledSolver::scan(const FemState& st) const {
             factor = std::min(1.0f, smin / std::sqrt(std::max(tangent / (l.lambda + 2 * l.mu), 1e-6f)));
         }
         crit = std::min(crit, m_model.elementCriticalStep[e] * factor);
+        if (!out.elementSteps.empty()) out.elementSteps[e] = m_model.elementCriticalStep[e] * factor;
     }
     out.criticalStep = crit;
     return out;
+}
+
+void TledSolver::rescaleMasses(const Scan& sc) {
+    const float target = m_opt.massScaledStep;
+    std::vector<float> mass = m_model.baseMass;
+    double added = 0;
+    int scaled = 0;
+    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
+        const float st = sc.elementSteps[e];
+        if (!(st < target)) continue;
+        const double k = double(target) / std::max(double(st), 1e-9);
+        const double extra = double(m_model.elementMass[e]) * std::min(k * k - 1.0, 1e4);
+        for (int a = 0; a < 4; ++a) mass[std::size_t(m_model.tets[e][a])] += float(extra / 4.0);
+        added += extra;
+        ++scaled;
+    }
+    if (scaled == 0 && m_dynScaled == 0) return; // nothing was or is scaled: the masses stand
+    m_model.mass = std::move(mass);
+    m_backend->setMasses(m_model.mass);
+    m_dynAdded = m_bodyMass > 0 ? added / m_bodyMass : 0.0;
+    m_dynScaled = scaled;
 }
 
 bool TledSolver::step(int steps) {
@@ -386,9 +433,13 @@ bool TledSolver::advance(double seconds) {
         // sub-step at `safety` × the current one (and grow back as the tissue relaxes).
         m_dt = m_dtBase <= 0.9f * sc.criticalStep ? m_dtBase : m_opt.safety * sc.criticalStep;
         if (!m_opt.adaptiveStep) m_dt = m_dtBase;
+        if (!sc.elementSteps.empty()) {
+            rescaleMasses(sc);
+            m_dt = m_dtBase;
+        }
         const int n = std::max(1, std::min(m_rescanEvery, int(std::ceil(remaining / m_dt - 1e-6))));
         bool ok = tryStep(n, before);
-        if (!ok && m_opt.adaptiveStep) {
+        if (!ok && (m_opt.adaptiveStep || m_opt.halveOnBlowUp)) {
             const std::string first = m_status;
             const float dt0 = m_dt;
             for (int h = 1; h <= m_opt.maxHalvings && !ok; ++h) {
@@ -506,6 +557,10 @@ EnergyReport TledSolver::energyOf(const FemState& s) const {
     for (std::int64_t ee = 0; ee < E; ++ee) {
         const auto e = std::size_t(ee);
         const glm::ivec4 t = m_model.tets[e];
+        // An element whose corners are all prescribed moves as told: it sets no stable step.
+        if (m_flags[std::size_t(t.x)] == kNodeConstrained && m_flags[std::size_t(t.y)] == kNodeConstrained &&
+            m_flags[std::size_t(t.z)] == kNodeConstrained && m_flags[std::size_t(t.w)] == kNodeConstrained)
+            continue;
         const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)],
                                                                    s.u[std::size_t(t.w)], m_model.DmInv[e]);
         strain += double(strainEnergyDensity(F, m_model.lame[e], m_opt.stress)) * m_model.volume[e];

@@ -46,8 +46,20 @@ struct FemOptions {
     /// On a refused step, halve the time step and retry (up to `maxHalvings` times): a body
     /// stiffening under large compression needs a smaller step than its rest state.
     bool adaptiveStep = true;
+    /// Without adaptiveStep: still retry a refused batch at halved steps (up to maxHalvings).
+    bool halveOnBlowUp = false;
     int maxHalvings = 6;
     int threads = 0; ///< CPU backend: 0 = all cores
+    /// Selective mass scaling (s; 0: off): elements whose stable step is below this get their
+    /// density raised until it is met, so that a few slivers of a patient mesh do not set the
+    /// step of the whole body. Adds inertia only there (TledModel::addedMassFraction says how
+    /// much); for quasi-static, damped tissue such as the brain its effect is small.
+    float massScaledStep = 0.0f;
+    /// With massScaledStep: keep the step fixed while the tissue deforms by re-scaling, at every
+    /// re-estimate of the stable step, the masses of the elements whose *current* (compressed)
+    /// stable step falls below massScaledStep, instead of shrinking the step for the whole body.
+    /// For quasi-static tissue under a tool: a few elements beside the tool get heavier.
+    bool dynamicMassScaling = false;
 };
 
 /// Flat arrays the backends consume (SI units). Built once per mesh.
@@ -69,6 +81,10 @@ struct TledModel {
     float criticalTimeStep = 0.0f;           ///< s, the smallest element's stable step
     std::vector<float> elementCriticalStep;  ///< s, per element, at rest
     float minEdge = 0.0f;                    ///< m
+    double addedMassFraction = 0.0;          ///< mass scaling's extra mass / the body's mass
+    int massScaledElements = 0;
+    std::vector<float> elementMass; ///< kg, after the static scaling
+    std::vector<float> baseMass;    ///< lumped node masses after the static scaling
     /// Device bytes per element for each assembly method (the layout's own arrays included).
     double bytesPerElement(Assembly a) const;
     /// Bytes moved per time step (element + node phases), counting each array once.
@@ -78,7 +94,8 @@ struct TledModel {
 
 /// Builds the model; throws Error for inverted/degenerate elements or bad materials.
 /// `tissues[label]` gives each element's material (one entry: homogeneous).
-TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues);
+/// `massScaledStep` > 0: selective mass scaling to that stable step (see FemOptions).
+TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues, float massScaledStep = 0.0f);
 
 /// The state a backend advances (SI): nodal displacements u (m) from the rest positions, and
 /// aux = the previous displacements (central difference) or the velocities (semi-implicit Euler).
@@ -100,6 +117,8 @@ class FemBackend {
     virtual void step(int n, const StepCoefficients& c) = 0;
     /// Elastic force per node from the current state (N), for reactions and tests.
     virtual void elasticForces(std::vector<glm::vec3>& out) = 0;
+    /// New lumped node masses (kg), e.g. from dynamic mass scaling.
+    virtual void setMasses(const std::vector<float>& mass) = 0;
     /// Blocks until queued work is done (GPU); no-op on the CPU.
     virtual void synchronize() {}
     /// The backend's own current displacement buffer u (m, one dvec3 per node): a device pointer
@@ -167,11 +186,16 @@ class TledSolver {
     /// See FemBackend::displacementBuffer (after synchronize()).
     const glm::dvec3* displacementBuffer() const { return m_backend->displacementBuffer(); }
     double simulatedTime() const { return m_time; }
+    /// Dynamic mass scaling's current extra mass over the body's mass, and how many elements carry it.
+    double dynamicAddedMassFraction() const { return m_dynAdded; }
+    int dynamicScaledElements() const { return m_dynScaled; }
 
   private:
     struct Scan {
         float criticalStep; ///< of the current configuration
+        std::vector<float> elementSteps; ///< per element (dynamic mass scaling only)
     };
+    void rescaleMasses(const Scan& sc);
     Scan scan(const FemState& s) const;
     bool tryStep(int steps, const FemState& before);
     void pushBoundary();
@@ -187,6 +211,8 @@ class TledSolver {
     bool m_boundaryDirty = true;
     double m_time = 0, m_energyScale = 0, m_bodyDiagonal = 0;
     std::string m_status = "ok";
+    double m_dynAdded = 0, m_bodyMass = 0;
+    int m_dynScaled = 0;
 };
 
 } // namespace trephine::fem

@@ -121,6 +121,7 @@ class CudaBackend final : public FemBackend {
         m_ext.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
         clearGraphs();
     }
+    void setMasses(const std::vector<float>& mass) override { m_mass.upload(mass); }
     void setState(const FemState& s) override {
         m_u.upload(s.u);
         m_aux.upload(s.aux);

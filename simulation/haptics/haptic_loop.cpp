@@ -128,6 +128,11 @@ void HapticLoop::run() {
             snap.tick = m_sim.step(snap.device.pose, m_dt, snap.drillOn, 1.0);
             if (snap.tick.fault) m_paused.store(true);
             m_device.setForce(snap.tick.fault ? glm::dvec3(0.0) : snap.tick.force);
+            // The brain's FEM failed (it returns no force from then on): pause, say so.
+            if (const drill::BrainCoupling* b = m_sim.brain(); b && !m_brainFailed && b->failed()) {
+                m_brainFailed = true;
+                raiseFault("the brain's FEM failed; touching the brain is off (" + b->failure() + ")");
+            }
         }
         const bool liftDown = snap.device.connected && (snap.device.buttons & devices::LiftFlapButton) != 0;
         if (liftDown && !m_liftWasDown) { // a one-off flood fill of a few ms: the tick overruns once

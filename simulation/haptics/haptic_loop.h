@@ -122,7 +122,7 @@ class HapticLoop {
     bool m_pinCore = false;
     TripleBuffer<drill::FlapResult> m_flapOut;
     int m_liftHold = 0, m_flapAttempts = 0;
-    bool m_liftWasDown = false;
+    bool m_liftWasDown = false, m_brainFailed = false;
     std::atomic<double> m_time{0.0};
     double m_duration = -1.0;
     TripleBuffer<HapticSnapshot> m_out;
