@@ -272,6 +272,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     simReplay->add_option("--frames", rep.frames, "Write PNG frames of the drilled skull into this folder");
     simReplay->add_option("--frame-every", rep.frameEvery, "Seconds of session time between frames (default 1)");
     simReplay->add_option("--frame-size", rep.frameSize, "Frame width in pixels (default 640)");
+    simReplay->add_option("--frame-start", rep.frameStart, "No frames before this session time (s)");
     bool repNoBrain = false, repCpu = false;
     simReplay->add_flag("--no-brain", repNoBrain, "Keep the brain still after the flap is lifted (no FEM)");
     simReplay->add_option("--fem-radius", rep.femRadiusMm, "The brain's dynamic region: elements within this of the opening (mm, default 35; 0: all)");
@@ -285,6 +286,17 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     simDemo->add_flag("--flap", demo.flap, "The whole craniotomy: cut the outline through the skull, then lift the bone flap");
     simDemo->add_option("--burr", demo.burr, "With --flap: the burr to lay the cut out for (default 3 = Round 6 mm)");
     simDemo->add_flag("--touch", demo.touch, "With --flap: then press the brain 6 mm through the opening and let go");
+    IntegratedBenchOptions ib;
+    CLI::App* benchIntegrated = benchCmd->add_subcommand(
+        "integrated", "Integrated simulator: skull + brain frame, brain FEM alone (region vs whole), ray caster alone, haptics with the FEM thread");
+    benchIntegrated->add_option("--case", ib.caseDir, "Case folder (with a brain model)")->required();
+    benchIntegrated->add_option("--plan", ib.planPath, "Plan (default: the case's plan.json)");
+    benchIntegrated->add_option("--width", ib.width, "Viewport width (default 1920)");
+    benchIntegrated->add_option("--height", ib.height, "Viewport height (default 1080)");
+    benchIntegrated->add_option("--seconds", ib.seconds, "Each timed part (default 4)");
+    benchIntegrated->add_option("--fem-radius", ib.femRadiusMm, "The brain's dynamic region in the session rows (mm, default 35)");
+    benchIntegrated->add_option("--export", ib.exportDir, "Also write the scene for bench_integrated_core (a machine without VTK)");
+    benchIntegrated->add_flag("--quick", ib.quick, "640x360, 1.5 s parts (smoke run)");
     HapticsBenchOptions hb;
     bool hbNoRender = false;
     CLI::App* benchHaptics = benchCmd->add_subcommand("haptics", "Haptic loop: rate, period jitter and tick cost while drilling the case's CT");
@@ -448,6 +460,9 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
         if (*benchHaptics) {
             hb.render = !hbNoRender;
             return runHapticsBench(hb);
+        }
+        if (*benchIntegrated) {
+            return runIntegratedBench(ib);
         }
         if (*benchRigid) {
             if (!viewer::haveDisplay()) throw Error("bench rigid needs an X display for OpenGL (run under xvfb-run -a)");

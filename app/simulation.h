@@ -22,6 +22,7 @@ struct CraniotomySetup {
     drill::Craniotomy flap;                       ///< where the bone flap is lifted: the plan's, else 15 mm at the entry
     glm::dvec3 entry{0.0}, outward{0, 0, 1};   ///< where drilling starts (on the bone), and out of the head
     std::string note;                          ///< e.g. "no plan: starting at the top of the head"
+    std::string caseDir;                       ///< the case folder (its brain model), when known
 };
 
 /// Loads what a session needs from a case folder; the plan is `planPath`, else the case's
@@ -52,6 +53,7 @@ struct ReplayOptions {
     std::string caseDir, planPath, trajectory, report, frames;
     std::size_t burr = 3;      ///< index into viewer::standardBurrs()
     double frameEvery = 1.0;   ///< seconds of session time between frames
+    double frameStart = 0.0;   ///< no frames before this session time (s)
     int frameSize = 640;
     bool brain = true;         ///< once the flap is lifted, the brain deforms under the tool (cases with a brain model)
     double femRadiusMm = 35.0; ///< the brain's dynamic region (≤ 0: the whole brain)
@@ -79,5 +81,17 @@ struct HapticsBenchOptions {
     int size = 640;
 };
 int runHapticsBench(const HapticsBenchOptions& o);
+struct IntegratedBenchOptions {
+    std::string caseDir, planPath;
+    int width = 1920, height = 1080;
+    double seconds = 4.0;     ///< each timed part
+    double femRadiusMm = 35.0;
+    std::string exportDir;    ///< also write the scene for bench_integrated_core (the GPU machine)
+    bool quick = false;       ///< 640×360, 1.5 s parts (a smoke run)
+};
+/// `trephine bench integrated`: drill the default case's craniotomy (replay), then time the
+/// skull + brain frame, the brain's FEM alone (active region vs whole brain), the ray caster alone,
+/// and the haptic loop pushing the brain with and without rendering.
+int runIntegratedBench(const IntegratedBenchOptions& o);
 
 } // namespace trephine::app

@@ -15,7 +15,13 @@
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
 
+#include <filesystem>
+
 #include "app/burr_menu.h"
+#include "planning/brain/mesh_vtu.h"
+#include "planning/case/patient_case.h"
+#include "simulation/brain/brain_sim.h"
+#include "viewer/core/brain_layer.h"
 #include "app/simulation.h"
 #include "simulation/common/atomic_file.h"
 #include "simulation/devices/hid_device.h"
@@ -25,6 +31,43 @@
 #include "viewer/qt/vtk_view_widget.h"
 
 namespace trephine::app {
+
+/// The script's poses until it ends, then the live device's, once the UI has put the live device
+/// where the script left the tool (no jump).
+class SimulationWidget::HandOverDevice : public devices::InputDevice {
+  public:
+    HandOverDevice(drill::Trajectory t, devices::InputDevice& live) : m_script(std::move(t)), m_live(live), m_end(m_script.trajectory().duration()) {}
+    devices::DeviceState poll(double t) override {
+        if (m_handedOver.load()) return m_live.poll(t);
+        devices::DeviceState s = m_script.poll(std::min(t, m_end));
+        if (t >= m_end) {
+            s.buttons = 0; // the script let go: drill off, no flap button held
+            m_ended.store(true);
+        }
+        return s;
+    }
+    void setForce(const glm::dvec3& f) override { (m_handedOver.load() ? m_live : static_cast<devices::InputDevice&>(m_script)).setForce(f); }
+    std::string name() const override { return "scripted trajectory, then " + m_live.name(); }
+    bool ended() const { return m_ended.load(); }
+    void handOver() { m_handedOver.store(true); }
+    bool handedOver() const { return m_handedOver.load(); }
+    drill::ToolPose lastPose() const { return m_script.trajectory().at(m_script.trajectory().samples.front().t + m_end).pose(); }
+
+  private:
+    devices::ScriptedDevice m_script;
+    devices::InputDevice& m_live;
+    double m_end;
+    std::atomic<bool> m_ended{false}, m_handedOver{false};
+};
+
+bool SimulationWidget::scriptRunning() const { return m_handOver && !m_handOver->handedOver(); }
+
+struct SimulationWidget::BrainBuild {
+    std::unique_ptr<brainsim::BrainSimulator> sim;
+    TetMesh mesh;
+    Image mri;
+    std::string error;
+};
 
 
 SimulationWidget::SimulationWidget(QWidget* parent) : QWidget(parent) {
@@ -56,6 +99,74 @@ SimulationWidget::SimulationWidget(QWidget* parent) : QWidget(parent) {
 
 SimulationWidget::~SimulationWidget() {
     if (m_loop) m_loop->stop();
+    stopBrain();
+}
+
+void SimulationWidget::startBrain() {
+    if (m_brainThread || m_brainBuild.valid() || !m_setup || m_setup->caseDir.empty()) return;
+    if (!std::filesystem::exists(std::filesystem::path(m_setup->caseDir) / "brain.vtu")) {
+        m_brainMessage = "The case has no brain model: the brain stays still (build it: trephine case register).";
+        return;
+    }
+    m_brainMessage = "Opening the brain to touch: building its FEM…";
+    const CraniotomySetup setup = *m_setup;
+    brainsim::BrainParams p;
+    p.regionRadiusMm = m_brainRadius;
+    // Leave a core to the haptic loop and one to rendering where there are few.
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    p.threads = int(hw <= 4 ? 1 : hw - 2);
+    m_brainBuild = std::async(std::launch::async, [setup, p] {
+        auto b = std::make_shared<BrainBuild>();
+        try {
+            b->sim = makeBrainSimulator(setup.caseDir, setup, p);
+            b->mesh = brain::readVtu((std::filesystem::path(setup.caseDir) / "brain.vtu").string());
+            b->mri = PatientCase::open(setup.caseDir).mri();
+        } catch (const std::exception& e) {
+            b->error = e.what();
+        }
+        return b;
+    });
+}
+
+void SimulationWidget::pollBrain() {
+    if (m_brainBuild.valid() && m_brainBuild.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+        const std::shared_ptr<BrainBuild> b = m_brainBuild.get();
+        if (!b->error.empty() || !b->sim) {
+            m_brainMessage = "The brain cannot be touched: " + QString::fromStdString(b->error);
+            return;
+        }
+        const int dyn = b->sim->dynamicElements(), all = b->sim->brainElements();
+        const QString backend = b->sim->solver().backendName();
+        try {
+            auto layer = std::make_unique<viewer::BrainLayer>();
+            layer->setBrain(b->mesh, b->mri);
+            layer->attach(m_view->renderer());
+            m_brainLayer = std::move(layer);
+        } catch (const std::exception& e) {
+            m_brainMessage = QString("The brain cannot be drawn: %1").arg(e.what());
+        }
+        m_brainThread = std::make_unique<brainsim::BrainThread>(std::move(b->sim));
+        m_brainThread->start();
+        m_sim->setBrain(m_brainThread.get());
+        m_brainMessage = QString("The brain is open to touch: its FEM runs on %1 of %2 elements near the opening (%3)")
+                             .arg(dyn)
+                             .arg(all)
+                             .arg(backend);
+    }
+    if (m_brainThread && m_brainLayer) {
+        std::vector<glm::vec3> pos;
+        if (m_brainThread->latestPositions(pos)) m_brainLayer->setPositions(pos);
+    }
+}
+
+void SimulationWidget::stopBrain() {
+    if (m_sim) m_sim->setBrain(nullptr);
+    if (m_brainBuild.valid()) m_brainBuild.wait();
+    m_brainBuild = {};
+    if (m_brainThread) m_brainThread->stop();
+    m_brainThread.reset();
+    if (m_brainLayer) m_brainLayer->detach();
+    m_brainLayer.reset();
 }
 
 void SimulationWidget::setHidBackend(std::unique_ptr<devices::HidBackend> b) {
@@ -93,6 +204,8 @@ bool SimulationWidget::running() const { return m_loop && m_loop->running(); }
 
 void SimulationWidget::start(const CraniotomySetup& setup, const std::string& reportPath) {
     if (m_loop) m_loop->stop();
+    stopBrain();
+    m_brainMessage.clear();
     m_setup = std::make_unique<CraniotomySetup>(setup);
     m_reportPath = reportPath;
     m_work = std::make_unique<Image>(setup.ct);
@@ -148,8 +261,16 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
         // Give it a moment to open, so the session does not start paused for nothing.
         for (int i = 0; i < 50 && !m_spaceMouse->connected(); ++i) QThread::msleep(10);
     }
-    devices::InputDevice& dev = m_spaceMouse ? static_cast<devices::InputDevice&>(*m_spaceMouse) : *m_device;
-    m_loop = std::make_unique<haptics::HapticLoop>(*m_sim, dev);
+    devices::InputDevice& live = m_spaceMouse ? static_cast<devices::InputDevice&>(*m_spaceMouse) : *m_device;
+    devices::InputDevice* dev = &live;
+    m_handOver.reset();
+    if (m_script && m_script->samples.size() >= 2) {
+        m_handOver = std::make_unique<HandOverDevice>(std::move(*m_script), live);
+        dev = m_handOver.get();
+        m_sim->reset(m_handOver->poll(0.0).pose); // where the script begins
+    }
+    m_script.reset();
+    m_loop = std::make_unique<haptics::HapticLoop>(*m_sim, *dev);
     m_loop->setRecording(true);
     m_loop->start();
     m_timer->start();
@@ -172,6 +293,7 @@ drill::SessionReport SimulationWidget::finish() {
     r.costP50Us = drill::percentile(tm.costUs, 50);
     r.costP99Us = drill::percentile(tm.costUs, 99);
     if (!m_setup->note.empty()) r.warnings = m_setup->note + "; " + r.warnings;
+    stopBrain(); // after the report took the brain's figures
     QString text = QString::fromStdString(r.text());
     if (!m_reportPath.empty()) {
         try {
@@ -227,16 +349,23 @@ bool SimulationWidget::aimAt(int x, int y, double depthMm) {
     // March the session's CT (this thread's copy) to the first bone, then bisect the crossing.
     double prev = -1, t = 0;
     const double len = std::min(glm::length(b - a), 2000.0);
+    // Once the brain is open to touch, its surface (the brain mask, at rest) stops the aim too.
+    const Image* brainMask = m_brainThread && m_setup->brainMask ? &*m_setup->brainMask : nullptr;
+    // While drilling, the wheel's depth counts from the skull as it was (the original CT): the burr
+    // goes as deep as the trainee presses, not on through a groove that is already through.
+    const Image& bone = m_brainThread ? *m_work : m_setup->ct;
+    auto solid = [&](const glm::dvec3& p) {
+        return bone.samplePatient(p, -1000.0) >= 400.0 || (brainMask && brainMask->samplePatient(p, 0.0) >= 0.5);
+    };
     for (t = 0; t < len; t += 0.4) {
-        const double v = m_work->samplePatient(a + dir * t, -1000.0);
-        if (v >= 400.0) break;
+        if (solid(a + dir * t)) break;
         prev = t;
     }
     if (t >= len || prev < 0) return false;
     double lo = prev, hi = t;
     for (int i = 0; i < 20; ++i) {
         const double mid = 0.5 * (lo + hi);
-        (m_work->samplePatient(a + dir * mid, -1000.0) >= 400.0 ? hi : lo) = mid;
+        (solid(a + dir * mid) ? hi : lo) = mid;
     }
     const glm::dvec3 surface = a + dir * hi;
     vtkCamera* cam = ren->GetActiveCamera();
@@ -263,6 +392,8 @@ void SimulationWidget::frame() {
     if (m_loop->latest(snap)) {
         m_scene->setDrill(viewer::standardBurrs()[m_burr], toolMatrix(snap.tick.proxy));
         m_force = snap.tick.force;
+        m_brainForce = snap.tick.brainForce;
+        m_drillRunning = snap.drillOn; // as the device says (a script or the SpaceMouse's button)
         m_time = snap.time;
         m_paused = snap.paused;
         m_brainWarning = snap.tick.brainContact;
@@ -281,13 +412,32 @@ void SimulationWidget::frame() {
     if (m_loop->lastFlap(flap)) {
         m_flapMessage = QString::fromStdString(flap.message);
         m_flapFrames = 200; // about 6 s
+        if (flap.lifted) startBrain(); // the FEM only now: while drilling the brain only warns
+    }
+    pollBrain();
+    if (m_handOver && m_handOver->ended() && !m_handOver->handedOver()) {
+        const drill::ToolPose p = m_handOver->lastPose();
+        m_target = p.tip;
+        m_axis = p.axis;
+        m_drillOn = false;
+        m_depthMm = 0.0;
+        publishDevice();
+        m_handOver->handOver();
     }
     if (m_flapFrames > 0 && --m_flapFrames == 0) m_flapMessage.clear();
     const double f = glm::length(m_force);
     const int bars = int(std::lround(std::clamp(f / 4.0, 0.0, 1.0) * 20));
     QString warn;
     if (m_paused) warn += "PAUSED: the input device was lost or faulted — force is off. R resumes.\n";
-    if (m_brainWarning) warn += "WARNING: the burr touches the brain!\n";
+    if (m_brainWarning && (m_drillOn || !m_brainThread)) warn += "WARNING: the burr touches the brain!\n";
+    if (!m_brainMessage.isEmpty()) warn += m_brainMessage + "\n";
+    if (m_brainThread) {
+        warn += QString("brain: force %1 N, FEM at %2x real time, %3 steps\n")
+                    .arg(glm::length(m_brainForce), 0, 'f', 3)
+                    .arg(m_brainThread->realTimeFactor(), 0, 'f', 2)
+                    .arg(m_brainThread->steps());
+        if (m_brainThread->failed()) warn += "The brain's FEM stopped: " + QString::fromStdString(m_brainThread->failure()) + "\n";
+    }
     if (m_breach) warn += "WARNING: past the inner table (dura)!\n";
     if (!m_setup->note.empty()) warn += QString::fromStdString(m_setup->note) + "\n";
     if (!m_flapMessage.isEmpty()) warn += m_flapMessage + "\n";
@@ -297,7 +447,7 @@ void SimulationWidget::frame() {
                                "End: finish, Esc: planning)\n%8")
                            .arg(QString::fromStdString(viewer::standardBurrs()[m_burr].name))
                            .arg(m_burr + 1)
-                           .arg(m_drillOn ? "ON" : "off")
+                           .arg(m_drillOn || m_drillRunning ? "ON" : "off")
                            .arg(f, 0, 'f', 2)
                            .arg(QString(bars, QChar('|')) + QString(20 - bars, QChar('.')))
                            .arg(m_time, 0, 'f', 1)

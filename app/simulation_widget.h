@@ -13,6 +13,7 @@
 /// releasing the button), 1–9 or [ ] choose directly, F lifts the bone flap once the outline is
 /// cut through, K shows the skin translucent or hides it, R resumes after a pause, F11 full
 /// screen, End finish (report), Esc back to planning.
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -38,6 +39,12 @@ class HidBackend;
 } // namespace devices
 namespace haptics {
 class HapticLoop;
+}
+namespace brainsim {
+class BrainThread;
+}
+namespace viewer {
+class BrainLayer;
 }
 } // namespace trephine
 
@@ -66,6 +73,8 @@ class SimulationWidget : public QWidget {
     /// Puts the burr over the skull where the view's pixel (x, y from the bottom left) shows it,
     /// pressed `depthMm` into it (negative: above). Returns false when that pixel shows no bone.
     bool aimAt(int x, int y, double depthMm);
+    /// Session time (s), as the last handed-over tick says.
+    double sessionTime() const { return m_time; }
     /// Bone removed so far (mm³), as the last handed-over tick says.
     double boneRemovedMm3() const;
     viewer::VtkViewWidget* view() const { return m_view; }
@@ -81,6 +90,18 @@ class SimulationWidget : public QWidget {
     void setHidBackend(std::unique_ptr<devices::HidBackend> b);
     /// The device the session runs with ("SpaceMouse …" or "mouse and keyboard").
     QString deviceName() const;
+    /// Whether the brain deforms under the tool: after the flap is lifted, on a case with a brain
+    /// model, once its FEM is built (a second or two in the background).
+    bool brainActive() const { return m_brainThread != nullptr; }
+    brainsim::BrainThread* brainThread() const { return m_brainThread.get(); }
+    /// A recorded or scripted trajectory that drives the next session's tool first (a demo, a
+    /// teacher's recording, tests); when it ends, the mouse (or SpaceMouse) takes over where it left
+    /// the tool. nullopt: none.
+    void setScript(std::optional<drill::Trajectory> t) { m_script = std::move(t); }
+    /// Whether the script still drives the tool.
+    bool scriptRunning() const;
+    /// The brain's FEM region radius (mm; ≤ 0: the whole brain); takes effect at the next flap.
+    void setBrainRegionRadius(double mm) { m_brainRadius = mm; }
 
   signals:
     void finished(const QString& reportText);
@@ -94,6 +115,9 @@ class SimulationWidget : public QWidget {
     void publishDevice();
     void openMenu();
     void closeMenu(bool take);
+    void startBrain();
+    void pollBrain();
+    void stopBrain();
 
     viewer::VtkViewWidget* m_view = nullptr;
     QLabel* m_overlay = nullptr;
@@ -115,13 +139,24 @@ class SimulationWidget : public QWidget {
     std::unique_ptr<haptics::HapticLoop> m_loop;
     std::string m_reportPath;
     std::size_t m_burr = 3;
-    bool m_drillOn = false;
+    bool m_drillOn = false, m_drillRunning = false;
     double m_depthMm = 0.0;
     glm::dvec3 m_target{0.0}, m_axis{0, 0, 1};
     glm::dvec3 m_force{0.0};
     double m_removed = 0, m_time = 0;
     bool m_paused = false, m_brainWarning = false, m_breach = false;
     std::optional<QPoint> m_mouse;
+    std::optional<drill::Trajectory> m_script;
+    class HandOverDevice;
+    std::unique_ptr<HandOverDevice> m_handOver;
+    // The brain, after the flap: its FEM thread and the tetrahedral ray caster's layer.
+    struct BrainBuild;
+    std::future<std::shared_ptr<BrainBuild>> m_brainBuild;
+    std::unique_ptr<brainsim::BrainThread> m_brainThread;
+    std::unique_ptr<viewer::BrainLayer> m_brainLayer;
+    double m_brainRadius = 35.0;
+    QString m_brainMessage;
+    glm::dvec3 m_brainForce{0.0};
 };
 
 } // namespace trephine::app

@@ -56,3 +56,5 @@ trephine_gtest(test_viewer_rigid SOURCES viewer/test_rigid.cpp NEEDS_DISPLAY LIB
 trephine_gtest(test_planning_faults SOURCES planning/test_faults.cpp LIBS trephine_case trephine_plan trephine_stylefx_io)
 target_compile_definitions(test_planning_faults PRIVATE TREPHINE_BINARY="$<TARGET_FILE:trephine>")
 add_dependencies(test_planning_faults trephine)
+trephine_gtest(test_simulation_brain_case SOURCES simulation/test_brain_touch_case.cpp NEEDS_CASE
+  LIBS trephine_brain_sim trephine_case trephine_mesh_vtu trephine_tetray)

@@ -20,8 +20,11 @@
 #include "app/main_window.h"
 #include "app/simulation.h"
 #include "app/simulation_widget.h"
+#include "simulation/brain/brain_sim.h"
+#include "simulation/drill/trajectory.h"
 #include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
+#include "viewer/core/offscreen.h"
 #include "viewer/core/scenes.h"
 #include "tests/support/fake_hid.h"
 #include "tests/support/test_data.h"
@@ -341,6 +344,96 @@ class TestGui : public QObject {
         QVERIFY(m_window->planDocument().plan().trajectories.size() == 1);
         QVERIFY(m_window->planDocument().plan().trajectories[0] == t);
         QVERIFY(m_window->openCase(m_case)); // leave the shared case open for the other tests
+    }
+
+    void wholeSessionPlanDrillOpenAndTouchTheBrain() {
+        // One session on the default case: a plan at the top of the head (the planning clicks are
+        // tested above; the scripted cut below frees the flap there: at lateral entries the bone
+        // runs on beyond the search cylinder), the trainer, the craniotomy cut by a scripted device
+        // in the live view (the demo trajectory, 20 s a turn), the flap lifted by its button, then
+        // the mouse takes over: aim into the opening, press with the wheel, and the brain dents.
+        QTemporaryDir dir;
+        const QString folder = dir.filePath("case");
+        std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
+        {
+            QVERIFY(m_window->openCase(folder));
+            const glm::dvec3 top = trephine::viewer::topOfHead(*m_window->ct());
+            plan::Plan p;
+            plan::Trajectory tr;
+            tr.entry = top + glm::dvec3(0, 0, 3);
+            tr.target = top - glm::dvec3(0, 0, 60);
+            p.trajectories.push_back(tr);
+            p.selected = 0;
+            plan::savePlan(p, (std::filesystem::path(folder.toStdString()) / "plan.json").string());
+        }
+        QVERIFY(m_window->openCase(folder));
+        const plan::Trajectory t = m_window->planDocument().plan().trajectories.at(0);
+        QVERIFY(t.complete());
+        QVERIFY(m_window->startSimulation());
+        trephine::app::SimulationWidget* sim = m_window->simulationWidget();
+        QVERIFY(sim && sim->running());
+        // The scripted cut, laid out by `trephine sim demo-trajectory --flap` for this plan.
+        trephine::app::DemoTrajectoryOptions demo;
+        demo.caseDir = folder.toStdString();
+        demo.out = dir.filePath("flap.csv").toStdString();
+        demo.flap = true;
+        QCOMPARE(trephine::app::runSimDemoTrajectory(demo), 0);
+        const trephine::drill::Trajectory script = trephine::drill::readTrajectoryCsv(demo.out);
+        sim->setScript(script);
+        const trephine::app::CraniotomySetup setup = trephine::app::makeCraniotomySetup(*m_window->ct(), folder.toStdString(), &t, true);
+        QVERIFY(setup.brainMask.has_value());
+        sim->start(setup, QDir(folder).filePath("session_report.json").toStdString());
+        QVERIFY(sim->scriptRunning());
+        QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-1-start.png"));
+        QTRY_VERIFY_WITH_TIMEOUT(sim->sessionTime() > 0.5 * script.duration(), 300000);
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-2-half.png"));
+        QTRY_VERIFY2_WITH_TIMEOUT(!sim->scriptRunning(), qPrintable(sim->overlayText()), 300000);
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-2b-cut.png"));
+        QVERIFY2(sim->boneRemovedMm3() > 500.0, qPrintable(QString("%1 mm³ removed").arg(sim->boneRemovedMm3())));
+        // The flap came away; the brain's FEM starts only now.
+        QTRY_VERIFY2_WITH_TIMEOUT(sim->brainActive(), qPrintable(sim->overlayText()), 60000);
+        QVERIFY(sim->overlayText().contains("open to touch"));
+        QTest::qWait(500);
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-3-opened.png"));
+        // The mouse: over the opening's middle (the brain's surface under the flap), wheel in 6 mm.
+        const auto surf = trephine::app::brainSurfaceUnderFlap(setup);
+        QVERIFY(surf.has_value());
+        vtkRenderer* ren = sim->view()->renderer();
+        ren->SetWorldPoint(surf->x, surf->y, surf->z, 1.0);
+        ren->WorldToDisplay();
+        const double* dp = ren->GetDisplayPoint();
+        const double dpr = sim->view()->devicePixelRatioF();
+        const QPointF at(dp[0] / dpr, sim->view()->height() - dp[1] / dpr);
+        {
+            QMouseEvent mv(QEvent::MouseMove, at, sim->view()->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+            QApplication::sendEvent(sim->view(), &mv);
+        }
+        QTest::qWait(300);
+        for (int i = 0; i < 12; ++i) { // 0.5 mm a notch
+            QWheelEvent w(at, sim->view()->mapToGlobal(at), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier,
+                          Qt::NoScrollPhase, false);
+            QApplication::sendEvent(sim->view(), &w);
+            QTest::qWait(150);
+        }
+        QVERIFY(sim->overlayText().contains("press 6.0 mm"));
+        QTRY_VERIFY_WITH_TIMEOUT(sim->brainThread()->stats().maxDisplacementMm > 2.0, 60000);
+        QTest::qWait(1000);
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent.png"));
+        sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent-view.png"));
+        QVERIFY(sim->overlayText().contains("brain: force"));
+        const trephine::drill::SessionReport r = sim->finish();
+        QVERIFY(r.flapLifted);
+        QVERIFY(r.brainSimulated);
+        QVERIFY2(r.brainPeakForceN > 0.01, qPrintable(QString("peak force on the brain %1 N").arg(r.brainPeakForceN)));
+        QVERIFY(r.brainMaxDisplacementMm > 2.0);
+        QVERIFY(r.brainTouchS > 0.5);
+        QVERIFY(r.femDynamicElements > 0 && r.femDynamicElements < r.femBrainElements);
+        QFile rep(QDir(folder).filePath("session_report.json"));
+        QVERIFY(rep.open(QIODevice::ReadOnly));
+        QVERIFY(rep.readAll().contains("\"brain\": {\"simulated\": true"));
+        m_window->setMode(Mode::Planning);
+        QVERIFY(m_window->openCase(m_case));
     }
 
     void planningDragPickLayoutAndZoom() {

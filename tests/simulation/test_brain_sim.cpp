@@ -290,3 +290,41 @@ TEST(BrainTouch, DrillSimulatorAddsTheBrainsForceOnceAttached) {
     d.setBrain(nullptr);
     EXPECT_EQ(glm::length(d.step(pose, 1e-3, false).force), 0.0);
 }
+
+TEST(TledMassScaling, MeetsTheTargetStepAndLeavesTheQuasiStaticAnswer) {
+    // The slab's elements have a stable step of ~1.3 ms; ask for 4 ms: every element is scaled.
+    const TetMesh m = slab();
+    fem::FemOptions plain;
+    plain.dampingAlpha = 150.0f;
+    fem::FemOptions scaled = plain;
+    scaled.massScaledStep = 4e-3f;
+    scaled.dynamicMassScaling = true;
+    fem::TledSolver a(m, {fem::Tissue{2000.0f, 0.45f, 1040.0f}}, plain), b(m, {fem::Tissue{2000.0f, 0.45f, 1040.0f}}, scaled);
+    EXPECT_LT(a.model().criticalTimeStep, 2e-3f);
+    EXPECT_NEAR(b.model().criticalTimeStep, 4e-3f, 1e-9f);
+    EXPECT_GT(b.model().addedMassFraction, 1.0);
+    EXPECT_EQ(b.model().massScaledElements, int(m.tetCount()));
+    EXPECT_GT(b.timeStep(), 2.5f * a.timeStep());
+    // The same quasi-static problem: the bottom held, the top's middle pressed 5 mm down.
+    std::vector<int> bottom, top;
+    for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+        if (m.positions[v].z < 1e-3f) bottom.push_back(int(v));
+        if (m.positions[v].z > 29.99f && std::abs(m.positions[v].x - 30) < 6 && std::abs(m.positions[v].y - 30) < 6) top.push_back(int(v));
+    }
+    for (fem::TledSolver* s : {&a, &b}) {
+        s->fixNodes(bottom);
+        for (int v : top) s->prescribe(v, m.positions[std::size_t(v)] - glm::vec3(0, 0, 5));
+        ASSERT_TRUE(s->advance(0.6)) << s->status();
+    }
+    const auto pa = a.displacementsMm(), pb = b.displacementsMm();
+    double worst = 0, biggest = 0;
+    for (std::size_t v = 0; v < pa.size(); ++v) {
+        worst = std::max(worst, double(glm::length(pa[v] - pb[v])));
+        biggest = std::max(biggest, double(glm::length(pa[v])));
+    }
+    EXPECT_NEAR(biggest, 5.0, 1e-3);
+    EXPECT_LT(worst, 0.02 * biggest) << "mass scaling changed the settled shape by " << worst << " mm";
+    // Compressed, the scaled solver kept its step (it made elements heavier instead).
+    EXPECT_EQ(b.timeStep(), 0.5f * 4e-3f);
+    EXPECT_EQ(glm::length(a.reactionForce(top) - b.reactionForce(top)) < 0.05f * glm::length(a.reactionForce(top)), true);
+}

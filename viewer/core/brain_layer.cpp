@@ -112,15 +112,11 @@ tetray::Camera BrainLayer::cameraOf(vtkRenderer* renderer, int width, int height
                           float(c->GetViewAngle()), width, height);
 }
 
-void BrainLayer::composite(vtkRenderer* renderer) {
-    vtkRenderWindow* win = renderer->GetRenderWindow();
-    const int* size = win->GetSize();
-    const int w = size[0], h = size[1];
-    if (w < 1 || h < 1) return;
+std::vector<float> BrainLayer::opaqueDepthOf(vtkRenderer* renderer, int w, int h) {
     const tetray::Camera cam = cameraOf(renderer, w, h);
     // Opaque depth as ray t: VTK's z-buffer (rows bottom-up) through the projection.
     std::vector<float> z(std::size_t(w) * std::size_t(h));
-    win->GetZbufferData(0, 0, w - 1, h - 1, z.data());
+    renderer->GetRenderWindow()->GetZbufferData(0, 0, w - 1, h - 1, z.data());
     double range[2];
     renderer->GetActiveCamera()->GetClippingRange(range);
     const double n = range[0], f = range[1];
@@ -134,6 +130,16 @@ void BrainLayer::composite(vtkRenderer* renderer) {
             const glm::vec3 d = tetray::pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
             opaque[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(zEye / double(glm::dot(d, cam.forward)));
         }
+    return opaque;
+}
+
+void BrainLayer::composite(vtkRenderer* renderer) {
+    vtkRenderWindow* win = renderer->GetRenderWindow();
+    const int* size = win->GetSize();
+    const int w = size[0], h = size[1];
+    if (w < 1 || h < 1) return;
+    const tetray::Camera cam = cameraOf(renderer, w, h);
+    std::vector<float> opaque = opaqueDepthOf(renderer, w, h);
     if (m_haveOccluder) {
         tetray::Params p;
         p.mode = tetray::Mode::Isosurface;

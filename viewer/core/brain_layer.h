@@ -57,6 +57,9 @@ class BrainLayer {
     const char* backendName() const { return m_renderer->name(); }
     /// The ray caster camera of a VTK renderer's active camera and a viewport size.
     static tetray::Camera cameraOf(vtkRenderer* renderer, int width, int height);
+    /// What the renderer drew opaque (its z-buffer, after a render) as ray t (mm) per pixel of the
+    /// ray caster's image (row 0 on top); 3e38 where nothing is.
+    static std::vector<float> opaqueDepthOf(vtkRenderer* renderer, int width, int height);
 
   private:
     std::unique_ptr<tetray::Renderer> m_renderer, m_occluder;

@@ -116,6 +116,8 @@ struct VolumeScene::Impl {
     std::string drillName;
     vtkSmartPointer<RigidVolumeMapper> mapper = vtkSmartPointer<RigidVolumeMapper>::New();
     vtkSmartPointer<vtkLight> light = vtkSmartPointer<vtkLight>::New();
+    vtkSmartPointer<vtkLight> fill = vtkSmartPointer<vtkLight>::New();
+    std::vector<vtkSmartPointer<vtkActor>> extra; ///< other actors this scene added
     VolumePreset preset;
     VolumeMode mode = VolumeMode::Composite;
     vtkSmartPointer<vtkVolume> volume = vtkSmartPointer<vtkVolume>::New();
@@ -142,7 +144,7 @@ VolumeScene::VolumeScene(vtkRenderer* renderer) : m_impl(std::make_unique<Impl>(
     m_impl->light->SetAmbientColor(1, 1, 1);
     m_renderer->AddLight(m_impl->light);
     // A fill light from the camera so that what faces the viewer stays readable.
-    auto fill = vtkSmartPointer<vtkLight>::New();
+    vtkLight* fill = m_impl->fill;
     fill->SetLightTypeToHeadlight();
     fill->SetIntensity(0.45);
     m_renderer->AddLight(fill);
@@ -153,7 +155,15 @@ VolumeScene::VolumeScene(vtkRenderer* renderer) : m_impl(std::make_unique<Impl>(
 }
 
 VolumeScene::~VolumeScene() {
-    if (m_renderer) m_renderer->RemoveVolume(m_impl->volume);
+    // Everything this scene put into the renderer goes with it (a new session on the same view
+    // must not draw the old one's drill, or light the skull twice).
+    if (!m_renderer) return;
+    m_renderer->RemoveVolume(m_impl->volume);
+    for (vtkActor* a : {m_impl->trajLines.Get(), m_impl->trajPoints.Get(), m_impl->trajDiscs.Get(), m_impl->planes.Get(), m_impl->drill.Get()})
+        if (a) m_renderer->RemoveActor(a);
+    for (const auto& a : m_impl->extra) m_renderer->RemoveActor(a);
+    m_renderer->RemoveLight(m_impl->light);
+    m_renderer->RemoveLight(m_impl->fill);
 }
 
 void VolumeScene::setImage(const Image& image, const VolumePreset& preset) {
@@ -276,6 +286,7 @@ void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& col
     actor->GetProperty()->SetEdgeColor(0.45 * colour[0], 0.45 * colour[1], 0.45 * colour[2]);
     actor->GetProperty()->SetSpecular(0.2);
     m_renderer->AddActor(actor);
+    m_impl->extra.push_back(actor);
     // Cut the skull away on the patient's right (LPS: −x) so the brain shows.
     cutAwayBelowX(cutX);
 }

@@ -1,0 +1,296 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "bench/integrated_core.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <thread>
+
+#include "simulation/brain/brain_sim.h"
+#include "simulation/common/error.h"
+#include "simulation/devices/input_device.h"
+#include "simulation/drill/bone_field.h"
+#include "simulation/drill/session.h"
+#include "simulation/haptics/haptic_loop.h"
+
+namespace trephine::bench {
+namespace {
+
+using clock_t_ = std::chrono::steady_clock;
+double since(clock_t_::time_point t0) { return std::chrono::duration<double>(clock_t_::now() - t0).count(); }
+
+template <class T> void writeVec(std::ofstream& f, const std::vector<T>& v) {
+    const std::uint64_t n = v.size();
+    f.write(reinterpret_cast<const char*>(&n), sizeof n);
+    f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(n * sizeof(T)));
+}
+template <class T> void readVec(std::ifstream& f, std::vector<T>& v, const std::string& file) {
+    std::uint64_t n = 0;
+    f.read(reinterpret_cast<char*>(&n), sizeof n);
+    if (!f || n > (std::uint64_t(1) << 32)) throw Error(file + ": truncated or not a Trephine bench scene");
+    v.resize(std::size_t(n));
+    f.read(reinterpret_cast<char*>(v.data()), std::streamsize(n * sizeof(T)));
+    if (!f) throw Error(file + ": truncated");
+}
+
+/// The scripted push: from 8 mm above the brain's surface to 6 mm into it over 1.5 s, held 1 s,
+/// back over 1 s; repeated. Tool axis out of the head.
+drill::Trajectory pushTrajectory(const BrainBenchScene& s, double seconds) {
+    drill::Trajectory t;
+    const glm::dquat q = drill::orientationOf(s.outward);
+    double tt = 0;
+    auto key = [&](double dt, double height) {
+        tt += dt;
+        drill::TrajectorySample k;
+        k.t = tt;
+        k.tip = s.surface + s.outward * height;
+        k.orientation = q;
+        t.samples.push_back(k);
+    };
+    key(0.0, 8.0);
+    while (tt < seconds) {
+        key(1.5, -6.0);
+        key(1.0, -6.0);
+        key(1.0, 8.0);
+    }
+    return t;
+}
+
+brainsim::BrainParams params(const IntegratedCoreOptions& o, double radius) {
+    brainsim::BrainParams p;
+    p.regionRadiusMm = radius;
+    p.preferGpu = o.gpu;
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    p.threads = o.cpuThreads > 0 ? o.cpuThreads : int(hw <= 4 ? 1 : hw - 2);
+    return p;
+}
+
+std::unique_ptr<tetray::Renderer> renderer(bool gpu) {
+    if (gpu)
+        if (auto r = tetray::makeCudaRenderer()) return r;
+    return tetray::makeCpuRenderer();
+}
+
+struct Timing {
+    double p50 = 0, p99 = 0, max = 0, rate = 0, costP99 = 0;
+};
+Timing timingOf(const haptics::HapticTiming& t) {
+    Timing r;
+    r.p50 = drill::percentile(t.periodUs, 50);
+    r.p99 = drill::percentile(t.periodUs, 99);
+    r.max = drill::percentile(t.periodUs, 100);
+    r.rate = r.p50 > 0 ? 1e6 / r.p50 : 0;
+    r.costP99 = drill::percentile(t.costUs, 99);
+    return r;
+}
+
+} // namespace
+
+void saveBrainBenchScene(const BrainBenchScene& s, const std::string& dir) {
+    {
+        std::ofstream f(dir + "/brain.bin", std::ios::binary);
+        if (!f) throw Error(dir + "/brain.bin: cannot write");
+        writeVec(f, s.brain.positions);
+        writeVec(f, s.brain.volumeCoords);
+        writeVec(f, s.brain.tets);
+    }
+    {
+        std::ofstream f(dir + "/mri.bin", std::ios::binary);
+        std::vector<std::uint8_t> v(s.mri.size());
+        for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::uint8_t(std::clamp(std::lround(s.mri[i]), 0L, 255L));
+        writeVec(f, v);
+    }
+    {
+        std::ofstream f(dir + "/depth.bin", std::ios::binary);
+        writeVec(f, s.opaqueDepth);
+    }
+    std::ofstream f(dir + "/scene.txt");
+    f << std::setprecision(17) << s.mriDims.x << ' ' << s.mriDims.y << ' ' << s.mriDims.z << '\n'
+      << s.eye.x << ' ' << s.eye.y << ' ' << s.eye.z << '\n'
+      << s.focal.x << ' ' << s.focal.y << ' ' << s.focal.z << '\n'
+      << s.up.x << ' ' << s.up.y << ' ' << s.up.z << '\n'
+      << s.fovYDeg << ' ' << s.width << ' ' << s.height << '\n'
+      << s.surface.x << ' ' << s.surface.y << ' ' << s.surface.z << '\n'
+      << s.outward.x << ' ' << s.outward.y << ' ' << s.outward.z << '\n';
+    if (!f) throw Error(dir + "/scene.txt: cannot write");
+}
+
+BrainBenchScene loadBrainBenchScene(const std::string& dir) {
+    BrainBenchScene s;
+    std::ifstream t(dir + "/scene.txt");
+    t >> s.mriDims.x >> s.mriDims.y >> s.mriDims.z >> s.eye.x >> s.eye.y >> s.eye.z >> s.focal.x >> s.focal.y >> s.focal.z >> s.up.x >>
+        s.up.y >> s.up.z >> s.fovYDeg >> s.width >> s.height >> s.surface.x >> s.surface.y >> s.surface.z >> s.outward.x >>
+        s.outward.y >> s.outward.z;
+    if (!t) throw Error(dir + "/scene.txt: missing or malformed (export it with 'trephine bench integrated --export DIR')");
+    {
+        std::ifstream f(dir + "/brain.bin", std::ios::binary);
+        readVec(f, s.brain.positions, dir + "/brain.bin");
+        readVec(f, s.brain.volumeCoords, dir + "/brain.bin");
+        readVec(f, s.brain.tets, dir + "/brain.bin");
+        s.brain.buildTopology();
+    }
+    {
+        std::ifstream f(dir + "/mri.bin", std::ios::binary);
+        std::vector<std::uint8_t> v;
+        readVec(f, v, dir + "/mri.bin");
+        s.mri.assign(v.begin(), v.end());
+    }
+    {
+        std::ifstream f(dir + "/depth.bin", std::ios::binary);
+        readVec(f, s.opaqueDepth, dir + "/depth.bin");
+    }
+    if (s.opaqueDepth.size() != std::size_t(s.width) * std::size_t(s.height)) throw Error(dir + "/depth.bin: not width × height");
+    if (s.mri.size() != std::size_t(s.mriDims.x) * std::size_t(s.mriDims.y) * std::size_t(s.mriDims.z))
+        throw Error(dir + "/mri.bin: does not match the dimensions in scene.txt");
+    return s;
+}
+
+int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions& o, std::ostream& out) {
+    out << std::fixed;
+    // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
+    out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs)\n"
+        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | near-tool error mm | force N |\n"
+        << "|---|---|---|---|---|---|---|---|---|\n";
+    std::vector<double> radii = o.radii;
+    std::sort(radii.begin(), radii.end(), [](double a, double b) { return (a <= 0) != (b <= 0) ? a <= 0 : a < b; }); // whole first
+    std::vector<glm::vec3> reference;
+    double fullMsPerBatch = 0;
+    for (double r : radii) {
+        brainsim::BrainSimulator sim(scene.brain, scene.surface, params(o, r));
+        const auto t0 = clock_t_::now();
+        const int batches = 1000;
+        for (int k = 0; k < batches; ++k) {
+            const double depth = std::min(6.0, 6.0 * k / 600.0);
+            sim.setTool({scene.surface + scene.outward * (3.0 - depth), 3.0, true});
+            if (!sim.advance(1e-3)) {
+                out << "FEM failed: " << sim.failure() << "\n";
+                break;
+            }
+        }
+        if (auto* fb = &sim.solver().backend()) fb->synchronize();
+        const double wall = since(t0);
+        std::vector<glm::vec3> pos;
+        sim.positions(pos);
+        double err = 0;
+        if (r <= 0) reference = pos;
+        else if (!reference.empty())
+            for (std::size_t v = 0; v < pos.size(); ++v)
+                if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
+                    err = std::max(err, double(glm::length(pos[v] - reference[v])));
+        const double msPerBatch = 1e3 * wall / batches;
+        if (r <= 0) fullMsPerBatch = msPerBatch;
+        char row[400];
+        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %s | %.3f |\n",
+                      r <= 0 ? "whole brain" : (std::to_string(int(r)) + " mm").c_str(), sim.dynamicElements(), sim.solver().backendName(),
+                      sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch,
+                      r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force));
+        out << row;
+        if (r > 0 && fullMsPerBatch > 0) out << "|  | (" << std::setprecision(1) << fullMsPerBatch / msPerBatch << "x faster than the whole brain) |||||||\n" << std::setprecision(3);
+    }
+
+    // ---- The ray caster alone: the brain through the opening (opaque depth) vs the whole brain.
+    auto ren = renderer(o.gpu);
+    ren->setMesh(tetray::prepareMesh(scene.brain));
+    ren->setVolume(scene.mri, scene.mriDims);
+    tetray::TransferFunction tf;
+    tf.points = {{0.0f, {0.0f, 0.0f, 0.0f}, 0.0f},      {45.0f, {0.55f, 0.25f, 0.25f}, 0.0f},
+                 {75.0f, {0.85f, 0.5f, 0.48f}, 0.12f},  {110.0f, {0.92f, 0.7f, 0.62f}, 0.25f},
+                 {150.0f, {0.97f, 0.9f, 0.82f}, 0.45f}, {255.0f, {1.0f, 0.97f, 0.92f}, 0.6f}};
+    ren->setTransferFunction(tf);
+    const tetray::Camera cam = tetray::lookAt(scene.eye, scene.focal, scene.up, scene.fovYDeg, scene.width, scene.height);
+    tetray::Params rp;
+    rp.mode = tetray::Mode::Fvr;
+    rp.step = 0.5f;
+    rp.illumination = tetray::Illumination::GradientCorrection;
+    rp.headlight = 1;
+    out << "\n## The brain's ray caster alone at " << scene.width << "x" << scene.height << " (" << ren->name() << ")\n"
+        << "| rays | ms/frame | FPS | pixels traced | pixels skipped |\n|---|---|---|---|---|\n";
+    double brainFrameMs = 0;
+    for (int occluded = 1; occluded >= 0; --occluded) {
+        tetray::Image img;
+        ren->render(cam, rp, img, occluded ? &scene.opaqueDepth : nullptr); // warm-up
+        const auto t0 = clock_t_::now();
+        int n = 0;
+        while (since(t0) < std::min(o.seconds, 3.0) || n < 3) {
+            ++rp.frame;
+            ren->render(cam, rp, img, occluded ? &scene.opaqueDepth : nullptr);
+            ++n;
+        }
+        const double ms = 1e3 * since(t0) / n;
+        if (occluded) brainFrameMs = ms;
+        char row[300];
+        std::snprintf(row, sizeof row, "| %s | %.2f | %.1f | %lld | %lld |\n",
+                      occluded ? "only where the opening shows the brain" : "the whole brain (no skull)", ms, 1e3 / ms, img.pixelsTraced,
+                      img.pixelsSkipped);
+        out << row;
+    }
+
+    // ---- Sessions: the haptic loop pushing the brain through the FEM thread, without and with
+    // rendering meanwhile.
+    Image air;
+    {
+        ImageGeometry g;
+        g.dims = glm::ivec3(4);
+        g.spacing = glm::dvec3(100.0);
+        g.origin = scene.surface - glm::dvec3(150.0);
+        air = Image(g, std::vector<std::int16_t>(64, -1000));
+    }
+    out << "\n## Touching the brain: haptic loop at 1 kHz + FEM thread (" << o.femRadius << " mm region)"
+        << (o.gpu ? "" : ", CPU only") << ", " << o.seconds << " s of scripted pushes\n"
+        << "| rendering meanwhile | FPS | FEM steps/s | FEM x real time | haptic rate Hz | period p50/p99/max us | tick p99 us | peak brain force N |\n"
+        << "|---|---|---|---|---|---|---|---|\n";
+    for (int withRender = 0; withRender <= 1; ++withRender) {
+        drill::BoneField bone(air);
+        drill::DrillSimulator dsim(bone);
+        drill::BurrGeometry burr;
+        burr.radius = 3.0;
+        dsim.setBurr(burr);
+        const drill::Trajectory traj = pushTrajectory(scene, o.seconds + 1.0);
+        devices::ScriptedDevice dev(traj);
+        dsim.reset(traj.samples.front().pose());
+        brainsim::BrainThread brain(std::make_unique<brainsim::BrainSimulator>(scene.brain, scene.surface, params(o, o.femRadius)));
+        dsim.setBrain(&brain);
+        haptics::HapticLoop loop(dsim, dev);
+        loop.setDuration(o.seconds);
+        brain.start();
+        loop.start();
+        int frames = 0;
+        const auto t0 = clock_t_::now();
+        const long long s0 = brain.steps();
+        std::vector<glm::vec3> pos;
+        while (loop.running()) {
+            if (withRender) {
+                if (brain.latestPositions(pos)) ren->setPositions(pos);
+                tetray::Image img;
+                ++rp.frame;
+                ren->render(cam, rp, img, &scene.opaqueDepth);
+                ++frames;
+            } else {
+                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            }
+        }
+        loop.stop();
+        const double wall = since(t0);
+        const long long steps = brain.steps() - s0;
+        const double rtf = brain.realTimeFactor();
+        const drill::BrainTouchStats st = brain.stats();
+        brain.stop();
+        dsim.setBrain(nullptr);
+        const Timing tm = timingOf(loop.timing());
+        char row[400];
+        std::snprintf(row, sizeof row, "| %s | %s | %.0f | %.2f | %.1f | %.0f / %.0f / %.0f | %.1f | %.3f |\n",
+                      withRender ? "the brain, ray cast" : "none", withRender ? std::to_string(frames / wall).substr(0, 5).c_str() : "-",
+                      double(steps) / wall, rtf, tm.rate, tm.p50, tm.p99, tm.max, tm.costP99, st.peakForceN);
+        out << row;
+    }
+    out << "\nsummary: brain frame " << std::setprecision(2) << brainFrameMs << " ms (" << 1e3 / std::max(brainFrameMs, 1e-9)
+        << " FPS) at " << scene.width << "x" << scene.height << " on " << ren->name() << "\n";
+    return 0;
+}
+
+} // namespace trephine::bench
