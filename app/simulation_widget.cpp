@@ -438,7 +438,7 @@ void SimulationWidget::frame() {
                     .arg(m_brainThread->steps());
         if (m_brainThread->failed()) warn += "The brain's FEM stopped: " + QString::fromStdString(m_brainThread->failure()) + "\n";
     }
-    if (m_breach) warn += "WARNING: past the inner table (dura)!\n";
+    if (m_breach && (m_drillOn || !m_brainThread)) warn += "WARNING: past the inner table (dura)!\n";
     if (!m_setup->note.empty()) warn += QString::fromStdString(m_setup->note) + "\n";
     if (!m_flapMessage.isEmpty()) warn += m_flapMessage + "\n";
     if (m_spaceMouse) warn += "device: " + QString::fromStdString(m_spaceMouse->status()) + "\n";

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
             if (a == "--cpu") o.gpu = false;
             else if (a == "--seconds" && i + 1 < argc) o.seconds = std::atof(argv[++i]);
             else if (a == "--radius" && i + 1 < argc) o.femRadius = std::atof(argv[++i]);
+            else if (a == "--batch-ms" && i + 1 < argc) o.batchS = 1e-3 * std::atof(argv[++i]);
             else throw std::runtime_error("unknown argument " + a);
         }
         const auto scene = trephine::bench::loadBrainBenchScene(argv[1]);

@@ -67,6 +67,7 @@ brainsim::BrainParams params(const IntegratedCoreOptions& o, double radius) {
     p.preferGpu = o.gpu;
     const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     p.threads = o.cpuThreads > 0 ? o.cpuThreads : int(hw <= 4 ? 1 : hw - 2);
+    p.batchS = o.batchS;
     return p;
 }
 
@@ -241,10 +242,12 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         air = Image(g, std::vector<std::int16_t>(64, -1000));
     }
     out << "\n## Touching the brain: haptic loop at 1 kHz + FEM thread (" << o.femRadius << " mm region)"
-        << (o.gpu ? "" : ", CPU only") << ", " << o.seconds << " s of scripted pushes\n"
+        << (o.gpu ? "" : ", CPU only") << ", FEM batch " << o.batchS * 1e3 << " ms, " << o.seconds << " s of scripted pushes\n"
         << "| rendering meanwhile | FPS | FEM steps/s | FEM x real time | haptic rate Hz | period p50/p99/max us | tick p99 us | peak brain force N |\n"
         << "|---|---|---|---|---|---|---|---|\n";
-    for (int withRender = 0; withRender <= 1; ++withRender) {
+    // Rendering meanwhile: flat out, or paced to a 60 Hz display (what a session does: the GPU and
+    // the CPU are left to the FEM between frames).
+    for (int withRender = 0; withRender <= 2; ++withRender) {
         drill::BoneField bone(air);
         drill::DrillSimulator dsim(bone);
         drill::BurrGeometry burr;
@@ -265,11 +268,13 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         std::vector<glm::vec3> pos;
         while (loop.running()) {
             if (withRender) {
+                const auto f0 = clock_t_::now();
                 if (brain.latestPositions(pos)) ren->setPositions(pos);
                 tetray::Image img;
                 ++rp.frame;
                 ren->render(cam, rp, img, &scene.opaqueDepth);
                 ++frames;
+                if (withRender == 2) std::this_thread::sleep_until(f0 + std::chrono::microseconds(16667));
             } else {
                 std::this_thread::sleep_for(std::chrono::milliseconds(20));
             }
@@ -284,7 +289,7 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         const Timing tm = timingOf(loop.timing());
         char row[400];
         std::snprintf(row, sizeof row, "| %s | %s | %.0f | %.2f | %.1f | %.0f / %.0f / %.0f | %.1f | %.3f |\n",
-                      withRender ? "the brain, ray cast" : "none", withRender ? std::to_string(frames / wall).substr(0, 5).c_str() : "-",
+                      withRender == 2 ? "the brain, ray cast, paced to 60 Hz" : withRender ? "the brain, ray cast flat out" : "none", withRender ? std::to_string(frames / wall).substr(0, 5).c_str() : "-",
                       double(steps) / wall, rtf, tm.rate, tm.p50, tm.p99, tm.max, tm.costP99, st.peakForceN);
         out << row;
     }

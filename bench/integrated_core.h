@@ -42,7 +42,8 @@ struct IntegratedCoreOptions {
     double femRadius = 35.0;  ///< the region of the session rows
     double seconds = 4.0;     ///< each timed part
     bool gpu = true;          ///< CUDA for the FEM and the ray caster when present
-    int cpuThreads = 0;       ///< CPU FEM threads (0: all but two cores on small machines... see .cpp)
+    int cpuThreads = 0;       ///< CPU FEM threads (0: one on ≤ 4 cores, else all but two)
+    double batchS = 1e-3;     ///< the FEM thread's batch (contact update period) in the session rows
 };
 
 /// Runs the core rows, printing a table; `renderFrame` (optional) replaces the ray caster's frame

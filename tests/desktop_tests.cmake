@@ -44,11 +44,16 @@ add_dependencies(test_app_cli trephine)
 add_executable(test_app_gui app/test_gui.cpp)
 set_target_properties(test_app_gui PROPERTIES AUTOMOC ON)
 target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt6::Test)
-add_test(NAME gui.MainWindow COMMAND test_app_gui)
+add_test(NAME gui.MainWindow COMMAND test_app_gui startsWithThreeModes threeDViewRendersTheCase mouseDragRotatesAndWheelZooms
+  badFileShowsADialogAndKeepsTheCase screenshotIsWritten brainVolumeIsDrawnByTheTetrahedralRayCaster
+  planningPlacesTargetAndEntryByClicksAndUndoes planningDragPickLayoutAndZoom styleDesignerLightDragUpdatesEveryStyleAndThePreview)
+# The whole session (plan, a 163 s scripted craniotomy in real time, the brain touched with the
+# mouse) on its own, so that ctest runs it beside the others: about 7 min alone on 2 cores.
+add_test(NAME gui.WholeSession COMMAND test_app_gui wholeSessionPlanDrillOpenAndTouchTheBrain)
 # QtTest stops a test function after 5 min by default; the planning-to-simulation function runs
-# 4-6 min on 2 busy cores.
-set_tests_properties(gui.MainWindow PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV};QTEST_FUNCTION_TIMEOUT=840000"
-  FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 900)
+# 4-6 min on 2 busy cores, the whole session 7-10.
+set_tests_properties(gui.MainWindow gui.WholeSession PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV};QTEST_FUNCTION_TIMEOUT=1140000"
+  FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 1200)
 trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)
 trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
 trephine_gtest(test_stylefx SOURCES stylefx/test_style.cpp NEEDS_CASE LIBS trephine_stylefx_io trephine_stylefx_render trephine_case trephine_viewer_vtk)

@@ -314,7 +314,7 @@ TEST(TledMassScaling, MeetsTheTargetStepAndLeavesTheQuasiStaticAnswer) {
     for (fem::TledSolver* s : {&a, &b}) {
         s->fixNodes(bottom);
         for (int v : top) s->prescribe(v, m.positions[std::size_t(v)] - glm::vec3(0, 0, 5));
-        ASSERT_TRUE(s->advance(0.6)) << s->status();
+        ASSERT_TRUE(s->advance(1.5)) << s->status(); // the heavier body settles slower (overdamped: time ~ alpha m / k)
     }
     const auto pa = a.displacementsMm(), pb = b.displacementsMm();
     double worst = 0, biggest = 0;
