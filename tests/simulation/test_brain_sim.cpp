@@ -234,12 +234,14 @@ TEST(BrainTouch, FemThreadServesTheHapticRateWithoutWaiting) {
     auto sim = std::make_unique<BrainSimulator>(m, glm::dvec3(30, 30, 30), cpuParams(20.0));
     BrainThread bt(std::move(sim));
     bt.start();
-    // 0.6 s of haptic ticks at 1 kHz pushing 4 mm in over the first 0.3 s, then holding.
+    // Haptic ticks at 1 kHz pushing 4 mm in over the first 0.3 s, then holding.
     using clock = std::chrono::steady_clock;
     auto next = clock::now();
     double worstCallUs = 0;
     glm::dvec3 f(0.0);
-    for (int k = 0; k < 600; ++k) {
+    // (Then held on, up to 10 s, until the FEM has caught up: on a loaded CI machine its thread may
+    // get only a fraction of a core.)
+    for (int k = 0; k < 600 || (k < 10000 && (bt.stats().maxDisplacementMm <= 1.0 || bt.steps() <= 50)); ++k) {
         next += std::chrono::milliseconds(1);
         std::this_thread::sleep_until(next);
         const double depth = std::min(4.0, 4.0 * k / 300.0);
