@@ -10,6 +10,7 @@
 #include "planning/brain/mesh_vtu.h"
 #include "planning/case/patient_case.h"
 #include "simulation/brain/brain_sim.h"
+#include "tests/support/test_data.h"
 #include "viewer/tetray/tetray.h"
 
 using namespace trephine;
@@ -17,10 +18,7 @@ using namespace trephine::brainsim;
 
 namespace {
 
-std::string caseDir() {
-    const char* c = std::getenv("TREPHINE_TEST_CASE");
-    return c ? c : "";
-}
+std::string caseDir() { return trephine::test::defaultCaseDir(); }
 
 struct Fixture {
     TetMesh brain;
@@ -49,7 +47,7 @@ ToolSphere tool(double depth) { return {fixture().top + glm::dvec3(0, 0, 3.0 - d
 } // namespace
 
 TEST(DefaultBrain, AScriptedPushDentsOnlyTheContactRegionWithoutInversionAndLetsGo) {
-    if (caseDir().empty()) GTEST_SKIP() << "TREPHINE_TEST_CASE is not set (ctest sets it: the default case fixture)";
+    ASSERT_FALSE(caseDir().empty()) << "TREPHINE_TEST_CASE is not set: run through ctest (its default_case fixture builds the case)";
     const Fixture& f = fixture();
     BrainSimulator s(f.brain, f.top, params());
     const Region& r = s.region();
@@ -93,7 +91,7 @@ TEST(DefaultBrain, AScriptedPushDentsOnlyTheContactRegionWithoutInversionAndLets
 }
 
 TEST(DefaultBrain, TheRayCastersPictureIsTheRestPictureUntilTouchedAndThenChangesOnlyAroundTheContact) {
-    if (caseDir().empty()) GTEST_SKIP() << "TREPHINE_TEST_CASE is not set (ctest sets it: the default case fixture)";
+    ASSERT_FALSE(caseDir().empty()) << "TREPHINE_TEST_CASE is not set: run through ctest (its default_case fixture builds the case)";
     const Fixture& f = fixture();
     const Image mri = PatientCase::open(caseDir()).mri();
     std::vector<float> vox(std::size_t(mri.geometry().voxelCount()));
