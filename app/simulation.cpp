@@ -129,7 +129,11 @@ std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const std::string& 
                                                              const brainsim::BrainParams& p) {
     const fs::path f = fs::path(caseDir) / "brain.vtu";
     if (!fs::exists(f)) throw Error(f.string() + ": the case has no brain model (run 'trephine case register --case " + caseDir + "')");
-    const TetMesh mesh = brain::readVtu(f.string());
+    return makeBrainSimulator(brain::readVtu(f.string()), s, p);
+}
+
+std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const TetMesh& mesh, const CraniotomySetup& s,
+                                                             const brainsim::BrainParams& p) {
     // The region's centre: the brain's surface under the flap, else the mesh vertex nearest it.
     glm::dvec3 c = s.flap.centre;
     if (const auto surf = brainSurfaceUnderFlap(s)) c = *surf;
@@ -222,7 +226,8 @@ int runSimReplay(const ReplayOptions& o) {
         brainsim::BrainParams bp;
         bp.regionRadiusMm = o.femRadiusMm;
         bp.preferGpu = o.gpu;
-        brain = std::make_unique<brainsim::BrainSync>(makeBrainSimulator(o.caseDir, s, bp));
+        const TetMesh mesh = brain::readVtu((fs::path(o.caseDir) / "brain.vtu").string());
+        brain = std::make_unique<brainsim::BrainSync>(makeBrainSimulator(mesh, s, bp));
         sim.setBrain(brain.get());
         std::printf("brain: FEM on %d of %d elements (within %.0f mm of the opening), %s, time step %.3g ms\n",
                     brain->simulator().dynamicElements(), brain->simulator().brainElements(), o.femRadiusMm,
@@ -230,7 +235,6 @@ int runSimReplay(const ReplayOptions& o) {
         if (view) {
             if (!mri) mri = PatientCase::open(o.caseDir).mri();
             brainLayer = std::make_unique<viewer::BrainLayer>();
-            TetMesh mesh = brain::readVtu((fs::path(o.caseDir) / "brain.vtu").string());
             brainLayer->setBrain(mesh, *mri);
             brainLayer->attach(view->renderer);
         }

@@ -46,6 +46,9 @@ std::optional<glm::dvec3> brainSurfaceUnderFlap(const CraniotomySetup& s);
 /// the brain's surface under the flap. Throws Error naming the file when the case has no brain model.
 std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const std::string& caseDir, const CraniotomySetup& s,
                                                              const brainsim::BrainParams& p = {});
+/// The same on a brain mesh already read (positions in the CT's patient mm).
+std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const TetMesh& mesh, const CraniotomySetup& s,
+                                                             const brainsim::BrainParams& p = {});
 /// The drill model's matrix (tool_model.h frame → patient) for a tool pose.
 glm::dmat4 toolMatrix(const drill::ToolPose& p);
 

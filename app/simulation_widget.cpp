@@ -118,8 +118,8 @@ void SimulationWidget::startBrain() {
     m_brainBuild = std::async(std::launch::async, [setup, p] {
         auto b = std::make_shared<BrainBuild>();
         try {
-            b->sim = makeBrainSimulator(setup.caseDir, setup, p);
             b->mesh = brain::readVtu((std::filesystem::path(setup.caseDir) / "brain.vtu").string());
+            b->sim = makeBrainSimulator(b->mesh, setup, p);
             b->mri = PatientCase::open(setup.caseDir).mri();
         } catch (const std::exception& e) {
             b->error = e.what();

@@ -198,11 +198,7 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
     auto ren = renderer(o.gpu);
     ren->setMesh(tetray::prepareMesh(scene.brain));
     ren->setVolume(scene.mri, scene.mriDims);
-    tetray::TransferFunction tf;
-    tf.points = {{0.0f, {0.0f, 0.0f, 0.0f}, 0.0f},      {45.0f, {0.55f, 0.25f, 0.25f}, 0.0f},
-                 {75.0f, {0.85f, 0.5f, 0.48f}, 0.12f},  {110.0f, {0.92f, 0.7f, 0.62f}, 0.25f},
-                 {150.0f, {0.97f, 0.9f, 0.82f}, 0.45f}, {255.0f, {1.0f, 0.97f, 0.92f}, 0.6f}};
-    ren->setTransferFunction(tf);
+    ren->setTransferFunction(tetray::mrBrainTransfer()); // the session's, as BrainLayer uses
     const tetray::Camera cam = tetray::lookAt(scene.eye, scene.focal, scene.up, scene.fovYDeg, scene.width, scene.height);
     tetray::Params rp;
     rp.mode = tetray::Mode::Fvr;

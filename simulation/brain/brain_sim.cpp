@@ -10,20 +10,25 @@
 
 namespace trephine::brainsim {
 
+namespace {
+/// `brain` itself when it has its boundary faces, else a copy in `scratch` with them.
+const TetMesh& withTopology(const TetMesh& brain, TetMesh& scratch) {
+    if (!brain.boundaryFaces.empty()) return brain;
+    scratch.positions = brain.positions;
+    scratch.tets = brain.tets;
+    scratch.buildTopology();
+    return scratch;
+}
+} // namespace
+
 std::vector<char> skullBaseVertices(const TetMesh& brain, double fraction) {
     std::vector<char> held(brain.vertexCount(), 0);
     if (fraction <= 0 || brain.positions.empty()) return held;
     float zlo = 3e38f, zhi = -3e38f;
     for (const glm::vec3& p : brain.positions) zlo = std::min(zlo, p.z), zhi = std::max(zhi, p.z);
     const float limit = zlo + float(fraction) * (zhi - zlo);
-    TetMesh topo;
-    const TetMesh* m = &brain;
-    if (brain.boundaryFaces.empty()) { // topology on a copy: the caller's mesh stays as given
-        topo.positions = brain.positions;
-        topo.tets = brain.tets;
-        topo.buildTopology();
-        m = &topo;
-    }
+    TetMesh scratch;
+    const TetMesh* m = &withTopology(brain, scratch);
     for (const BoundaryFace& f : m->boundaryFaces)
         for (int k = 0; k < 3; ++k) {
             const int v = m->tets[std::size_t(f.tet)][kTetFaces[f.face][k]];
@@ -75,14 +80,8 @@ Region makeRegion(const TetMesh& brain, const glm::dvec3& centre, double radiusM
         if (!brain.labels.empty()) r.mesh.labels.push_back(brain.labels[std::size_t(t)]);
     }
     // The brain's outer surface (not the cut faces of the region, which touch the still brain).
-    TetMesh topo;
-    const TetMesh* m = &brain;
-    if (brain.boundaryFaces.empty()) {
-        topo.positions = brain.positions;
-        topo.tets = brain.tets;
-        topo.buildTopology();
-        m = &topo;
-    }
+    TetMesh scratch;
+    const TetMesh* m = &withTopology(brain, scratch);
     for (const BoundaryFace& f : m->boundaryFaces) {
         if (!in[std::size_t(f.tet)]) continue;
         const glm::ivec4 q = brain.tets[std::size_t(f.tet)];
@@ -117,7 +116,9 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
                                std::unique_ptr<fem::FemBackend> backend)
     : m_p(params), m_rest(brain.positions), m_brainTets(brain.tetCount()) {
     if (!(params.batchS > 0) || !std::isfinite(params.batchS)) throw Error("brain: the FEM batch must be a positive time");
-    m_region = makeRegion(brain, openingCentre, params.regionRadiusMm, skullBaseVertices(brain, params.baseFraction));
+    TetMesh scratch; // the brain's topology, built once for both uses
+    const TetMesh& b = withTopology(brain, scratch);
+    m_region = makeRegion(b, openingCentre, params.regionRadiusMm, skullBaseVertices(b, params.baseFraction));
     fem::FemOptions o;
     o.stress.model = fem::MaterialModel::NeoHookean;
     o.dampingAlpha = params.dampingAlpha;

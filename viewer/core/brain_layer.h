@@ -26,8 +26,7 @@ class vtkRenderer;
 
 namespace trephine::viewer {
 
-/// The T1 MRI transfer function used for the brain (values of an 8-bit T1 such as Colin27).
-tetray::TransferFunction mrBrainTransfer();
+using tetray::mrBrainTransfer; ///< the brain's T1 transfer function (viewer/tetray)
 
 class BrainLayer {
   public:

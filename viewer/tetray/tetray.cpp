@@ -296,4 +296,17 @@ std::unique_ptr<Renderer> makeCudaRenderer() { return nullptr; }
 std::string cudaRendererDevice() { return {}; }
 #endif
 
+tetray::TransferFunction mrBrainTransfer() {
+    // 8-bit T1 (Colin27 scale): CSF < 45 transparent, grey matter ~70–110 rose, white matter
+    // ~120–200 pale; opacity per voxel of path.
+    tetray::TransferFunction tf;
+    tf.points = {{0.0f, {0.0f, 0.0f, 0.0f}, 0.0f},
+                 {45.0f, {0.55f, 0.25f, 0.25f}, 0.0f},
+                 {75.0f, {0.85f, 0.5f, 0.48f}, 0.12f},
+                 {110.0f, {0.92f, 0.7f, 0.62f}, 0.25f},
+                 {150.0f, {0.97f, 0.9f, 0.82f}, 0.45f},
+                 {255.0f, {1.0f, 0.97f, 0.92f}, 0.6f}};
+    return tf;
+}
+
 } // namespace trephine::tetray

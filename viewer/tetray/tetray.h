@@ -51,6 +51,9 @@ struct TransferFunction {
     float hi() const { return points.empty() ? 1.0f : points.back().value; }
 };
 
+/// The T1 MRI transfer function used for the brain (values of an 8-bit T1 such as Colin27).
+TransferFunction mrBrainTransfer();
+
 /// What a frame produced.
 struct Image {
     int width = 0, height = 0;
