@@ -68,6 +68,7 @@ brainsim::BrainParams params(const IntegratedCoreOptions& o, double radius) {
     const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     p.threads = o.cpuThreads > 0 ? o.cpuThreads : int(hw <= 4 ? 1 : hw - 2);
     p.batchS = o.batchS;
+    p.guardIntervalS = o.guardS;
     return p;
 }
 
@@ -154,15 +155,23 @@ BrainBenchScene loadBrainBenchScene(const std::string& dir) {
 int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions& o, std::ostream& out) {
     out << std::fixed;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
-    out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs)\n"
+    out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
         << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | near-tool error mm | force N |\n"
         << "|---|---|---|---|---|---|---|---|---|\n";
     std::vector<double> radii = o.radii;
     std::sort(radii.begin(), radii.end(), [](double a, double b) { return (a <= 0) != (b <= 0) ? a <= 0 : a < b; }); // whole first
     std::vector<glm::vec3> reference;
-    double fullMsPerBatch = 0;
+    double fullMsPerBatch = 0, guardedMs = 0;
+    // Each region with the session's guards; the session's region also guarded every batch.
+    std::vector<std::pair<double, double>> rows;
     for (double r : radii) {
-        brainsim::BrainSimulator sim(scene.brain, scene.surface, params(o, r));
+        rows.emplace_back(r, o.guardS);
+        if (std::abs(r - o.femRadius) < 1e-9 && o.guardS > 0) rows.emplace_back(r, 0.0);
+    }
+    for (const auto& [r, guard] : rows) {
+        brainsim::BrainParams bp = params(o, r);
+        bp.guardIntervalS = guard;
+        brainsim::BrainSimulator sim(scene.brain, scene.surface, bp);
         const auto t0 = clock_t_::now();
         const int batches = 1000;
         for (int k = 0; k < batches; ++k) {
@@ -187,11 +196,15 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         if (r <= 0) fullMsPerBatch = msPerBatch;
         char row[400];
         std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %s | %.3f |\n",
-                      r <= 0 ? "whole brain" : (std::to_string(int(r)) + " mm").c_str(), sim.dynamicElements(), sim.solver().backendName(),
+                      (r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm" + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
+                      sim.dynamicElements(), sim.solver().backendName(),
                       sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch,
                       r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force));
         out << row;
-        if (r > 0 && fullMsPerBatch > 0) out << "|  | (" << std::setprecision(1) << fullMsPerBatch / msPerBatch << "x faster than the whole brain) |||||||\n" << std::setprecision(3);
+        if (guard != o.guardS && guardedMs > 0)
+            out << "|  | (guards every " << o.guardS * 1e3 << " ms: " << std::setprecision(2) << msPerBatch / guardedMs << "x faster than every batch) |||||||\n" << std::setprecision(3);
+        if (r > 0 && std::abs(r - o.femRadius) < 1e-9 && guard == o.guardS) guardedMs = msPerBatch;
+        if (r > 0 && fullMsPerBatch > 0 && guard == o.guardS) out << "|  | (" << std::setprecision(1) << fullMsPerBatch / msPerBatch << "x faster than the whole brain) |||||||\n" << std::setprecision(3);
     }
 
     // ---- The ray caster alone: the brain through the opening (opaque depth) vs the whole brain.

@@ -15,6 +15,7 @@
 
 #include <glm/glm.hpp>
 
+#include "simulation/brain/brain_sim.h"
 #include "simulation/mesh/tet_mesh.h"
 #include "viewer/tetray/tetray.h"
 
@@ -44,6 +45,7 @@ struct IntegratedCoreOptions {
     bool gpu = true;          ///< CUDA for the FEM and the ray caster when present
     int cpuThreads = 0;       ///< CPU FEM threads (0: one on ≤ 4 cores, else all but two)
     double batchS = 1e-3;     ///< the FEM thread's batch (contact update period) in the session rows
+    double guardS = brainsim::BrainParams{}.guardIntervalS; ///< the solver's guards (fem::FemOptions::guardIntervalS); the FEM table adds a row guarded every batch
 };
 
 /// Runs the core rows, printing a table; `renderFrame` (optional) replaces the ray caster's frame

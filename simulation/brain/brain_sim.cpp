@@ -124,6 +124,7 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     o.dampingAlpha = params.dampingAlpha;
     o.massScaledStep = float(params.massScaledStepS);
     o.threads = params.threads;
+    o.guardIntervalS = params.guardIntervalS;
     // Under a tool the compressed elements beside it would shrink the whole brain's step 25-fold
     // (0.2 ms to 8 µs at a 6 mm push on the default brain); they get heavier instead.
     o.dynamicMassScaling = params.massScaledStepS > 0;
@@ -146,7 +147,7 @@ BrainSimulator::~BrainSimulator() = default;
 
 void BrainSimulator::updateContact() {
     const std::size_t N = m_region.mesh.vertexCount();
-    m_disp = m_solver->displacementsMm();
+    // m_disp: the state after the last batch (read once per batch, in advance()).
     std::vector<glm::dvec3> p(N);
     for (std::size_t i = 0; i < N; ++i) p[i] = glm::dvec3(m_region.mesh.positions[i]) + glm::dvec3(m_disp[i]);
     std::vector<int> newHeld;
@@ -233,7 +234,8 @@ bool BrainSimulator::advance(double seconds) {
     m_status.simTime = m_solver->simulatedTime();
     m_status.tool = m_tool;
     m_status.heldNodes = int(m_heldList.size());
-    m_status.force = m_heldList.empty() ? glm::dvec3(0.0) : glm::dvec3(m_solver->reactionForce(m_heldList));
+    m_disp = m_solver->displacementsMm(); // the one read-back of a batch: for the force, the next contact and the renderer
+    m_status.force = m_heldList.empty() ? glm::dvec3(0.0) : glm::dvec3(m_solver->reactionForce(m_heldList, m_disp));
     double maxd = 0;
     for (const glm::vec3& d : m_disp) maxd = std::max(maxd, double(glm::length(d)));
     m_status.maxDisplacementMm = maxd;

@@ -57,6 +57,9 @@ struct BrainParams {
     /// Selective mass scaling to this stable step (s; 0: off): a patient mesh's few slivers would
     /// otherwise set a step of microseconds for the whole brain (the default brain: 5 µs).
     double massScaledStepS = 4e-4;
+    /// The solver's guards (stable-step scan, mass re-scaling, energy check) every this many
+    /// simulated seconds instead of every batch (fem::FemOptions::guardIntervalS; 0: every batch).
+    double guardIntervalS = 0.01;
     int threads = 0;              ///< CPU backend's threads (0: all cores)
 };
 

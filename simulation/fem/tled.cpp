@@ -402,11 +402,13 @@ void TledSolver::rescaleMasses(const Scan& sc) {
     std::vector<float> mass = m_model.baseMass;
     double added = 0;
     int scaled = 0;
+    m_elementScaleInUse.assign(m_model.tets.size(), 1.0f);
     for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
         const float st = sc.elementSteps[e];
         if (!(st < target)) continue;
         const double k = double(target) / std::max(double(st), 1e-9);
         const double extra = double(m_model.elementMass[e]) * std::min(k * k - 1.0, 1e4);
+        m_elementScaleInUse[e] = float(std::sqrt(1.0 + std::min(k * k - 1.0, 1e4))); // its step grows by √(mass ratio)
         for (int a = 0; a < 4; ++a) mass[std::size_t(m_model.tets[e][a])] += float(extra / 4.0);
         added += extra;
         ++scaled;
@@ -424,6 +426,21 @@ bool TledSolver::step(int steps) {
 }
 
 bool TledSolver::advance(double seconds) {
+    bool rolledBack = false;
+    if (m_opt.guardIntervalS > 0 && m_haveCheckpoint && seconds > 1e-12) {
+        if (m_guardEveryCall == 0 && m_sinceGuard + seconds < m_opt.guardIntervalS - 1e-12) {
+            // Between guards: the boundary and the steps, nothing read back.
+            pushBoundary();
+            const int n = std::max(1, int(std::ceil(seconds / m_dt - 1e-6)));
+            m_backend->step(n, stepCoefficients(m_dt, m_opt.dampingAlpha));
+            m_time += double(n) * m_dt;
+            m_sinceGuard += double(n) * m_dt;
+            return true;
+        }
+        rolledBack = !checkSinceGuard();
+        if (m_guardEveryCall > 0) --m_guardEveryCall;
+    }
+    const std::string rollback = rolledBack ? m_status : std::string();
     double remaining = seconds;
     while (remaining > 1e-12) {
         FemState before;
@@ -458,15 +475,15 @@ bool TledSolver::advance(double seconds) {
         if (!ok) return false;
         remaining -= double(m_dt) * n;
     }
+    if (rolledBack) m_status = "ok (" + rollback + ")";
     return true;
 }
 
-bool TledSolver::tryStep(int steps, const FemState& before) {
-    pushBoundary();
-    // What the boundary conditions may legitimately put in: the strain of the state with the
+double TledSolver::allowedEnergy(const FemState& from) const {
+    // What the boundary conditions may legitimately put in: the strain of `from` with the
     // constrained nodes moved to their targets, plus a bound on the external forces' work (each
     // force pushing its node across the whole body).
-    FemState probe = before;
+    FemState probe = from;
     double extWork = 0;
     for (std::size_t n = 0; n < probe.u.size(); ++n) {
         for (int k = 0; k < 3; ++k)
@@ -474,13 +491,80 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
         extWork += double(glm::length(m_external[n]));
     }
     extWork *= m_bodyDiagonal;
-    const double allowed = std::max(m_energyScale, energyOf(probe).total() + extWork);
+    return std::max(m_energyScale, energyOf(probe).total() + extWork);
+}
+
+namespace {
+bool allFinite(const FemState& s) {
+    for (const glm::dvec3& u : s.u)
+        if (!std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z)) return false;
+    return true;
+}
+} // namespace
+
+int TledSolver::invertedElements(const FemState& st) const {
+    int inverted = 0;
+    const auto E = std::int64_t(m_model.tets.size());
+#pragma omp parallel for reduction(+ : inverted) schedule(static)
+    for (std::int64_t ee = 0; ee < E; ++ee) {
+        const auto e = std::size_t(ee);
+        const glm::ivec4 t = m_model.tets[e];
+        const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
+                                                                   st.u[std::size_t(t.w)], m_model.DmInv[e]);
+        inverted += glm::determinant(F) <= 0 ? 1 : 0;
+    }
+    return inverted;
+}
+
+bool TledSolver::checkSinceGuard() {
+    if (m_sinceGuard <= 0) return true;
+    ++m_guards;
+    FemState now;
+    m_backend->getState(now);
+    const bool finite = allFinite(now);
+    const double allowed = allowedEnergy(m_checkpoint);
+    const double e = finite ? energyOf(now).total() : std::numeric_limits<double>::infinity();
+    // Between guards nothing re-estimated the step: elements that inverted since are a sign of
+    // a step too large for the tissue as it is now, before the energy shows it.
+    const int inverted = finite ? invertedElements(now) : 0;
+    // And the step the batches took must still be stable for the tissue as it is now (with the
+    // masses they ran with): compressed further since the guard, it may no longer be.
+    float stable = std::numeric_limits<float>::max();
+    if (finite && (m_opt.adaptiveStep || !m_elementScaleInUse.empty())) {
+        const Scan sc = scan(now);
+        if (sc.elementSteps.empty() || m_elementScaleInUse.size() != sc.elementSteps.size()) stable = sc.criticalStep;
+        else
+            for (std::size_t k = 0; k < sc.elementSteps.size(); ++k) stable = std::min(stable, sc.elementSteps[k] * m_elementScaleInUse[k]);
+    }
+    if (finite && std::isfinite(e) && e <= m_opt.energyGrowthLimit * allowed && inverted <= m_checkpointInverted) {
+        // Sound, but with less than a quarter of the step's margin left: guard every batch for a
+        // while (each re-estimates the step) instead of rolling the tissue back.
+        if (stable < 1.25f * m_dt) {
+            m_guardEveryCall = std::max(m_guardEveryCall, 10);
+            ++m_guardTightenings;
+        }
+        return true;
+    }
+    std::ostringstream s;
+    s << "rolled back " << m_sinceGuard * 1e3 << " ms to the last guarded state: ";
+    if (!finite) s << "non-finite positions";
+    else if (inverted > m_checkpointInverted) s << inverted << " elements inverted (" << m_checkpointInverted << " before)";
+    else s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
+    m_backend->setState(m_checkpoint);
+    m_status = s.str();
+    m_sinceGuard = 0;
+    ++m_guardRollbacks;
+    m_guardEveryCall = 50; // careful for a while
+    return false;
+}
+
+bool TledSolver::tryStep(int steps, const FemState& before) {
+    pushBoundary();
+    const double allowed = allowedEnergy(before);
     m_backend->step(steps, stepCoefficients(m_dt, m_opt.dampingAlpha));
     FemState after;
     m_backend->getState(after);
-    bool finite = true;
-    for (std::size_t i = 0; i < after.u.size() && finite; ++i)
-        finite = std::isfinite(after.u[i].x) && std::isfinite(after.u[i].y) && std::isfinite(after.u[i].z);
+    const bool finite = allFinite(after);
     const double e = finite ? energyOf(after).total() : std::numeric_limits<double>::infinity();
     if (!finite || !std::isfinite(e) || e > m_opt.energyGrowthLimit * allowed) {
         m_backend->setState(before);
@@ -495,6 +579,12 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
     m_energyScale = std::max(m_energyScale, e);
     m_time += double(steps) * m_dt;
     m_status = "ok";
+    if (m_opt.guardIntervalS > 0) {
+        m_checkpointInverted = invertedElements(after);
+        m_checkpoint = std::move(after);
+        m_haveCheckpoint = true;
+        m_sinceGuard = 0;
+    }
     return true;
 }
 
@@ -535,12 +625,43 @@ std::vector<glm::mat3> TledSolver::deformationGradients() {
     return F;
 }
 
+template <class Disp> glm::dvec3 TledSolver::reactionOf(const std::vector<int>& nodes, const Disp& u) const {
+    const std::size_t N = m_model.restPositions.size();
+    std::vector<char> held(N, 0);
+    std::vector<int> elems;
+    elems.reserve(nodes.size() * 24);
+    for (int n : nodes) {
+        if (n < 0 || std::size_t(n) >= N)
+            throw Error("FEM reaction force: node " + std::to_string(n) + " is not in the mesh (" + std::to_string(N) + " nodes)");
+        held[std::size_t(n)] = 1;
+        for (int k = m_model.incidenceOffset[std::size_t(n)]; k < m_model.incidenceOffset[std::size_t(n) + 1]; ++k)
+            elems.push_back(m_model.incidence[std::size_t(k)] / 4);
+    }
+    std::sort(elems.begin(), elems.end());
+    elems.erase(std::unique(elems.begin(), elems.end()), elems.end());
+    glm::dvec3 sum(0.0);
+    for (int ei : elems) {
+        const auto e = std::size_t(ei);
+        const glm::ivec4 t = m_model.tets[e];
+        const ElementForces f = elementForces(u(std::size_t(t.x)), u(std::size_t(t.y)), u(std::size_t(t.z)), u(std::size_t(t.w)),
+                                              m_model.DmInv[e], m_model.volume[e], m_model.lame[e], m_opt.stress);
+        for (int a = 0; a < 4; ++a)
+            if (held[std::size_t(t[a])]) sum += glm::dvec3(f.f[a]);
+    }
+    return sum;
+}
+
 glm::vec3 TledSolver::reactionForce(const std::vector<int>& nodes) {
-    std::vector<glm::vec3> f;
-    m_backend->elasticForces(f);
-    glm::dvec3 sum(0);
-    for (int n : nodes) sum += glm::dvec3(f.at(std::size_t(n)));
-    return glm::vec3(sum);
+    FemState s;
+    m_backend->getState(s);
+    return glm::vec3(reactionOf(nodes, [&](std::size_t i) { return s.u[i]; }));
+}
+
+glm::vec3 TledSolver::reactionForce(const std::vector<int>& nodes, const std::vector<glm::vec3>& displacementsMm) const {
+    if (displacementsMm.size() != m_model.restPositions.size())
+        throw Error("FEM reaction force: " + std::to_string(displacementsMm.size()) + " displacements for " +
+                    std::to_string(m_model.restPositions.size()) + " nodes");
+    return glm::vec3(reactionOf(nodes, [&](std::size_t i) { return glm::dvec3(displacementsMm[i]) * 1e-3; }));
 }
 
 EnergyReport TledSolver::energyOf(const FemState& s) const {

@@ -60,6 +60,16 @@ struct FemOptions {
     /// stable step falls below massScaledStep, instead of shrinking the step for the whole body.
     /// For quasi-static tissue under a tool: a few elements beside the tool get heavier.
     bool dynamicMassScaling = false;
+    /// Simulated seconds between the solver's guards (the stable-step scan, dynamic mass scaling
+    /// and the energy check, each a pass over every element on the host); 0: at every advance().
+    /// Between guards a batch only uploads the boundary and launches the steps (on a GPU the
+    /// guards' host passes and read-backs cost more than a small region's steps). A guard that
+    /// finds the state blown up (non-finite, or its energy over the limit) rolls back to the last
+    /// guarded state and goes on guarding every call for a while; so does one that finds more
+    /// inverted elements than the last guard did. A guard that finds the tissue compressed so far
+    /// that the step has less than a quarter of its margin left guards every call for a while
+    /// (each re-estimates the step), without a roll-back.
+    double guardIntervalS = 0.0;
 };
 
 /// Flat arrays the backends consume (SI units). Built once per mesh.
@@ -176,7 +186,10 @@ class TledSolver {
     /// Per-element deformation gradient F (for the renderer's illumination correction).
     std::vector<glm::mat3> deformationGradients();
     /// Sum of the elastic forces on `nodes` (N): the force the tissue exerts on a tool holding them.
+    /// Evaluates only the elements around the nodes.
     glm::vec3 reactionForce(const std::vector<int>& nodes);
+    /// The same for displacements the caller already read (displacementsMm()), without a read-back.
+    glm::vec3 reactionForce(const std::vector<int>& nodes, const std::vector<glm::vec3>& displacementsMm) const;
     EnergyReport energy();
     /// Smallest det F over the elements, and the number of inverted elements.
     std::pair<float, int> inversionReport();
@@ -186,6 +199,11 @@ class TledSolver {
     /// See FemBackend::displacementBuffer (after synchronize()).
     const glm::dvec3* displacementBuffer() const { return m_backend->displacementBuffer(); }
     double simulatedTime() const { return m_time; }
+    /// Guards run so far (see FemOptions::guardIntervalS), and how many of them rolled back.
+    long long guards() const { return m_guards; }
+    int guardRollbacks() const { return m_guardRollbacks; }
+    /// Guards that found the step's margin nearly used up and guarded every batch for a while.
+    int guardTightenings() const { return m_guardTightenings; }
     /// Dynamic mass scaling's current extra mass over the body's mass, and how many elements carry it.
     double dynamicAddedMassFraction() const { return m_dynAdded; }
     int dynamicScaledElements() const { return m_dynScaled; }
@@ -198,6 +216,12 @@ class TledSolver {
     void rescaleMasses(const Scan& sc);
     Scan scan(const FemState& s) const;
     bool tryStep(int steps, const FemState& before);
+    /// The guard between unguarded batches: false when the state had to be rolled back.
+    bool checkSinceGuard();
+    /// The energy a batch from `from` may reach (see FemOptions::energyGrowthLimit).
+    double allowedEnergy(const FemState& from) const;
+    int invertedElements(const FemState& s) const;
+    template <class Disp> glm::dvec3 reactionOf(const std::vector<int>& nodes, const Disp& u) const;
     void pushBoundary();
     EnergyReport energyOf(const FemState& s) const;
     TledModel m_model;
@@ -213,6 +237,17 @@ class TledSolver {
     std::string m_status = "ok";
     double m_dynAdded = 0, m_bodyMass = 0;
     int m_dynScaled = 0;
+    // FemOptions::guardIntervalS: the last guarded state, time since, and calls left that guard
+    // every batch after a roll-back.
+    FemState m_checkpoint;
+    bool m_haveCheckpoint = false;
+    int m_checkpointInverted = 0;
+    std::vector<float> m_elementScaleInUse; ///< dynamic mass scaling: each element's step factor from its added mass
+    double m_sinceGuard = 0;
+    int m_guardEveryCall = 0;
+    long long m_guards = 0;
+    int m_guardRollbacks = 0;
+    int m_guardTightenings = 0;
 };
 
 } // namespace trephine::fem

@@ -473,3 +473,126 @@ TEST(TledSolver, SubstepsCoverTheHapticPeriod) {
     EXPECT_LT((n - 1) * s.timeStep(), 1e-3);
     EXPECT_THROW(s.fixNodes({-1}), Error);
 }
+
+TEST(TledGuards, GuardedSolverFollowsTheEveryBatchOneWithAFractionOfTheGuards) {
+    // Pass: a cube pressed 3 mm over 0.1 s in 1 ms batches and held 0.1 s, guarded every 10 ms
+    // instead of every batch: within 1 % of the every-batch solver's displacements and reaction
+    // force, with about 20 guards, none rolled back. The local reaction force (elements around the
+    // nodes only) equals the sum of every element's forces on those nodes.
+    TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
+    FemOptions every = damped(MaterialModel::NeoHookean, 150.0f);
+    FemOptions guarded = every;
+    guarded.guardIntervalS = 0.01;
+    TledSolver a(mesh, {Tissue{}}, every), b(mesh, {Tissue{}}, guarded);
+    const std::vector<int> bottom = nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; });
+    const std::vector<int> top = nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f && p.x > 2 && p.x < 8 && p.y > 2 && p.y < 8; });
+    ASSERT_FALSE(top.empty());
+    for (TledSolver* s : {&a, &b}) {
+        s->fixNodes(bottom);
+        for (int ms = 1; ms <= 200; ++ms) {
+            const float press = 3.0f * std::min(1.0f, float(ms) / 100.0f);
+            for (int n : top) s->prescribe(n, mesh.positions[std::size_t(n)] - glm::vec3(0, 0, press));
+            ASSERT_TRUE(s->advance(1e-3)) << s->status();
+        }
+    }
+    EXPECT_EQ(a.guards(), 0);
+    EXPECT_GE(b.guards(), 15);
+    EXPECT_LE(b.guards(), 25);
+    EXPECT_EQ(b.guardRollbacks(), 0);
+    const auto da = a.displacementsMm(), db = b.displacementsMm();
+    double worst = 0, biggest = 0;
+    for (std::size_t v = 0; v < da.size(); ++v) {
+        worst = std::max(worst, double(glm::length(da[v] - db[v])));
+        biggest = std::max(biggest, double(glm::length(da[v])));
+    }
+    EXPECT_NEAR(biggest, 3.0, 1e-3);
+    EXPECT_LT(worst, 0.01 * biggest) << "guarding every 10 ms moved a node by " << worst << " mm";
+    const glm::vec3 fa = a.reactionForce(top), fb = b.reactionForce(top);
+    EXPECT_GT(fa.z, 0.0f) << "the tissue pushes the tool back up";
+    EXPECT_LT(glm::length(fa - fb), 0.01f * glm::length(fa));
+    // The local reaction against every element's forces, and from the caller's displacements.
+    std::vector<glm::vec3> all;
+    b.backend().elasticForces(all);
+    glm::dvec3 sum(0.0);
+    for (int n : top) sum += glm::dvec3(all[std::size_t(n)]);
+    EXPECT_LT(glm::length(glm::dvec3(fb) - sum), 1e-5 * glm::length(sum));
+    EXPECT_LT(glm::length(b.reactionForce(top, db) - fb), 1e-3f * glm::length(fb));
+    EXPECT_THROW(b.reactionForce({int(mesh.vertexCount())}), Error);
+    EXPECT_THROW(b.reactionForce(top, std::vector<glm::vec3>(3)), Error);
+}
+
+TEST(TledGuards, FastCompressionBetweenGuardsTightensThem) {
+    // Pass: a step just under the rest state's critical one, guards every 20 ms; the top is
+    // driven down to 40 % of the height within 20 ms (the compressed elements' stable step falls
+    // below the step the batches between guards take). A guard sees the margin gone and guards
+    // every batch for a while (each re-estimates the step), like the every-batch solver: no
+    // roll-back, nothing inverted, the step smaller, the shape within 2 % of the every-batch one.
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(10));
+    const std::vector<int> top = nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; });
+    std::vector<std::vector<glm::vec3>> shapes;
+    for (double interval : {0.0, 0.02}) {
+        FemOptions o = damped(MaterialModel::NeoHookean, 50.0f);
+        o.timeStep = 0.85f * buildTledModel(mesh, {Tissue{}}).criticalTimeStep;
+        o.guardIntervalS = interval;
+        TledSolver s(mesh, {Tissue{}}, o);
+        symmetryPlanes(s, mesh); // free to bulge: a homogeneous compression
+        for (int i = 0; i < 41; ++i) ASSERT_TRUE(s.advance(1e-3)) << s.status();
+        for (int i = 0; i < 300; ++i) {
+            const float h = 1.0f - 0.6f * std::min(1.0f, float(i + 1) / 20.0f);
+            for (int n : top) {
+                const glm::vec3 p = mesh.positions[std::size_t(n)];
+                s.prescribe(n, p * glm::vec3(1, 1, h), kConstrainZ | (std::abs(p.x) < 1e-4f ? kConstrainX : 0u) | (std::abs(p.y) < 1e-4f ? kConstrainY : 0u));
+            }
+            ASSERT_TRUE(s.advance(1e-3)) << "call " << i << ": " << s.status();
+        }
+        if (interval > 0) {
+            EXPECT_GE(s.guardTightenings(), 1);
+            EXPECT_EQ(s.guardRollbacks(), 0);
+        }
+        EXPECT_LT(s.timeStep(), o.timeStep) << "compressed, the step is smaller";
+        EXPECT_EQ(s.inversionReport().second, 0) << "guards every " << interval << " s";
+        shapes.push_back(s.displacementsMm());
+    }
+    double worst = 0;
+    for (std::size_t v = 0; v < shapes[0].size(); ++v) worst = std::max(worst, double(glm::length(shapes[0][v] - shapes[1][v])));
+    EXPECT_LT(worst, 0.02 * 6.0) << "mm";
+}
+
+TEST(TledGuards, ABrokenStateIsRolledBackAtTheNextGuard) {
+    // Pass: between guards (every 10 ms) the state is broken behind the solver's back (a NaN, as
+    // a blown-up batch would leave): the unguarded batches do not look, the next guard does. It
+    // rolls back to the last guarded state (finite, the same displacements), says so, counts it,
+    // and the solver goes on.
+    TetMesh mesh = makeBoxMesh(3, 3, 3, glm::vec3(10));
+    FemOptions o = damped(MaterialModel::NeoHookean, 150.0f);
+    o.guardIntervalS = 0.01;
+    TledSolver s(mesh, {Tissue{}}, o);
+    s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    const std::vector<int> top = nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; });
+    for (int n : top) s.prescribe(n, mesh.positions[std::size_t(n)] - glm::vec3(0, 0, 1));
+    long long guards = 0;
+    for (int i = 0; i < 100 && (guards < 3 || s.guards() == guards); ++i) {
+        guards = s.guards();
+        ASSERT_TRUE(s.advance(1e-3)) << s.status();
+    }
+    ASSERT_GT(s.guards(), guards) << "a guard just ran";
+    const std::vector<glm::vec3> guarded = s.displacementsMm();
+    ASSERT_TRUE(s.advance(1e-3)); // unguarded
+    FemState st;
+    s.backend().getState(st);
+    st.u[5] = glm::dvec3(std::nan(""));
+    s.backend().setState(st);
+    bool said = false;
+    for (int i = 0; i < 12 && s.guardRollbacks() == 0; ++i) {
+        ASSERT_TRUE(s.advance(1e-3)) << s.status();
+        said = s.status().find("rolled back") != std::string::npos && s.status().find("non-finite") != std::string::npos;
+    }
+    EXPECT_EQ(s.guardRollbacks(), 1);
+    EXPECT_TRUE(said) << s.status();
+    for (const auto& p : s.positionsMm()) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+    // One every-batch batch on from the guarded state: close to it (the body was nearly settled).
+    const std::vector<glm::vec3> now = s.displacementsMm();
+    for (std::size_t v = 0; v < now.size(); ++v) EXPECT_LT(glm::length(now[v] - guarded[v]), 0.05f) << "node " << v;
+    for (int i = 0; i < 100; ++i) ASSERT_TRUE(s.advance(1e-3)) << s.status();
+    EXPECT_EQ(s.guardRollbacks(), 1);
+}
