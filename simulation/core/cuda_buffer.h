@@ -56,6 +56,18 @@ template <class T> struct DeviceBuffer {
         v.resize(count);
         if (count) TREPHINE_CUDA(cudaMemcpy(v.data(), ptr, count * sizeof(T), cudaMemcpyDeviceToHost));
     }
+    /// The same, ordered on `stream` only (not behind other work on the default stream, such as
+    /// a renderer's frame); returns once the copy is done.
+    void upload(const std::vector<T>& v, cudaStream_t stream) {
+        allocate(v.size());
+        if (!v.empty()) TREPHINE_CUDA(cudaMemcpyAsync(ptr, v.data(), v.size() * sizeof(T), cudaMemcpyHostToDevice, stream));
+        TREPHINE_CUDA(cudaStreamSynchronize(stream));
+    }
+    void download(std::vector<T>& v, cudaStream_t stream) const {
+        v.resize(count);
+        if (count) TREPHINE_CUDA(cudaMemcpyAsync(v.data(), ptr, count * sizeof(T), cudaMemcpyDeviceToHost, stream));
+        TREPHINE_CUDA(cudaStreamSynchronize(stream));
+    }
     void zero() {
         if (count) TREPHINE_CUDA(cudaMemset(ptr, 0, count * sizeof(T)));
     }

@@ -87,7 +87,14 @@ class CudaBackend final : public FemBackend {
   public:
     const glm::dvec3* displacementBuffer() const override { return m_u.ptr; }
     bool displacementBufferOnDevice() const override { return true; }
-    CudaBackend() { TREPHINE_CUDA(cudaStreamCreateWithFlags(&m_stream, cudaStreamNonBlocking)); }
+    CudaBackend() {
+        // The FEM's stream at the device's highest priority: its small batches are latency-bound
+        // (the haptic force waits for them), and the ray caster's frames, launched on a normal
+        // stream, would otherwise hold every SM for milliseconds at a time.
+        int least = 0, greatest = 0;
+        TREPHINE_CUDA(cudaDeviceGetStreamPriorityRange(&least, &greatest));
+        TREPHINE_CUDA(cudaStreamCreateWithPriority(&m_stream, cudaStreamNonBlocking, greatest));
+    }
     ~CudaBackend() override {
         for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);
         cudaStreamDestroy(m_stream);
@@ -121,21 +128,21 @@ class CudaBackend final : public FemBackend {
         m_ext.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
         clearGraphs();
     }
-    void setMasses(const std::vector<float>& mass) override { m_mass.upload(mass); }
+    // The per-batch traffic on the FEM's own stream: a plain cudaMemcpy would queue behind the
+    // ray caster's frame on the default stream.
+    void setMasses(const std::vector<float>& mass) override { m_mass.upload(mass, m_stream); }
     void setState(const FemState& s) override {
-        m_u.upload(s.u);
-        m_aux.upload(s.aux);
+        m_u.upload(s.u, m_stream);
+        m_aux.upload(s.aux, m_stream);
     }
     void getState(FemState& s) override {
-        TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
-        m_u.download(s.u);
-        m_aux.download(s.aux);
+        m_u.download(s.u, m_stream);
+        m_aux.download(s.aux, m_stream);
     }
     void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t, const std::vector<glm::vec3>& e) override {
-        TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
-        m_flags.upload(f);
-        m_targets.upload(t);
-        m_ext.upload(e);
+        m_flags.upload(f, m_stream);
+        m_targets.upload(t, m_stream);
+        m_ext.upload(e, m_stream);
     }
     void step(int n, const StepCoefficients& c) override {
         // Batches of up to 64 sub-steps per graph launch.
