@@ -273,6 +273,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     simReplay->add_option("--frame-every", rep.frameEvery, "Seconds of session time between frames (default 1)");
     simReplay->add_option("--frame-size", rep.frameSize, "Frame width in pixels (default 640)");
     simReplay->add_option("--frame-start", rep.frameStart, "No frames before this session time (s)");
+    simReplay->add_option("--save-ct", rep.saveCt, "Write the drilled CT (the session's bone at the end) to this file (.nrrd, .mha, .nii.gz)");
     bool repNoBrain = false, repCpu = false;
     simReplay->add_flag("--no-brain", repNoBrain, "Keep the brain still after the flap is lifted (no FEM)");
     simReplay->add_option("--fem-radius", rep.femRadiusMm, "The brain's dynamic region: elements within this of the opening (mm, default 35; 0: all)");

@@ -271,6 +271,12 @@ int runSimReplay(const ReplayOptions& o) {
     if (!s.note.empty()) r.warnings = s.note + "; " + r.warnings;
     if (view) shoot(traj.duration(), sim.proxy());
     if (brainLayer) brainLayer->detach();
+    if (!o.saveCt.empty()) {
+        const drill::VoxelBox box = bone.takeChanged();
+        if (!box.empty()) bone.writeInto(work, s.ct, box);
+        writeImage(work, o.saveCt);
+        std::printf("wrote the drilled CT to %s\n", o.saveCt.c_str());
+    }
     if (!o.report.empty()) writeTextAtomically(o.report, r.toJson());
     std::printf("%s", r.text().c_str());
     return 0;

@@ -54,6 +54,7 @@ glm::dmat4 toolMatrix(const drill::ToolPose& p);
 
 struct ReplayOptions {
     std::string caseDir, planPath, trajectory, report, frames;
+    std::string saveCt;        ///< the drilled CT at the end (a look at the cut in another viewer); empty: none
     std::size_t burr = 3;      ///< index into viewer::standardBurrs()
     double frameEvery = 1.0;   ///< seconds of session time between frames
     double frameStart = 0.0;   ///< no frames before this session time (s)

@@ -5,6 +5,7 @@
 /// and whether the device is there at all. Devices that take force get it through setForce().
 #include <cstdint>
 #include <memory>
+#include <algorithm>
 #include <string>
 
 #include "simulation/drill/trajectory.h"
@@ -61,12 +62,33 @@ class ScriptedDevice : public InputDevice {
 
 /// A device driven by another thread (mouse and keyboard in the GUI, a test): set() publishes a
 /// state, poll() returns the newest (lock-free); the force is kept for the overlay.
+/// The mouse and keyboard: the UI thread sets where the pointer aims; the haptic thread polls.
+/// A hand, unlike a pointer, does not jump: with a speed set, the tool follows the aimed pose at
+/// most that fast (slower while the drill runs, as a burr is led through bone), so a pointer that
+/// moves in steps between frames still cuts a continuous path and the force has no spikes.
 class ManualDevice : public InputDevice {
   public:
+    struct HandSpeed {
+        double drillingMmPerS = 0; ///< with the drill on; 0: the tool goes where the pointer aims at once
+        double movingMmPerS = 0;   ///< with the drill off
+    };
+    ManualDevice() = default;
+    explicit ManualDevice(HandSpeed hand) : m_hand(hand) {}
     void set(const DeviceState& s) { m_in.write(s); }
-    DeviceState poll(double) override {
+    DeviceState poll(double t) override {
         DeviceState s;
-        if (m_in.read(s)) m_last = s;
+        if (m_in.read(s)) m_aim = s;
+        const double dt = m_polled ? std::max(0.0, t - m_t) : 0.0;
+        const glm::dvec3 from = m_last.pose.tip;
+        m_last = m_aim;
+        const double v = (m_aim.buttons & DrillButton) ? m_hand.drillingMmPerS : m_hand.movingMmPerS;
+        if (m_polled && v > 0) {
+            const glm::dvec3 d = m_aim.pose.tip - from;
+            const double len = glm::length(d), step = v * dt;
+            if (len > step) m_last.pose.tip = from + d * (step / len);
+        }
+        m_polled = true;
+        m_t = t;
         return m_last;
     }
     void setForce(const glm::dvec3& f) override { m_force.write(f); }
@@ -77,7 +99,10 @@ class ManualDevice : public InputDevice {
   private:
     haptics::TripleBuffer<DeviceState> m_in;
     haptics::TripleBuffer<glm::dvec3> m_force;
-    DeviceState m_last;
+    HandSpeed m_hand;
+    DeviceState m_aim, m_last;
+    bool m_polled = false;
+    double m_t = 0;
 };
 
 } // namespace trephine::devices

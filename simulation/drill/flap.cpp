@@ -83,10 +83,15 @@ FlapResult liftFlap(BoneField& bone, const Craniotomy& plan, const FlapParams& p
         const double half = 0.5 * glm::length(sp), r0 = 0.5 * plan.radiusMm;
         const int radial = std::max(1, int(std::ceil((rOut - r0) / half)));
         std::vector<std::uint8_t> hit(std::size_t(36 * radial), 0);
+        std::vector<double> deepest(36, 0.0); // per sector: the lowest filled bone over the outline's band
         for (const glm::ivec3& a : queue) {
             const glm::dvec3 d = bone.toPatient(glm::dvec3(a)) - c;
             const double x = glm::dot(d, u), y = glm::dot(d, v), r = std::hypot(x, y);
             if (r + half < r0) continue;
+            if (r >= r0 && r <= plan.radiusMm) {
+                const int s0 = (int(std::floor((std::atan2(y, x) + M_PI) / (2 * M_PI) * 36.0)) % 36 + 36) % 36;
+                deepest[std::size_t(s0)] = std::min(deepest[std::size_t(s0)], glm::dot(d, n));
+            }
             const double th = std::atan2(y, x), dth = r > half ? std::asin(std::min(1.0, half / r)) : M_PI;
             const int b0 = int(std::floor((th - dth + M_PI) / (2 * M_PI) * 36.0)), b1 = int(std::floor((th + dth + M_PI) / (2 * M_PI) * 36.0));
             const int q0 = std::max(0, int(std::floor((r - half - r0) / half))), q1 = std::min(radial - 1, int(std::floor((r + half - r0) / half)));
@@ -94,19 +99,35 @@ FlapResult liftFlap(BoneField& bone, const Craniotomy& plan, const FlapParams& p
                 for (int qq = q0; qq <= q1; ++qq) hit[std::size_t(((bb % 36) + 36) % 36 * radial + qq)] = 1;
         }
         int held = 0;
+        glm::dvec3 toward(0.0);
         for (int bb = 0; bb < 36; ++bb) {
             bool all = true;
             for (int qq = 0; qq < radial && all; ++qq) all = hit[std::size_t(bb * radial + qq)] != 0;
             held += all;
+            if (!all) continue;
+            const double th = (bb + 0.5) / 36.0 * 2 * M_PI - M_PI;
+            toward += u * std::cos(th) + v * std::sin(th);
+            res.heldDepthMm = std::max(res.heldDepthMm, -deepest[std::size_t(bb)]);
         }
         res.attachedDeg = 10.0 * held;
+        if (glm::length(toward) > 1e-9) res.heldToward = glm::normalize(toward);
     }
     if (res.attached) {
-        char buf[256];
+        // Where, in the patient's words (LPS: +x left, +y posterior, +z superior).
+        std::string where;
+        if (glm::length(res.heldToward) > 0) {
+            const glm::dvec3 t = res.heldToward;
+            const char* names[3][2] = {{"right", "left"}, {"anterior", "posterior"}, {"inferior", "superior"}};
+            for (int k = 0; k < 3; ++k)
+                if (std::abs(t[k]) >= 0.35) where += std::string(where.empty() ? "" : "-") + names[k][t[k] > 0 ? 1 : 0];
+            if (!where.empty()) where = ", mostly on its " + where + " side";
+        }
+        char buf[400];
         std::snprintf(buf, sizeof buf,
                       "The flap is still attached: its bone reaches the skull beyond the outline over about %.0f° "
-                      "of the rim (or below it). Cut the outline through the inner table all the way round.",
-                      res.attachedDeg);
+                      "of the rim%s (or below it; bone down to %.1f mm below the entry there). Cut the outline "
+                      "through the inner table all the way round.",
+                      res.attachedDeg, where.c_str(), res.heldDepthMm);
         res.message = buf;
         return res;
     }

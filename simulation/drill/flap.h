@@ -25,6 +25,8 @@ struct FlapResult {
     bool lifted = false;
     bool attached = false;      ///< bone still connects the flap to the skull
     double attachedDeg = 0;     ///< how much of the rim (degrees) the flap's bone reaches
+    glm::dvec3 heldToward{0.0}; ///< unit, patient frame: where on the rim it mostly holds (zero: only below)
+    double heldDepthMm = 0;     ///< how far below the entry (along the plan's normal) the holding bone reaches
     double volumeMm3 = 0;       ///< bone removed with the flap
     long long voxels = 0;       ///< voxels cleared
     std::string message;        ///< for the trainee

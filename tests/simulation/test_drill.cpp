@@ -456,6 +456,10 @@ TEST(Flap, AnIntactOrBridgedOutlineKeepsTheFlapAndSaysWhereItHolds) {
     EXPECT_GT(r.attachedDeg, 0.0);
     EXPECT_LE(r.attachedDeg, 120.0) << "only the bridge's side of the rim is reached: " << r.message;
     EXPECT_TRUE(has(r.message, "still attached")) << r.message;
+    // Where: the bridge at +y, the patient's posterior; the plate's bone 6 mm below the entry.
+    EXPECT_GT(glm::dot(r.heldToward, glm::dvec3(0, 1, 0)), 0.9);
+    EXPECT_TRUE(has(r.message, "posterior side")) << r.message;
+    EXPECT_NEAR(r.heldDepthMm, 6.0, 0.75) << r.message;
     EXPECT_DOUBLE_EQ(bridged.boneVolume(), cut);
 
     // A search cylinder wider than the scan: bone running out of the CT holds the flap too.
@@ -671,4 +675,45 @@ TEST(HapticLoop, AFemThatDivergesMidSessionCutsTheForceInTheNextTickAndPauses) {
     loop.resume();
     ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && !snap.paused && glm::length(snap.tick.force) > 0.5; }, 5.0));
     loop.stop();
+}
+
+TEST(ManualDevice, TheHandFollowsAJumpingPointerAtItsSpeedSlowerWhileDrilling) {
+    // Pass: without a speed the tool is where the pointer aims at once; with one, a 10 mm jump of
+    // the pointer is covered at 15 mm/s with the drill on (0.5 s at 1 kHz polls: 7.5 mm after
+    // half a second, there after 0.67 s, never overshooting) and at 250 mm/s with it off;
+    // buttons and the axis follow at once.
+    using namespace trephine::devices;
+    DeviceState a;
+    a.pose.tip = glm::dvec3(0, 0, 0);
+    DeviceState b = a;
+    b.pose.tip = glm::dvec3(10, 0, 0);
+    b.pose.axis = glm::normalize(glm::dvec3(0, 1, 1));
+    {
+        ManualDevice m;
+        m.set(a);
+        m.poll(0.0);
+        m.set(b);
+        EXPECT_EQ(m.poll(0.001).pose.tip, b.pose.tip);
+    }
+    for (bool drill : {true, false}) {
+        ManualDevice m(ManualDevice::HandSpeed{15.0, 250.0});
+        a.buttons = b.buttons = drill ? DrillButton : 0u;
+        m.set(a);
+        EXPECT_EQ(m.poll(1.0).pose.tip, a.pose.tip) << "the first poll takes the aim as it is";
+        m.set(b);
+        double last = 0;
+        double reached = -1;
+        for (int i = 1; i <= 1000; ++i) {
+            const DeviceState s = m.poll(1.0 + i * 1e-3);
+            EXPECT_EQ(s.buttons, b.buttons);
+            EXPECT_EQ(s.pose.axis, b.pose.axis);
+            EXPECT_GE(s.pose.tip.x, last - 1e-12);
+            EXPECT_LE(s.pose.tip.x, 10.0 + 1e-12);
+            EXPECT_NEAR(s.pose.tip.y, 0.0, 1e-12);
+            last = s.pose.tip.x;
+            if (i == 500 && drill) EXPECT_NEAR(s.pose.tip.x, 7.5, 1e-6);
+            if (reached < 0 && s.pose.tip.x >= 10.0 - 1e-9) reached = i * 1e-3;
+        }
+        EXPECT_NEAR(reached, drill ? 10.0 / 15.0 : 10.0 / 250.0, 1.5e-3) << (drill ? "drilling" : "moving");
+    }
 }
