@@ -237,11 +237,16 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_axis = glm::normalize(out + 0.45 * up);
     m_target = m_setup->entry + out * 10.0;
     m_depthMm = 0.0;
+    m_aim.reset();
+    m_flapAttempts = 0;
+    m_flapLifted = false;
     m_drillOn = false;
     m_removed = 0;
     m_sim->reset({m_target, m_axis});
     m_scene->setDrill(viewer::standardBurrs()[m_burr], toolMatrix({m_target, m_axis}));
-    m_device = std::make_unique<devices::ManualDevice>();
+    // The mouse's hand: at most 15 mm/s through bone (a burr is led slowly; the pointer jumps
+    // between frames), 250 mm/s with the drill off.
+    m_device = std::make_unique<devices::ManualDevice>(devices::ManualDevice::HandSpeed{15.0, 250.0});
     publishDevice();
     // A SpaceMouse when one is there and readable; mouse and keyboard otherwise (and always for
     // the camera-free aiming). The device moves in the view's frame: x right, y into the screen.
@@ -373,6 +378,7 @@ bool SimulationWidget::aimAt(int x, int y, double depthMm) {
     cam->GetViewUp(up);
     m_axis = glm::normalize(-dir + 0.45 * glm::dvec3(up[0], up[1], up[2]));
     m_target = surface - m_axis * depthMm; // the tip pressed along the tool into the bone
+    m_aim = Aim{surface, m_axis, depthMm};
     publishDevice();
     return true;
 }
@@ -412,6 +418,8 @@ void SimulationWidget::frame() {
     if (m_loop->lastFlap(flap)) {
         m_flapMessage = QString::fromStdString(flap.message);
         m_flapFrames = 200; // about 6 s
+        ++m_flapAttempts;
+        m_flapLifted = m_flapLifted || flap.lifted;
         if (flap.lifted) startBrain(); // the FEM only now: while drilling the brain only warns
     }
     pollBrain();
@@ -455,7 +463,12 @@ void SimulationWidget::frame() {
                            .arg(warn)
                            .arg(m_removed, 0, 'f', 0));
     m_overlay->adjustSize();
-    m_view->requestRender();
+    // A slow renderer (software OpenGL: seconds a frame) would hold the GUI thread all the time
+    // and the pointer's moves and keys would wait for it: render at most half the time.
+    if (!m_renderPacer.isValid() || double(m_renderPacer.elapsed()) >= 2.0 * m_view->lastRenderMs()) {
+        m_view->requestRender();
+        m_renderPacer.restart();
+    }
 }
 
 bool SimulationWidget::eventFilter(QObject* watched, QEvent* event) {

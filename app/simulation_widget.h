@@ -18,6 +18,7 @@
 #include <optional>
 #include <string>
 
+#include <QElapsedTimer>
 #include <QWidget>
 
 #include "simulation/drill/session.h"
@@ -73,6 +74,15 @@ class SimulationWidget : public QWidget {
     /// Puts the burr over the skull where the view's pixel (x, y from the bottom left) shows it,
     /// pressed `depthMm` into it (negative: above). Returns false when that pixel shows no bone.
     bool aimAt(int x, int y, double depthMm);
+    /// Where the last aim (mouse move or wheel) put the burr: the skull's (or, once open, the
+    /// brain's) surface under the pointer, the tool's axis (tip → handle) and the press.
+    struct Aim {
+        glm::dvec3 surface{0.0}, axis{0, 0, 1};
+        double pressMm = 0;
+    };
+    std::optional<Aim> lastAim() const { return m_aim; }
+    /// The wheel's press (mm into the surface along the tool; negative: above it).
+    double pressMm() const { return m_depthMm; }
     /// Session time (s), as the last handed-over tick says.
     double sessionTime() const { return m_time; }
     /// Bone removed so far (mm³), as the last handed-over tick says.
@@ -81,6 +91,9 @@ class SimulationWidget : public QWidget {
     QString overlayText() const;
     /// Asks the haptic loop to lift the bone flap (the result shows in the overlay).
     void liftFlap();
+    /// Lift attempts answered so far, and whether the flap has come away.
+    int flapAttempts() const { return m_flapAttempts; }
+    bool flapLifted() const { return m_flapLifted; }
     /// Skin shown translucent over the bone (CT-Skin) or hidden (CT-Bone, the default).
     void setSkinVisible(bool on);
     bool skinVisible() const { return m_skin; }
@@ -136,6 +149,8 @@ class SimulationWidget : public QWidget {
     bool m_skin = false;
     QString m_flapMessage;
     int m_flapFrames = 0;
+    int m_flapAttempts = 0;
+    bool m_flapLifted = false;
     std::unique_ptr<haptics::HapticLoop> m_loop;
     std::string m_reportPath;
     std::size_t m_burr = 3;
@@ -146,6 +161,8 @@ class SimulationWidget : public QWidget {
     double m_removed = 0, m_time = 0;
     bool m_paused = false, m_brainWarning = false, m_breach = false;
     std::optional<QPoint> m_mouse;
+    std::optional<Aim> m_aim;
+    QElapsedTimer m_renderPacer;
     std::optional<drill::Trajectory> m_script;
     class HandOverDevice;
     std::unique_ptr<HandOverDevice> m_handOver;

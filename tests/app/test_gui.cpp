@@ -347,11 +347,12 @@ class TestGui : public QObject {
     }
 
     void wholeSessionPlanDrillOpenAndTouchTheBrain() {
-        // One session on the default case: a plan at the top of the head (the planning clicks are
-        // tested above; the scripted cut below frees the flap there: at lateral entries the bone
-        // runs on beyond the search cylinder), the trainer, the craniotomy cut by a scripted device
-        // in the live view (the demo trajectory, 20 s a turn), the flap lifted by its button, then
-        // the mouse takes over: aim into the opening, press with the wheel, and the brain dents.
+        // One session on the default case, all by mouse and keys as a trainee does it: a plan at
+        // the top of the head (the planning clicks are tested above; at lateral entries the bone
+        // runs on beyond the flap's search cylinder), the trainer, the 6 mm round burr (key 4), the
+        // drill on (Space), the outline traced with the mouse lap after lap, the wheel pressing
+        // deeper each lap as far as the bone under each point of the outline goes, F to lift the
+        // flap (another lap where it still holds), then into the opening: the brain dents.
         QTemporaryDir dir;
         const QString folder = dir.filePath("case");
         std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
@@ -372,39 +373,142 @@ class TestGui : public QObject {
         QVERIFY(m_window->startSimulation());
         trephine::app::SimulationWidget* sim = m_window->simulationWidget();
         QVERIFY(sim && sim->running());
-        // The scripted cut, laid out by `trephine sim demo-trajectory --flap` for this plan.
-        trephine::app::DemoTrajectoryOptions demo;
-        demo.caseDir = folder.toStdString();
-        demo.out = dir.filePath("flap.csv").toStdString();
-        demo.flap = true;
-        QCOMPARE(trephine::app::runSimDemoTrajectory(demo), 0);
-        const trephine::drill::Trajectory script = trephine::drill::readTrajectoryCsv(demo.out);
-        sim->setScript(script);
         const trephine::app::CraniotomySetup setup = trephine::app::makeCraniotomySetup(*m_window->ct(), folder.toStdString(), &t, true);
         QVERIFY(setup.brainMask.has_value());
         sim->start(setup, QDir(folder).filePath("session_report.json").toStdString());
-        QVERIFY(sim->scriptRunning());
         QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
+        QWidget* view = sim->view();
+        auto key = [&](int k) {
+            QKeyEvent e(QEvent::KeyPress, k, Qt::NoModifier);
+            QApplication::sendEvent(view, &e);
+        };
+        auto move = [&](QPointF at) {
+            QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+            QApplication::sendEvent(view, &mv);
+        };
+        auto wheel = [&](QPointF at, int notches) {
+            for (int i = 0; i < std::abs(notches); ++i) {
+                QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, notches > 0 ? 120 : -120), Qt::NoButton, Qt::NoModifier,
+                              Qt::NoScrollPhase, false);
+                QApplication::sendEvent(view, &w);
+            }
+        };
+        vtkRenderer* ren = sim->view()->renderer();
+        const double dpr = sim->view()->devicePixelRatioF();
+        auto screenOf = [&](const glm::dvec3& p) {
+            ren->SetWorldPoint(p.x, p.y, p.z, 1.0);
+            ren->WorldToDisplay();
+            const double* dp = ren->GetDisplayPoint();
+            return QPointF(dp[0] / dpr, view->height() - dp[1] / dpr);
+        };
+        auto isBone = [&](const glm::dvec3& p) { return setup.ct.samplePatient(p, -1000.0) >= 400.0; };
+        key(Qt::Key_4);
+        QCOMPARE(int(sim->burr()), 3);
+        const double burrMm = trephine::viewer::standardBurrs()[3].diameterMm;
+        // The burr's edge runs on the outline: its path is the outline less the burr's radius. Where
+        // that path lies on the skull (under each point of the entry's plane), and how deep the bone
+        // goes there along the tool (to the inner table, and 1.5 mm on: the burr lags the hand).
+        const double radius = std::max(2.0, setup.flap.radiusMm - 0.5 * burrMm);
+        glm::dvec3 u, v;
+        trephine::drill::circleFrame(setup.outward, u, v);
+        const int K = 36; // 10° apart: the hand's straight moves between them stay 0.05 mm inside the circle
+        std::vector<QPointF> path(K);
+        std::vector<double> need(K);
+        for (int k = 0; k < K; ++k) {
+            const double th = 2.0 * M_PI * k / K;
+            const glm::dvec3 p0 = setup.entry + (u * std::cos(th) + v * std::sin(th)) * radius;
+            double d = -15.0;
+            while (d < 30.0 && !isBone(p0 - setup.outward * d)) d += 0.2;
+            QVERIFY2(d < 30.0, "bone under the outline");
+            path[std::size_t(k)] = screenOf(p0 - setup.outward * d);
+            move(path[std::size_t(k)]); // the drill is off: only aiming
+            const auto aim = sim->lastAim();
+            QVERIFY2(aim.has_value(), qPrintable(QString("the mouse at (%1, %2) aims at bone").arg(path[std::size_t(k)].x()).arg(path[std::size_t(k)].y())));
+            double inner = 0, soft = 0;
+            for (double s = 0; s < 40.0; s += 0.1) {
+                if (isBone(aim->surface - aim->axis * s)) {
+                    inner = s;
+                    soft = 0;
+                } else if ((soft += 0.1) >= 4.0) { // past the inner table (the diploë's gaps are shorter)
+                    break;
+                }
+            }
+            need[std::size_t(k)] = inner + 1.5;
+        }
+        const auto [lo, hi] = std::minmax_element(need.begin(), need.end());
+        qInfo("mouse craniotomy: path radius %.1f mm, press %.1f to %.1f mm", radius, *lo, *hi);
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-1-start.png"));
-        QTRY_VERIFY_WITH_TIMEOUT(sim->sessionTime() > 0.5 * script.duration(), 300000);
-        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-2-half.png"));
-        QTRY_VERIFY2_WITH_TIMEOUT(!sim->scriptRunning(), qPrintable(sim->overlayText()), 300000);
+        // Laps along the outline with the drill on, the pointer a point further every quarter
+        // second of the event loop's time (a frame on the software renderer holds the loop for
+        // seconds: the burr then dwells where the pointer is), pressing deeper lap by lap.
+        auto lap = [&](double fraction, double lift) {
+            for (int k = 0; k <= K; ++k) {
+                const QPointF at = path[std::size_t(k % K)];
+                move(at);
+                const double want = std::max(0.0, fraction * need[std::size_t(k % K)] - lift);
+                wheel(at, int(std::lround((want - sim->pressMm()) / 0.5)));
+                QTest::qWait(250);
+            }
+        };
+        move(path[0]);
+        key(Qt::Key_Space);
+        QTRY_VERIFY_WITH_TIMEOUT(sim->overlayText().contains("drill ON"), 10000);
+        for (double f : {0.25, 0.5, 0.75, 1.0}) {
+            lap(f, 0.0);
+            if (f == 0.5) m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-2-half.png"));
+        }
+        lap(1.0, 0.0);
+        // Cleaning rounds, each a little higher (as the demo does): where the burr ran under a
+        // ledge of bone that it left above it, a shallower pass takes the ledge.
+        lap(1.0, 1.5);
+        lap(1.0, 3.0);
+        // Drill off, burr up, F: lifts the flap, or says where it still holds: another lap then.
+        bool lifted = false;
+        for (int attempt = 0; attempt < 4 && !lifted; ++attempt) {
+            if (attempt > 0) { // where it still holds: another round, higher, deeper, then at full depth
+                key(Qt::Key_Space);
+                lap(1.0, attempt == 1 ? 4.5 : attempt == 2 ? -1.5 : 0.0);
+            }
+            key(Qt::Key_Space);
+            wheel(path[0], int(std::lround((-3.0 - sim->pressMm()) / 0.5)));
+            QTest::qWait(500);
+            const int asked = sim->flapAttempts();
+            key(Qt::Key_F);
+            QTRY_VERIFY_WITH_TIMEOUT(sim->flapAttempts() > asked, 30000);
+            lifted = sim->flapLifted();
+            qInfo("lift attempt %d: %s", attempt + 1, qPrintable(sim->overlayText()));
+        }
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-2b-cut.png"));
+        // The session's recording (next to its report) replays headless: kept for a look when it fails.
+        auto keepRecording = [&] {
+            const QString rec = QDir(folder).filePath("session_report_trajectory.csv");
+            QFile::remove(QDir::temp().filePath("trephine-test-gui-session-recording.csv"));
+            QFile::copy(rec, QDir::temp().filePath("trephine-test-gui-session-recording.csv"));
+        };
+        if (!lifted) {
+            const QString overlay = sim->overlayText();
+            sim->finish();
+            keepRecording();
+            QFAIL(qPrintable("the flap did not come away (recording: /tmp/trephine-test-gui-session-recording.csv): " + overlay));
+        }
+        QTRY_VERIFY_WITH_TIMEOUT(!sim->overlayText().contains("drill ON"), 10000);
         QVERIFY2(sim->boneRemovedMm3() > 500.0, qPrintable(QString("%1 mm³ removed").arg(sim->boneRemovedMm3())));
         // The flap came away; the brain's FEM starts only now.
         QTRY_VERIFY2_WITH_TIMEOUT(sim->brainActive(), qPrintable(sim->overlayText()), 60000);
         QVERIFY(sim->overlayText().contains("open to touch"));
-        QTest::qWait(500);
+        // Two frames on (the renderer takes half the time at most: seconds a frame here): the
+        // picture shows the opening, the brain through it.
+        auto twoFrames = [&] {
+            const int frames = sim->view()->renderCount();
+            QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() >= frames + 2, 120000);
+        };
+        twoFrames();
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-3-opened.png"));
         // The mouse: over the opening's middle (the brain's surface under the flap), wheel in 6 mm.
         const auto surf = trephine::app::brainSurfaceUnderFlap(setup);
         QVERIFY(surf.has_value());
-        vtkRenderer* ren = sim->view()->renderer();
-        ren->SetWorldPoint(surf->x, surf->y, surf->z, 1.0);
-        ren->WorldToDisplay();
-        const double* dp = ren->GetDisplayPoint();
-        const double dpr = sim->view()->devicePixelRatioF();
-        const QPointF at(dp[0] / dpr, sim->view()->height() - dp[1] / dpr);
+        const QPointF at = screenOf(*surf);
+        wheel(at, int(std::lround(-sim->pressMm() / 0.5))); // back to the surface: press 0
         {
             QMouseEvent mv(QEvent::MouseMove, at, sim->view()->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
             QApplication::sendEvent(sim->view(), &mv);
@@ -418,11 +522,12 @@ class TestGui : public QObject {
         }
         QVERIFY(sim->overlayText().contains("press 6.0 mm"));
         QTRY_VERIFY_WITH_TIMEOUT(sim->brainThread()->stats().maxDisplacementMm > 2.0, 60000);
-        QTest::qWait(1000);
+        twoFrames();
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent.png"));
         sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent-view.png"));
         QVERIFY(sim->overlayText().contains("brain: force"));
         const trephine::drill::SessionReport r = sim->finish();
+        keepRecording();
         QVERIFY(r.flapLifted);
         QVERIFY(r.brainSimulated);
         QVERIFY2(r.brainPeakForceN > 0.01, qPrintable(QString("peak force on the brain %1 N").arg(r.brainPeakForceN)));

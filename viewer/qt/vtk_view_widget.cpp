@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "viewer/qt/vtk_view_widget.h"
 
+#include <chrono>
+
 #include <QKeyEvent>
 #include <QMouseEvent>
 #include <QOpenGLContext>
@@ -154,7 +156,9 @@ void VtkViewWidget::paintGL() {
     state->vtkglDepthFunc(GL_LEQUAL);
     if (m_renderPending) {
         m_renderPending = false;
+        const auto t0 = std::chrono::steady_clock::now();
         m_interactor->Render();
+        m_lastRenderMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
     // A render may have switched contexts (other widgets' progress, say): ours again.
     makeCurrent();

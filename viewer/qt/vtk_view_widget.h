@@ -33,6 +33,8 @@ class VtkViewWidget : public QOpenGLWidget {
     QSize deviceSize() const;
     /// Number of VTK renders done so far (for tests and diagnostics).
     int renderCount() const { return m_renderCount; }
+    /// Wall time of the last VTK render done in paintGL (ms; 0 before the first).
+    double lastRenderMs() const { return m_lastRenderMs; }
 
   signals:
     /// Emitted when the device-pixel size changes (resize or a screen with another DPR).
@@ -64,6 +66,7 @@ class VtkViewWidget : public QOpenGLWidget {
     bool m_inPaint = false;
     bool m_renderPending = true;
     int m_renderCount = 0;
+    double m_lastRenderMs = 0;
     QSize m_lastDeviceSize;
 };
 
