@@ -275,15 +275,20 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         const auto t0 = clock_t_::now();
         const long long s0 = brain.steps();
         std::vector<glm::vec3> pos;
+        auto vsync = clock_t_::now(); // a 60 Hz display's refresh instants (absolute, as vsync is)
         while (loop.running()) {
             if (withRender) {
-                const auto f0 = clock_t_::now();
                 if (brain.latestPositions(pos)) ren->setPositions(pos);
                 tetray::Image img;
                 ++rp.frame;
                 ren->render(cam, rp, img, &scene.opaqueDepth);
                 ++frames;
-                if (withRender == 2) std::this_thread::sleep_until(f0 + std::chrono::microseconds(16667));
+                if (withRender == 2) {
+                    vsync += std::chrono::microseconds(16667);
+                    const auto now = clock_t_::now();
+                    if (vsync < now) vsync = now; // a frame missed its refresh: wait for the next from now
+                    std::this_thread::sleep_until(vsync);
+                }
             } else {
                 std::this_thread::sleep_for(std::chrono::milliseconds(20));
             }
