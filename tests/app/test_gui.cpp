@@ -337,6 +337,25 @@ class TestGui : public QObject {
             QTRY_VERIFY_WITH_TIMEOUT(sim->overlayText().contains("PAUSED"), 5000);
             QVERIFY(sim->overlayText().contains("unplugged"));
             sim->finish();
+
+            // A recording drives the tool first (a demo, a teacher's recording), then the mouse
+            // takes over where it left the tool: 2 s of a shallow groove, then the pointer aims.
+            sim->setHidBackend(nullptr);
+            sim->setScript(trephine::drill::makeCraniotomyTrajectory(setup.entry, setup.outward, 0.5 * setup.flap.radiusMm, 1.5, 2.0));
+            sim->start(setup, QDir(folder).filePath("session_report_script.json").toStdString());
+            QVERIFY(sim->scriptRunning());
+            QVERIFY(sim->deviceName().contains("mouse"));
+            QTRY_VERIFY_WITH_TIMEOUT(!sim->scriptRunning(), 60000);
+            QTRY_VERIFY_WITH_TIMEOUT(sim->boneRemovedMm3() > 0.5, 20000);
+            QCOMPARE(sim->pressMm(), 0.0); // the mouse starts at the surface
+            {
+                QMouseEvent mv(QEvent::MouseMove, QPointF(mid), sim->view()->mapToGlobal(QPointF(mid)), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+                QApplication::sendEvent(sim->view(), &mv);
+            }
+            QVERIFY2(sim->lastAim().has_value(), "after the script the pointer aims the burr");
+            const trephine::drill::SessionReport rs = sim->finish();
+            sim->setScript(std::nullopt);
+            QVERIFY2(rs.boneRemovedMm3 > 0.5, qPrintable(QString("%1 mm³ removed by the script").arg(rs.boneRemovedMm3)));
         }
         m_window->setMode(Mode::Planning);
         // Reopening the case restores the plan exactly.
