@@ -223,16 +223,11 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
         o.craniotomyRadiusMm = m_setup->craniotomy->radiusMm;
         m_scene->setTrajectories({o});
     }
+    resetView();
     vtkCamera* cam = m_view->renderer()->GetActiveCamera();
     const glm::dvec3 out = m_setup->outward;
     const glm::dvec3 ref = std::abs(out.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
     const glm::dvec3 up = glm::normalize(ref - out * glm::dot(ref, out));
-    const glm::dvec3 eye = m_setup->entry + glm::normalize(out - 0.35 * up) * 190.0;
-    cam->SetFocalPoint(m_setup->entry.x, m_setup->entry.y, m_setup->entry.z);
-    cam->SetPosition(eye.x, eye.y, eye.z);
-    cam->SetViewUp(up.x, up.y, up.z);
-    cam->SetViewAngle(30);
-    m_view->renderer()->ResetCameraClippingRange();
     // The burr waits 10 mm outside the entry; the trainee brings it down.
     m_axis = glm::normalize(out + 0.45 * up);
     m_target = m_setup->entry + out * 10.0;
@@ -338,6 +333,37 @@ void SimulationWidget::publishDevice() {
     s.pose = {m_target, m_axis};
     s.buttons = m_drillOn ? devices::DrillButton : 0u;
     m_device->set(s);
+}
+
+void SimulationWidget::resetView() {
+    if (!m_setup) return;
+    // The trainer's view: over the entry, a little from the front of the outward normal, so the
+    // tool (tilted toward the view's up) does not hide its own tip.
+    vtkCamera* cam = m_view->renderer()->GetActiveCamera();
+    const glm::dvec3 out = m_setup->outward;
+    const glm::dvec3 ref = std::abs(out.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
+    const glm::dvec3 up = glm::normalize(ref - out * glm::dot(ref, out));
+    const glm::dvec3 eye = m_setup->entry + glm::normalize(out - 0.35 * up) * 190.0;
+    cam->SetFocalPoint(m_setup->entry.x, m_setup->entry.y, m_setup->entry.z);
+    cam->SetPosition(eye.x, eye.y, eye.z);
+    cam->SetViewUp(up.x, up.y, up.z);
+    cam->SetViewAngle(30);
+    m_elevationDeg = 0;
+    m_view->renderer()->ResetCameraClippingRange();
+    m_view->requestRender();
+}
+
+void SimulationWidget::orbit(double azimuthDeg, double elevationDeg) {
+    if (!m_setup) return;
+    vtkCamera* cam = m_view->renderer()->GetActiveCamera();
+    // Not over the top: the view's up would flip.
+    const double elevation = std::clamp(m_elevationDeg + elevationDeg, -75.0, 75.0);
+    cam->Azimuth(azimuthDeg);
+    cam->Elevation(elevation - m_elevationDeg);
+    m_elevationDeg = elevation;
+    cam->OrthogonalizeViewUp();
+    m_view->renderer()->ResetCameraClippingRange();
+    m_view->requestRender();
 }
 
 bool SimulationWidget::aimAt(int x, int y, double depthMm) {
@@ -452,7 +478,7 @@ void SimulationWidget::frame() {
     if (m_spaceMouse) warn += "device: " + QString::fromStdString(m_spaceMouse->status()) + "\n";
     m_overlay->setText(QString("%1  [%2]   drill %3\nforce %4 N  %5\nbone removed %9 mm³   time %6 s   press %7 mm\n"
                                "(mouse: aim, wheel: press, Space: drill, Tab/1-9: burr, F: lift flap, K: skin, "
-                               "End: finish, Esc: planning)\n%8")
+                               "right-drag/arrows: view, Home: reset, End: finish, Esc: planning)\n%8")
                            .arg(QString::fromStdString(viewer::standardBurrs()[m_burr].name))
                            .arg(m_burr + 1)
                            .arg(m_drillOn || m_drillRunning ? "ON" : "off")
@@ -481,6 +507,12 @@ bool SimulationWidget::eventFilter(QObject* watched, QEvent* event) {
             m_menu->pointAt(m_menu->mapFrom(m_view, e->position().toPoint()));
             return true;
         }
+        if (m_orbitFrom && (e->buttons() & Qt::RightButton)) { // right-drag: look from another side
+            const QPointF d = e->position() - *m_orbitFrom;
+            m_orbitFrom = e->position();
+            orbit(-0.4 * d.x(), 0.4 * d.y());
+            return true;
+        }
         m_mouse = e->position().toPoint();
         aimAt(int(e->position().x() * dpr), int((m_view->height() - e->position().y()) * dpr), m_depthMm);
         return true;
@@ -495,10 +527,16 @@ bool SimulationWidget::eventFilter(QObject* watched, QEvent* event) {
         if (m_mouse) aimAt(int(m_mouse->x() * dpr), int((m_view->height() - m_mouse->y()) * dpr), m_depthMm);
         return true;
     }
-    case QEvent::MouseButtonPress:
-        if (m_menu->isOpen()) closeMenu(static_cast<QMouseEvent*>(event)->button() == Qt::LeftButton);
-        return true; // the camera stays put while drilling
-    case QEvent::MouseButtonRelease: case QEvent::MouseButtonDblClick:
+    case QEvent::MouseButtonPress: {
+        auto* e = static_cast<QMouseEvent*>(event);
+        if (m_menu->isOpen()) closeMenu(e->button() == Qt::LeftButton);
+        else if (e->button() == Qt::RightButton) m_orbitFrom = e->position();
+        return true; // the left button does not move the camera: the pointer aims the burr
+    }
+    case QEvent::MouseButtonRelease:
+        if (static_cast<QMouseEvent*>(event)->button() == Qt::RightButton) m_orbitFrom.reset();
+        return true;
+    case QEvent::MouseButtonDblClick:
         return true;
     case QEvent::KeyPress: {
         auto* e = static_cast<QKeyEvent*>(event);
@@ -522,6 +560,11 @@ bool SimulationWidget::eventFilter(QObject* watched, QEvent* event) {
         else if (e->key() == Qt::Key_R && m_loop) m_loop->resume();
         else if (e->key() == Qt::Key_End) finish();
         else if (e->key() == Qt::Key_Escape) emit backToPlanning();
+        else if (e->key() == Qt::Key_Left) orbit(5.0, 0.0);
+        else if (e->key() == Qt::Key_Right) orbit(-5.0, 0.0);
+        else if (e->key() == Qt::Key_Up) orbit(0.0, 5.0);
+        else if (e->key() == Qt::Key_Down) orbit(0.0, -5.0);
+        else if (e->key() == Qt::Key_Home) resetView();
         else if (e->key() == Qt::Key_F11) window()->setWindowState(window()->windowState() ^ Qt::WindowFullScreen);
         else return false;
         return true;

@@ -8,7 +8,8 @@
 ///
 /// Devices: a SpaceMouse when one is plugged in and readable (docs/devices.md), else mouse and
 /// keyboard (any laptop): move the mouse over the skull to place the burr, wheel to press in (or
-/// lift), Space drill on/off. Either way: Tab (or the SpaceMouse's right button) opens the burr
+/// lift), Space drill on/off, right-drag or the arrow keys turn the view about the entry (Home:
+/// back). Either way: Tab (or the SpaceMouse's right button) opens the burr
 /// menu (Fig. 5.5: turn it with the wheel, arrows or the cap's twist, take with a click, Enter or
 /// releasing the button), 1–9 or [ ] choose directly, F lifts the bone flap once the outline is
 /// cut through, K shows the skin translucent or hides it, R resumes after a pause, F11 full
@@ -81,6 +82,10 @@ class SimulationWidget : public QWidget {
         double pressMm = 0;
     };
     std::optional<Aim> lastAim() const { return m_aim; }
+    /// Turns the view about the entry (degrees; right-drag and the arrow keys do it), and back to
+    /// the trainer's view (Home). Aiming follows the view.
+    void orbit(double azimuthDeg, double elevationDeg);
+    void resetView();
     /// The wheel's press (mm into the surface along the tool; negative: above it).
     double pressMm() const { return m_depthMm; }
     /// Session time (s), as the last handed-over tick says.
@@ -163,6 +168,8 @@ class SimulationWidget : public QWidget {
     std::optional<QPoint> m_mouse;
     std::optional<Aim> m_aim;
     QElapsedTimer m_renderPacer;
+    std::optional<QPointF> m_orbitFrom;
+    double m_elevationDeg = 0;
     std::optional<drill::Trajectory> m_script;
     class HandOverDevice;
     std::unique_ptr<HandOverDevice> m_handOver;

@@ -8,6 +8,7 @@
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
 #include <QLabel>
+#include <QRegularExpression>
 #include <QFile>
 
 #include <filesystem>
@@ -545,6 +546,26 @@ class TestGui : public QObject {
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent.png"));
         sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent-view.png"));
         QVERIFY(sim->overlayText().contains("brain: force"));
+        // The push is along the view: the arrow keys turn the view about the entry to see the
+        // dent from the side (the burr held where it is); Home goes back.
+        auto eye = [&] {
+            double p[3];
+            ren->GetActiveCamera()->GetPosition(p);
+            return glm::dvec3(p[0], p[1], p[2]);
+        };
+        const glm::dvec3 eye0 = eye();
+        for (int i = 0; i < 7; ++i) key(Qt::Key_Left);
+        key(Qt::Key_Up);
+        QVERIFY2(glm::length(eye() - eye0) > 80.0, "the view turned 35° about the entry (190 mm away)");
+        twoFrames();
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-5-brain-dent-side.png"));
+        {   // still pressed: turning the view moved nothing
+            const QRegularExpressionMatch m = QRegularExpression("brain: force ([0-9.]+) N").match(sim->overlayText());
+            QVERIFY2(m.hasMatch() && m.captured(1).toDouble() > 0.1, qPrintable(sim->overlayText()));
+            QVERIFY(sim->overlayText().contains("press 6.0 mm"));
+        }
+        key(Qt::Key_Home);
+        QVERIFY(glm::length(eye() - eye0) < 1e-6);
         const trephine::drill::SessionReport r = sim->finish();
         keepRecording();
         QVERIFY(r.flapLifted);
