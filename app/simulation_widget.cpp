@@ -60,6 +60,15 @@ class SimulationWidget::HandOverDevice : public devices::InputDevice {
     std::atomic<bool> m_ended{false}, m_handedOver{false};
 };
 
+namespace {
+/// The trainer view's up: the head's superior direction across the outward normal (anterior when
+/// the entry is at the top of the head).
+glm::dvec3 trainerUp(const glm::dvec3& out) {
+    const glm::dvec3 ref = std::abs(out.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
+    return glm::normalize(ref - out * glm::dot(ref, out));
+}
+} // namespace
+
 bool SimulationWidget::scriptRunning() const { return m_handOver && !m_handOver->handedOver(); }
 
 struct SimulationWidget::BrainBuild {
@@ -225,9 +234,7 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     }
     resetView();
     vtkCamera* cam = m_view->renderer()->GetActiveCamera();
-    const glm::dvec3 out = m_setup->outward;
-    const glm::dvec3 ref = std::abs(out.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
-    const glm::dvec3 up = glm::normalize(ref - out * glm::dot(ref, out));
+    const glm::dvec3 out = m_setup->outward, up = trainerUp(out);
     // The burr waits 10 mm outside the entry; the trainee brings it down.
     m_axis = glm::normalize(out + 0.45 * up);
     m_target = m_setup->entry + out * 10.0;
@@ -340,9 +347,7 @@ void SimulationWidget::resetView() {
     // The trainer's view: over the entry, a little from the front of the outward normal, so the
     // tool (tilted toward the view's up) does not hide its own tip.
     vtkCamera* cam = m_view->renderer()->GetActiveCamera();
-    const glm::dvec3 out = m_setup->outward;
-    const glm::dvec3 ref = std::abs(out.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
-    const glm::dvec3 up = glm::normalize(ref - out * glm::dot(ref, out));
+    const glm::dvec3 out = m_setup->outward, up = trainerUp(out);
     const glm::dvec3 eye = m_setup->entry + glm::normalize(out - 0.35 * up) * 190.0;
     cam->SetFocalPoint(m_setup->entry.x, m_setup->entry.y, m_setup->entry.z);
     cam->SetPosition(eye.x, eye.y, eye.z);

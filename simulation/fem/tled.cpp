@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #ifdef _OPENMP
@@ -443,9 +444,18 @@ bool TledSolver::advance(double seconds) {
     const std::string rollback = rolledBack ? m_status : std::string();
     double remaining = seconds;
     while (remaining > 1e-12) {
+        // The guard's read-back and scan of this very state serve its first batch.
         FemState before;
-        m_backend->getState(before);
-        const Scan sc = scan(before);
+        std::optional<Scan> guarded;
+        if (m_guardState) {
+            before = std::move(*m_guardState);
+            guarded = std::move(m_guardScan);
+            m_guardState.reset();
+            m_guardScan.reset();
+        } else {
+            m_backend->getState(before);
+        }
+        const Scan sc = guarded ? std::move(*guarded) : scan(before);
         // Keep the chosen step while it stays below 90 % of the current critical step; else
         // sub-step at `safety` × the current one (and grow back as the tissue relaxes).
         m_dt = m_dtBase <= 0.9f * sc.criticalStep ? m_dtBase : m_opt.safety * sc.criticalStep;
@@ -521,6 +531,7 @@ bool TledSolver::checkSinceGuard() {
     ++m_guards;
     FemState now;
     m_backend->getState(now);
+    std::optional<Scan> sc;
     const bool finite = allFinite(now);
     const double allowed = allowedEnergy(m_checkpoint);
     const double e = finite ? energyOf(now).total() : std::numeric_limits<double>::infinity();
@@ -531,10 +542,10 @@ bool TledSolver::checkSinceGuard() {
     // masses they ran with): compressed further since the guard, it may no longer be.
     float stable = std::numeric_limits<float>::max();
     if (finite && (m_opt.adaptiveStep || !m_elementScaleInUse.empty())) {
-        const Scan sc = scan(now);
-        if (sc.elementSteps.empty() || m_elementScaleInUse.size() != sc.elementSteps.size()) stable = sc.criticalStep;
+        sc = scan(now);
+        if (sc->elementSteps.empty() || m_elementScaleInUse.size() != sc->elementSteps.size()) stable = sc->criticalStep;
         else
-            for (std::size_t k = 0; k < sc.elementSteps.size(); ++k) stable = std::min(stable, sc.elementSteps[k] * m_elementScaleInUse[k]);
+            for (std::size_t k = 0; k < sc->elementSteps.size(); ++k) stable = std::min(stable, sc->elementSteps[k] * m_elementScaleInUse[k]);
     }
     if (finite && std::isfinite(e) && e <= m_opt.energyGrowthLimit * allowed && inverted <= m_checkpointInverted) {
         // Sound, but with less than a quarter of the step's margin left: guard every batch for a
@@ -543,6 +554,8 @@ bool TledSolver::checkSinceGuard() {
             m_guardEveryCall = std::max(m_guardEveryCall, 10);
             ++m_guardTightenings;
         }
+        m_guardState = std::move(now); // the batch that follows starts from it
+        m_guardScan = std::move(sc);
         return true;
     }
     std::ostringstream s;

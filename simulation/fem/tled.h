@@ -9,6 +9,7 @@
 /// densities in kg/m³. Internally SI (metres).
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -242,6 +243,9 @@ class TledSolver {
     FemState m_checkpoint;
     bool m_haveCheckpoint = false;
     int m_checkpointInverted = 0;
+    // A sound guard's read-back and scan, for the batch right after it (same state).
+    std::optional<FemState> m_guardState;
+    std::optional<Scan> m_guardScan;
     std::vector<float> m_elementScaleInUse; ///< dynamic mass scaling: each element's step factor from its added mass
     double m_sinceGuard = 0;
     int m_guardEveryCall = 0;

@@ -529,15 +529,10 @@ class TestGui : public QObject {
         QVERIFY(surf.has_value());
         const QPointF at = screenOf(*surf);
         wheel(at, int(std::lround(-sim->pressMm() / 0.5))); // back to the surface: press 0
-        {
-            QMouseEvent mv(QEvent::MouseMove, at, sim->view()->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
-            QApplication::sendEvent(sim->view(), &mv);
-        }
+        move(at);
         QTest::qWait(300);
         for (int i = 0; i < 12; ++i) { // 0.5 mm a notch
-            QWheelEvent w(at, sim->view()->mapToGlobal(at), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier,
-                          Qt::NoScrollPhase, false);
-            QApplication::sendEvent(sim->view(), &w);
+            wheel(at, 1);
             QTest::qWait(150);
         }
         QVERIFY(sim->overlayText().contains("press 6.0 mm"));

@@ -55,7 +55,10 @@ TEST(TledCuda, GuardedBatchesAgreeWithTheCpuBackendAndRollBack) {
     // Pass: 1 ms batches guarded every 10 ms (the brain's pattern: between guards the GPU steps
     // with nothing read back) agree with the CPU backend's within 1e-4 of the push, with the same
     // guards; a NaN planted in the GPU's state between guards is rolled back at the next one.
-    if (!cudaBackendAvailable()) GTEST_SKIP() << "no CUDA device here (CI machines have none); run on the GPU machine";
+    if (!cudaBackendAvailable())
+        GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none (CI machines have none): it compares the CUDA "
+                        "backend with the CPU one on the GPU. Run it on the GPU machine (ctest -L gpu); it passed "
+                        "there on an H200";
     const TetMesh mesh = makeBoxMesh(10, 10, 6, glm::vec3(50, 50, 30));
     FemOptions o;
     o.stress.model = MaterialModel::NeoHookean;
