@@ -7,6 +7,21 @@ if(NOT DEFINED CMAKE_CUDA_COMPILER AND NOT DEFINED ENV{CUDACXX} AND EXISTS /usr/
   set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc CACHE FILEPATH "CUDA compiler")
 endif()
 
+# A compiler cache where one is installed (scripts/setup installs ccache): a rebuild of unchanged
+# sources, e.g. a fresh clone or a switched branch, costs seconds instead of the full 2-core build.
+# Set before project() so that every language's launcher is known when it is enabled.
+option(TREPHINE_CCACHE "Compile through ccache when it is found" ON)
+if(TREPHINE_CCACHE)
+  find_program(TREPHINE_CCACHE_PROGRAM ccache)
+  if(TREPHINE_CCACHE_PROGRAM)
+    foreach(lang C CXX CUDA)
+      if(NOT DEFINED CMAKE_${lang}_COMPILER_LAUNCHER)
+        set(CMAKE_${lang}_COMPILER_LAUNCHER ${TREPHINE_CCACHE_PROGRAM} CACHE STRING "")
+      endif()
+    endforeach()
+  endif()
+endif()
+
 # C is enabled because ITK's CMake configuration probes HDF5 with the C compiler.
 project(Trephine VERSION 0.1.0 DESCRIPTION "Neurosurgery planning and simulation" LANGUAGES C CXX)
 
@@ -91,6 +106,7 @@ endif()
 
 # ---- The layers, dependencies pointing one way: simulation <- viewer <- planning/stylefx <- app --
 add_subdirectory(simulation)
+add_subdirectory(app/session) # the session layer: cores only, so also in core builds
 if(TREPHINE_CORE_ONLY)
   add_subdirectory(viewer) # only its pure cores
 endif()

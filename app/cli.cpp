@@ -339,7 +339,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             opts.force = force;
             CaseBuildResult r = buildCase(opts, out, stderrProgress());
             std::printf("%s case %s\n", r.reused ? "reused up-to-date" : "built", r.folder.c_str());
-            const bool haveBrain = std::filesystem::exists(std::filesystem::path(r.folder) / "brain.vtu");
+            const bool haveBrain = PatientCase::open(r.folder).hasBrainModel();
             if (!noBrain && !opts.mri.empty() && !opts.brainMask.empty() && (!r.reused || !haveBrain)) {
                 brain::BrainModelOptions b;
                 b.targetTets = buildTets;
@@ -508,11 +508,8 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
             std::string report;
             if (brainVolume) renderBrain = true;
             if (renderBrain) {
-                const std::filesystem::path f(renderCase);
-                if (!std::filesystem::exists(f / "brain.vtu"))
-                    throw Error(renderCase + ": the case has no brain model (run 'trephine case register --case " + renderCase + "')");
-                brainMask = readImage((f / "brain_mask_ct.nrrd").string()).image;
-                brainMesh = brain::readVtu((f / "brain.vtu").string());
+                brainMask = readImage(c.brainMaskCtPath()).image; // throws naming what to run without a brain model
+                brainMesh = brain::readVtu(c.brainMeshPath());
                 ro.outline = &*brainMask;
                 ro.mesh = &*brainMesh;
                 if (brainVolume) {

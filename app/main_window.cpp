@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/main_window.h"
 
+#include "simulation/image/ray_march.h"
+
 #include "app/simulation.h"
 #include "app/simulation_widget.h"
 
@@ -276,7 +278,7 @@ bool MainWindow::openCase(const QString& folder) {
         m_caseFolder = c.folder();
         showCt();
         // The case's plan: restored exactly if there is one, autosaved after every edit.
-        const std::string planPath = (std::filesystem::path(m_caseFolder) / "plan.json").string();
+        const std::string planPath = c.planPath();
         m_plan.setAutosavePath({});
         plan::Plan restored;
         restored.caseName = c.name();
@@ -585,40 +587,26 @@ void MainWindow::setLayout(Layout l, int pane) {
 
 std::optional<glm::dvec3> MainWindow::pick3d(double x, double y, bool bone) const {
     if (!m_ct) return std::nullopt;
-    vtkRenderer* r = m_view3d->renderer();
-    double a[4], b[4];
-    r->SetDisplayPoint(x, y, 0.0);
-    r->DisplayToWorld();
-    r->GetWorldPoint(a);
-    r->SetDisplayPoint(x, y, 1.0);
-    r->DisplayToWorld();
-    r->GetWorldPoint(b);
-    if (a[3] == 0.0 || b[3] == 0.0) return std::nullopt;
-    const glm::dvec3 p0(a[0] / a[3], a[1] / a[3], a[2] / a[3]), p1(b[0] / b[3], b[1] / b[3], b[2] / b[3]);
-    const glm::dvec3 d = glm::normalize(p1 - p0);
-    const double threshold = bone ? 250.0 : -300.0;
+    const auto ray = viewer::viewRay(m_view3d->renderer(), x, y);
+    if (!ray) return std::nullopt;
+    // March the ray through the CT's box in half-voxel steps; bisect the first crossing.
     const auto [lo, hi] = m_ct->geometry().patientBounds();
-    // March the ray through the CT's box in half-voxel steps; refine the first crossing.
-    double t0 = 0.0, t1 = glm::length(p1 - p0);
+    MarchOptions m;
+    m.tMax = ray->length;
     for (int k = 0; k < 3; ++k) {
-        if (std::abs(d[k]) < 1e-12) continue;
-        double ta = (lo[k] - p0[k]) / d[k], tb = (hi[k] - p0[k]) / d[k];
+        if (std::abs(ray->dir[k]) < 1e-12) continue;
+        double ta = (lo[k] - ray->origin[k]) / ray->dir[k], tb = (hi[k] - ray->origin[k]) / ray->dir[k];
         if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
+        m.tMin = std::max(m.tMin, ta);
+        m.tMax = std::min(m.tMax, tb);
     }
-    const double step = 0.5 * std::min({m_ct->geometry().spacing.x, m_ct->geometry().spacing.y, m_ct->geometry().spacing.z});
-    double prevT = t0, prevV = m_ct->samplePatient(p0 + d * t0, -1024.0);
-    for (double t = t0 + step; t <= t1; t += step) {
-        const double v = m_ct->samplePatient(p0 + d * t, -1024.0);
-        if (v >= threshold && prevV < threshold) {
-            const double f = (threshold - prevV) / (v - prevV);
-            return p0 + d * (prevT + f * (t - prevT));
-        }
-        prevT = t;
-        prevV = v;
-    }
-    return std::nullopt;
+    const glm::dvec3 sp = m_ct->geometry().spacing;
+    m.step = 0.5 * std::min({sp.x, sp.y, sp.z});
+    m.bisections = 20;
+    m.needOutsideFirst = true;
+    const auto t = firstCrossing(ray->origin, ray->dir, m, BoneAt{*m_ct, bone ? hu::kBonePick : hu::kSkin});
+    if (!t) return std::nullopt;
+    return ray->origin + ray->dir * *t;
 }
 
 int MainWindow::paneOf(QObject* o) const {
@@ -887,12 +875,10 @@ bool MainWindow::showBrainVolume(bool on, bool isosurface) {
             return true;
         }
         if (!m_ct || m_caseFolder.empty()) throw Error("open a case with a brain model first (File → Open case…)");
-        const std::filesystem::path f(m_caseFolder);
-        if (!std::filesystem::exists(f / "brain.vtu"))
-            throw Error(m_caseFolder + ": the case has no brain model (run 'trephine case register --case " + m_caseFolder + "')");
+        const std::string meshPath = PatientCase::open(m_caseFolder).brainMeshPath(); // throws naming what to run
         if (!m_mri) throw Error(m_caseFolder + ": the case has no MRI");
         if (!m_brainLayer) {
-            const TetMesh mesh = brain::readVtu((f / "brain.vtu").string());
+            const TetMesh mesh = brain::readVtu(meshPath);
             auto layer = std::make_unique<viewer::BrainLayer>();
             layer->setBrain(mesh, *m_mri);
             const double cut = m_ct->geometry().centre().x;

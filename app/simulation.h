@@ -7,23 +7,20 @@
 #include <optional>
 #include <string>
 
+#include <memory>
+
+#include "app/session/craniotomy_setup.h"
+#include "app/session/simulation_session.h"
 #include "planning/case/patient_case.h"
 #include "planning/plan/plan.h"
-#include "simulation/brain/brain_sim.h"
-#include "simulation/drill/drill_sim.h"
-#include "viewer/core/tool_model.h"
 
 namespace trephine::app {
 
-struct CraniotomySetup {
-    Image ct;                                  ///< the case's CT (original)
-    std::optional<Image> brainMask, cavity;    ///< on the CT grid, when the case has them
-    std::optional<drill::Craniotomy> craniotomy;   ///< the plan's (none: drilling outside is not assessed)
-    drill::Craniotomy flap;                       ///< where the bone flap is lifted: the plan's, else 15 mm at the entry
-    glm::dvec3 entry{0.0}, outward{0, 0, 1};   ///< where drilling starts (on the bone), and out of the head
-    std::string note;                          ///< e.g. "no plan: starting at the top of the head"
-    std::string caseDir;                       ///< the case folder (its brain model), when known
-};
+// The session layer (app/session/): what a session starts from and the session itself.
+using session::CraniotomySetup;
+using session::brainSurfaceUnderFlap;
+using session::skullThicknessMm;
+using session::toolMatrix;
 
 /// Loads what a session needs from a case folder; the plan is `planPath`, else the case's
 /// plan.json when there is one, else none (the note says so; entry at the top of the head).
@@ -32,30 +29,16 @@ CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::strin
 /// may be empty) and the trajectory (nullptr or incomplete: no plan).
 CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir, const plan::Trajectory* trajectory,
                                     bool hadPlan);
-
-drill::BurrGeometry burrGeometry(const viewer::BurrSpec& b);
-/// Gives a simulator the session's burr, brain and cavity watch, plan and flap outline.
-void configureSimulator(drill::DrillSimulator& sim, const CraniotomySetup& s, const viewer::BurrSpec& burr);
-/// The skull's thickness (mm) under the entry along the inward normal: bone (≥ 400 HU) from the
-/// entry until 2 mm of soft tissue follow; 0 when the entry is not on bone.
-double skullThicknessMm(const CraniotomySetup& s);
-/// Where the brain's surface lies under the flap's centre (the first brain-mask voxel along the
-/// inward normal); nullopt without a brain mask or when the line misses the brain.
-std::optional<glm::dvec3> brainSurfaceUnderFlap(const CraniotomySetup& s);
-/// The brain's FEM for a session on the case's brain mesh (brain.vtu), its dynamic region around
-/// the brain's surface under the flap. Throws Error naming the file when the case has no brain model.
-std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const std::string& caseDir, const CraniotomySetup& s,
-                                                             const brainsim::BrainParams& p = {});
-/// The same on a brain mesh already read (positions in the CT's patient mm).
-std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const TetMesh& mesh, const CraniotomySetup& s,
-                                                             const brainsim::BrainParams& p = {});
-/// The drill model's matrix (tool_model.h frame → patient) for a tool pose.
-glm::dmat4 toolMatrix(const drill::ToolPose& p);
+/// The case's brain model for a session (its brain mesh and MRI, read when the flap comes away);
+/// an empty loader when the case has none.
+session::BrainLoader caseBrainLoader(const std::string& caseDir);
+/// The session on a case's setup: the case's brain (when it has one and `o.brain`).
+std::unique_ptr<session::SimulationSession> makeCaseSession(const CraniotomySetup& s, const session::SessionOptions& o);
 
 struct ReplayOptions {
     std::string caseDir, planPath, trajectory, report, frames;
     std::string saveCt;        ///< the drilled CT at the end (a look at the cut in another viewer); empty: none
-    std::size_t burr = 3;      ///< index into viewer::standardBurrs()
+    std::size_t burr = 3;      ///< index into drill::standardBurrs()
     double frameEvery = 1.0;   ///< seconds of session time between frames
     double frameStart = 0.0;   ///< no frames before this session time (s)
     int frameSize = 640;

@@ -22,7 +22,7 @@
 #include <QElapsedTimer>
 #include <QWidget>
 
-#include "simulation/drill/session.h"
+#include "app/session/simulation_session.h"
 
 class QLabel;
 class QTimer;
@@ -45,6 +45,9 @@ class HapticLoop;
 namespace brainsim {
 class BrainThread;
 }
+namespace session {
+class SimulationSession;
+}
 namespace viewer {
 class BrainLayer;
 }
@@ -52,7 +55,7 @@ class BrainLayer;
 
 namespace trephine::app {
 
-struct CraniotomySetup;
+using session::CraniotomySetup;
 class BurrMenu;
 
 class SimulationWidget : public QWidget {
@@ -68,7 +71,7 @@ class SimulationWidget : public QWidget {
     drill::SessionReport finish();
     bool running() const;
 
-    /// Choose the burr (index into viewer::standardBurrs()).
+    /// Choose the burr (index into drill::standardBurrs()).
     void setBurr(std::size_t index);
     std::size_t burr() const { return m_burr; }
     void setDrillOn(bool on);
@@ -110,8 +113,10 @@ class SimulationWidget : public QWidget {
     QString deviceName() const;
     /// Whether the brain deforms under the tool: after the flap is lifted, on a case with a brain
     /// model, once its FEM is built (a second or two in the background).
-    bool brainActive() const { return m_brainThread != nullptr; }
-    brainsim::BrainThread* brainThread() const { return m_brainThread.get(); }
+    bool brainActive() const { return m_session && m_session->brainActive(); }
+    brainsim::BrainThread* brainThread() const { return m_session ? m_session->brainThread() : nullptr; }
+    /// The session this view drives (nullptr before start()).
+    session::SimulationSession* session() const { return m_session.get(); }
     /// A recorded or scripted trajectory that drives the next session's tool first (a demo, a
     /// teacher's recording, tests); when it ends, the mouse (or SpaceMouse) takes over where it left
     /// the tool. nullopt: none.
@@ -133,18 +138,14 @@ class SimulationWidget : public QWidget {
     void publishDevice();
     void openMenu();
     void closeMenu(bool take);
-    void startBrain();
-    void pollBrain();
-    void stopBrain();
+    void stopSession();
 
     viewer::VtkViewWidget* m_view = nullptr;
     QLabel* m_overlay = nullptr;
     QTimer* m_timer = nullptr;
     std::unique_ptr<viewer::VolumeScene> m_scene;
     std::unique_ptr<CraniotomySetup> m_setup;
-    std::unique_ptr<Image> m_work;
-    std::unique_ptr<drill::BoneField> m_bone;
-    std::unique_ptr<drill::DrillSimulator> m_sim;
+    std::unique_ptr<session::SimulationSession> m_session;
     std::unique_ptr<devices::ManualDevice> m_device;
     std::unique_ptr<devices::SpaceMouseDevice> m_spaceMouse;
     std::unique_ptr<devices::HidBackend> m_hid;
@@ -156,7 +157,6 @@ class SimulationWidget : public QWidget {
     int m_flapFrames = 0;
     int m_flapAttempts = 0;
     bool m_flapLifted = false;
-    std::unique_ptr<haptics::HapticLoop> m_loop;
     std::string m_reportPath;
     std::size_t m_burr = 3;
     bool m_drillOn = false, m_drillRunning = false;
@@ -171,12 +171,7 @@ class SimulationWidget : public QWidget {
     std::optional<QPointF> m_orbitFrom;
     double m_elevationDeg = 0;
     std::optional<drill::Trajectory> m_script;
-    class HandOverDevice;
-    std::unique_ptr<HandOverDevice> m_handOver;
-    // The brain, after the flap: its FEM thread and the tetrahedral ray caster's layer.
-    struct BrainBuild;
-    std::future<std::shared_ptr<BrainBuild>> m_brainBuild;
-    std::unique_ptr<brainsim::BrainThread> m_brainThread;
+    // The brain, once the session opened it: the tetrahedral ray caster's layer.
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     double m_brainRadius = 35.0;
     QString m_brainMessage;

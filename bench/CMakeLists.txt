@@ -17,7 +17,7 @@ target_link_libraries(bench_tetray PRIVATE trephine_tetray_bench)
 
 add_library(trephine_integrated_bench STATIC integrated_core.cpp)
 target_include_directories(trephine_integrated_bench PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(trephine_integrated_bench PUBLIC trephine_brain_sim trephine_tetray trephine_drill)
+target_link_libraries(trephine_integrated_bench PUBLIC trephine_session trephine_brain_sim trephine_tetray trephine_drill)
 trephine_warnings(trephine_integrated_bench)
 add_executable(bench_integrated_core bench_integrated_core.cpp)
 target_link_libraries(bench_integrated_core PRIVATE trephine_integrated_bench)

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "app/session/simulation_session.h"
 #include "simulation/brain/brain_sim.h"
 #include "simulation/common/error.h"
 #include "simulation/devices/input_device.h"
@@ -257,28 +258,33 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
     // Rendering meanwhile: flat out, or paced to a 60 Hz display (what a session does: the GPU and
     // the CPU are left to the FEM between frames).
     for (int withRender = 0; withRender <= 2; ++withRender) {
-        drill::BoneField bone(air);
-        drill::DrillSimulator dsim(bone);
-        drill::BurrGeometry burr;
-        burr.radius = 3.0;
-        dsim.setBurr(burr);
+        // The session every caller runs: here on air (nothing to drill), the brain open from the
+        // start, a scripted device pushing it.
+        session::CraniotomySetup setup;
+        setup.ct = air;
+        setup.entry = scene.surface;
+        setup.outward = scene.outward;
+        setup.flap = drill::Craniotomy{scene.surface, scene.outward, 15.0};
+        session::SessionOptions so;
+        so.burr = drill::kDefaultBurr; // Round 6 mm: the 3 mm tool sphere of the FEM rows
+        so.brainParams = params(o, o.femRadius);
+        so.brainCentre = scene.surface;
+        so.openBrainAtStart = true;
+        so.record = false;
+        so.durationS = o.seconds;
+        session::SimulationSession ses(std::move(setup), so, [&scene] { return session::BrainModel{scene.brain, std::nullopt}; });
         const drill::Trajectory traj = pushTrajectory(scene, o.seconds + 1.0);
         devices::ScriptedDevice dev(traj);
-        dsim.reset(traj.samples.front().pose());
-        brainsim::BrainThread brain(std::make_unique<brainsim::BrainSimulator>(scene.brain, scene.surface, params(o, o.femRadius)));
-        dsim.setBrain(&brain);
-        haptics::HapticLoop loop(dsim, dev);
-        loop.setDuration(o.seconds);
-        brain.start();
-        loop.start();
+        ses.start(dev, std::nullopt, traj.samples.front().pose());
+        brainsim::BrainThread& brain = *ses.brainThread();
         int frames = 0;
         const auto t0 = clock_t_::now();
         const long long s0 = brain.steps();
-        std::vector<glm::vec3> pos;
         auto vsync = clock_t_::now(); // a 60 Hz display's refresh instants (absolute, as vsync is)
-        while (loop.running()) {
+        while (ses.running()) {
+            const session::SessionUpdate u = ses.update();
             if (withRender) {
-                if (brain.latestPositions(pos)) ren->setPositions(pos);
+                if (u.brainMoved) ren->setPositions(ses.brainPositions());
                 tetray::Image img;
                 ++rp.frame;
                 ren->render(cam, rp, img, &scene.opaqueDepth);
@@ -293,13 +299,13 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
                 std::this_thread::sleep_for(std::chrono::milliseconds(20));
             }
         }
+        haptics::HapticLoop& loop = *ses.loop();
         loop.stop();
         const double wall = since(t0);
         const long long steps = brain.steps() - s0;
         const double rtf = brain.realTimeFactor();
         const drill::BrainTouchStats st = brain.stats();
-        brain.stop();
-        dsim.setBrain(nullptr);
+        ses.stop();
         const Timing tm = timingOf(loop.timing());
         char row[400];
         std::snprintf(row, sizeof row, "| %s | %s | %.0f | %.2f | %.1f | %.0f / %.0f / %.0f | %.1f | %.3f |\n",

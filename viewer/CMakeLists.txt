@@ -13,7 +13,7 @@ target_include_directories(trephine_viewer_vtk PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(OpenGL REQUIRED) # RigidVolumeMapper calls GL 1.x entry points directly
 find_package(X11 REQUIRED)    # one shared X connection for off-screen windows
 target_link_libraries(trephine_viewer_vtk
-  PUBLIC trephine_image trephine_mesh trephine_tetray ${VTK_LIBRARIES} OpenGL::GL X11::X11
+  PUBLIC trephine_image trephine_mesh trephine_tetray trephine_drill ${VTK_LIBRARIES} OpenGL::GL X11::X11
   PRIVATE trephine_resources nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_viewer_vtk)
 vtk_module_autoinit(TARGETS trephine_viewer_vtk MODULES ${VTK_LIBRARIES})

@@ -128,6 +128,18 @@ PatientCase PatientCase::fromJson(const std::string& text, const std::string& fo
         c.m_ct = volumeInfo(v["ct"], "ct", file);
         if (v.contains("mri")) c.m_mri = volumeInfo(v["mri"], "mri", file);
         if (v.contains("brain_mask")) c.m_brainMask = volumeInfo(v["brain_mask"], "brain_mask", file);
+        if (j.contains("brain") && j["brain"].is_object()) {
+            const json& b = j["brain"];
+            auto name = [&](const char* key) {
+                if (!b.contains(key) || !b[key].is_string() || b[key].get<std::string>().empty())
+                    throw Error(file + ": brain." + key + " is missing or not a file name");
+                const std::string n = b[key].get<std::string>();
+                if (fs::path(n).is_absolute() || n.find("..") != std::string::npos)
+                    throw Error(file + ": brain." + key + " must name a file inside the case folder, not '" + n + "'");
+                return n;
+            };
+            c.m_brain = BrainFiles{name("mesh"), name("brain_mask_ct"), name("cavity"), name("transform")};
+        }
         if (v["ct"].contains("window") && v["ct"]["window"].is_array() && v["ct"]["window"].size() == 2) {
             c.ctWindowLevel = v["ct"]["window"][0].get<double>();
             c.ctWindowWidth = v["ct"]["window"][1].get<double>();
@@ -137,6 +149,30 @@ PatientCase PatientCase::fromJson(const std::string& text, const std::string& fo
         throw Error(file + ": " + e.what());
     }
 }
+
+bool PatientCase::hasBrainModel() const {
+    if (!m_brain) return false;
+    std::error_code ec;
+    for (const std::string* f : {&m_brain->mesh, &m_brain->brainMaskCt, &m_brain->cavity, &m_brain->transform})
+        if (!fs::exists(fs::path(m_folder) / *f, ec)) return false;
+    return true;
+}
+
+std::string PatientCase::brainFile(const std::string BrainFiles::*which, const char* what) const {
+    if (!m_brain)
+        throw Error(m_folder + ": the case has no brain model (run 'trephine case register --case " + m_folder + "')");
+    const fs::path p = fs::path(m_folder) / ((*m_brain).*which);
+    std::error_code ec;
+    if (!fs::exists(p, ec))
+        throw Error(p.string() + ": the case's " + what + " is missing (rebuild the brain model: 'trephine case register --case " +
+                    m_folder + "')");
+    return p.string();
+}
+std::string PatientCase::brainMeshPath() const { return brainFile(&BrainFiles::mesh, "brain mesh"); }
+std::string PatientCase::brainMaskCtPath() const { return brainFile(&BrainFiles::brainMaskCt, "brain mask on the CT grid"); }
+std::string PatientCase::cavityPath() const { return brainFile(&BrainFiles::cavity, "intracranial cavity"); }
+std::string PatientCase::transformPath() const { return brainFile(&BrainFiles::transform, "MRI-to-CT transform"); }
+std::string PatientCase::planPath() const { return (fs::path(m_folder) / kPlanFile).string(); }
 
 const Image& PatientCase::ct() const {
     if (!m_ctImage) m_ctImage = loadVolume(m_folder, m_ct, Modality::CT);

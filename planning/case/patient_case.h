@@ -61,10 +61,30 @@ class PatientCase {
     const Image& brainMask() const; ///< precondition: hasBrainMask()
     std::optional<double> ctWindowLevel, ctWindowWidth;
 
+    // The brain model's files (case.json's "brain" object, written by brain::buildBrainModel):
+    // each path is absolute in the case folder, as case.json names it.
+    /// Whether the case has a brain model whose files are all there.
+    bool hasBrainModel() const;
+    /// The brain's tetrahedral mesh (VTU). Throws Error naming the case and what to run when the
+    /// case has no brain model or the file named is missing.
+    std::string brainMeshPath() const;
+    std::string brainMaskCtPath() const; ///< the brain mask on the CT grid (NRRD); throws as brainMeshPath
+    std::string cavityPath() const;      ///< the intracranial cavity on the CT grid (NRRD); throws as brainMeshPath
+    std::string transformPath() const;   ///< CT → MRI registration (ITK .tfm); throws as brainMeshPath
+    /// The case's surgical plan (autosaved by Planning): a path in the folder whether or not the
+    /// plan exists yet.
+    std::string planPath() const;
+    static constexpr const char* kPlanFile = "plan.json";
+
   private:
     std::string m_folder, m_name;
     CaseVolumeInfo m_ct;
     std::optional<CaseVolumeInfo> m_mri, m_brainMask;
+    struct BrainFiles {
+        std::string mesh, brainMaskCt, cavity, transform; ///< relative to the folder
+    };
+    std::optional<BrainFiles> m_brain;
+    std::string brainFile(const std::string BrainFiles::*which, const char* what) const;
     mutable std::optional<Image> m_ctImage, m_mriImage, m_maskImage;
 };
 

@@ -112,19 +112,6 @@ SlicePlane trajectoryPlane(const glm::dvec3& entry, const glm::dvec3& target, do
     return p;
 }
 
-glm::dvec3 topOfHead(const Image& ct, double boneHu) {
-    const ImageGeometry& g = ct.geometry();
-    const glm::ivec3 d = g.dims;
-    glm::dvec3 p = g.centre();
-    double best = -1e300;
-    for (int k = 0; k < d.z; ++k)
-        if (ct.at(d.x / 2, d.y / 2, k) >= boneHu) {
-            const glm::dvec3 q = g.indexToPatient(glm::dvec3(d.x / 2, d.y / 2, k));
-            if (q.z > best) best = q.z, p = q;
-        }
-    return p;
-}
-
 glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOverlay>& trajectories, double offsetMm) {
     const TrajectoryOverlay* sel = nullptr;
     for (const TrajectoryOverlay& t : trajectories)

@@ -10,6 +10,7 @@
 
 #include <vtkSmartPointer.h>
 
+#include "simulation/image/ray_march.h"
 #include "simulation/image/reslice.h"
 #include "simulation/mesh/tet_mesh.h"
 #include "viewer/core/scenes.h"
@@ -62,7 +63,7 @@ struct RenderOptions {
 
 /// The top of the head: the most superior voxel ≥ `boneHu` of the CT's central column (the
 /// volume's centre when there is none). Drilling starts here without a plan.
-glm::dvec3 topOfHead(const Image& ct, double boneHu = 400.0);
+using ::trephine::topOfHead; // simulation/image/ray_march.h
 
 /// Where the drill of `RenderOptions::drill` sits: tool frame (tool_model.h) → patient LPS mm.
 glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOverlay>& trajectories, double offsetMm);

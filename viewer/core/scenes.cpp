@@ -658,4 +658,19 @@ void SliceScene::update(int width, int height) {
     }
 }
 
+std::optional<ViewRay> viewRay(vtkRenderer* r, double x, double y) {
+    double a[4], b[4];
+    r->SetDisplayPoint(x, y, 0.0);
+    r->DisplayToWorld();
+    r->GetWorldPoint(a);
+    r->SetDisplayPoint(x, y, 1.0);
+    r->DisplayToWorld();
+    r->GetWorldPoint(b);
+    if (a[3] == 0.0 || b[3] == 0.0) return std::nullopt;
+    const glm::dvec3 p0(a[0] / a[3], a[1] / a[3], a[2] / a[3]), p1(b[0] / b[3], b[1] / b[3], b[2] / b[3]);
+    const double len = glm::length(p1 - p0);
+    if (!(len > 0.0) || !std::isfinite(len)) return std::nullopt;
+    return ViewRay{p0, (p1 - p0) / len, len};
+}
+
 } // namespace trephine::viewer

@@ -134,4 +134,12 @@ class SliceScene {
 /// Colours of the panes, as 3D Slicer uses them (red axial, yellow sagittal, green coronal).
 std::array<double, 3> paneColour(SliceOrientation o);
 
+/// The view ray under a display pixel (x, y from the bottom left, device pixels): from the near
+/// clipping plane toward the far one, `length` mm long; nullopt for a degenerate projection.
+struct ViewRay {
+    glm::dvec3 origin{0.0}, dir{0, 0, 1};
+    double length = 0.0;
+};
+std::optional<ViewRay> viewRay(vtkRenderer* renderer, double x, double y);
+
 } // namespace trephine::viewer

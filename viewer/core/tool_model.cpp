@@ -12,22 +12,6 @@
 
 namespace trephine::viewer {
 
-std::vector<BurrSpec> standardBurrs() {
-    return {{"Round 2 mm", BurrShape::Round, 2.0},         {"Round 3 mm", BurrShape::Round, 3.0},
-            {"Round 4 mm", BurrShape::Round, 4.0},         {"Round 6 mm", BurrShape::Round, 6.0},
-            {"Round 8 mm", BurrShape::Round, 8.0},         {"Acorn 6 mm", BurrShape::Acorn, 6.0},
-            {"Acorn 8 mm", BurrShape::Acorn, 8.0},         {"Cylinder 3 mm", BurrShape::Cylinder, 3.0},
-            {"Cylinder 5 mm", BurrShape::Cylinder, 5.0}};
-}
-
-const char* toString(BurrShape s) {
-    switch (s) {
-    case BurrShape::Round: return "round";
-    case BurrShape::Acorn: return "acorn";
-    case BurrShape::Cylinder: return "cylinder";
-    }
-    return "?";
-}
 
 namespace {
 

@@ -9,21 +9,17 @@
 
 #include <vtkSmartPointer.h>
 
+#include "simulation/drill/burrs.h"
+
 class vtkPolyData;
 
 namespace trephine::viewer {
 
-enum class BurrShape { Round, Acorn, Cylinder };
-
-struct BurrSpec {
-    std::string name;
-    BurrShape shape = BurrShape::Round;
-    double diameterMm = 4.0;
-};
-
-/// The burrs a trainee chooses from (2-8 mm round, acorn and cylindrical), smallest first.
-std::vector<BurrSpec> standardBurrs();
-const char* toString(BurrShape s);
+// The burr catalogue lives with the drill that cuts with it; the viewer draws the same specs.
+using BurrShape = drill::BurrKind;
+using drill::BurrSpec;
+using drill::standardBurrs;
+using drill::toString;
 
 /// The drill's surface (triangles with normals), in the tool frame.
 vtkSmartPointer<vtkPolyData> drillPolyData(const BurrSpec& burr, int segments = 32);

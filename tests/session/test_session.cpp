@@ -1,0 +1,318 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The session layer on its own (no display, no case files): a synthetic head (a skull plate with
+// air above and brain below, a brain block to touch) drilled, opened and touched by the same
+// SimulationSession the GUI, the replays and the benchmarks drive.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <thread>
+
+#include "app/session/simulation_session.h"
+#include "simulation/common/error.h"
+#include "simulation/devices/input_device.h"
+#include "simulation/image/ray_march.h"
+#include "simulation/mesh/tet_mesh.h"
+
+using namespace trephine;
+using namespace trephine::session;
+
+namespace {
+
+constexpr double kPlateTop = 2.0, kPlateBottom = -2.0, kBrainTop = -4.0;
+
+ImageGeometry headGrid() {
+    ImageGeometry g;
+    g.dims = glm::ivec3(72, 72, 60);
+    g.spacing = glm::dvec3(0.5);
+    g.origin = glm::dvec3(-17.75, -17.75, -20.0);
+    return g;
+}
+
+/// Air above a 4 mm bone plate, soft tissue below; the brain mask and cavity below the plate.
+CraniotomySetup syntheticSetup(bool plan = true) {
+    const ImageGeometry g = headGrid();
+    std::vector<std::int16_t> hu(g.voxelCount()), brain(g.voxelCount()), cavity(g.voxelCount());
+    for (int k = 0; k < g.dims.z; ++k)
+        for (int j = 0; j < g.dims.y; ++j)
+            for (int i = 0; i < g.dims.x; ++i) {
+                const double z = g.indexToPatient({i, j, k}).z;
+                const std::size_t n = g.linearIndex(i, j, k);
+                hu[n] = z > kPlateTop ? -1000 : z >= kPlateBottom ? 1200 : 40;
+                brain[n] = z < kBrainTop ? 1 : 0;
+                cavity[n] = z < kPlateBottom ? 1 : 0;
+            }
+    std::optional<PlannedTrajectory> p;
+    if (plan) p = PlannedTrajectory{{0, 0, 8}, {0, 0, -15}, 8.0};
+    return makeCraniotomySetup(Image(g, std::move(hu)), Image(g, std::move(brain)), Image(g, std::move(cavity)), p, false);
+}
+
+/// A block of brain under the plate, its top at kBrainTop.
+BrainModel brainBlock() {
+    BrainModel m;
+    m.mesh = makeBoxMesh(8, 8, 4, glm::vec3(28, 28, 10), glm::vec3(-14, -14, float(kBrainTop) - 10));
+    return m;
+}
+
+SessionOptions options() {
+    SessionOptions o;
+    o.burr = 1; // Round 3 mm
+    o.brainParams.preferGpu = false;
+    o.brainParams.threads = 1;
+    o.drill.removalPerNs = 30.0; // a sharp burr: the test's cut goes through in seconds of replay
+    return o;
+}
+
+bool waitFor(const std::function<bool()>& f, double seconds) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+        if (f()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return f();
+}
+
+} // namespace
+
+TEST(RayMarch, FirstCrossingIsExactAtAnyStepAndNeedsToStartOutsideWhenAsked) {
+    const auto plane = [](const glm::dvec3& p) { return p.z <= 1.2345; }; // "inside": below z = 1.2345
+    for (double step : {0.05, 0.4, 1.7}) {
+        MarchOptions m;
+        m.tMax = 10.0;
+        m.step = step;
+        m.bisections = 30;
+        const auto t = firstCrossing({0, 0, 5}, {0, 0, -1}, m, plane);
+        ASSERT_TRUE(t) << step;
+        EXPECT_NEAR(*t, 5.0 - 1.2345, 1e-6) << step;
+        m.bisections = 0; // the first inside sample
+        EXPECT_NEAR(*firstCrossing({0, 0, 5}, {0, 0, -1}, m, plane), std::ceil((5.0 - 1.2345) / step) * step, 1e-9);
+    }
+    MarchOptions m;
+    m.tMax = 10.0;
+    m.step = 0.25;
+    // A ray that starts inside: a hit at its start, or none until it has left when asked.
+    EXPECT_EQ(*firstCrossing({0, 0, 0}, {0, 0, -1}, m, plane), 0.0);
+    m.needOutsideFirst = true;
+    EXPECT_FALSE(firstCrossing({0, 0, 0}, {0, 0, -1}, m, plane));
+    // The last sample is tMax itself; a zero step or an empty range finds nothing.
+    m.needOutsideFirst = false;
+    m.tMax = 5.0 - 1.2345;
+    m.step = 1.0;
+    EXPECT_NEAR(*firstCrossing({0, 0, 5}, {0, 0, -1}, m, plane), 5.0 - 1.2345, 1e-12);
+    m.step = 0.0;
+    EXPECT_FALSE(firstCrossing({0, 0, 5}, {0, 0, -1}, m, plane));
+}
+
+TEST(RayMarch, FirstSpanTakesBothTablesAsOneAndGivesUpWhereNothingBegins) {
+    // Two "tables" 2 mm thick with 1 mm of diploë between them, then soft tissue.
+    const auto skull = [](const glm::dvec3& p) { return (p.z <= 0 && p.z > -2) || (p.z <= -3 && p.z > -5); };
+    const auto span = firstSpan({0, 0, 0}, {0, 0, -1}, 0.0, 40.0, 0.1, 2.0, 3.0, skull);
+    ASSERT_TRUE(span);
+    EXPECT_NEAR(span->start, 0.0, 1e-9);
+    EXPECT_NEAR(span->end, 4.9, 1e-9);
+    EXPECT_FALSE(firstSpan({0, 0, 10}, {0, 0, -1}, 0.0, 40.0, 0.1, 2.0, 3.0, skull)) << "no bone within 3 mm of the start";
+    EXPECT_TRUE(firstSpan({0, 0, 10}, {0, 0, -1}, 0.0, 40.0, 0.1, 2.0, 20.0, skull));
+}
+
+TEST(SessionSetup, ThePlanStartsOnTheBoneAndTheQuestionsOfTheHeadAreAnswered) {
+    const CraniotomySetup s = syntheticSetup();
+    ASSERT_TRUE(s.craniotomy);
+    EXPECT_NEAR(s.entry.z, kPlateTop, 0.3) << "where the trajectory meets the bone, not the plan's skin entry";
+    EXPECT_NEAR(glm::length(s.outward - glm::dvec3(0, 0, 1)), 0.0, 1e-12);
+    EXPECT_NEAR(skullThicknessMm(s), kPlateTop - kPlateBottom, 0.4);
+    const auto surf = brainSurfaceUnderFlap(s);
+    ASSERT_TRUE(surf);
+    EXPECT_NEAR(surf->z, kBrainTop, 0.3);
+    const CraniotomySetup none = syntheticSetup(false);
+    EXPECT_FALSE(none.craniotomy);
+    EXPECT_NE(none.note.find("no plan"), std::string::npos) << none.note;
+    // A mask off the CT's grid is refused with what to do.
+    ImageGeometry g = headGrid();
+    g.dims.x -= 1;
+    const std::string e = [&] {
+        try {
+            makeCraniotomySetup(none.ct, Image(g, std::vector<std::int16_t>(g.voxelCount(), 0)), std::nullopt, std::nullopt, false);
+        } catch (const Error& x) {
+            return std::string(x.what());
+        }
+        return std::string();
+    }();
+    EXPECT_NE(e.find("not on the CT's grid"), std::string::npos) << e;
+}
+
+TEST(Session, DrillLiftTheFlapTouchTheBrainAndReportInAReplay) {
+    const CraniotomySetup setup = syntheticSetup();
+    std::string summary;
+    const drill::Trajectory t = flapTrajectory(setup, drill::standardBurr(1), 6.0, true, &summary);
+    int loads = 0;
+    SimulationSession s(setup, options(), [&] {
+        ++loads;
+        return brainBlock();
+    });
+    std::vector<drill::FlapResult> flaps;
+    double brainOpenedAt = -1;
+    const drill::SessionReport r = s.replay(t, [&](double time, const drill::TickResult&) {
+        if (brainOpenedAt < 0 && s.brainActive()) brainOpenedAt = time;
+    }, &flaps);
+    EXPECT_TRUE(r.flapLifted) << r.text() << summary;
+    EXPECT_GT(r.flapMm3, 0.5 * M_PI * 6.0 * 6.0 * (kPlateTop - kPlateBottom)) << r.text();
+    ASSERT_FALSE(flaps.empty());
+    EXPECT_EQ(loads, 1) << "the brain is read once, when the flap comes away";
+    // No FEM while only drilling: the brain opens with the flap, at the lift.
+    ASSERT_GE(brainOpenedAt, 0.0);
+    EXPECT_GT(brainOpenedAt, 0.9 * (t.duration() - 10.0)) << "the touch is the last 8 s of the script";
+    EXPECT_TRUE(r.brainSimulated) << r.text();
+    EXPECT_GT(r.brainPeakForceN, 0.01) << r.text();
+    EXPECT_GT(r.brainMaxDisplacementMm, 2.0) << r.text();
+    EXPECT_GT(r.brainTouchS, 0.5) << r.text();
+    // What the renderer shows: the drilled CT has lost bone inside the outline, kept it outside.
+    s.takeBoneChanges();
+    const Image& ct = s.drilledCt();
+    EXPECT_LT(ct.samplePatient({0, 0, 0}, 0), 400.0) << "the flap is gone";
+    EXPECT_GT(ct.samplePatient({12, 0, 0}, 0), 400.0) << "the skull beyond the outline stays";
+    const auto& pos = s.brainPositionsNow();
+    ASSERT_EQ(pos.size(), s.brainModel()->mesh.vertexCount());
+    // The same script, a new session: the same report (deterministic).
+    SimulationSession again(setup, options(), [] { return brainBlock(); });
+    EXPECT_EQ(again.replay(t).toJson(), r.toJson());
+}
+
+TEST(Session, WithoutABrainModelTheBrainStaysStillAndTheSessionSaysSo) {
+    SimulationSession s(syntheticSetup(), options());
+    const drill::SessionReport r = s.replay(flapTrajectory(s.setup(), s.burr(), 6.0, false));
+    EXPECT_TRUE(r.flapLifted) << r.text();
+    EXPECT_FALSE(r.brainSimulated);
+    EXPECT_FALSE(s.brainActive());
+    // A loader that fails names why; the drilling's report is not lost.
+    SimulationSession bad(syntheticSetup(), options(), []() -> BrainModel { throw Error("brain.vtu: truncated"); });
+    const drill::SessionReport rb = bad.replay(flapTrajectory(bad.setup(), bad.burr(), 6.0, false));
+    EXPECT_TRUE(rb.flapLifted);
+    EXPECT_NE(bad.brainMessage().find("brain.vtu: truncated"), std::string::npos) << bad.brainMessage();
+}
+
+TEST(Session, ALiveSessionsRecordingReplaysToTheSameReport) {
+    const CraniotomySetup setup = syntheticSetup();
+    // Half a second pressing into the plate at the entry with the drill on.
+    drill::Trajectory press;
+    for (int i = 0; i <= 700; ++i) {
+        drill::TrajectorySample smp;
+        smp.t = i * 1e-3;
+        smp.tip = setup.entry + setup.outward * (3.0 - std::min(1.0, smp.t / 0.4) * 4.5);
+        smp.buttons = 1;
+        press.samples.push_back(smp);
+    }
+    SessionOptions o = options();
+    o.durationS = 0.6;
+    SimulationSession live(setup, o);
+    devices::ScriptedDevice dev(press);
+    live.start(dev, std::nullopt, press.samples.front().pose());
+    long long deltas = 0;
+    drill::VoxelBox box;
+    while (live.running()) {
+        const SessionUpdate u = live.update();
+        deltas += u.boneDeltas;
+        if (!u.bone.empty()) box = u.bone;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    live.stop();
+    deltas += live.update().boneDeltas;
+    const drill::SessionReport r = live.report();
+    ASSERT_GT(r.boneRemovedMm3, 1.0) << r.text();
+    EXPECT_GT(r.rateHz, 500.0) << "a live report has the loop's timing";
+    EXPECT_GT(deltas, 10) << "the drawing side got the drilled voxels";
+    EXPECT_LT(live.drilledCt().samplePatient(setup.entry - setup.outward * 0.5, 0), 400.0) << "and wrote them into its CT";
+    const drill::Trajectory& rec = live.recording();
+    ASSERT_GT(rec.samples.size(), 400u);
+    SimulationSession replay(setup, o);
+    const drill::SessionReport rr = replay.replay(drill::parseTrajectoryCsv(drill::trajectoryToCsv(rec), "recording.csv"));
+    EXPECT_NEAR(rr.boneRemovedMm3, r.boneRemovedMm3, 0.02 * r.boneRemovedMm3);
+}
+
+TEST(Session, AScriptHandsOverToTheLiveDeviceWhereItEnded) {
+    const CraniotomySetup setup = syntheticSetup();
+    drill::Trajectory script;
+    for (int i = 0; i <= 200; ++i) {
+        drill::TrajectorySample smp;
+        smp.t = i * 1e-3;
+        smp.tip = setup.entry + glm::dvec3(0.02 * i, 0, 6.0);
+        script.samples.push_back(smp);
+    }
+    devices::ManualDevice mouse;
+    SimulationSession s(setup, options());
+    s.start(mouse, script);
+    EXPECT_TRUE(s.scriptRunning());
+    std::optional<drill::ToolPose> endedAt;
+    ASSERT_TRUE(waitFor([&] {
+        const SessionUpdate u = s.update();
+        if (u.scriptEnded) endedAt = u.scriptEnded;
+        return endedAt.has_value();
+    }, 30.0)) << "the script's end is announced";
+    EXPECT_NEAR(glm::length(endedAt->tip - script.samples.back().tip), 0.0, 1e-9);
+    // The mouse takes over where the script left the tool, then moves it.
+    devices::DeviceState m;
+    m.pose = *endedAt;
+    mouse.set(m);
+    s.handOver();
+    EXPECT_FALSE(s.scriptRunning());
+    m.pose.tip += glm::dvec3(0, 3.0, 0);
+    mouse.set(m);
+    ASSERT_TRUE(waitFor([&] {
+        const SessionUpdate u = s.update();
+        return u.tick && glm::length(u.tick->tick.proxy.tip - m.pose.tip) < 1e-6;
+    }, 30.0)) << "the live device drives the tool";
+    s.stop();
+}
+
+TEST(Session, AFaultOrALostDevicePausesWithZeroForceUntilResumed) {
+    const CraniotomySetup setup = syntheticSetup();
+    // Resting 1 mm into the bone at the entry: the hand feels the surface.
+    devices::ManualDevice mouse;
+    devices::DeviceState m;
+    m.pose = {setup.entry - setup.outward * 1.0, setup.outward};
+    mouse.set(m);
+    SimulationSession s(setup, options());
+    s.start(mouse, std::nullopt, drill::ToolPose{setup.entry + setup.outward * 2.0, setup.outward});
+    auto tick = [&](const std::function<bool(const haptics::HapticSnapshot&)>& f) {
+        return waitFor([&] {
+            const SessionUpdate u = s.update();
+            return u.tick && f(*u.tick);
+        }, 30.0);
+    };
+    ASSERT_TRUE(tick([](const auto& t) { return glm::length(t.tick.force) > 0.2; })) << "the bone pushes back";
+    s.raiseFault("the brain simulation diverged: force is off");
+    ASSERT_TRUE(tick([](const auto& t) { return t.paused; }));
+    ASSERT_TRUE(tick([](const auto& t) { return t.paused && t.tick.force == glm::dvec3(0.0); }));
+    s.resume();
+    ASSERT_TRUE(tick([](const auto& t) { return !t.paused && glm::length(t.tick.force) > 0.2; })) << "back after resume";
+    s.stop();
+    // A device that disappears pauses the session the same way.
+    drill::Trajectory hold;
+    for (int i = 0; i <= 2; ++i) {
+        drill::TrajectorySample smp;
+        smp.t = i * 1.0;
+        smp.tip = m.pose.tip;
+        hold.samples.push_back(smp);
+    }
+    devices::ScriptedDevice lost(hold, 0.1);
+    SimulationSession s2(setup, options());
+    s2.start(lost, std::nullopt, m.pose);
+    ASSERT_TRUE(waitFor([&] {
+        const SessionUpdate u = s2.update();
+        return u.tick && u.tick->paused && u.tick->tick.force == glm::dvec3(0.0);
+    }, 30.0));
+    s2.stop();
+    EXPECT_GT(s2.report().faults, 0);
+}
+
+TEST(Session, ABadBurrIndexIsRefusedWithTheCatalogueSize) {
+    SessionOptions o = options();
+    o.burr = 42;
+    try {
+        SimulationSession s(syntheticSetup(), o);
+        FAIL() << "burr 42 was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("burr 42"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("9 burrs"), std::string::npos) << e.what();
+    }
+}
