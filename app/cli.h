@@ -7,6 +7,10 @@
 #include "planning/plan/plan.h"
 #include "viewer/core/scenes.h"
 
+namespace CLI {
+class App;
+}
+
 namespace trephine::app {
 
 /// What the command line asked for.
@@ -19,8 +23,19 @@ struct GuiRequest {
 /// fills `gui` when the GUI should open. Errors go to stderr, naming the file and the problem.
 int runCli(int argc, char** argv, GuiRequest& gui);
 
-/// Patient-frame bounds a plan's points must lie in: the case CT's voxel centres ± 1 mm.
-plan::Bounds caseBounds(const PatientCase& c);
+/// A family of command-line verbs (case, plan, sim, bench, …): adds its subcommands to the CLI,
+/// each with a callback that runs the verb and sets `rc` to its exit code (errors: throw Error).
+using VerbFamily = void (*)(CLI::App& app, int& rc);
+/// Families that live above app/ (the benchmarks, bench/bench_verbs.cpp) register themselves
+/// before main() with a static VerbRegistration, in an object library linked into the executable:
+/// app/ never includes bench/.
+struct VerbRegistration {
+    VerbRegistration(const char* name, VerbFamily add);
+};
+
+/// Progress on stderr: a rewritten line on a terminal, whole-percent lines otherwise.
+ProgressFn stderrProgress();
+
 /// The plan's trajectories as the views draw them.
 std::vector<viewer::TrajectoryOverlay> overlaysOf(const plan::Plan& p);
 

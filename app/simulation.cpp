@@ -15,8 +15,6 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 
-#include "app/cli.h"
-#include "bench/integrated_core.h"
 #include "planning/brain/mesh_vtu.h"
 #include "planning/case/image_io.h"
 #include "planning/plan/plan.h"
@@ -31,6 +29,14 @@
 
 namespace trephine::app {
 namespace fs = std::filesystem;
+
+plan::Bounds caseBounds(const PatientCase& c) {
+    const auto [lo, hi] = c.ct().geometry().patientBounds();
+    plan::Bounds b;
+    b.lo = lo - glm::dvec3(1.0);
+    b.hi = hi + glm::dvec3(1.0);
+    return b;
+}
 
 CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir, const plan::Trajectory* t, bool hadPlan) {
     std::optional<Image> brainMask, cavity;
@@ -277,115 +283,6 @@ int runHapticsBench(const HapticsBenchOptions& o) {
                 applied, loop.droppedDeltas());
     std::printf("haptics: %.0f Hz, p99 period %.3f ms, p99 tick cost %.3f ms (%.1fx headroom)\n", rate, p99 / 1000.0,
                 c99 / 1000.0, 1000.0 / std::max(1e-3, c99));
-    return 0;
-}
-
-} // namespace trephine::app
-
-namespace trephine::app {
-
-int runIntegratedBench(const IntegratedBenchOptions& oIn) {
-    IntegratedBenchOptions o = oIn;
-    if (o.quick) {
-        o.width = 640;
-        o.height = 360;
-        o.seconds = 1.5;
-    }
-    if (!viewer::haveDisplay()) throw Error("bench integrated needs an X display for OpenGL (run under xvfb-run -a)");
-    const CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
-    const auto surf = brainSurfaceUnderFlap(s);
-    if (!surf) throw Error(o.caseDir + ": no brain mask under the flap (build the case's brain model)");
-    // 1. The craniotomy, drilled by replaying the demo cut (as `sim demo-trajectory --flap`), in
-    // the session every caller runs; the brain is timed below on the exported scene.
-    session::SessionOptions so;
-    so.brain = false;
-    session::SimulationSession ses(s, so);
-    const drill::BurrSpec& burr = ses.burr();
-    std::string summary;
-    const drill::Trajectory cut = session::flapTrajectory(s, burr, 20.0, false, &summary);
-    std::printf("%s", summary.c_str());
-    const auto t0 = std::chrono::steady_clock::now();
-    const drill::SessionReport rep = ses.replay(cut);
-    std::printf("craniotomy replayed in %.1f s: %.0f mm³ removed, flap %s\n",
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), rep.boneRemovedMm3,
-                rep.flapLifted ? "lifted" : "NOT lifted (the brain stays hidden)");
-    ses.takeBoneChanges();
-    const Image& work = ses.drilledCt();
-    // 2. The view at the session's size: skull (refined isosurface) and the tool over the opening.
-    auto window = viewer::newOffscreenWindow(o.width, o.height);
-    auto renderer = vtkSmartPointer<vtkRenderer>::New();
-    window->AddRenderer(renderer);
-    viewer::VolumeScene scene(renderer);
-    scene.setImage(work, viewer::builtinPreset("CT-Bone"));
-    scene.setMode(viewer::VolumeMode::Isosurface);
-    scene.setSampleDistance(1.0);
-    const glm::dvec3 out = s.outward;
-    const glm::dvec3 ref = std::abs(out.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
-    const glm::dvec3 up = glm::normalize(ref - out * glm::dot(ref, out));
-    const glm::dvec3 eye = s.entry + glm::normalize(out - 0.35 * up) * 150.0;
-    vtkCamera* cam = renderer->GetActiveCamera();
-    cam->SetFocalPoint(s.entry.x, s.entry.y, s.entry.z);
-    cam->SetPosition(eye.x, eye.y, eye.z);
-    cam->SetViewUp(up.x, up.y, up.z);
-    cam->SetViewAngle(30);
-    renderer->ResetCameraClippingRange();
-    scene.setDrill(burr, toolMatrix({*surf + out * 8.0, out}));
-    auto timeFrames = [&](double seconds) {
-        window->Render();
-        const auto a = std::chrono::steady_clock::now();
-        int n = 0;
-        while (std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() < seconds || n < 2) {
-            renderer->GetActiveCamera()->Azimuth(0.01); // a new frame each time
-            window->Render();
-            ++n;
-        }
-        return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() / n;
-    };
-    const double skullMs = timeFrames(o.seconds);
-    // The scene for the core parts: the skull's depth as ray t, the camera, the brain and MRI.
-    bench::BrainBenchScene bs;
-    const PatientCase pc = PatientCase::open(o.caseDir);
-    bs.brain = brain::readVtu(pc.brainMeshPath());
-    const Image& mri = pc.mri();
-    bs.mriDims = mri.geometry().dims;
-    bs.mri.resize(std::size_t(mri.geometry().voxelCount()));
-    std::visit([&](const auto& v) { for (std::size_t i = 0; i < bs.mri.size(); ++i) bs.mri[i] = float(v[i]); }, mri.buffer());
-    double e[3], f[3], u[3];
-    cam->GetPosition(e);
-    cam->GetFocalPoint(f);
-    cam->GetViewUp(u);
-    bs.eye = glm::vec3(e[0], e[1], e[2]);
-    bs.focal = glm::vec3(f[0], f[1], f[2]);
-    bs.up = glm::vec3(u[0], u[1], u[2]);
-    bs.fovYDeg = float(cam->GetViewAngle());
-    bs.width = o.width;
-    bs.height = o.height;
-    bs.surface = *surf;
-    bs.outward = out;
-    window->Render();
-    bs.opaqueDepth = viewer::BrainLayer::opaqueDepthOf(renderer, o.width, o.height);
-    // Skull + the brain through the opening, composited (the session's frame).
-    viewer::BrainLayer layer;
-    layer.setBrain(bs.brain, mri);
-    layer.attach(renderer);
-    const double bothMs = timeFrames(o.seconds);
-    viewer::writePng(viewer::capture(window), "bench_integrated_frame.png");
-    layer.detach();
-    std::printf("\n# Integrated simulator at %dx%d: skull (refined isosurface, VTK) %.0f ms/frame (%.2f FPS); "
-                "skull + brain (tetrahedral ray caster, %s) %.0f ms/frame (%.2f FPS); frame in bench_integrated_frame.png\n",
-                o.width, o.height, skullMs, 1e3 / skullMs, layer.backendName(), bothMs, 1e3 / bothMs);
-    if (!o.exportDir.empty()) {
-        fs::create_directories(o.exportDir);
-        bench::saveBrainBenchScene(bs, o.exportDir);
-        std::printf("scene for bench_integrated_core written to %s\n", o.exportDir.c_str());
-    }
-    bench::IntegratedCoreOptions co;
-    co.seconds = o.seconds;
-    co.femRadius = o.femRadiusMm;
-    if (o.quick) co.radii = {35.0, 0.0};
-    std::ostringstream table;
-    bench::runIntegratedCore(bs, co, table);
-    std::printf("%s", table.str().c_str());
     return 0;
 }
 

@@ -68,17 +68,7 @@ struct HapticsBenchOptions {
     int size = 640;
 };
 int runHapticsBench(const HapticsBenchOptions& o);
-struct IntegratedBenchOptions {
-    std::string caseDir, planPath;
-    int width = 1920, height = 1080;
-    double seconds = 4.0;     ///< each timed part
-    double femRadiusMm = 35.0;
-    std::string exportDir;    ///< also write the scene for bench_integrated_core (the GPU machine)
-    bool quick = false;       ///< 640×360, 1.5 s parts (a smoke run)
-};
-/// `trephine bench integrated`: drill the default case's craniotomy (replay), then time the
-/// skull + brain frame, the brain's FEM alone (active region vs whole brain), the ray caster alone,
-/// and the haptic loop pushing the brain with and without rendering.
-int runIntegratedBench(const IntegratedBenchOptions& o);
 
+/// Patient-frame bounds a plan's points must lie in: the case CT's voxel centres ± 1 mm.
+plan::Bounds caseBounds(const PatientCase& c);
 } // namespace trephine::app

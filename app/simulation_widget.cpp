@@ -105,6 +105,8 @@ bool SimulationWidget::running() const { return m_session && m_session->running(
 
 void SimulationWidget::start(const CraniotomySetup& setup, const std::string& reportPath) {
     stopSession();
+    m_flapAttempts = 0;
+    m_flapLifted = false;
     m_session.reset();
     m_scene.reset();
     m_brainMessage.clear();
@@ -114,6 +116,14 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     so.burr = m_burr;
     so.brainParams.regionRadiusMm = m_brainRadius;
     m_session = makeCaseSession(*m_setup, so);
+    if (m_prelude && m_prelude->samples.size() >= 2) {
+        std::vector<drill::FlapResult> flaps;
+        m_session->replay(*m_prelude, {}, &flaps);
+        m_session->takeBoneChanges(); // into the drilled CT the scene is made from below
+        m_flapAttempts = int(flaps.size());
+        for (const drill::FlapResult& f : flaps) m_flapLifted = m_flapLifted || f.lifted;
+    }
+    m_prelude.reset();
     m_scene = std::make_unique<viewer::VolumeScene>(m_view->renderer());
     m_scene->setImage(m_session->drilledCt(), viewer::builtinPreset(m_skin ? "CT-Skin" : "CT-Bone"));
     m_scene->setMode(viewer::VolumeMode::Isosurface);
@@ -134,10 +144,8 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_target = rest.tip;
     m_depthMm = 0.0;
     m_aim.reset();
-    m_flapAttempts = 0;
-    m_flapLifted = false;
     m_drillOn = false;
-    m_removed = 0;
+    m_removed = m_session->drill().stats().removedMm3;
     m_scene->setDrill(m_session->burr(), toolMatrix(rest));
     // The mouse's hand: at most 15 mm/s through bone (a burr is led slowly; the pointer jumps
     // between frames), 250 mm/s with the drill off.

@@ -121,6 +121,10 @@ class SimulationWidget : public QWidget {
     /// teacher's recording, tests); when it ends, the mouse (or SpaceMouse) takes over where it left
     /// the tool. nullopt: none.
     void setScript(std::optional<drill::Trajectory> t) { m_script = std::move(t); }
+    /// A recording replayed at full speed (deterministic, not in real time) before the next
+    /// session goes live: the trainee goes on from where it ends, with its bone, its flap and
+    /// the brain opened (a teacher's demonstration up to a point; tests). nullopt: none.
+    void setPrelude(std::optional<drill::Trajectory> t) { m_prelude = std::move(t); }
     /// Whether the script still drives the tool.
     bool scriptRunning() const;
     /// The brain's FEM region radius (mm; ≤ 0: the whole brain); takes effect at the next flap.
@@ -170,7 +174,7 @@ class SimulationWidget : public QWidget {
     QElapsedTimer m_renderPacer;
     std::optional<QPointF> m_orbitFrom;
     double m_elevationDeg = 0;
-    std::optional<drill::Trajectory> m_script;
+    std::optional<drill::Trajectory> m_script, m_prelude;
     // The brain, once the session opened it: the tetrahedral ray caster's layer.
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     double m_brainRadius = 35.0;

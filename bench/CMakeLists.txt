@@ -31,6 +31,11 @@ if(NOT TREPHINE_CORE_ONLY)
   trephine_warnings(trephine_rigid_bench)
   add_executable(bench_rigid bench_rigid.cpp)
   target_link_libraries(bench_rigid PRIVATE trephine_rigid_bench)
+  # `trephine bench …`: the verb family and the desktop half of the integrated benchmark.
+  add_library(trephine_bench_verbs OBJECT bench_verbs.cpp integrated_desktop.cpp)
+  target_link_libraries(trephine_bench_verbs PUBLIC trephine_app trephine_fem_bench trephine_tetray_bench trephine_rigid_bench
+    trephine_integrated_bench)
+  trephine_warnings(trephine_bench_verbs)
   add_executable(bench_mesh bench_mesh.cpp)
   target_link_libraries(bench_mesh PRIVATE trephine_brain)
 endif()

@@ -40,3 +40,14 @@ gtest_discover_tests(test_simulation_brain DISCOVERY_TIMEOUT 60 PROPERTIES LABEL
 add_executable(test_session session/test_session.cpp)
 target_link_libraries(test_session PRIVATE trephine_session trephine_devices GTest::gtest_main)
 gtest_discover_tests(test_session DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
+
+# The layering check (scripts/check_layers.py): cores free of Qt/VTK/ITK, layers pointing one way,
+# app/ never including bench/; and its self-test (each kind of violation planted and caught).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME layering COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --root ${CMAKE_SOURCE_DIR})
+  add_test(NAME layering.self_test COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --self-test)
+  set_tests_properties(layering layering.self_test PROPERTIES LABELS "core")
+else()
+  message(FATAL_ERROR "python3 is needed for the layering check (scripts/setup installs it)")
+endif()

@@ -47,13 +47,18 @@ target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt
 add_test(NAME gui.MainWindow COMMAND test_app_gui startsWithThreeModes threeDViewRendersTheCase mouseDragRotatesAndWheelZooms
   badFileShowsADialogAndKeepsTheCase screenshotIsWritten brainVolumeIsDrawnByTheTetrahedralRayCaster
   planningPlacesTargetAndEntryByClicksAndUndoes planningDragPickLayoutAndZoom styleDesignerLightDragUpdatesEveryStyleAndThePreview)
-# The whole session (plan, a 163 s scripted craniotomy in real time, the brain touched with the
-# mouse) on its own, so that ctest runs it beside the others: about 7 min alone on 2 cores.
+# The session in the GUI, default tier: the craniotomy replayed at full speed as the session's
+# prelude, then live with the mouse into the brain (the session's behaviour itself is tested
+# without a display in test_session).
+add_test(NAME gui.Session COMMAND test_app_gui sessionGoesOnFromAReplayedCraniotomyToTheBrain)
+# The whole session by mouse (plan, the craniotomy cut lap after lap with the mouse and wheel, the
+# flap, the brain touched): 4-5 min alone on 2 cores, so it is in the full tier (label full,
+# scripts/test --full).
 add_test(NAME gui.WholeSession COMMAND test_app_gui wholeSessionPlanDrillOpenAndTouchTheBrain)
-# QtTest stops a test function after 5 min by default; the planning-to-simulation function runs
-# 4-6 min on 2 busy cores, the whole session 7-10.
-set_tests_properties(gui.MainWindow gui.WholeSession PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV};QTEST_FUNCTION_TIMEOUT=1140000"
+# QtTest stops a test function after 5 min by default; under load the functions above take longer.
+set_tests_properties(gui.MainWindow gui.Session gui.WholeSession PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV};QTEST_FUNCTION_TIMEOUT=1140000"
   FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 1200)
+set_tests_properties(gui.WholeSession PROPERTIES LABELS "desktop;display;full")
 trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)
 trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
 trephine_gtest(test_stylefx SOURCES stylefx/test_style.cpp NEEDS_CASE LIBS trephine_stylefx_io trephine_stylefx_render trephine_case trephine_viewer_vtk)

@@ -87,6 +87,16 @@ void SimulationSession::start(devices::InputDevice& live, std::optional<drill::T
         m_sim->reset(*startPose);
     }
     m_live = true;
+    // After a replayed prelude (a recording up to a point, a session resumed), the live session
+    // goes on from its state: its bone, its flap, and its brain, now stepped in the FEM thread.
+    m_replayReport.reset();
+    if (m_brainSync) {
+        m_sim->setBrain(nullptr);
+        m_coupling = nullptr;
+        std::unique_ptr<brainsim::BrainSimulator> sim = m_brainSync->release();
+        m_brainSync.reset();
+        attachBrain(std::move(sim), true);
+    }
     if (m_options.openBrainAtStart) openBrainNow(true);
     m_loop = std::make_unique<haptics::HapticLoop>(*m_sim, *dev);
     m_loop->setRecording(m_options.record);

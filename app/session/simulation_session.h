@@ -90,7 +90,9 @@ class SimulationSession {
     void setBurr(std::size_t index);
 
     // ---- Live: a 1 kHz haptic thread on a device --------------------------------------------
-    /// Starts the haptic loop on `live` (it must outlive the session's run). With `script`, the
+    /// Starts the haptic loop on `live` (it must outlive the session's run). After a replay()
+    /// (a prelude: a recording up to a point), the live session goes on from where it ended:
+    /// the bone as drilled, the flap, the brain (moved into the FEM thread). With `script`, the
     /// script drives the tool first; when it ends, update() says where (scriptEnded) and the
     /// caller hands over with handOver() once its live device is there. Without a script the
     /// tool starts at `startPose` (default: 10 mm outside the entry).

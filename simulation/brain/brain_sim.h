@@ -152,6 +152,8 @@ class BrainSync : public drill::BrainCoupling {
     explicit BrainSync(std::unique_ptr<BrainSimulator> sim) : m_sim(std::move(sim)) {}
     glm::dvec3 toolForce(const glm::dvec3& centre, double radius, double dt) override;
     BrainSimulator& simulator() { return *m_sim; }
+    /// Hands the simulator on (a replayed prelude that a live session continues in its thread).
+    std::unique_ptr<BrainSimulator> release() { return std::move(m_sim); }
     drill::BrainTouchStats stats() const override { return m_stats; }
     bool failed() const override { return !m_sim->status().ok; }
     std::string failure() const override { return m_sim->failure(); }

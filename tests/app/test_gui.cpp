@@ -21,6 +21,7 @@
 #include "app/main_window.h"
 #include "app/simulation.h"
 #include "app/simulation_widget.h"
+#include "app/session/craniotomy_setup.h"
 #include "simulation/brain/brain_sim.h"
 #include "simulation/drill/trajectory.h"
 #include "stylefx/ui/designer_widget.h"
@@ -366,6 +367,67 @@ class TestGui : public QObject {
         QVERIFY(m_window->openCase(m_case)); // leave the shared case open for the other tests
     }
 
+  private:
+    /// A copy of the default case with a plan at the top of the head (at lateral entries the bone
+    /// runs on beyond the flap's search cylinder), the trainer started on it; nullptr on failure.
+    trephine::app::SimulationWidget* startAtTheTopOfTheHead(const QString& folder, trephine::app::CraniotomySetup& setup) {
+        std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
+        if (!m_window->openCase(folder)) return nullptr;
+        const glm::dvec3 top = trephine::viewer::topOfHead(*m_window->ct());
+        plan::Plan p;
+        plan::Trajectory tr;
+        tr.entry = top + glm::dvec3(0, 0, 3);
+        tr.target = top - glm::dvec3(0, 0, 60);
+        p.trajectories.push_back(tr);
+        p.selected = 0;
+        plan::savePlan(p, (std::filesystem::path(folder.toStdString()) / "plan.json").string());
+        if (!m_window->openCase(folder)) return nullptr;
+        const plan::Trajectory t = m_window->planDocument().plan().trajectories.at(0);
+        if (!t.complete() || !m_window->startSimulation()) return nullptr;
+        trephine::app::SimulationWidget* sim = m_window->simulationWidget();
+        if (!sim || !sim->running()) return nullptr;
+        setup = trephine::app::makeCraniotomySetup(*m_window->ct(), folder.toStdString(), &t, true);
+        return setup.brainMask ? sim : nullptr;
+    }
+
+  private slots:
+    /// The default tier's whole session: the craniotomy of `sim demo-trajectory --flap` replayed
+    /// at full speed as the session's prelude (the mouse-drilled craniotomy is
+    /// wholeSessionPlanDrillOpenAndTouchTheBrain, in scripts/test --full; the session's own
+    /// behaviour is tested without a display in test_session), then live with the mouse: aiming
+    /// over the opened skull, then the brain pressed through the opening.
+    void sessionGoesOnFromAReplayedCraniotomyToTheBrain() {
+        QTemporaryDir dir;
+        const QString folder = dir.filePath("case");
+        trephine::app::CraniotomySetup setup;
+        trephine::app::SimulationWidget* sim = startAtTheTopOfTheHead(folder, setup);
+        QVERIFY(sim);
+        sim->setPrelude(trephine::session::flapTrajectory(setup, trephine::drill::standardBurr(3), 20.0, false));
+        sim->start(setup, QDir(folder).filePath("session_report.json").toStdString());
+        QVERIFY(sim->running());
+        QVERIFY2(sim->flapLifted(), "the prelude lifts the flap");
+        QVERIFY2(sim->boneRemovedMm3() > 1000.0, qPrintable(QString("%1 mm³ removed").arg(sim->boneRemovedMm3())));
+        QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
+        QWidget* view = sim->view();
+        // The mouse over the skull beside the opening aims the burr there; the wheel presses it.
+        vtkRenderer* ren = sim->view()->renderer();
+        const double dpr = sim->view()->devicePixelRatioF();
+        const glm::dvec3 rim = setup.entry + glm::normalize(glm::cross(setup.outward, glm::dvec3(1, 0, 0))) * (setup.flap.radiusMm + 8.0);
+        ren->SetWorldPoint(rim.x, rim.y, rim.z, 1.0);
+        ren->WorldToDisplay();
+        const QPointF at(ren->GetDisplayPoint()[0] / dpr, view->height() - ren->GetDisplayPoint()[1] / dpr);
+        QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+        QApplication::sendEvent(view, &mv);
+        QVERIFY2(sim->lastAim().has_value(), "the pointer beside the opening aims at bone");
+        QVERIFY2(glm::length(sim->lastAim()->surface - rim) < 12.0, "near where the pointer is");
+        QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier, Qt::NoScrollPhase, false);
+        QApplication::sendEvent(view, &w);
+        QCOMPARE(sim->pressMm(), 0.5);
+        touchTheBrainThroughTheOpening(sim, setup, folder, "prelude");
+        m_window->setMode(Mode::Planning);
+        QVERIFY(m_window->openCase(m_case));
+    }
+
     void wholeSessionPlanDrillOpenAndTouchTheBrain() {
         // One session on the default case, all by mouse and keys as a trainee does it: a plan at
         // the top of the head (the planning clicks are tested above; at lateral entries the bone
@@ -375,26 +437,9 @@ class TestGui : public QObject {
         // flap (another lap where it still holds), then into the opening: the brain dents.
         QTemporaryDir dir;
         const QString folder = dir.filePath("case");
-        std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
-        {
-            QVERIFY(m_window->openCase(folder));
-            const glm::dvec3 top = trephine::viewer::topOfHead(*m_window->ct());
-            plan::Plan p;
-            plan::Trajectory tr;
-            tr.entry = top + glm::dvec3(0, 0, 3);
-            tr.target = top - glm::dvec3(0, 0, 60);
-            p.trajectories.push_back(tr);
-            p.selected = 0;
-            plan::savePlan(p, (std::filesystem::path(folder.toStdString()) / "plan.json").string());
-        }
-        QVERIFY(m_window->openCase(folder));
-        const plan::Trajectory t = m_window->planDocument().plan().trajectories.at(0);
-        QVERIFY(t.complete());
-        QVERIFY(m_window->startSimulation());
-        trephine::app::SimulationWidget* sim = m_window->simulationWidget();
-        QVERIFY(sim && sim->running());
-        const trephine::app::CraniotomySetup setup = trephine::app::makeCraniotomySetup(*m_window->ct(), folder.toStdString(), &t, true);
-        QVERIFY(setup.brainMask.has_value());
+        trephine::app::CraniotomySetup setup;
+        trephine::app::SimulationWidget* sim = startAtTheTopOfTheHead(folder, setup);
+        QVERIFY(sim);
         sim->start(setup, QDir(folder).filePath("session_report.json").toStdString());
         QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
         QWidget* view = sim->view();
@@ -513,6 +558,41 @@ class TestGui : public QObject {
         }
         QTRY_VERIFY_WITH_TIMEOUT(!sim->overlayText().contains("drill ON"), 10000);
         QVERIFY2(sim->boneRemovedMm3() > 500.0, qPrintable(QString("%1 mm³ removed").arg(sim->boneRemovedMm3())));
+        touchTheBrainThroughTheOpening(sim, setup, folder, "session");
+        keepRecording();
+        m_window->setMode(Mode::Planning);
+        QVERIFY(m_window->openCase(m_case));
+    }
+
+  private:
+    /// After the flap: the brain opens to touch, the mouse presses it 6 mm through the opening,
+    /// the arrow keys turn the view to see the dent, End's report has the brain's figures.
+    void touchTheBrainThroughTheOpening(trephine::app::SimulationWidget* sim, const trephine::app::CraniotomySetup& setup,
+                                        const QString& folder, const QString& shots) {
+        QWidget* view = sim->view();
+        vtkRenderer* ren = sim->view()->renderer();
+        const double dpr = sim->view()->devicePixelRatioF();
+        auto key = [&](int k) {
+            QKeyEvent e(QEvent::KeyPress, k, Qt::NoModifier);
+            QApplication::sendEvent(view, &e);
+        };
+        auto move = [&](QPointF at) {
+            QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+            QApplication::sendEvent(view, &mv);
+        };
+        auto wheel = [&](QPointF at, int notches) {
+            for (int i = 0; i < std::abs(notches); ++i) {
+                QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, notches > 0 ? 120 : -120), Qt::NoButton, Qt::NoModifier,
+                              Qt::NoScrollPhase, false);
+                QApplication::sendEvent(view, &w);
+            }
+        };
+        auto screenOf = [&](const glm::dvec3& p) {
+            ren->SetWorldPoint(p.x, p.y, p.z, 1.0);
+            ren->WorldToDisplay();
+            const double* dp = ren->GetDisplayPoint();
+            return QPointF(dp[0] / dpr, view->height() - dp[1] / dpr);
+        };
         // The flap came away; the brain's FEM starts only now.
         QTRY_VERIFY2_WITH_TIMEOUT(sim->brainActive(), qPrintable(sim->overlayText()), 60000);
         QVERIFY(sim->overlayText().contains("open to touch"));
@@ -523,7 +603,7 @@ class TestGui : public QObject {
             QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() >= frames + 2, 120000);
         };
         twoFrames();
-        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-3-opened.png"));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-3-opened.png"));
         // The mouse: over the opening's middle (the brain's surface under the flap), wheel in 6 mm.
         const auto surf = trephine::app::brainSurfaceUnderFlap(setup);
         QVERIFY(surf.has_value());
@@ -538,8 +618,8 @@ class TestGui : public QObject {
         QVERIFY(sim->overlayText().contains("press 6.0 mm"));
         QTRY_VERIFY_WITH_TIMEOUT(sim->brainThread()->stats().maxDisplacementMm > 2.0, 60000);
         twoFrames();
-        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent.png"));
-        sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-session-4-brain-dent-view.png"));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-4-brain-dent.png"));
+        sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-" + shots + "-4-brain-dent-view.png"));
         QVERIFY(sim->overlayText().contains("brain: force"));
         // The push is along the view: the arrow keys turn the view about the entry to see the
         // dent from the side (the burr held where it is); Home goes back.
@@ -553,7 +633,7 @@ class TestGui : public QObject {
         key(Qt::Key_Up);
         QVERIFY2(glm::length(eye() - eye0) > 80.0, "the view turned 35° about the entry (190 mm away)");
         twoFrames();
-        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-session-5-brain-dent-side.png"));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-5-brain-dent-side.png"));
         {   // still pressed: turning the view moved nothing
             const QRegularExpressionMatch m = QRegularExpression("brain: force ([0-9.]+) N").match(sim->overlayText());
             QVERIFY2(m.hasMatch() && m.captured(1).toDouble() > 0.1, qPrintable(sim->overlayText()));
@@ -562,7 +642,6 @@ class TestGui : public QObject {
         key(Qt::Key_Home);
         QVERIFY(glm::length(eye() - eye0) < 1e-6);
         const trephine::drill::SessionReport r = sim->finish();
-        keepRecording();
         QVERIFY(r.flapLifted);
         QVERIFY(r.brainSimulated);
         QVERIFY2(r.brainPeakForceN > 0.01, qPrintable(QString("peak force on the brain %1 N").arg(r.brainPeakForceN)));
@@ -572,10 +651,9 @@ class TestGui : public QObject {
         QFile rep(QDir(folder).filePath("session_report.json"));
         QVERIFY(rep.open(QIODevice::ReadOnly));
         QVERIFY(rep.readAll().contains("\"brain\": {\"simulated\": true"));
-        m_window->setMode(Mode::Planning);
-        QVERIFY(m_window->openCase(m_case));
     }
 
+  private slots:
     void planningDragPickLayoutAndZoom() {
         QTemporaryDir dir;
         const QString folder = dir.filePath("case");

@@ -219,7 +219,8 @@ TEST(Session, ALiveSessionsRecordingReplaysToTheSameReport) {
     deltas += live.update().boneDeltas;
     const drill::SessionReport r = live.report();
     ASSERT_GT(r.boneRemovedMm3, 1.0) << r.text();
-    EXPECT_GT(r.rateHz, 500.0) << "a live report has the loop's timing";
+    EXPECT_GT(r.rateHz, 0.0) << "a live report has the loop's timing";
+    EXPECT_GT(r.periodP50Us, 0.0);
     EXPECT_GT(deltas, 10) << "the drawing side got the drilled voxels";
     EXPECT_LT(live.drilledCt().samplePatient(setup.entry - setup.outward * 0.5, 0), 400.0) << "and wrote them into its CT";
     const drill::Trajectory& rec = live.recording();

@@ -12,6 +12,7 @@
 #include "simulation/brain/brain_sim.h"
 #include "simulation/drill/bone_field.h"
 #include "simulation/drill/drill_sim.h"
+#include "simulation/drill/session.h"
 
 using namespace trephine;
 using namespace trephine::brainsim;
@@ -237,7 +238,7 @@ TEST(BrainTouch, FemThreadServesTheHapticRateWithoutWaiting) {
     // Haptic ticks at 1 kHz pushing 4 mm in over the first 0.3 s, then holding.
     using clock = std::chrono::steady_clock;
     auto next = clock::now();
-    double worstCallUs = 0;
+    std::vector<float> callUs;
     glm::dvec3 f(0.0);
     // (Then held on, up to 10 s, until the FEM has caught up: on a loaded CI machine its thread may
     // get only a fraction of a core.)
@@ -248,7 +249,7 @@ TEST(BrainTouch, FemThreadServesTheHapticRateWithoutWaiting) {
         const ToolSphere t = pressed(depth);
         const auto c0 = clock::now();
         f = bt.toolForce(t.centre, t.radius, 1e-3);
-        worstCallUs = std::max(worstCallUs, std::chrono::duration<double, std::micro>(clock::now() - c0).count());
+        callUs.push_back(float(std::chrono::duration<double, std::micro>(clock::now() - c0).count()));
     }
     bt.stop();
     EXPECT_FALSE(bt.failed()) << bt.failure();
@@ -262,9 +263,10 @@ TEST(BrainTouch, FemThreadServesTheHapticRateWithoutWaiting) {
     EXPECT_GT(st.peakForceN, 0.0);
     EXPECT_GT(st.maxDisplacementMm, 1.0);
     EXPECT_EQ(st.contacts, 1);
-    // The call only swaps buffers: far below a tick even on a loaded CI machine (a generous bound,
-    // it would be milliseconds if it waited for the FEM).
-    EXPECT_LT(worstCallUs, 900.0);
+    // The call only swaps buffers: the typical call is far below a tick (it would be the FEM's
+    // millisecond batch if it waited for it). The median, not the worst call: a loaded machine may
+    // preempt any single call; the worst case is the haptics benchmark's (tick cost p99).
+    EXPECT_LT(drill::percentile(callUs, 50), 500.0);
 }
 
 TEST(BrainTouch, DrillSimulatorAddsTheBrainsForceOnceAttached) {

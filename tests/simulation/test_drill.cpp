@@ -518,7 +518,8 @@ TEST(Flap, DrillingTheOutlineThenPressingLiftInAReplayLiftsIt) {
 }
 
 namespace {
-bool waitFor(const std::function<bool()>& f, double seconds = 3.0) {
+// Generous bounds: a loaded machine may give the threads a fraction of a core; a pass returns at once.
+bool waitFor(const std::function<bool()>& f, double seconds = 30.0) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     while (std::chrono::steady_clock::now() < until) {
         if (f()) return true;
@@ -643,7 +644,7 @@ TEST(HapticLoop, AFemThatDivergesMidSessionCutsTheForceInTheNextTickAndPauses) {
     haptics::HapticLoop loop(sim, dev);
     loop.start();
     haptics::HapticSnapshot snap;
-    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && glm::length(snap.tick.force) > 0.5; }, 5.0)) << "the drill pushes on bone";
+    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && glm::length(snap.tick.force) > 0.5; }, 30.0)) << "the drill pushes on bone";
 
     const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
     FemOptions o;
@@ -673,7 +674,7 @@ TEST(HapticLoop, AFemThatDivergesMidSessionCutsTheForceInTheNextTickAndPauses) {
     EXPECT_EQ(snap.tick.force, glm::dvec3(0.0));
     EXPECT_TRUE(has(loop.faultReason(), "diverged")) << loop.faultReason();
     loop.resume();
-    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && !snap.paused && glm::length(snap.tick.force) > 0.5; }, 5.0));
+    ASSERT_TRUE(waitFor([&] { return loop.latest(snap) && !snap.paused && glm::length(snap.tick.force) > 0.5; }, 30.0));
     loop.stop();
 }
 

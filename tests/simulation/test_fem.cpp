@@ -257,7 +257,30 @@ TEST(TledValidation, HeterogeneousTissueStrainsInverselyToStiffness) {
     EXPECT_NEAR(softStrain / stiffStrain, 4.0f, 0.04f);
 }
 
-TEST(TledValidation, CantileverTipDeflectionConvergesToEulerBernoulli) {
+TEST(TledValidation, CantileverConvergesFromBelowOnCoarseMeshes) {
+    // The default tier's variant of the convergence study below (scripts/test --full): the same
+    // properties on 2, 3 and 4 elements through the thickness (480 … 3,840 tets): below
+    // Euler–Bernoulli, rising with refinement at an order ≥ 0.8.
+    std::vector<CantileverResult> r;
+    for (int n : {2, 3, 4}) {
+        r.push_back(solveCantilever(n));
+        ASSERT_TRUE(r.back().ok);
+        std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%\n", n,
+                    r.back().tets, r.back().tipDeflectionMm, r.back().eulerBernoulliMm, 100 * r.back().relativeError());
+    }
+    for (std::size_t i = 1; i < r.size(); ++i) {
+        EXPECT_LT(r[i].tipDeflectionMm, r[i].eulerBernoulliMm) << "converges from below";
+        EXPECT_GT(r[i].tipDeflectionMm, r[i - 1].tipDeflectionMm);
+        const double order = std::log(r[i - 1].relativeError() / r[i].relativeError()) /
+                             std::log(double(r[i].elementsThroughThickness) / r[i - 1].elementsThroughThickness);
+        EXPECT_GT(order, 0.8) << "observed convergence order between " << r[i - 1].elementsThroughThickness << " and "
+                              << r[i].elementsThroughThickness;
+    }
+}
+
+// A long study (2 min alone on 2 cores, 5 under load): scripts/test --full runs it (suites named
+// *Study); the default tier checks the same properties on coarse meshes above.
+TEST(TledValidationStudy, CantileverTipDeflectionConvergesToEulerBernoulli) {
     // Linear tetrahedra are stiff in bending (shear locking): they converge to Euler–Bernoulli
     // from below. 3, 6 and 9 elements through the thickness (1,620 … 43,740 tets): the error falls
     // at an order ≥ 0.8 and the finest is within 5 %. (bench_fem --validate repeats it at 8–16

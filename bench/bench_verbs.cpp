@@ -1,0 +1,123 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// `trephine bench …`: the benchmarks' verb family, registered from bench/ (app/ never includes
+// bench/). Linked into the trephine executable as an object library so that its registration runs.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app/cli.h"
+#include "app/simulation.h"
+#include "bench/fem_bench.h"
+#include "bench/integrated_desktop.h"
+#include "bench/rigid_bench.h"
+#include "bench/tetray_bench.h"
+#include "simulation/common/error.h"
+#include "viewer/core/offscreen.h"
+
+namespace trephine::bench {
+namespace {
+
+void addBenchVerbs(CLI::App& app, int& rc) {
+    CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks (print a table and a summary line)");
+    benchCmd->require_subcommand(1);
+
+    struct Fem {
+        FemBenchOptions o;
+        bool quick = false;
+    };
+    auto fem = std::make_shared<Fem>();
+    CLI::App* benchFem = benchCmd->add_subcommand("fem", "TLED FEM: us/step, bandwidth, bytes per element, CPU vs CUDA");
+    benchFem->add_flag("--quick", fem->quick, "Only 12k and 53k tets");
+    benchFem->add_flag("--validate", fem->o.validate, "Also the fine-mesh cantilever (GPU)");
+    benchFem->add_option("--svg", fem->o.svg, "Write a plot of us/step vs tets");
+    benchFem->add_option("--cpu-max", fem->o.cpuMaxTets, "Largest mesh measured on the CPU");
+    benchFem->callback([fem, &rc] {
+        FemBenchOptions o = fem->o;
+        if (fem->quick) o.sizes = {12000, 53000};
+        rc = runFemBench(o, std::cout);
+    });
+
+    struct Tetray {
+        TetrayStudyOptions o;
+        bool quick = false;
+    };
+    auto tr = std::make_shared<Tetray>();
+    CLI::App* benchTetray = benchCmd->add_subcommand("tetray", "Tetrahedral ray caster study: FPS and error per mesh size and option");
+    benchTetray->add_flag("--quick", tr->quick, "Small: 192x192, 64^3 phantom, 1.7k and 11k tets");
+    benchTetray->add_flag("--cpu", tr->o.cpu, "Force the CPU backend");
+    benchTetray->add_option("--size", tr->o.size, "Viewport edge in pixels (default 1000)");
+    benchTetray->add_option("--frames", tr->o.frames, "Timed frames per configuration");
+    benchTetray->add_option("--svg", tr->o.svg, "Write a plot of FPS and error vs mesh size");
+    benchTetray->callback([tr, &rc] {
+        TetrayStudyOptions o = tr->o;
+        if (tr->quick) {
+            const int size = o.size;
+            o.size = 192, o.volume = 64, o.tets = {1700, 11000}, o.sweepTets = 11000, o.frames = 2, o.referenceStep = 0.1f;
+            if (size != 1000) o.size = size;
+        }
+        rc = runTetrayStudy(o, std::cout);
+    });
+
+    auto ib = std::make_shared<IntegratedBenchOptions>();
+    CLI::App* benchIntegrated = benchCmd->add_subcommand(
+        "integrated", "Integrated simulator: skull + brain frame, brain FEM alone (region vs whole), ray caster alone, haptics with the FEM thread");
+    benchIntegrated->add_option("--case", ib->caseDir, "Case folder (with a brain model)")->required();
+    benchIntegrated->add_option("--plan", ib->planPath, "Plan (default: the case's plan.json)");
+    benchIntegrated->add_option("--width", ib->width, "Viewport width (default 1920)");
+    benchIntegrated->add_option("--height", ib->height, "Viewport height (default 1080)");
+    benchIntegrated->add_option("--seconds", ib->seconds, "Each timed part (default 4)");
+    benchIntegrated->add_option("--fem-radius", ib->femRadiusMm, "The brain's dynamic region in the session rows (mm, default 35)");
+    benchIntegrated->add_option("--export", ib->exportDir, "Also write the scene for bench_integrated_core (a machine without VTK)");
+    benchIntegrated->add_flag("--quick", ib->quick, "640x360, 1.5 s parts (smoke run)");
+    benchIntegrated->callback([ib, &rc] { rc = runIntegratedBench(*ib); });
+
+    struct Haptics {
+        app::HapticsBenchOptions o;
+        bool noRender = false;
+    };
+    auto hb = std::make_shared<Haptics>();
+    CLI::App* benchHaptics = benchCmd->add_subcommand("haptics", "Haptic loop: rate, period jitter and tick cost while drilling the case's CT");
+    benchHaptics->add_option("--case", hb->o.caseDir, "Case folder")->required();
+    benchHaptics->add_option("--plan", hb->o.planPath, "Plan (default: the case's plan.json)");
+    benchHaptics->add_option("--seconds", hb->o.seconds, "Session length (default 10)");
+    benchHaptics->add_flag("--no-render", hb->noRender, "Do not render meanwhile");
+    benchHaptics->add_flag("--pin", hb->o.pin, "Pin the haptic thread to the last core and keep the renderer off it (for comparison)");
+    benchHaptics->callback([hb, &rc] {
+        app::HapticsBenchOptions o = hb->o;
+        o.render = !hb->noRender;
+        rc = app::runHapticsBench(o);
+    });
+
+    struct Rigid {
+        RigidStudyOptions o;
+        bool quick = false, noAnalytic = false;
+    };
+    auto rg = std::make_shared<Rigid>();
+    CLI::App* benchRigid = benchCmd->add_subcommand(
+        "rigid", "Rigid rendering study: stock vs refined isosurfaces, FVR with and without jitter, shadows, sub-box upload");
+    benchRigid->add_option("--case", rg->o.caseDir, "Case folder whose CT to use (the default case)");
+    benchRigid->add_flag("--quick", rg->quick, "Small: 256x256, one frame, reference at 0.1 mm");
+    benchRigid->add_flag("--no-analytic", rg->noAnalytic, "Only the CT (no sphere, no Menger sponge)");
+    benchRigid->add_option("--size", rg->o.size, "Viewport edge in pixels (default 1000)");
+    benchRigid->add_option("--frames", rg->o.frames, "Timed frames per configuration (median)");
+    benchRigid->add_option("--svg", rg->o.svg, "Write a plot of PSNR vs sample distance");
+    benchRigid->add_option("--csv", rg->o.csv, "Write the rows as CSV");
+    benchRigid->add_option("--images", rg->o.images, "Write the 2 mm isosurfaces and the drill's shadow as PNGs here");
+    benchRigid->callback([rg, &rc] {
+        if (!viewer::haveDisplay()) throw Error("bench rigid needs an X display for OpenGL (run under xvfb-run -a)");
+        RigidStudyOptions o = rg->o;
+        if (rg->quick) {
+            const int size = o.size;
+            o.size = 256, o.frames = 1, o.referenceStep = 0.1;
+            if (size != 1000) o.size = size;
+        }
+        o.analytic = !rg->noAnalytic;
+        rc = runRigidStudy(o, std::cout);
+    });
+}
+
+const app::VerbRegistration kBenchVerbs("bench", addBenchVerbs);
+
+} // namespace
+} // namespace trephine::bench
