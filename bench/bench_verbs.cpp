@@ -70,6 +70,7 @@ void addBenchVerbs(CLI::App& app, int& rc) {
     benchIntegrated->add_option("--fem-radius", ib->femRadiusMm, "The brain's dynamic region in the session rows (mm, default 35)");
     benchIntegrated->add_option("--export", ib->exportDir, "Also write the scene for bench_integrated_core (a machine without VTK)");
     benchIntegrated->add_flag("--quick", ib->quick, "640x360, 1.5 s parts (smoke run)");
+    benchIntegrated->add_flag("--export-only", ib->exportOnly, "With --export: write the scene and stop (for the GPU machine)");
     benchIntegrated->callback([ib, &rc] { rc = runIntegratedBench(*ib); });
 
     struct Haptics {

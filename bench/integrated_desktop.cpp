@@ -86,7 +86,7 @@ int runIntegratedBench(const IntegratedBenchOptions& oIn) {
         }
         return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() / n;
     };
-    const double skullMs = timeFrames(o.seconds);
+    const double skullMs = o.exportOnly ? 0.0 : timeFrames(o.seconds);
     // The scene for the core parts: the skull's depth as ray t, the camera, the brain and MRI.
     BrainBenchScene bs;
     const PatientCase pc = PatientCase::open(o.caseDir);
@@ -109,6 +109,13 @@ int runIntegratedBench(const IntegratedBenchOptions& oIn) {
     bs.outward = out;
     window->Render();
     bs.opaqueDepth = viewer::BrainLayer::opaqueDepthOf(renderer, o.width, o.height);
+    if (o.exportOnly) {
+        if (o.exportDir.empty()) throw Error("bench integrated --export-only needs --export DIR");
+        fs::create_directories(o.exportDir);
+        saveBrainBenchScene(bs, o.exportDir);
+        std::printf("scene for bench_integrated_core written to %s (%dx%d)\n", o.exportDir.c_str(), o.width, o.height);
+        return 0;
+    }
     // Skull + the brain through the opening, composited (the session's frame).
     viewer::BrainLayer layer;
     layer.setBrain(bs.brain, mri);

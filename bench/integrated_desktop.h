@@ -16,6 +16,7 @@ struct IntegratedBenchOptions {
     double femRadiusMm = 35.0;
     std::string exportDir;    ///< also write the scene for bench_integrated_core (the GPU machine)
     bool quick = false;       ///< 640×360, 1.5 s parts (a smoke run)
+    bool exportOnly = false;  ///< with exportDir: write the scene and stop (no timings here)
 };
 int runIntegratedBench(const IntegratedBenchOptions& o);
 
