@@ -223,57 +223,51 @@ class CpuBackend final : public FemBackend {
         return elementForces(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)], s.u[std::size_t(t.w)],
                              m->DmInv[e], m->volume[e], m->lame[e], o.stress);
     }
-    void elementPhase(Assembly a) {
+    AssemblyView assemblyView() {
+        AssemblyView v;
+        v.nodeForce = nodeForce.data();
+        v.elemForce = elemForce.data();
+        v.matrix = slots.data();
+        v.incOffset = m->incidenceOffset.data();
+        v.incidence = m->incidence.data();
+        v.ellSlot = m->ellSlot.data();
+        v.slicedSlot = m->slicedSlot.data();
+        v.sliceOffset = m->sliceOffset.data();
+        v.sliceWidth = m->sliceWidth.data();
+        v.ellWidth = m->ellWidth;
+        v.N = int(m->restPositions.size());
+        return v;
+    }
+    // The same scatter and gather as the CUDA kernels (tled_kernels.h), dispatched once per phase.
+    template <int A> void elementPhaseOf() {
+        const AssemblyView v = assemblyView();
         const auto E = std::int64_t(m->tets.size());
 #pragma omp parallel for schedule(static)
-        for (std::int64_t e = 0; e < E; ++e) {
-            const ElementForces f = forcesOf(std::size_t(e));
-            const glm::ivec4 t = m->tets[std::size_t(e)];
-            for (int k = 0; k < 4; ++k) {
-                const std::size_t c = std::size_t(e) * 4 + std::size_t(k);
-                switch (a) {
-                case Assembly::Atomic: {
-                    glm::vec3& dst = nodeForce[std::size_t(t[k])];
-#pragma omp atomic
-                    dst.x += f.f[k].x;
-#pragma omp atomic
-                    dst.y += f.f[k].y;
-#pragma omp atomic
-                    dst.z += f.f[k].z;
-                    break;
-                }
-                case Assembly::Gather: elemForce[c] = f.f[k]; break;
-                case Assembly::Ell: slots[std::size_t(m->ellSlot[c])] = f.f[k]; break;
-                case Assembly::SlicedEll: slots[std::size_t(m->slicedSlot[c])] = f.f[k]; break;
-                }
-            }
-        }
+        for (std::int64_t e = 0; e < E; ++e) scatterElementForces<A>(v, int(e), m->tets[std::size_t(e)], forcesOf(std::size_t(e)));
     }
-    void nodePhase(const StepCoefficients& c) {
+    template <int A> void nodePhaseOf(const StepCoefficients& c) {
+        const AssemblyView v = assemblyView();
         const auto N = std::int64_t(m->restPositions.size());
-        const std::size_t NN = std::size_t(N);
 #pragma omp parallel for schedule(static)
         for (std::int64_t ni = 0; ni < N; ++ni) {
             const auto n = std::size_t(ni);
-            glm::vec3 f(0);
-            switch (o.assembly) {
-            case Assembly::Atomic:
-                f = nodeForce[n];
-                nodeForce[n] = glm::vec3(0);
-                break;
-            case Assembly::Gather:
-                for (int k = m->incidenceOffset[n]; k < m->incidenceOffset[n + 1]; ++k) f += elemForce[std::size_t(m->incidence[std::size_t(k)])];
-                break;
-            case Assembly::Ell:
-                for (int k = 0; k < m->ellWidth; ++k) f += slots[std::size_t(k) * NN + n];
-                break;
-            case Assembly::SlicedEll: {
-                const std::size_t sl = n / 32, base = std::size_t(m->sliceOffset[sl]) + n % 32;
-                for (int k = 0; k < m->sliceWidth[sl]; ++k) f += slots[base + std::size_t(k) * 32];
-                break;
-            }
-            }
-            nodeUpdate(s.u[n], s.aux[n], f + ext[n], m->mass[n], flags[n], targets[n], c, o.integrator);
+            nodeUpdate(s.u[n], s.aux[n], gatherNodeForce<A>(v, int(ni)) + ext[n], m->mass[n], flags[n], targets[n], c, o.integrator);
+        }
+    }
+    void elementPhase(Assembly a) {
+        switch (a) {
+        case Assembly::Atomic: elementPhaseOf<int(Assembly::Atomic)>(); break;
+        case Assembly::Gather: elementPhaseOf<int(Assembly::Gather)>(); break;
+        case Assembly::Ell: elementPhaseOf<int(Assembly::Ell)>(); break;
+        case Assembly::SlicedEll: elementPhaseOf<int(Assembly::SlicedEll)>(); break;
+        }
+    }
+    void nodePhase(const StepCoefficients& c) {
+        switch (o.assembly) {
+        case Assembly::Atomic: nodePhaseOf<int(Assembly::Atomic)>(c); break;
+        case Assembly::Gather: nodePhaseOf<int(Assembly::Gather)>(c); break;
+        case Assembly::Ell: nodePhaseOf<int(Assembly::Ell)>(c); break;
+        case Assembly::SlicedEll: nodePhaseOf<int(Assembly::SlicedEll)>(c); break;
         }
     }
 

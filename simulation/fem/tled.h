@@ -18,13 +18,6 @@
 
 namespace trephine::fem {
 
-/// Race-free ways to sum the elements' forces into the nodes (reference section 5.3.2).
-enum class Assembly : int {
-    Atomic = 0,    ///< elements add into node forces with atomic adds
-    Gather = 1,    ///< elements write per-element forces; nodes gather through a CSR incidence list (Fig. 5.8)
-    Ell = 2,       ///< the reference's coalesced per-node matrix, one global width (Fig. 5.9)
-    SlicedEll = 3, ///< the same with a width per slice of 32 nodes: far less wasted memory
-};
 const char* toString(Assembly a);
 Assembly assemblyFromString(const std::string& s);
 

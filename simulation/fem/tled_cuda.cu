@@ -22,61 +22,27 @@ struct DeviceView {
     const float* __restrict__ volume;
     const Lame* __restrict__ lame;
     const float* __restrict__ mass;
-    const int* __restrict__ incOffset;
-    const int* __restrict__ incidence;
-    const int* __restrict__ ellSlot;
-    const int* __restrict__ slicedSlot;
-    const int* __restrict__ sliceOffset;
-    const int* __restrict__ sliceWidth;
     const unsigned* __restrict__ flags;
     const glm::dvec3* __restrict__ targets;
     const glm::vec3* __restrict__ ext;
     glm::dvec3* u;
     glm::dvec3* aux;
-    glm::vec3* nodeForce;
-    glm::vec3* elemForce;
-    glm::vec3* slots;
-    int ellWidth, E, N;
+    AssemblyView assembly; ///< the scatter/gather's storage (tled_kernels.h)
+    int E, N;
 };
 
 template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) {
     const int e = blockIdx.x * blockDim.x + threadIdx.x;
     if (e >= d.E) return;
     const glm::ivec4 t = d.tets[e];
-    const ElementForces f = elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st);
-#pragma unroll
-    for (int k = 0; k < 4; ++k) {
-        const int c = e * 4 + k;
-        if constexpr (A == int(Assembly::Atomic)) {
-            glm::vec3* dst = &d.nodeForce[t[k]];
-            atomicAdd(&dst->x, f.f[k].x);
-            atomicAdd(&dst->y, f.f[k].y);
-            atomicAdd(&dst->z, f.f[k].z);
-        } else if constexpr (A == int(Assembly::Gather)) {
-            d.elemForce[c] = f.f[k];
-        } else if constexpr (A == int(Assembly::Ell)) {
-            d.slots[d.ellSlot[c]] = f.f[k];
-        } else {
-            d.slots[d.slicedSlot[c]] = f.f[k];
-        }
-    }
+    scatterElementForces<A>(d.assembly, e, t,
+                            elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st));
 }
 
 template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, Integrator integ) {
     const int n = blockIdx.x * blockDim.x + threadIdx.x;
     if (n >= d.N) return;
-    glm::vec3 f(0.0f);
-    if constexpr (A == int(Assembly::Atomic)) {
-        f = d.nodeForce[n];
-        d.nodeForce[n] = glm::vec3(0.0f);
-    } else if constexpr (A == int(Assembly::Gather)) {
-        for (int k = d.incOffset[n]; k < d.incOffset[n + 1]; ++k) f += d.elemForce[d.incidence[k]];
-    } else if constexpr (A == int(Assembly::Ell)) {
-        for (int k = 0; k < d.ellWidth; ++k) f += d.slots[k * d.N + n];
-    } else {
-        const int sl = n >> 5, base = d.sliceOffset[sl] + (n & 31), w = d.sliceWidth[sl];
-        for (int k = 0; k < w; ++k) f += d.slots[base + k * 32];
-    }
+    const glm::vec3 f = gatherNodeForce<A>(d.assembly, n);
     glm::dvec3 x = d.u[n], aux = d.aux[n];
     nodeUpdate(x, aux, f + d.ext[n], d.mass[n], d.flags[n], d.targets[n], c, integ);
     d.u[n] = x;
@@ -174,23 +140,24 @@ class CudaBackend final : public FemBackend {
         d.volume = m_volume.ptr;
         d.lame = m_lame.ptr;
         d.mass = m_mass.ptr;
-        d.incOffset = m_incOffset.ptr;
-        d.incidence = m_incidence.ptr;
-        d.ellSlot = m_ellSlot.ptr;
-        d.slicedSlot = m_slicedSlot.ptr;
-        d.sliceOffset = m_sliceOffset.ptr;
-        d.sliceWidth = m_sliceWidth.ptr;
+        d.assembly.incOffset = m_incOffset.ptr;
+        d.assembly.incidence = m_incidence.ptr;
+        d.assembly.ellSlot = m_ellSlot.ptr;
+        d.assembly.slicedSlot = m_slicedSlot.ptr;
+        d.assembly.sliceOffset = m_sliceOffset.ptr;
+        d.assembly.sliceWidth = m_sliceWidth.ptr;
         d.flags = m_flags.ptr;
         d.targets = m_targets.ptr;
         d.ext = m_ext.ptr;
         d.u = m_u.ptr;
         d.aux = m_aux.ptr;
-        d.nodeForce = m_nodeForce.ptr;
-        d.elemForce = m_elemForce.ptr;
-        d.slots = m_slots.ptr;
-        d.ellWidth = m_model->ellWidth;
+        d.assembly.nodeForce = m_nodeForce.ptr;
+        d.assembly.elemForce = m_elemForce.ptr;
+        d.assembly.matrix = m_slots.ptr;
+        d.assembly.ellWidth = m_model->ellWidth;
         d.E = int(m_model->tets.size());
         d.N = int(m_model->restPositions.size());
+        d.assembly.N = d.N;
         return d;
     }
     template <int A> void launchStep(const DeviceView& d, const StepCoefficients& c) {

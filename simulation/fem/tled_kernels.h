@@ -227,6 +227,82 @@ struct ElementForces {
     glm::vec3 f[4];
 };
 
+/// Race-free ways to sum the elements' forces into the nodes (reference section 5.3.2).
+enum class Assembly : int {
+    Atomic = 0,    ///< elements add into node forces with atomic adds
+    Gather = 1,    ///< elements write per-element forces; nodes gather through a CSR incidence list (Fig. 5.8)
+    Ell = 2,       ///< the reference's coalesced per-node matrix, one global width (Fig. 5.9)
+    SlicedEll = 3, ///< the same with a width per slice of 32 nodes: far less wasted memory
+};
+
+/// Where an assembly keeps the element phase's forces until the node phase sums them: host
+/// pointers for the CPU backend, device pointers for the CUDA one; only the chosen assembly's
+/// arrays need be set. The scatter and the gather below are the one body of code both backends
+/// run (one loop body, two dispatchers).
+struct AssemblyView {
+    glm::vec3* nodeForce = nullptr; ///< Atomic: an accumulator per node (the gather zeroes it)
+    glm::vec3* elemForce = nullptr; ///< Gather: a slot per element corner (e·4 + k)
+    glm::vec3* matrix = nullptr;    ///< Ell / SlicedEll: the per-node matrix (not "slots": a Qt macro)
+    const int* incOffset = nullptr; ///< Gather: CSR offsets (N + 1) into incidence
+    const int* incidence = nullptr; ///< Gather: element corners incident to each node
+    const int* ellSlot = nullptr;   ///< Ell: each corner's slot
+    const int* slicedSlot = nullptr; ///< SlicedEll: each corner's slot
+    const int* sliceOffset = nullptr; ///< SlicedEll: first slot of each slice of 32 nodes
+    const int* sliceWidth = nullptr;  ///< SlicedEll: columns of each slice
+    int ellWidth = 0;               ///< Ell: the global width
+    int N = 0;                      ///< nodes
+};
+
+/// *p += v from many threads: CUDA's atomic add on the device, OpenMP's on the host.
+TREPHINE_HD void atomicAddTo(float* p, float v) {
+#if defined(__CUDA_ARCH__)
+    atomicAdd(p, v);
+#elif defined(_OPENMP)
+#pragma omp atomic
+    *p += v;
+#else
+    *p += v;
+#endif
+}
+
+/// The element phase's scatter: element e's four nodal forces into assembly A's storage.
+template <int A>
+TREPHINE_HD void scatterElementForces(const AssemblyView& v, int e, const glm::ivec4& t, const ElementForces& f) {
+    for (int k = 0; k < 4; ++k) {
+        const int c = e * 4 + k;
+        if constexpr (A == int(Assembly::Atomic)) {
+            glm::vec3* dst = &v.nodeForce[t[k]];
+            atomicAddTo(&dst->x, f.f[k].x);
+            atomicAddTo(&dst->y, f.f[k].y);
+            atomicAddTo(&dst->z, f.f[k].z);
+        } else if constexpr (A == int(Assembly::Gather)) {
+            v.elemForce[c] = f.f[k];
+        } else if constexpr (A == int(Assembly::Ell)) {
+            v.matrix[v.ellSlot[c]] = f.f[k];
+        } else {
+            v.matrix[v.slicedSlot[c]] = f.f[k];
+        }
+    }
+}
+
+/// The node phase's gather: node n's summed elastic force (Atomic: its accumulator is zeroed
+/// for the next step).
+template <int A> TREPHINE_HD glm::vec3 gatherNodeForce(const AssemblyView& v, int n) {
+    glm::vec3 f(0.0f);
+    if constexpr (A == int(Assembly::Atomic)) {
+        f = v.nodeForce[n];
+        v.nodeForce[n] = glm::vec3(0.0f);
+    } else if constexpr (A == int(Assembly::Gather)) {
+        for (int k = v.incOffset[n]; k < v.incOffset[n + 1]; ++k) f += v.elemForce[v.incidence[k]];
+    } else if constexpr (A == int(Assembly::Ell)) {
+        for (int k = 0; k < v.ellWidth; ++k) f += v.matrix[k * v.N + n];
+    } else {
+        const int sl = n >> 5, base = v.sliceOffset[sl] + (n & 31), w = v.sliceWidth[sl];
+        for (int k = 0; k < w; ++k) f += v.matrix[base + k * 32];
+    }
+    return f;
+}
+
 /// Elastic forces from the four nodal displacements (m), float or double.
 template <class V>
 TREPHINE_HD ElementForces elementForces(const V& u0, const V& u1, const V& u2, const V& u3, const glm::mat3& DmInv, float V0,
