@@ -368,6 +368,32 @@ class TestGui : public QObject {
     }
 
   private:
+    // The trainee's hand in the simulation view: keys, pointer moves, wheel notches, and where a
+    // patient point shows on the screen (widget pixels).
+    static void keyTo(QWidget* view, int k) {
+        QKeyEvent e(QEvent::KeyPress, k, Qt::NoModifier);
+        QApplication::sendEvent(view, &e);
+    }
+    static void moveTo(QWidget* view, QPointF at) {
+        QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+        QApplication::sendEvent(view, &mv);
+    }
+    static void wheelAt(QWidget* view, QPointF at, int notches) {
+        for (int i = 0; i < std::abs(notches); ++i) {
+            QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, notches > 0 ? 120 : -120), Qt::NoButton, Qt::NoModifier,
+                          Qt::NoScrollPhase, false);
+            QApplication::sendEvent(view, &w);
+        }
+    }
+    static QPointF screenPoint(trephine::app::SimulationWidget* sim, const glm::dvec3& p) {
+        vtkRenderer* ren = sim->view()->renderer();
+        const double dpr = sim->view()->devicePixelRatioF();
+        ren->SetWorldPoint(p.x, p.y, p.z, 1.0);
+        ren->WorldToDisplay();
+        const double* dp = ren->GetDisplayPoint();
+        return QPointF(dp[0] / dpr, sim->view()->height() - dp[1] / dpr);
+    }
+
     /// A copy of the default case with a plan at the top of the head (at lateral entries the bone
     /// runs on beyond the flap's search cylinder), the trainer started on it; nullptr on failure.
     trephine::app::SimulationWidget* startAtTheTopOfTheHead(const QString& folder, trephine::app::CraniotomySetup& setup) {
@@ -408,20 +434,13 @@ class TestGui : public QObject {
         QVERIFY2(sim->flapLifted(), "the prelude lifts the flap");
         QVERIFY2(sim->boneRemovedMm3() > 1000.0, qPrintable(QString("%1 mm³ removed").arg(sim->boneRemovedMm3())));
         QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
-        QWidget* view = sim->view();
         // The mouse over the skull beside the opening aims the burr there; the wheel presses it.
-        vtkRenderer* ren = sim->view()->renderer();
-        const double dpr = sim->view()->devicePixelRatioF();
         const glm::dvec3 rim = setup.entry + glm::normalize(glm::cross(setup.outward, glm::dvec3(1, 0, 0))) * (setup.flap.radiusMm + 8.0);
-        ren->SetWorldPoint(rim.x, rim.y, rim.z, 1.0);
-        ren->WorldToDisplay();
-        const QPointF at(ren->GetDisplayPoint()[0] / dpr, view->height() - ren->GetDisplayPoint()[1] / dpr);
-        QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
-        QApplication::sendEvent(view, &mv);
+        const QPointF at = screenPoint(sim, rim);
+        moveTo(sim->view(), at);
         QVERIFY2(sim->lastAim().has_value(), "the pointer beside the opening aims at bone");
         QVERIFY2(glm::length(sim->lastAim()->surface - rim) < 12.0, "near where the pointer is");
-        QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier, Qt::NoScrollPhase, false);
-        QApplication::sendEvent(view, &w);
+        wheelAt(sim->view(), at, 1);
         QCOMPARE(sim->pressMm(), 0.5);
         touchTheBrainThroughTheOpening(sim, setup, folder, "prelude");
         m_window->setMode(Mode::Planning);
@@ -443,29 +462,11 @@ class TestGui : public QObject {
         sim->start(setup, QDir(folder).filePath("session_report.json").toStdString());
         QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
         QWidget* view = sim->view();
-        auto key = [&](int k) {
-            QKeyEvent e(QEvent::KeyPress, k, Qt::NoModifier);
-            QApplication::sendEvent(view, &e);
-        };
-        auto move = [&](QPointF at) {
-            QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
-            QApplication::sendEvent(view, &mv);
-        };
-        auto wheel = [&](QPointF at, int notches) {
-            for (int i = 0; i < std::abs(notches); ++i) {
-                QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, notches > 0 ? 120 : -120), Qt::NoButton, Qt::NoModifier,
-                              Qt::NoScrollPhase, false);
-                QApplication::sendEvent(view, &w);
-            }
-        };
         vtkRenderer* ren = sim->view()->renderer();
-        const double dpr = sim->view()->devicePixelRatioF();
-        auto screenOf = [&](const glm::dvec3& p) {
-            ren->SetWorldPoint(p.x, p.y, p.z, 1.0);
-            ren->WorldToDisplay();
-            const double* dp = ren->GetDisplayPoint();
-            return QPointF(dp[0] / dpr, view->height() - dp[1] / dpr);
-        };
+        auto key = [&](int k) { keyTo(view, k); };
+        auto move = [&](QPointF at) { moveTo(view, at); };
+        auto wheel = [&](QPointF at, int notches) { wheelAt(view, at, notches); };
+        auto screenOf = [&](const glm::dvec3& p) { return screenPoint(sim, p); };
         auto isBone = [&](const glm::dvec3& p) { return setup.ct.samplePatient(p, -1000.0) >= 400.0; };
         key(Qt::Key_4);
         QCOMPARE(int(sim->burr()), 3);
@@ -571,28 +572,10 @@ class TestGui : public QObject {
                                         const QString& folder, const QString& shots) {
         QWidget* view = sim->view();
         vtkRenderer* ren = sim->view()->renderer();
-        const double dpr = sim->view()->devicePixelRatioF();
-        auto key = [&](int k) {
-            QKeyEvent e(QEvent::KeyPress, k, Qt::NoModifier);
-            QApplication::sendEvent(view, &e);
-        };
-        auto move = [&](QPointF at) {
-            QMouseEvent mv(QEvent::MouseMove, at, view->mapToGlobal(at), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
-            QApplication::sendEvent(view, &mv);
-        };
-        auto wheel = [&](QPointF at, int notches) {
-            for (int i = 0; i < std::abs(notches); ++i) {
-                QWheelEvent w(at, view->mapToGlobal(at), QPoint(), QPoint(0, notches > 0 ? 120 : -120), Qt::NoButton, Qt::NoModifier,
-                              Qt::NoScrollPhase, false);
-                QApplication::sendEvent(view, &w);
-            }
-        };
-        auto screenOf = [&](const glm::dvec3& p) {
-            ren->SetWorldPoint(p.x, p.y, p.z, 1.0);
-            ren->WorldToDisplay();
-            const double* dp = ren->GetDisplayPoint();
-            return QPointF(dp[0] / dpr, view->height() - dp[1] / dpr);
-        };
+        auto key = [&](int k) { keyTo(view, k); };
+        auto move = [&](QPointF at) { moveTo(view, at); };
+        auto wheel = [&](QPointF at, int notches) { wheelAt(view, at, notches); };
+        auto screenOf = [&](const glm::dvec3& p) { return screenPoint(sim, p); };
         // The flap came away; the brain's FEM starts only now.
         QTRY_VERIFY2_WITH_TIMEOUT(sim->brainActive(), qPrintable(sim->overlayText()), 60000);
         QVERIFY(sim->overlayText().contains("open to touch"));

@@ -14,9 +14,11 @@
 #include "simulation/devices/input_device.h"
 #include "simulation/image/ray_march.h"
 #include "simulation/mesh/tet_mesh.h"
+#include "tests/support/wait.h"
 
 using namespace trephine;
 using namespace trephine::session;
+using trephine::test::waitFor;
 
 namespace {
 
@@ -64,14 +66,6 @@ SessionOptions options() {
     return o;
 }
 
-bool waitFor(const std::function<bool()>& f, double seconds) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < until) {
-        if (f()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    return f();
-}
 
 } // namespace
 

@@ -13,6 +13,7 @@
 
 #include "simulation/devices/hid_device.h"
 #include "tests/support/fake_hid.h"
+#include "tests/support/wait.h"
 #include "simulation/devices/input_device.h"
 #include "simulation/devices/spacemouse.h"
 #include "simulation/drill/session.h"
@@ -517,17 +518,7 @@ TEST(Flap, DrillingTheOutlineThenPressingLiftInAReplayLiftsIt) {
     EXPECT_TRUE(has(rep.toJson(), "\"bone_flap\": {\"lifted\": true")) << rep.toJson();
 }
 
-namespace {
-// Generous bounds: a loaded machine may give the threads a fraction of a core; a pass returns at once.
-bool waitFor(const std::function<bool()>& f, double seconds = 30.0) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < until) {
-        if (f()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    return f();
-}
-} // namespace
+using trephine::test::waitFor;
 
 TEST(SpaceMouseDevice, MissingOrDeniedDevicesSayWhatToDo) {
     auto bus = std::make_shared<testing_support::FakeBus>();

@@ -257,6 +257,19 @@ TEST(TledValidation, HeterogeneousTissueStrainsInverselyToStiffness) {
     EXPECT_NEAR(softStrain / stiffStrain, 4.0f, 0.04f);
 }
 
+/// Linear tetrahedra converge to Euler–Bernoulli from below: each refinement deflects more, stays
+/// below the beam theory, and the error falls at an observed order ≥ 0.8.
+void expectConvergesFromBelow(const std::vector<CantileverResult>& r) {
+    for (std::size_t i = 1; i < r.size(); ++i) {
+        EXPECT_LT(r[i].tipDeflectionMm, r[i].eulerBernoulliMm) << "converges from below";
+        EXPECT_GT(r[i].tipDeflectionMm, r[i - 1].tipDeflectionMm);
+        const double order = std::log(r[i - 1].relativeError() / r[i].relativeError()) /
+                             std::log(double(r[i].elementsThroughThickness) / r[i - 1].elementsThroughThickness);
+        EXPECT_GT(order, 0.8) << "observed convergence order between " << r[i - 1].elementsThroughThickness << " and "
+                              << r[i].elementsThroughThickness;
+    }
+}
+
 TEST(TledValidation, CantileverConvergesFromBelowOnCoarseMeshes) {
     // The default tier's variant of the convergence study below (scripts/test --full): the same
     // properties on 2, 3 and 4 elements through the thickness (480 … 3,840 tets): below
@@ -268,14 +281,7 @@ TEST(TledValidation, CantileverConvergesFromBelowOnCoarseMeshes) {
         std::printf("cantilever %d elements through thickness (%zu tets): tip %.5f mm, Euler-Bernoulli %.5f mm, error %.2f %%\n", n,
                     r.back().tets, r.back().tipDeflectionMm, r.back().eulerBernoulliMm, 100 * r.back().relativeError());
     }
-    for (std::size_t i = 1; i < r.size(); ++i) {
-        EXPECT_LT(r[i].tipDeflectionMm, r[i].eulerBernoulliMm) << "converges from below";
-        EXPECT_GT(r[i].tipDeflectionMm, r[i - 1].tipDeflectionMm);
-        const double order = std::log(r[i - 1].relativeError() / r[i].relativeError()) /
-                             std::log(double(r[i].elementsThroughThickness) / r[i - 1].elementsThroughThickness);
-        EXPECT_GT(order, 0.8) << "observed convergence order between " << r[i - 1].elementsThroughThickness << " and "
-                              << r[i].elementsThroughThickness;
-    }
+    expectConvergesFromBelow(r);
 }
 
 // A long study (2 min alone on 2 cores, 5 under load): scripts/test --full runs it (suites named
@@ -293,14 +299,7 @@ TEST(TledValidationStudy, CantileverTipDeflectionConvergesToEulerBernoulli) {
                     "residual %.2e\n",
                     n, r.back().tets, r.back().tipDeflectionMm, r.back().eulerBernoulliMm, 100 * r.back().relativeError(), r.back().residual);
     }
-    for (std::size_t i = 1; i < r.size(); ++i) {
-        EXPECT_LT(r[i].tipDeflectionMm, r[i].eulerBernoulliMm) << "converges from below";
-        EXPECT_GT(r[i].tipDeflectionMm, r[i - 1].tipDeflectionMm);
-        const double order = std::log(r[i - 1].relativeError() / r[i].relativeError()) /
-                             std::log(double(r[i].elementsThroughThickness) / r[i - 1].elementsThroughThickness);
-        EXPECT_GT(order, 0.8) << "observed convergence order between " << r[i - 1].elementsThroughThickness << " and "
-                              << r[i].elementsThroughThickness;
-    }
+    expectConvergesFromBelow(r);
     EXPECT_LT(r.back().relativeError(), 0.05);
 }
 
