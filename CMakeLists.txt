@@ -14,9 +14,12 @@ option(TREPHINE_CCACHE "Compile through ccache when it is found" ON)
 if(TREPHINE_CCACHE)
   find_program(TREPHINE_CCACHE_PROGRAM ccache)
   if(TREPHINE_CCACHE_PROGRAM)
+    # base_dir: paths under the source tree are hashed relative to it, so that another clone
+    # of the project (CI's fresh clone in another folder) hits the same cache entries.
     foreach(lang C CXX CUDA)
       if(NOT DEFINED CMAKE_${lang}_COMPILER_LAUNCHER)
-        set(CMAKE_${lang}_COMPILER_LAUNCHER ${TREPHINE_CCACHE_PROGRAM} CACHE STRING "")
+        set(CMAKE_${lang}_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+            ${TREPHINE_CCACHE_PROGRAM} CACHE STRING "")
       endif()
     endforeach()
   endif()

@@ -328,7 +328,7 @@ void MainWindow::buildPlanMenus() {
         if (!f.isEmpty()) openPlan(f);
     });
     pm->addAction("&Save plan as…", this, [this] {
-        const QString f = QFileDialog::getSaveFileName(this, "Save plan", "plan.json", "Plans (*.json)");
+        const QString f = QFileDialog::getSaveFileName(this, "Save plan", PatientCase::kPlanFile, "Plans (*.json)");
         if (!f.isEmpty()) savePlanAs(f);
     });
     pm->addAction("E&xport 3D Slicer markups…", this, [this] {

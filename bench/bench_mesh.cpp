@@ -94,9 +94,11 @@ int main(int argc, char** argv) {
         }
     }
     std::vector<std::pair<std::string, Image>> shapes;
-    const std::string brainFile = caseDir + "/brain_mask_ct.nrrd";
-    if (std::filesystem::exists(brainFile)) shapes.emplace_back("brain (CT space)", readImage(brainFile).image);
-    else std::fprintf(stderr, "no %s: brain rows skipped (build the default case first)\n", brainFile.c_str());
+    try {
+        shapes.emplace_back("brain (CT space)", readImage(PatientCase::open(caseDir).brainMaskCtPath()).image);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: brain rows skipped (build the default case first)\n", e.what());
+    }
     shapes.emplace_back("sphere r=62 mm", sphere());
     std::printf("Meshing benchmark (TetGen 1.5, 1 thread; %ld cores here)\n", sysconf(_SC_NPROCESSORS_ONLN));
     std::printf("%-18s %9s %9s %9s %11s %11s %8s\n", "shape", "asked", "tets", "seconds", "peak MiB", "min dihed", "slivers");

@@ -2,7 +2,7 @@
 # stylefx/core: lit-sphere styles, sphere-map synthesis, style transfer functions, library JSON
 # (std + GLM + nlohmann_json). stylefx/io: library files with their PNG textures, the built-in
 # default library, sphere-map PNG export (through viewer's PNG codec).
-add_library(trephine_stylefx STATIC core/style.cpp)
+add_library(trephine_stylefx STATIC core/style.cpp core/library_document.cpp)
 target_include_directories(trephine_stylefx PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(trephine_stylefx PUBLIC trephine_common trephine_glm PRIVATE nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_stylefx)

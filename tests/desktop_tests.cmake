@@ -69,3 +69,4 @@ add_dependencies(test_planning_faults trephine)
 trephine_gtest(test_simulation_brain_case SOURCES simulation/test_brain_touch_case.cpp NEEDS_CASE
   LIBS trephine_brain_sim trephine_case trephine_mesh_vtu trephine_tetray)
 trephine_gtest(test_session_case SOURCES session/test_session_case.cpp NEEDS_CASE LIBS trephine_app)
+trephine_gtest(test_stylefx_document SOURCES stylefx/test_library_document.cpp LIBS trephine_stylefx trephine_plan)

@@ -275,47 +275,10 @@ std::string describe(const Plan& p) {
     return s.str();
 }
 
-void PlanDocument::apply(const Plan& next, const std::string& what) {
-    if (next == m_plan) return;
-    m_undo.push_back({m_plan, what});
-    m_redo.clear();
-    m_plan = next;
-    changed();
-}
-
-void PlanDocument::reset(const Plan& p) {
-    m_plan = p;
-    m_undo.clear();
-    m_redo.clear();
-    for (const Listener& l : m_listeners) l(m_plan);
-}
-
-void PlanDocument::undo() {
-    if (m_undo.empty()) return;
-    m_redo.push_back({m_plan, m_undo.back().what});
-    m_plan = m_undo.back().plan;
-    m_undo.pop_back();
-    changed();
-}
-
-void PlanDocument::redo() {
-    if (m_redo.empty()) return;
-    m_undo.push_back({m_plan, m_redo.back().what});
-    m_plan = m_redo.back().plan;
-    m_redo.pop_back();
-    changed();
-}
-
-void PlanDocument::changed() {
-    if (!m_autosave.empty()) {
-        try {
-            savePlan(m_plan, m_autosave);
-            m_autosaveError.clear();
-        } catch (const std::exception& e) {
-            m_autosaveError = e.what();
-        }
-    }
-    for (const Listener& l : m_listeners) l(m_plan);
+void PlanDocument::setAutosavePath(const std::string& path) {
+    m_autosave = path;
+    if (path.empty()) setSaver({});
+    else setSaver([path](const Plan& p) { savePlan(p, path); });
 }
 
 } // namespace trephine::plan

@@ -14,6 +14,7 @@
 
 #include <glm/glm.hpp>
 
+#include "simulation/common/document.h"
 #include "simulation/common/error.h"
 
 namespace trephine::plan {
@@ -86,36 +87,15 @@ std::string describe(const Plan& p);
 
 /// A plan being edited: every edit goes through apply(), which records the previous state for
 /// undo, notifies listeners and autosaves (when an autosave path is set).
-class PlanDocument {
+class PlanDocument : public UndoDocument<Plan> {
   public:
-    using Listener = std::function<void(const Plan&)>;
-    const Plan& plan() const { return m_plan; }
-    /// Replaces the plan as one undoable edit named `what`.
-    void apply(const Plan& next, const std::string& what);
-    /// Resets the plan and clears the history (opening a file).
-    void reset(const Plan& p);
-    bool canUndo() const { return !m_undo.empty(); }
-    bool canRedo() const { return !m_redo.empty(); }
-    std::string undoText() const { return canUndo() ? m_undo.back().what : std::string(); }
-    std::string redoText() const { return canRedo() ? m_redo.back().what : std::string(); }
-    void undo();
-    void redo();
-    void setAutosavePath(const std::string& path) { m_autosave = path; }
+    const Plan& plan() const { return value(); }
+    /// Autosaves the plan to `path` (atomically) after every edit; empty: none.
+    void setAutosavePath(const std::string& path);
     const std::string& autosavePath() const { return m_autosave; }
-    /// Error of the last autosave attempt (empty when it succeeded or none was made).
-    const std::string& autosaveError() const { return m_autosaveError; }
-    void addListener(Listener l) { m_listeners.push_back(std::move(l)); }
 
   private:
-    struct Step {
-        Plan plan;
-        std::string what;
-    };
-    void changed();
-    Plan m_plan;
-    std::vector<Step> m_undo, m_redo;
-    std::string m_autosave, m_autosaveError;
-    std::vector<Listener> m_listeners;
+    std::string m_autosave;
 };
 
 } // namespace trephine::plan

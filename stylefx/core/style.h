@@ -43,12 +43,15 @@ struct Style {
         bool on = false;
         glm::vec3 colour{0.0f};
         float width = 0.2f; ///< fraction of the radius at the rim (0–1)
+        bool operator==(const Contour&) const = default;
     } contour;
     struct Central {
         bool on = false;
         float amount = 0.8f;   ///< 1 − alpha at the centre
         float softness = 0.5f; ///< 0: a sharp hole, 1: a smooth fall-off to the rim
+        bool operator==(const Central&) const = default;
     } central;
+    bool operator==(const Style&) const = default; ///< the texture by its pixels' identity
 };
 
 /// One range of the style transfer function: values in [lo, hi] get `style` with `opacity` (per
@@ -58,10 +61,12 @@ struct StyleRange {
     float lo = 0, hi = 1;
     float opacity = 1.0f;
     float ramp = 0.0f;
+    bool operator==(const StyleRange&) const = default;
 };
 
 struct StyleTransfer {
     std::vector<StyleRange> ranges; ///< ascending, not overlapping
+    bool operator==(const StyleTransfer&) const = default;
 };
 
 /// The blend at one data value: up to two styles with weights, and an opacity.
@@ -82,6 +87,7 @@ struct StyleLibrary {
     /// transfer function with reversed, overlapping or unknown-style ranges.
     void validate(const std::string& what) const;
     StyleBlend blend(const StyleTransfer& tf, float value) const;
+    bool operator==(const StyleLibrary&) const = default;
 };
 
 /// A sphere map: N×N premultiplied RGBA, row 0 on top; outside the disc transparent.

@@ -131,9 +131,9 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     m_colour = new QPushButton;
     connect(m_colour, &QPushButton::clicked, this, [this] {
         if (m_selected < 0) return;
-        const QColor c = QColorDialog::getColor(toQColor(m_lib.styles[std::size_t(m_selected)].colour), this, "Base colour");
+        const QColor c = QColorDialog::getColor(toQColor(lib().styles[std::size_t(m_selected)].colour), this, "Base colour");
         if (!c.isValid()) return;
-        StyleLibrary n = m_lib;
+        StyleLibrary n = lib();
         n.styles[std::size_t(m_selected)].colour = fromQColor(c);
         apply(n);
     });
@@ -144,7 +144,7 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
         const QString f = QFileDialog::getOpenFileName(this, "Texture (a photo of the material)", {}, "PNG images (*.png)");
         if (f.isEmpty()) return;
         try {
-            StyleLibrary n = m_lib;
+            StyleLibrary n = lib();
             n.styles[std::size_t(m_selected)].texture = loadTexture(f.toStdString());
             n.styles[std::size_t(m_selected)].texturePath = f.toStdString();
             apply(n);
@@ -155,7 +155,7 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     auto* clearTex = new QPushButton("No texture");
     connect(clearTex, &QPushButton::clicked, this, [this] {
         if (m_selected < 0) return;
-        StyleLibrary n = m_lib;
+        StyleLibrary n = lib();
         n.styles[std::size_t(m_selected)].texture = nullptr;
         n.styles[std::size_t(m_selected)].texturePath.clear();
         apply(n);
@@ -180,9 +180,9 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     m_contourColour = new QPushButton;
     connect(m_contourColour, &QPushButton::clicked, this, [this] {
         if (m_selected < 0) return;
-        const QColor c = QColorDialog::getColor(toQColor(m_lib.styles[std::size_t(m_selected)].contour.colour), this, "Contour colour");
+        const QColor c = QColorDialog::getColor(toQColor(lib().styles[std::size_t(m_selected)].contour.colour), this, "Contour colour");
         if (!c.isValid()) return;
-        StyleLibrary n = m_lib;
+        StyleLibrary n = lib();
         n.styles[std::size_t(m_selected)].contour.colour = fromQColor(c);
         apply(n);
     });
@@ -197,9 +197,9 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     fxf->addRow("Amount", m_centralAmount);
     fxf->addRow("Softness", m_centralSoftness);
     // One handler for every slider and check box: read the editors into the selected style.
-    auto edited = [this] {
+    auto readEditors = [this] {
         if (m_updating || m_selected < 0) return;
-        StyleLibrary n = m_lib;
+        StyleLibrary n = lib();
         Style& s = n.styles[std::size_t(m_selected)];
         s.shaded = m_shaded->isChecked();
         s.ambient = float(m_ambient->value()) / 100.0f;
@@ -214,10 +214,10 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
         apply(n);
     };
     for (QSlider* s : {m_ambient, m_diffuse, m_specular, m_shininess, m_contourWidth, m_centralAmount, m_centralSoftness})
-        connect(s, &QSlider::sliderReleased, this, edited), connect(s, &QSlider::valueChanged, this, [this, s, edited] {
-            if (!s->isSliderDown()) edited();
+        connect(s, &QSlider::sliderReleased, this, readEditors), connect(s, &QSlider::valueChanged, this, [this, s, readEditors] {
+            if (!s->isSliderDown()) readEditors();
         });
-    for (QCheckBox* c : {m_shaded, m_contour, m_central}) connect(c, &QCheckBox::toggled, this, edited);
+    for (QCheckBox* c : {m_shaded, m_contour, m_central}) connect(c, &QCheckBox::toggled, this, readEditors);
     right->addWidget(props);
     right->addWidget(fx);
 
@@ -233,7 +233,7 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     m_ranges->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
     connect(m_ranges, &QTableWidget::cellChanged, this, [this](int row, int col) {
         if (m_updating) return;
-        StyleLibrary n = m_lib;
+        StyleLibrary n = lib();
         StyleRange& r = n.ct.ranges[std::size_t(row)];
         const QString t = m_ranges->item(row, col)->text();
         bool ok = true;
@@ -275,12 +275,9 @@ QImage DesignerWidget::toImage(const SphereMap& m) const {
 QImage DesignerWidget::iconImage(int i) const { return i >= 0 && i < int(m_icons.size()) ? m_icons[std::size_t(i)] : QImage(); }
 
 void DesignerWidget::setLibrary(const StyleLibrary& lib, const QString& path) {
-    m_lib = lib;
+    m_doc.reset(lib);
     m_path = path;
-    m_undo.clear();
-    m_redo.clear();
-    m_modified = false;
-    m_selected = m_lib.styles.empty() ? -1 : 0;
+    m_selected = lib.styles.empty() ? -1 : 0;
     refresh();
 }
 
@@ -290,48 +287,38 @@ void DesignerWidget::setPreviewVolume(const Image* ct) {
 }
 
 void DesignerWidget::select(int i) {
-    m_selected = i >= 0 && i < int(m_lib.styles.size()) ? i : -1;
+    m_selected = i >= 0 && i < int(lib().styles.size()) ? i : -1;
     refresh();
 }
 
-void DesignerWidget::apply(const StyleLibrary& next) {
-    m_undo.push_back(m_lib);
-    m_redo.clear();
-    m_lib = next;
-    m_modified = true;
-    if (m_selected >= int(m_lib.styles.size())) m_selected = int(m_lib.styles.size()) - 1;
+void DesignerWidget::edited() {
+    if (m_selected >= int(lib().styles.size())) m_selected = int(lib().styles.size()) - 1;
     refresh();
     emit libraryChanged();
 }
 
+void DesignerWidget::apply(const StyleLibrary& next) {
+    if (m_doc.apply(next, "edit")) edited();
+}
+
 void DesignerWidget::undo() {
-    if (m_undo.empty()) return;
-    m_redo.push_back(m_lib);
-    m_lib = m_undo.back();
-    m_undo.pop_back();
-    m_modified = true;
-    if (m_selected >= int(m_lib.styles.size())) m_selected = int(m_lib.styles.size()) - 1;
-    refresh();
+    if (!m_doc.canUndo()) return;
+    m_doc.undo();
+    edited();
 }
 
 void DesignerWidget::redo() {
-    if (m_redo.empty()) return;
-    m_undo.push_back(m_lib);
-    m_lib = m_redo.back();
-    m_redo.pop_back();
-    m_modified = true;
-    refresh();
+    if (!m_doc.canRedo()) return;
+    m_doc.redo();
+    edited();
 }
 
 bool DesignerWidget::dragLightTo(const QPoint& pos) {
     const auto n = sphereNormal(pos.x(), pos.y(), kBig);
     if (!n) return false;
     // The light comes from the point dragged to: the normal there points at it. A drag during
-    // one press is one edit (the first move records the undo step).
-    StyleLibrary next = m_lib;
-    next.light = glm::normalize(*n);
-    m_lib = next;
-    m_modified = true;
+    // one press is one edit (the document amends it until the release).
+    m_doc.dragLight(*n);
     refresh();
     emit libraryChanged();
     return true;
@@ -340,8 +327,7 @@ bool DesignerWidget::dragLightTo(const QPoint& pos) {
 bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
     if (watched == m_big) {
         if (event->type() == QEvent::MouseButtonPress) {
-            m_undo.push_back(m_lib);
-            m_redo.clear();
+            m_doc.endAmend(); // a new press is a new edit
             dragLightTo(static_cast<QMouseEvent*>(event)->position().toPoint());
             return true;
         }
@@ -350,6 +336,7 @@ bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
             return true;
         }
         if (event->type() == QEvent::MouseButtonRelease) {
+            m_doc.endAmend();
             if (m_ct) renderPreview();
             return true;
         }
@@ -358,57 +345,35 @@ bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
 }
 
 void DesignerWidget::addStyle() {
-    StyleLibrary n = m_lib;
-    Style s;
-    int k = 1;
-    while (n.indexOf("Style " + std::to_string(k)) >= 0) ++k;
-    s.name = "Style " + std::to_string(k);
-    n.styles.push_back(s);
-    m_selected = int(n.styles.size()) - 1;
-    apply(n);
+    m_selected = m_doc.addStyle();
+    edited();
 }
 
 void DesignerWidget::duplicateStyle() {
     if (m_selected < 0) return;
-    StyleLibrary n = m_lib;
-    Style s = n.styles[std::size_t(m_selected)];
-    std::string base = s.name + " copy";
-    s.name = base;
-    for (int k = 2; n.indexOf(s.name) >= 0; ++k) s.name = base + " " + std::to_string(k);
-    n.styles.push_back(s);
-    m_selected = int(n.styles.size()) - 1;
-    apply(n);
+    m_selected = m_doc.duplicateStyle(m_selected);
+    edited();
 }
 
 void DesignerWidget::deleteStyle() {
     if (m_selected < 0) return;
-    StyleLibrary n = m_lib;
-    const std::string name = n.styles[std::size_t(m_selected)].name;
-    for (StyleTransfer* t : {&n.ct, &n.mri})
-        for (const StyleRange& r : t->ranges)
-            if (r.style == name) {
-                fail(QString("'%1' is used by the style transfer function; change that range first").arg(QString::fromStdString(name)));
-                return;
-            }
-    n.styles.erase(n.styles.begin() + m_selected);
-    apply(n);
+    try {
+        m_doc.deleteStyle(m_selected);
+        edited();
+    } catch (const Error& e) {
+        fail(QString::fromStdString(e.what()));
+    }
 }
 
 void DesignerWidget::renameStyle(const QString& name) {
     if (m_selected < 0 || m_updating) return;
-    const std::string old = m_lib.styles[std::size_t(m_selected)].name, nn = name.trimmed().toStdString();
-    if (nn == old) return;
-    if (nn.empty() || m_lib.indexOf(nn) >= 0) {
-        fail(QString("a style needs a name no other style has ('%1')").arg(name));
+    try {
+        m_doc.renameStyle(m_selected, name.trimmed().toStdString());
+        edited();
+    } catch (const Error& e) {
+        fail(QString::fromStdString(e.what()));
         refresh();
-        return;
     }
-    StyleLibrary n = m_lib;
-    n.styles[std::size_t(m_selected)].name = nn;
-    for (StyleTransfer* t : {&n.ct, &n.mri})
-        for (StyleRange& r : t->ranges)
-            if (r.style == old) r.style = nn;
-    apply(n);
 }
 
 bool DesignerWidget::open(const QString& path) {
@@ -423,9 +388,9 @@ bool DesignerWidget::open(const QString& path) {
 
 bool DesignerWidget::saveAs(const QString& path) {
     try {
-        saveLibrary(m_lib, path.toStdString());
+        saveLibrary(lib(), path.toStdString());
         m_path = path;
-        m_modified = false;
+        m_doc.markSaved();
         return true;
     } catch (const std::exception& e) {
         fail(QString::fromStdString(e.what()));
@@ -435,10 +400,10 @@ bool DesignerWidget::saveAs(const QString& path) {
 
 bool DesignerWidget::exportSphereMaps(const QString& folder) {
     try {
-        for (const Style& s : m_lib.styles) {
+        for (const Style& s : lib().styles) {
             QString base = QString::fromStdString(s.name);
             base.replace(QRegularExpression("[^A-Za-z0-9-]"), "_");
-            writeSphereMapPng(synthesize(s, m_lib.light, 256), QDir(folder).filePath(base + ".png").toStdString());
+            writeSphereMapPng(synthesize(s, lib().light, 256), QDir(folder).filePath(base + ".png").toStdString());
         }
         return true;
     } catch (const std::exception& e) {
@@ -452,7 +417,7 @@ bool DesignerWidget::renderPreview() {
     try {
         StyledRenderOptions o;
         o.width = o.height = kPreview;
-        const viewer::RgbImage img = renderStyledCt(*m_ct, m_lib, o);
+        const viewer::RgbImage img = renderStyledCt(*m_ct, lib(), o);
         m_previewImage = QImage(img.rgb.data(), img.width, img.height, img.width * 3, QImage::Format_RGB888).copy();
         m_preview->setPixmap(QPixmap::fromImage(m_previewImage));
         return true;
@@ -463,7 +428,7 @@ bool DesignerWidget::renderPreview() {
 }
 
 bool DesignerWidget::maybeSave() {
-    if (!m_modified) return true;
+    if (!m_doc.modified()) return true;
     const auto r = QMessageBox::question(this, "Style designer", "The style library has unsaved changes. Save them?",
                                          QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel);
     if (r == QMessageBox::Cancel) return false;
@@ -487,12 +452,12 @@ void DesignerWidget::refresh() {
     // Every sphere re-synthesised under the shared light (10 styles at 128²: ~10 ms).
     m_icons.clear();
     m_list->clear();
-    for (const Style& s : m_lib.styles) {
-        m_icons.push_back(toImage(synthesize(s, m_lib.light, 128)).scaled(kIcon, kIcon, Qt::IgnoreAspectRatio, Qt::SmoothTransformation));
+    for (const Style& s : lib().styles) {
+        m_icons.push_back(toImage(synthesize(s, lib().light, 128)).scaled(kIcon, kIcon, Qt::IgnoreAspectRatio, Qt::SmoothTransformation));
         m_list->addItem(new QListWidgetItem(QIcon(QPixmap::fromImage(m_icons.back())), QString::fromStdString(s.name)));
     }
     m_list->setCurrentRow(m_selected);
-    if (m_selected >= 0) m_big->setPixmap(QPixmap::fromImage(toImage(synthesize(m_lib.styles[std::size_t(m_selected)], m_lib.light, kBig))));
+    if (m_selected >= 0) m_big->setPixmap(QPixmap::fromImage(toImage(synthesize(lib().styles[std::size_t(m_selected)], lib().light, kBig))));
     else m_big->clear();
     refreshEditors();
     m_updating = false;
@@ -504,7 +469,7 @@ void DesignerWidget::refreshEditors() {
                                                       m_contourColour, m_contourWidth, m_central, m_centralAmount, m_centralSoftness})
         w->setEnabled(have);
     if (have) {
-        const Style& s = m_lib.styles[std::size_t(m_selected)];
+        const Style& s = lib().styles[std::size_t(m_selected)];
         m_name->setText(QString::fromStdString(s.name));
         paintButton(m_colour, s.colour);
         paintButton(m_contourColour, s.contour.colour);
@@ -519,9 +484,9 @@ void DesignerWidget::refreshEditors() {
         m_centralAmount->setValue(int(std::lround(s.central.amount * 100)));
         m_centralSoftness->setValue(int(std::lround(s.central.softness * 100)));
     }
-    m_ranges->setRowCount(int(m_lib.ct.ranges.size()));
-    for (int r = 0; r < int(m_lib.ct.ranges.size()); ++r) {
-        const StyleRange& x = m_lib.ct.ranges[std::size_t(r)];
+    m_ranges->setRowCount(int(lib().ct.ranges.size()));
+    for (int r = 0; r < int(lib().ct.ranges.size()); ++r) {
+        const StyleRange& x = lib().ct.ranges[std::size_t(r)];
         const QStringList cells{QString::fromStdString(x.style), QString::number(x.lo), QString::number(x.hi), QString::number(x.opacity),
                                 QString::number(x.ramp)};
         for (int c = 0; c < 5; ++c) m_ranges->setItem(r, c, new QTableWidgetItem(cells[c]));
@@ -532,11 +497,11 @@ void DesignerWidget::refreshEditors() {
     hist.fill(QColor(30, 32, 38));
     QPainter p(&hist);
     const float lo = -1000.0f, hi = 2000.0f;
-    for (const StyleRange& x : m_lib.ct.ranges) {
-        const int i = m_lib.indexOf(x.style);
+    for (const StyleRange& x : lib().ct.ranges) {
+        const int i = lib().indexOf(x.style);
         if (i < 0) continue;
         const int x0 = int((x.lo - lo) / (hi - lo) * W), x1 = int((x.hi - lo) / (hi - lo) * W);
-        QColor c = toQColor(m_lib.styles[std::size_t(i)].colour);
+        QColor c = toQColor(lib().styles[std::size_t(i)].colour);
         c.setAlphaF(0.25 + 0.6 * x.opacity);
         p.fillRect(QRect(x0, 0, std::max(1, x1 - x0), H), c);
     }

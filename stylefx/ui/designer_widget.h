@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "simulation/image/image.h"
+#include "stylefx/core/library_document.h"
 #include "stylefx/core/style.h"
 
 class QListWidget;
@@ -29,7 +30,9 @@ class DesignerWidget : public QWidget {
   public:
     explicit DesignerWidget(QWidget* parent = nullptr);
 
-    const StyleLibrary& library() const { return m_lib; }
+    const StyleLibrary& library() const { return m_doc.library(); }
+    /// The library with its history and rules (what the widget edits).
+    LibraryDocument& document() { return m_doc; }
     /// Replaces the library (opening a file): clears the history, marks it unmodified.
     void setLibrary(const StyleLibrary& lib, const QString& path = {});
     /// The CT the preview renders and whose histogram the transfer editor shows (not owned).
@@ -40,7 +43,7 @@ class DesignerWidget : public QWidget {
     void apply(const StyleLibrary& next);
     void undo();
     void redo();
-    bool isModified() const { return m_modified; }
+    bool isModified() const { return m_doc.modified(); }
     /// Moves the shared light to the point of the large sphere under `pos` (widget coordinates
     /// of the large sphere label); false outside the sphere.
     bool dragLightTo(const QPoint& pos);
@@ -74,10 +77,11 @@ class DesignerWidget : public QWidget {
     void fail(const QString& message);
     QImage toImage(const SphereMap& m) const;
 
-    StyleLibrary m_lib;
-    std::vector<StyleLibrary> m_undo, m_redo;
+    const StyleLibrary& lib() const { return m_doc.library(); }
+    void edited(); ///< after any change of the document: selection in range, views, signal
+    LibraryDocument m_doc;
     QString m_path, m_lastError;
-    bool m_modified = false, m_updating = false;
+    bool m_updating = false;
     int m_selected = -1;
     const Image* m_ct = nullptr;
     std::vector<QImage> m_icons;
