@@ -137,8 +137,8 @@ int runSimReplay(const ReplayOptions& o) {
     so.brainParams.regionRadiusMm = o.femRadiusMm;
     so.brainParams.preferGpu = o.gpu;
     so.log = [](const std::string& m) { std::printf("brain: %s\n", m.c_str()); };
-    if (o.brain && !caseBrainLoader(o.caseDir)) std::fprintf(stderr, "sim replay: the case has no brain model: the brain stays still\n");
     const auto session = makeCaseSession(s, so);
+    if (o.brain && !session->hasBrainModel()) std::fprintf(stderr, "sim replay: the case has no brain model: the brain stays still\n");
     // Frames: the drilled skull, and once the flap is off the brain through the opening, drawn
     // by the tetrahedral ray caster from the FEM's positions.
     std::unique_ptr<SkullView> view;

@@ -86,7 +86,6 @@ void SimulationSession::start(devices::InputDevice& live, std::optional<drill::T
     } else if (startPose) {
         m_sim->reset(*startPose);
     }
-    m_live = true;
     // After a replayed prelude (a recording up to a point, a session resumed), the live session
     // goes on from its state: its bone, its flap, and its brain, now stepped in the FEM thread.
     m_replayReport.reset();

@@ -79,6 +79,8 @@ class SimulationSession {
 
     const CraniotomySetup& setup() const { return m_setup; }
     const SessionOptions& options() const { return m_options; }
+    /// Whether there is a brain model to open after the flap (a loader was given).
+    bool hasBrainModel() const { return bool(m_loader); }
     /// The CT as drilled so far (what the renderer shows), current as of the last update() or
     /// takeBoneChanges().
     const Image& drilledCt() const { return m_work; }
@@ -170,7 +172,6 @@ class SimulationSession {
     std::size_t m_burr = drill::kDefaultBurr;
     std::unique_ptr<HandOverDevice> m_handOver;
     std::unique_ptr<haptics::HapticLoop> m_loop;
-    bool m_live = false;
     std::optional<drill::SessionReport> m_replayReport;
     // The brain.
     struct BrainBuild {
