@@ -19,7 +19,7 @@ target_link_libraries(test_simulation_drill PRIVATE trephine_drill trephine_devi
 gtest_discover_tests(test_simulation_drill DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
-add_executable(test_viewer_tetray viewer/test_tetray.cpp)
+add_executable(test_viewer_tetray viewer/test_tetray.cpp viewer/test_tetray_deformed.cpp)
 target_link_libraries(test_viewer_tetray PRIVATE trephine_tetray OpenMP::OpenMP_CXX GTest::gtest_main)
 gtest_discover_tests(test_viewer_tetray DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 

@@ -61,6 +61,46 @@ struct PushMap {
     }
 };
 
+/// φ(Y) = R_z(θ(Y_z)) · (s_x(Y_z)·Y_x, Y_y, k·Y_z), θ(z) = α·z/H, s_x(z) = 1 + γ·z/H: a rotation
+/// about z that grows along z (a twist of α per H mm), a stretch of x that varies across the
+/// mesh, and a uniform stretch k of z. Large rotations and non-uniform stretch, which the Gaussian
+/// push does not have, with an exact closed-form inverse (the oracle of sampling on deformed
+/// meshes). Invertible while |γ| < 1 over |z| ≤ H and k > 0.
+struct TwistStretch {
+    float alpha = 0.0f, gamma = 0.0f, k = 1.0f, H = 1.0f;
+    TREPHINE_HD glm::vec3 apply(const glm::vec3& Y) const {
+        const float th = alpha * Y.z / H, c = glm::cos(th), s = glm::sin(th);
+        const float ux = (1.0f + gamma * Y.z / H) * Y.x, uy = Y.y;
+        return {c * ux - s * uy, s * ux + c * uy, k * Y.z};
+    }
+    TREPHINE_HD glm::vec3 inverse(const glm::vec3& w) const {
+        const float z = w.z / k, th = alpha * z / H, c = glm::cos(th), s = glm::sin(th);
+        const float ux = c * w.x + s * w.y, uy = -s * w.x + c * w.y;
+        return {ux / (1.0f + gamma * z / H), uy, z};
+    }
+    /// ∂φ/∂Y (columns: derivatives by Y_x, Y_y, Y_z).
+    TREPHINE_HD glm::mat3 jacobian(const glm::vec3& Y) const {
+        const float th = alpha * Y.z / H, c = glm::cos(th), s = glm::sin(th);
+        const float sx = 1.0f + gamma * Y.z / H, ux = sx * Y.x, uy = Y.y, dth = alpha / H;
+        const glm::vec3 dX(c * sx, s * sx, 0.0f), dY(-s, c, 0.0f);
+        const glm::vec3 dZ(dth * (-s * ux - c * uy) + c * gamma / H * Y.x, dth * (c * ux - s * uy) + s * gamma / H * Y.x, k);
+        return glm::mat3(dX, dY, dZ);
+    }
+};
+
+/// The twisted object: rest = AffineMap from rest world to volume, deformed by the twist.
+struct TwistMap {
+    TwistStretch phi;
+    AffineMap rest;
+    TREPHINE_HD bool map(const glm::vec3& w, glm::vec3& X, glm::mat3& Aout, glm::vec3& guess) const {
+        const glm::vec3 Y = phi.inverse(w);
+        glm::mat3 Ar;
+        const bool in = rest.map(Y, X, Ar, guess);
+        Aout = Ar * glm::inverse(phi.jacobian(Y));
+        return in;
+    }
+};
+
 /// Slab test of the ray against an axis-aligned box; false when missed.
 TREPHINE_HD bool rayBox(const glm::vec3& o, const glm::vec3& d, const glm::vec3& bmin, const glm::vec3& bmax, float& t0, float& t1) {
     t0 = 0.0f;

@@ -84,6 +84,21 @@ std::vector<glm::vec3> deformed(const TetMesh& m, const GaussianPush& push) {
     return out;
 }
 
+TwistStretch defaultTwist(int n, float alpha, float gamma, float k) {
+    TwistStretch t;
+    t.alpha = alpha;
+    t.gamma = gamma;
+    t.k = k;
+    t.H = 0.5f * float(n);
+    return t;
+}
+
+std::vector<glm::vec3> deformed(const TetMesh& m, const TwistStretch& twist) {
+    std::vector<glm::vec3> out(m.positions.size());
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = twist.apply(m.positions[i]);
+    return out;
+}
+
 Camera studyCamera(int n, int width, int height) {
     const glm::vec3 dir = glm::normalize(glm::vec3(0.55f, -0.75f, 0.45f));
     return lookAt(dir * (2.9f * float(n)), glm::vec3(0.0f), glm::vec3(0, 0, 1), 30.0f, width, height);
@@ -121,6 +136,23 @@ Renderer::StraightSetup straightPushed(int n, const GaussianPush& push, float st
     const float reach = glm::length(push.offset);
     s.bmin = -off - glm::vec3(reach);
     s.bmax = off + glm::vec3(reach);
+    s.worldStep = step;
+    return s;
+}
+
+Renderer::StraightSetup straightTwisted(int n, const glm::vec3& lo, const glm::vec3& hi, const TwistStretch& twist, float step) {
+    Renderer::StraightSetup s;
+    s.kind = 2;
+    s.twist.phi = twist;
+    s.twist.rest = restMap(n);
+    s.twist.rest.lo = lo;
+    s.twist.rest.hi = hi;
+    // The world box of the deformed region: the twist keeps |(x, y)| ≤ (1 + |γ|)·r, z scales by k.
+    const glm::vec3 off(0.5f * float(n - 1));
+    const glm::vec3 a = lo - off, b = hi - off;
+    const float r = (1.0f + std::abs(twist.gamma)) * std::sqrt(std::max(a.x * a.x, b.x * b.x) + std::max(a.y * a.y, b.y * b.y));
+    s.bmin = glm::vec3(-r, -r, std::min(twist.k * a.z, twist.k * b.z));
+    s.bmax = glm::vec3(r, r, std::max(twist.k * a.z, twist.k * b.z));
     s.worldStep = step;
     return s;
 }

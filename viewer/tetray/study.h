@@ -37,11 +37,18 @@ TetMesh makeHollowMesh(int cubes, int n, const glm::vec3& lo, const glm::vec3& h
 GaussianPush defaultPush(int n);
 std::vector<glm::vec3> deformed(const TetMesh& m, const GaussianPush& push);
 
+/// The round-2 deformation: a twist of α radians per n/2 voxels of height, an x stretch
+/// varying from 1 − γ to 1 + γ along z and z stretched by k (exactly invertible).
+TwistStretch defaultTwist(int n, float alpha = 1.3f, float gamma = 0.45f, float k = 1.25f);
+std::vector<glm::vec3> deformed(const TetMesh& m, const TwistStretch& twist);
+
 /// Camera framing the n³ cube from an oblique view (cube ≈ 70 % of the viewport).
 Camera studyCamera(int n, int width, int height);
 TransferFunction phantomTransfer();
 /// Straight-ray setup of the undeformed region [lo, hi] (voxel index) or of the pushed phantom.
 Renderer::StraightSetup straightRest(int n, const glm::vec3& lo, const glm::vec3& hi, float step);
 Renderer::StraightSetup straightPushed(int n, const GaussianPush& push, float step);
+/// Straight rays through the twisted region [lo, hi] (voxel index), exact inverse per sample.
+Renderer::StraightSetup straightTwisted(int n, const glm::vec3& lo, const glm::vec3& hi, const TwistStretch& twist, float step);
 
 } // namespace trephine::tetray::study

@@ -231,9 +231,9 @@ class CpuRenderer final : public Renderer {
 #pragma omp parallel for schedule(dynamic, 1) reduction(+ : samples)
         for (int y = 0; y < cam.height; ++y)
             for (int x = 0; x < cam.width; ++x) {
-                const PixelResult r = s.kind == 1
-                    ? renderStraightPixel(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f)
-                    : renderStraightPixel(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f);
+                const PixelResult r = s.kind == 1   ? renderStraightPixel(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f)
+                                      : s.kind == 2 ? renderStraightPixel(s.twist, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f)
+                                                    : renderStraightPixel(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f);
                 out.rgba[std::size_t(y * cam.width + x)] = r.rgba;
                 out.depth[std::size_t(y * cam.width + x)] = r.depth;
                 samples += r.samples;

@@ -92,9 +92,10 @@ class Renderer {
     /// Straight-ray casting for oracles and the study: through `setup`'s map over the volume,
     /// or, with `sampleGrid`, over the grid made by the last resampleGrid().
     struct StraightSetup {
-        int kind = 0; ///< 0: affine map, 1: analytic push
+        int kind = 0; ///< 0: affine map, 1: analytic push, 2: twist and stretch
         AffineMap affine;
         PushMap push;
+        TwistMap twist;
         glm::vec3 bmin{0.0f}, bmax{0.0f}; ///< world box the rays march through
         float worldStep = 0.5f;
         bool sampleGrid = false;

@@ -259,6 +259,8 @@ class CudaRenderer final : public Renderer {
         TREPHINE_CUDA(cudaEventRecord(m_start));
         if (s.kind == 1)
             straightKernel<<<grid, block>>>(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
+        else if (s.kind == 2)
+            straightKernel<<<grid, block>>>(s.twist, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
         else
             straightKernel<<<grid, block>>>(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
         const Counters c = finishFrame(cam, out);

@@ -33,7 +33,8 @@ enum class Mode : int { Fvr = 0, Isosurface = 1 };
 /// What happens at the end of a tet's segment when the step does not divide it (reference 4.4.1).
 enum class Rounding : int {
     None = 0,  ///< restart at every entry, last sample's opacity corrected to its shorter step
-    Ceil = 1,  ///< the next segment starts at the last sample (which passed the exit point)
+    Ceil = 1,  ///< each tet's last sample lies at or past its exit (extrapolated on the ray); the
+               ///< next segment's samples continue one step after it
     Floor = 2, ///< stop before the exit; the next segment's first sample completes the step
 };
 enum class Illumination : int {
@@ -452,9 +453,9 @@ struct Integrator {
     float depth = 3.0e38f;
     bool done = false;
     int samples = 0;
-    float carry = 0.0f;     ///< floor / smooth: distance to the next sample
-    glm::vec3 cur{0.0f};    ///< ceil: position of the last sample (volume)
-    bool haveCur = false;
+    float carry = 0.0f;       ///< floor, ceil, smooth: distance along the segment to the next sample
+    float startOffset = 0.0f; ///< the ray's jitter offset in [0, step) (0 without jitter)
+    bool haveCur = false;     ///< ceil: this entry layer has started sampling
     bool havePrev = false;  ///< isosurface: previous sample
     float prevVal = 0.0f, prevT = 0.0f;
     glm::vec3 prevV{0.0f}, prevW{0.0f};
@@ -572,33 +573,40 @@ TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, c
         }
         it.carry = s - len;
     } else if (c.p.rounding == Rounding::Ceil) {
-        // The segment runs from the last sample (possibly past n0 along the previous segment) to n1.
+        // Samples at distances carry, carry + step, … along this segment until one lies at or
+        // past its exit; that last one is extrapolated by this tet's map at the same fraction of
+        // the segment, so it stays on the ray (world and volume position from one parameter),
+        // and the next segment continues one step after it: the overshoot is carried as a
+        // distance along the new segment, never re-aimed from the old sample's position (which
+        // lies off the new segment once the mesh bends). A layer starts at its entry (plus the
+        // jitter offset). A segment that the previous sample already covered takes none.
         if (!it.haveCur) {
-            it.cur = n0.v;
+            it.carry = it.startOffset;
             it.haveCur = true;
-            takeSample(c, it, n0.v, n0.w, n0.t, step, frameAt(0.0f));
+        } else if (it.carry - step >= len) {
+            it.carry -= len;
+            return;
         }
-        const glm::vec3 dc = n1.v - it.cur;
-        const float lc = glm::length(dc);
-        // The last sample may already lie past this (short) segment's exit: nothing to take.
-        if (lc <= 0.0f || (len > 0.0f && glm::dot(dc, dv) <= 0.0f)) return;
-        const int n = int(glm::ceil(lc / step - 1e-4f));
-        const glm::vec3 dir = dc / lc;
-        for (int k = 1; k <= n && !it.done; ++k) {
-            const glm::vec3 v = it.cur + dir * (step * float(k));
-            // world position and frame at the same fraction of the tet's segment (extrapolated
-            // slightly past n1 for the last sample)
-            const float f = len > 0.0f ? glm::dot(v - n0.v, dv) / (len * len) : 1.0f;
-            takeSample(c, it, v, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step, frameAt(glm::clamp(f, 0.0f, 1.0f)));
-            if (k == n) it.cur = v;
+        float s = it.carry;
+        for (;;) {
+            if (it.done) return;
+            const float f = len > 0.0f ? s / len : 1.0f;
+            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step,
+                       frameAt(glm::clamp(f, 0.0f, 1.0f)));
+            if (s >= len) break;
+            s += step;
         }
+        it.carry = s + step - len;
     } else { // None: restart at each entry; the last sample weighs what is left of the segment
+        // The segment is cut into intervals of one step (the last one shorter); each interval's
+        // sample lies at the same jittered fraction of it (stratified), so jitter moves every
+        // sample and the weights stay exact.
         const int n = glm::max(1, int(glm::ceil(len / step - 1e-4f)));
+        const float u = step > 0.0f ? it.startOffset / step : 0.0f;
         for (int k = 0; k < n && !it.done; ++k) {
-            const float s = step * float(k);
-            const float f = len > 0.0f ? s / len : 0.0f;
-            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, glm::min(step, len - s),
-                       frameAt(f));
+            const float s0 = step * float(k), w = glm::min(step, len - s0);
+            const float f = len > 0.0f ? (s0 + u * w) / len : 0.0f;
+            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, w, frameAt(f));
         }
     }
 }
@@ -681,6 +689,7 @@ TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const
     const std::uint32_t jseed = hash32(std::uint32_t(pix) * 9781u + p.frame * 6271u + 1u);
     const float jitter = p.jitter * p.step * (float(jseed >> 8) * (1.0f / 16777216.0f));
     it.carry = jitter;
+    it.startOffset = jitter;
     const bool smoothFrames = p.smoothGradient && m.vertA;
     const int slotCount = p.arbitraryOrientation ? 2 * p.layers : p.layers;
     const int stride = p.arbitraryOrientation ? 2 : 1;

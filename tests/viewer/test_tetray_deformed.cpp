@@ -1,0 +1,337 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The ray caster on strongly deformed meshes (round 2): a twist of ~110° over the mesh's height
+// with a stretch that varies across it, checked against references computed independently of the
+// traversal:
+//  - where each sample lies: its volume position mapped forward by the mesh's own piecewise-linear
+//    map (the rest tet that contains it, located by the cube grid, not by the traversal) must lie
+//    on the pixel's ray, and the samples must advance along it;
+//  - how much was sampled: the samples' total weight against the path's length through the
+//    deformed mesh (per ray);
+//  - the image: straight rays with the twist's exact closed-form inverse per sample; the error
+//    must fall with mesh density at every step;
+//  - jitter: every rounding mode moves its samples with the jitter seed, and the average of
+//    jittered frames is closer to the converged image than one unjittered frame.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "viewer/tetray/host_volume.h"
+#include "viewer/tetray/study.h"
+#include "viewer/tetray/tetray.h"
+
+using namespace trephine;
+using namespace trephine::tetray;
+
+namespace {
+
+constexpr int kN = 48;
+const glm::vec3 kLo(6.0f), kHi(41.0f);
+
+/// A volume that records where it is sampled (FVR without shading: one call per sample).
+struct RecordingVolume {
+    HostVolume vol;
+    std::vector<glm::vec3>* where = nullptr;
+    float operator()(const glm::vec3& p) const {
+        if (where) where->push_back(p);
+        return vol(p);
+    }
+};
+
+/// The twisted box mesh with its rest cube grid, for locating the rest tet of a volume point.
+struct Twisted {
+    int cubes;
+    TwistStretch twist = study::defaultTwist(kN);
+    TetMesh mesh;
+    std::vector<glm::vec3> world;
+    PreparedMesh prepared;
+    std::vector<glm::mat3> tetA;
+    explicit Twisted(int c) : cubes(c), mesh(study::makeCubeMesh(c, kN, kLo, kHi)) {
+        world = study::deformed(mesh, twist);
+        prepared = prepareMesh(mesh);
+        tetA.resize(mesh.tets.size());
+        for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+            const glm::ivec4 v = mesh.tets[t];
+            auto W = [&](int i) { return world[std::size_t(v[i])]; };
+            auto V = [&](int i) { return mesh.volumeCoords[std::size_t(v[i])]; };
+            const glm::mat3 DW(W(1) - W(0), W(2) - W(0), W(3) - W(0)), DV(V(1) - V(0), V(2) - V(0), V(3) - V(0));
+            tetA[t] = DV * glm::inverse(DW);
+        }
+    }
+    MeshView view() const { return hostView(prepared, &world, &tetA); }
+
+    /// World position of volume point X by the mesh's piecewise-linear map (makeBoxMesh puts the
+    /// 6 Kuhn tets of cube (i, j, k) at 6·((k·c + j)·c + i)); false when X is outside the mesh.
+    bool forward(const glm::vec3& X, glm::vec3& w) const {
+        const float h = (kHi.x - kLo.x) / float(cubes);
+        const glm::ivec3 c = glm::clamp(glm::ivec3(glm::floor((X - kLo) / h)), glm::ivec3(0), glm::ivec3(cubes - 1));
+        float bestMin = -1e30f;
+        for (int s = 0; s < 6; ++s) {
+            const std::size_t t = std::size_t(6 * ((c.z * cubes + c.y) * cubes + c.x) + s);
+            const glm::ivec4 v = mesh.tets[t];
+            const glm::vec3 v0 = mesh.volumeCoords[std::size_t(v.x)];
+            const glm::mat3 DV(mesh.volumeCoords[std::size_t(v.y)] - v0, mesh.volumeCoords[std::size_t(v.z)] - v0,
+                               mesh.volumeCoords[std::size_t(v.w)] - v0);
+            const glm::vec3 q = glm::inverse(DV) * (X - v0);
+            const float q0 = 1.0f - q.x - q.y - q.z;
+            const float mn = std::min(std::min(q0, q.x), std::min(q.y, q.z));
+            if (mn <= bestMin) continue;
+            bestMin = mn;
+            w = q0 * world[std::size_t(v.x)] + q.x * world[std::size_t(v.y)] + q.y * world[std::size_t(v.z)] +
+                q.z * world[std::size_t(v.w)];
+        }
+        return bestMin > -1e-3f;
+    }
+};
+
+/// One ray (a 1×1 camera whose pixel ray is d), sampled through `vol`; `entries`: the entry
+/// layers the rasteriser found for it.
+template <class Sampler>
+PixelResult traceOne(const MeshView& m, const Sampler& vol, const TransferView& tf, const Params& p, const glm::vec3& o,
+                     const glm::vec3& d, int* entries = nullptr) {
+    Camera c;
+    c.eye = o;
+    c.forward = d;
+    c.right = glm::normalize(glm::cross(d, std::abs(d.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
+    c.up = glm::cross(c.right, d);
+    c.tanHalfFovY = 1e-4f;
+    c.width = c.height = 1;
+    std::vector<std::uint64_t> layers(std::size_t(p.layers), kEmptyLayer);
+    for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, c, f, p.layers, 0, layers.data());
+    if (entries) *entries = int(std::count_if(layers.begin(), layers.end(), [](std::uint64_t k) { return k != kEmptyLayer; }));
+    return renderPixel(m, vol, tf, p, c, layers.data(), 0, 0, 3.0e38f);
+}
+
+/// Rays from around the twisted mesh aimed at random points inside it.
+std::vector<std::pair<glm::vec3, glm::vec3>> randomRays(const Twisted& tw, int count, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::vector<std::pair<glm::vec3, glm::vec3>> rays;
+    while (int(rays.size()) < count) {
+        glm::vec3 dir(u(rng), u(rng), u(rng));
+        if (glm::dot(dir, dir) > 1.0f || glm::dot(dir, dir) < 1e-3f) continue;
+        const glm::vec3 o = 120.0f * glm::normalize(dir);
+        const glm::vec3 target = tw.world[std::size_t(rng() % tw.world.size())] * 0.8f;
+        rays.emplace_back(o, glm::normalize(target - o));
+    }
+    return rays;
+}
+
+const char* roundingName(Rounding r) { return r == Rounding::Ceil ? "ceil" : r == Rounding::Floor ? "floor" : "none"; }
+
+Params fvr(Rounding r, float step) {
+    Params p;
+    p.mode = Mode::Fvr;
+    p.rounding = r;
+    p.step = step;
+    p.shade = 0;
+    p.earlyTermination = 2.0f; // never: every sample of the ray is taken
+    return p;
+}
+
+} // namespace
+
+TEST(TetRayDeformed, SamplesStayOnTheRayAndAdvanceAlongIt) {
+    const Twisted tw(16); // 24,576 tets
+    const MeshView m = tw.view();
+    const study::Phantom one = study::makeUniform(8, 1.0f);
+    const std::vector<glm::vec4> table = TransferFunction{{{0.0f, {1, 1, 1}, 0.01f}, {1.0f, {1, 1, 1}, 0.01f}}}.table();
+    const TransferView tf{table.data(), int(table.size()), 0.0f, 1.0f};
+    const auto rays = randomRays(tw, 300, 11);
+    for (Rounding r : {Rounding::Floor, Rounding::Ceil, Rounding::None})
+        for (float step : {0.5f, 2.0f}) {
+            std::vector<float> off;
+            int backwards = 0, outside = 0, entries = 0;
+            for (const auto& [o, d] : rays) {
+                std::vector<glm::vec3> where;
+                const RecordingVolume vol{HostVolume{one.voxels.data(), 8, 8, 8}, &where};
+                int e = 0;
+                traceOne(m, vol, tf, fvr(r, step), o, d, &e);
+                entries += e;
+                float lastT = -1e30f;
+                for (const glm::vec3& X : where) {
+                    glm::vec3 w;
+                    if (!tw.forward(X, w)) { ++outside; continue; }
+                    const float t = glm::dot(w - o, d);
+                    off.push_back(glm::length(w - o - t * d));
+                    if (t < lastT - 1e-3f) ++backwards;
+                    lastT = std::max(lastT, t);
+                }
+            }
+            ASSERT_GT(off.size(), 1000u);
+            std::sort(off.begin(), off.end());
+            const float p99 = off[off.size() * 99 / 100], worst = off.back();
+            std::printf("%s step %.1f: %zu samples, distance from the ray p99 %.3f mm, max %.3f mm; %d backwards, %d outside\n",
+                        roundingName(r), step, off.size(), p99, worst, backwards, outside);
+            // Floor and no rounding sample inside the tet whose map they use: on the ray to float
+            // precision. Ceil's last sample of each tet lies past its exit, extrapolated by that
+            // tet's map: off the ray by the kink between two tets' maps over less than one step
+            // (the reference's "deviation", 4.4.1): here at most 0.27 of a step, where the old
+            // re-aimed ceil went 1.7 steps off.
+            EXPECT_LT(worst, r == Rounding::Ceil ? 0.3f * step : 0.01f) << roundingName(r) << " step " << step;
+            EXPECT_EQ(backwards, 0) << roundingName(r) << " step " << step;
+            // Ceil's last sample of an entry layer lies past the mesh's exit face; a sample on a
+            // boundary face may round to just outside it.
+            EXPECT_LE(outside, (r == Rounding::Ceil ? entries : 0) + int(off.size() / 1000)) << roundingName(r) << " step " << step;
+        }
+}
+
+TEST(TetRayDeformed, SampledLengthMatchesThePathLength) {
+    const Twisted tw(16);
+    const MeshView m = tw.view();
+    const study::Phantom one = study::makeUniform(8, 1.0f);
+    const HostVolume vol{one.voxels.data(), 8, 8, 8};
+    const std::vector<glm::vec4> table = TransferFunction{{{0.0f, {1, 1, 1}, 0.01f}, {1.0f, {1, 1, 1}, 0.01f}}}.table();
+    const TransferView tf{table.data(), int(table.size()), 0.0f, 1.0f};
+    const auto rays = randomRays(tw, 300, 12);
+    for (Rounding r : {Rounding::Floor, Rounding::Ceil})
+        for (float step : {0.5f, 2.0f}) {
+            // Each sample of floor and ceil weighs one step; the path is the traversal's
+            // volume-space polyline (first entry to last exit, telescoping). Per entry layer of
+            // length L, floor takes the samples at o + k·step ≤ L (weight within one step of L);
+            // ceil the samples from the entry up to the first at or past L (weight L + (0, 2]
+            // steps). Anything else is a sample taken twice or a stretch skipped.
+            double sampled = 0.0, path = 0.0, worstOff = 0.0;
+            int bad = 0, entriesAll = 0;
+            for (const auto& [o, d] : rays) {
+                int entries = 0;
+                const PixelResult res = traceOne(m, vol, tf, fvr(r, step), o, d, &entries);
+                if (res.length <= 0.0f) continue;
+                const double s = double(res.samples) * step, diff = s - double(res.length);
+                sampled += s;
+                path += res.length;
+                entriesAll += entries;
+                const bool ok = r == Rounding::Floor ? std::abs(diff) <= entries * step + 1e-3
+                                                     : diff > -1e-3 && diff <= 2.0 * entries * step + 1e-3;
+                bad += !ok;
+                worstOff = std::max(worstOff, std::abs(diff) / std::max(entries, 1));
+            }
+            std::printf("%s step %.1f: sampled / path length %.4f, worst ray off by %.2f voxels per entry layer\n", roundingName(r),
+                        step, sampled / path, worstOff);
+            EXPECT_EQ(bad, 0) << roundingName(r) << " step " << step << ": rays whose samples do not cover their path once";
+            if (r == Rounding::Floor) EXPECT_NEAR(sampled / path, 1.0, 0.02 + 0.01 * step) << "step " << step;
+            else EXPECT_LT(sampled / path, 1.0 + 2.0 * step * entriesAll / path) << "step " << step;
+        }
+    // The path length itself against the twist's exact map (straight march of |A·d| at 0.02 mm).
+    const auto setup = study::straightTwisted(kN, kLo, kHi, tw.twist, 0.02f);
+    double worstRel = 0.0;
+    for (int i = 0; i < 40; ++i) {
+        const auto& [o, d] = rays[std::size_t(i)];
+        const PixelResult res = traceOne(m, vol, tf, fvr(Rounding::Floor, 1.0f), o, d);
+        float t0, t1;
+        if (!rayBox(o, d, setup.bmin, setup.bmax, t0, t1)) continue;
+        double exact = 0.0;
+        glm::vec3 guess(0.0f);
+        for (float t = t0; t <= t1; t += setup.worldStep) {
+            glm::vec3 X;
+            glm::mat3 A;
+            if (setup.twist.map(o + d * t, X, A, guess)) exact += glm::length(A * d) * setup.worldStep;
+        }
+        if (exact > 5.0) worstRel = std::max(worstRel, std::abs(double(res.length) - exact) / exact);
+    }
+    std::printf("path length vs the exact twist: worst relative error %.4f\n", worstRel);
+    EXPECT_LT(worstRel, 0.03) << "the 16-cube mesh approximates the twist's map within a few percent";
+}
+
+TEST(TetRayDeformed, ErrorFallsWithMeshDensityAtEveryStep) {
+    const study::Phantom ph = study::makePhantom(kN);
+    const TwistStretch twist = study::defaultTwist(kN);
+    auto r = makeCpuRenderer();
+    r->setVolume(ph.voxels, ph.dims);
+    r->setTransferFunction(study::phantomTransfer());
+    const Camera cam = lookAt(glm::vec3(95.0f, -120.0f, 70.0f), glm::vec3(0.0f), glm::vec3(0, 0, 1), 30.0f, 64, 64);
+    Params base = fvr(Rounding::Floor, 0.5f);
+    base.shade = 1;
+    base.earlyTermination = 0.99f;
+    base.headlight = 0;
+    base.lightDir = glm::normalize(glm::vec3(0.3f, -0.8f, 0.6f));
+    Image ref;
+    {
+        Params p = base;
+        p.step = 0.05f;
+        r->renderStraight(study::straightTwisted(kN, kLo, kHi, twist, 0.05f), cam, p, ref);
+        double cover = 0;
+        for (const glm::vec4& c : ref.rgba) cover += c.w;
+        ASSERT_GT(cover, 300.0) << "the reference must show the twisted phantom";
+    }
+    const int cubes[] = {4, 8, 16};
+    for (Rounding rounding : {Rounding::Floor, Rounding::Ceil})
+        for (float step : {0.5f, 1.0f, 2.0f}) {
+            double prev = 0.0;
+            for (int c : cubes) {
+                TetMesh mesh = study::makeCubeMesh(c, kN, kLo, kHi);
+                r->setMesh(prepareMesh(mesh));
+                r->setPositions(study::deformed(mesh, twist));
+                Params p = base;
+                p.rounding = rounding;
+                p.step = step;
+                Image img;
+                r->render(cam, p, img);
+                const double db = psnr(img, ref);
+                std::printf("%s step %.1f, %6zu tets: %.2f dB\n", roundingName(rounding), step, mesh.tetCount(), db);
+                EXPECT_GE(db, prev - 0.25) << roundingName(rounding) << " step " << step << ": the finer mesh is worse";
+                prev = db;
+            }
+        }
+}
+
+TEST(TetRayDeformed, EveryRoundingModeJitters) {
+    const Twisted tw(8);
+    const MeshView m = tw.view();
+    const study::Phantom one = study::makeUniform(8, 1.0f);
+    const std::vector<glm::vec4> table = TransferFunction{{{0.0f, {1, 1, 1}, 0.01f}, {1.0f, {1, 1, 1}, 0.01f}}}.table();
+    const TransferView tf{table.data(), int(table.size()), 0.0f, 1.0f};
+    const auto rays = randomRays(tw, 200, 13);
+    for (Rounding r : {Rounding::Floor, Rounding::Ceil, Rounding::None}) {
+        int identical = 0, same = 0;
+        for (const auto& [o, d] : rays) {
+            auto samplesOf = [&](float jitter, unsigned frame) {
+                std::vector<glm::vec3> where;
+                const RecordingVolume vol{HostVolume{one.voxels.data(), 8, 8, 8}, &where};
+                Params p = fvr(r, 1.0f);
+                p.jitter = jitter;
+                p.frame = frame;
+                traceOne(m, vol, tf, p, o, d);
+                return where;
+            };
+            const auto plain = samplesOf(0.0f, 0), a = samplesOf(1.0f, 3), a2 = samplesOf(1.0f, 3), b = samplesOf(1.0f, 4);
+            if (plain.empty()) continue;
+            identical += a == plain || a == b;
+            same += a == a2;
+        }
+        EXPECT_EQ(identical, 0) << roundingName(r) << ": rays whose samples ignore the jitter";
+        EXPECT_EQ(same, int(rays.size())) << roundingName(r) << ": a frame's jitter must be reproducible";
+    }
+    // Jitter trades banding for noise: the mean of jittered frames at a coarse step converges
+    // toward the fine image, one unjittered frame does not.
+    const study::Phantom ph = study::makePhantom(kN);
+    auto ren = makeCpuRenderer();
+    ren->setVolume(ph.voxels, ph.dims);
+    ren->setTransferFunction(study::phantomTransfer());
+    ren->setMesh(tw.prepared);
+    ren->setPositions(tw.world);
+    const Camera cam = lookAt(glm::vec3(95.0f, -120.0f, 70.0f), glm::vec3(0.0f), glm::vec3(0, 0, 1), 30.0f, 48, 48);
+    for (Rounding r : {Rounding::Floor, Rounding::Ceil, Rounding::None}) {
+        Params p = fvr(r, 0.05f);
+        p.shade = 1;
+        p.earlyTermination = 0.99f;
+        Image fine, plain, mean;
+        ren->render(cam, p, fine);
+        p.step = 3.0f;
+        ren->render(cam, p, plain);
+        p.jitter = 1.0f;
+        constexpr int kFrames = 16;
+        for (int f = 0; f < kFrames; ++f) {
+            p.frame = unsigned(f);
+            Image img;
+            ren->render(cam, p, img);
+            if (mean.rgba.empty()) mean = img, std::fill(mean.rgba.begin(), mean.rgba.end(), glm::vec4(0.0f));
+            for (std::size_t i = 0; i < img.rgba.size(); ++i) mean.rgba[i] += img.rgba[i] / float(kFrames);
+        }
+        const double dbPlain = psnr(plain, fine), dbMean = psnr(mean, fine);
+        std::printf("%s step 3: unjittered %.2f dB, mean of %d jittered frames %.2f dB\n", roundingName(r), dbPlain, kFrames, dbMean);
+        EXPECT_GT(dbMean, dbPlain + 1.0) << roundingName(r);
+    }
+}
