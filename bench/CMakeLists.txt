@@ -12,13 +12,15 @@ add_library(trephine_tetray_bench STATIC tetray_bench.cpp)
 target_include_directories(trephine_tetray_bench PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(trephine_tetray_bench PUBLIC trephine_tetray trephine_common)
 trephine_warnings(trephine_tetray_bench)
-add_executable(bench_tetray bench_tetray.cpp)
-target_link_libraries(bench_tetray PRIVATE trephine_tetray_bench)
 
 add_library(trephine_integrated_bench STATIC integrated_core.cpp)
 target_include_directories(trephine_integrated_bench PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(trephine_integrated_bench PUBLIC trephine_session trephine_brain_sim trephine_tetray trephine_drill)
 trephine_warnings(trephine_integrated_bench)
+# The crossover reads the integrated bench's exported scene (the real brain and MRI).
+target_link_libraries(trephine_tetray_bench PUBLIC trephine_integrated_bench)
+add_executable(bench_tetray bench_tetray.cpp)
+target_link_libraries(bench_tetray PRIVATE trephine_tetray_bench)
 add_executable(bench_integrated_core bench_integrated_core.cpp)
 target_link_libraries(bench_integrated_core PRIVATE trephine_integrated_bench)
 

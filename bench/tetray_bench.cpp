@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "bench/integrated_core.h"
 #include "simulation/common/atomic_file.h"
 #include "viewer/tetray/study.h"
 #include "viewer/tetray/tetray.h"
@@ -17,6 +18,7 @@ namespace trephine::bench {
 namespace {
 
 using namespace trephine::tetray;
+using tetray::Image; // not trephine::Image (the scene's header brings both)
 
 struct Variant {
     const char* name;
@@ -233,6 +235,9 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
         { Params p = base; p.arbitraryOrientation = 1; row("entry layers, arbitrary orientation (odd layers)", p); }
         { Params p = base; p.orientationCheck = 1; row("orientation check (Alg. 4.3)", p); }
         { Params p = base; p.layers = 1; row("1 entry layer instead of 5", p); }
+        { Params p = base; p.rounding = Rounding::Floor; p.emptySkip = 1; row("floor + empty-space skipping (round 2)", p); }
+        { Params p = base; p.rounding = Rounding::Floor; p.emptySkip = 1; p.adaptiveMaxScale = 2.0f; row("floor + skipping + adaptive steps <=2x", p); }
+        { Params p = base; p.rounding = Rounding::Floor; p.emptySkip = 1; p.adaptiveMaxScale = 4.0f; row("floor + skipping + adaptive steps <=4x", p); }
 
         // Only what the scene needs: an opaque skull with a round opening (20 % of the pixels
         // visible) in front of the mesh.
@@ -299,6 +304,167 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
     if (!o.csv.empty()) writeTextAtomically(o.csv, csv.str());
     out << "\nBasic FVR on " << largest << " tets: " << fmt("%.1f", basicFvr520) << " FPS, isosurface " << fmt("%.1f", basicIso520)
         << " FPS at " << o.size << "x" << o.size << " on " << device << " (" << r->name() << ")\n";
+    return 0;
+}
+
+namespace {
+
+/// One case of the crossover: the renderer set up with the mesh (deformed), volume and transfer
+/// function, the camera, the converged reference, and the world box the resampling grid covers.
+struct CrossCase {
+    std::string name;
+    Camera cam;
+    Image ref;
+    std::string refHow;
+    glm::vec3 bmin{0.0f}, bmax{0.0f};
+    float h = 1.0f;          ///< grid spacing (world mm per volume voxel: the volume's resolution)
+    double volumeMb = 0.0, meshMb = 0.0;
+    std::size_t tets = 0;
+};
+
+void crossoverRows(Renderer& r, const CrossCase& c, int frames, std::ostream& out, std::ostringstream& csv) {
+    out << "\n### " << c.name << " (" << c.tets << " tets, " << c.cam.width << "x" << c.cam.height << "; reference: " << c.refHow << ")\n";
+    out << "| path | option | step (voxel) | ms/frame | dB | memory MB |\n|---|---|---|---|---|---|\n";
+    struct Row { std::string path, option; float step; double ms, db; };
+    std::vector<Row> resampled, tet;
+    // Resampling: rasterise the deformed mesh into a grid at the volume's resolution, then cast it.
+    GridGeometry g;
+    g.h = c.h;
+    g.origin = c.bmin;
+    g.dims = glm::ivec3(glm::ceil((c.bmax - c.bmin) / g.h)) + 1;
+    const double gridMb = double(g.dims.x) * g.dims.y * g.dims.z * 4.0 / 1048576.0;
+    for (float step : {1.0f, 0.5f}) {
+        Params p = studyParams(Mode::Fvr, step);
+        p.rounding = Rounding::Floor;
+        Renderer::StraightSetup s;
+        s.affine.A = glm::mat3(1.0f / g.h);
+        s.affine.w0 = g.origin;
+        s.affine.lo = glm::vec3(0.0f);
+        s.affine.hi = glm::vec3(g.dims - 1);
+        s.bmin = c.bmin;
+        s.bmax = c.bmax;
+        s.worldStep = step * g.h;
+        s.sampleGrid = true;
+        std::vector<double> ms;
+        Image img;
+        for (int i = 0; i < std::max(1, frames); ++i) {
+            const double rs = r.resampleGrid(g);
+            r.renderStraight(s, c.cam, p, img);
+            ms.push_back(rs + img.milliseconds);
+        }
+        std::sort(ms.begin(), ms.end());
+        const Row row{"resample", std::to_string(g.dims.x) + "x" + std::to_string(g.dims.y) + "x" + std::to_string(g.dims.z) + " grid", step, ms[ms.size() / 2],
+                      psnr(img, c.ref)};
+        resampled.push_back(row);
+        out << "| resample + cast | " << row.option << " | " << step << " | " << fmt("%.2f", row.ms) << " | " << fmt("%.1f", row.db)
+            << " | " << fmt("%.0f", gridMb + c.volumeMb) << " |\n";
+        csv << c.name << ",resample," << row.option << "," << step << "," << row.ms << "," << row.db << "\n";
+    }
+    struct Opt { const char* name; int skip; float adaptive; };
+    const Opt opts[] = {{"floor", 0, 1.0f}, {"floor + empty-space skipping", 1, 1.0f}, {"floor + skipping + adaptive <=2x", 1, 2.0f},
+                        {"floor + skipping + adaptive <=4x", 1, 4.0f}, {"ceil (the study's default)", 0, 1.0f}};
+    for (const Opt& o : opts)
+        for (float step : {3.0f, 2.0f, 1.5f, 1.0f, 0.75f, 0.5f, 0.35f}) {
+            Params p = studyParams(Mode::Fvr, step);
+            p.rounding = std::string(o.name).rfind("ceil", 0) == 0 ? Rounding::Ceil : Rounding::Floor;
+            p.emptySkip = o.skip;
+            p.adaptiveMaxScale = o.adaptive;
+            const Timing t = timeFrames(r, c.cam, p, frames, &c.ref);
+            tet.push_back({"tetray", o.name, step, t.ms, t.db});
+            out << "| inverse ray deformation | " << o.name << " | " << step << " | " << fmt("%.2f", t.ms) << " | " << fmt("%.1f", t.db)
+                << " | " << fmt("%.0f", c.meshMb + c.volumeMb) << " |\n";
+            csv << c.name << ",tetray," << o.name << "," << step << "," << t.ms << "," << t.db << "\n";
+            out.flush();
+        }
+    for (const Row& rs : resampled) {
+        const Row* best = nullptr;
+        for (const Row& t : tet)
+            if (t.db >= rs.db - 0.5 && (!best || t.ms < best->ms)) best = &t;
+        if (!best) {
+            out << "# crossover " << c.name << ": resampling at step " << rs.step << " (" << fmt("%.1f dB", rs.db) << ", "
+                << fmt("%.2f ms", rs.ms) << "): no ray-caster row reaches its error within 0.5 dB\n";
+            continue;
+        }
+        out << "# crossover " << c.name << ": resampling at step " << rs.step << " " << fmt("%.2f ms", rs.ms) << " at "
+            << fmt("%.1f dB", rs.db) << "; ray caster " << best->option << " step " << best->step << " " << fmt("%.2f ms", best->ms)
+            << " at " << fmt("%.1f dB", best->db) << ": ray caster " << fmt("%.2fx", rs.ms / best->ms) << " faster\n";
+    }
+}
+
+} // namespace
+
+int runTetrayCrossover(const CrossoverOptions& o, std::ostream& out) {
+    std::unique_ptr<Renderer> r = o.cpu ? nullptr : makeCudaRenderer();
+    const std::string device = r ? cudaRendererDevice() : "CPU";
+    if (!r) r = makeCpuRenderer();
+    out << "# Ray caster vs resampling at equal error: backend " << r->name() << ", device " << device << "; FVR, "
+        << o.frames << " timed frames (median) after a warm-up; resampling time = rasterise the deformed mesh into the grid + cast it\n";
+    std::ostringstream csv;
+    csv << "case,path,option,step,ms,psnr\n";
+    for (int n : o.volumes) {
+        const study::Phantom ph = study::makePhantom(n);
+        const GaussianPush push = study::defaultPush(n);
+        r->setVolume(ph.voxels, ph.dims);
+        r->setTransferFunction(study::phantomTransfer());
+        TetMesh mesh = study::makeCubeMesh(study::cubesForTets(o.tets), n, glm::vec3(0.0f), glm::vec3(float(n - 1)));
+        const std::vector<glm::vec3> pos = study::deformed(mesh, push);
+        r->setMesh(prepareMesh(mesh));
+        r->setPositions(pos);
+        CrossCase c;
+        c.name = "phantom " + std::to_string(n) + "^3, pushed";
+        c.cam = study::studyCamera(n, o.width, o.height);
+        c.tets = mesh.tetCount();
+        const float refStep = n > 300 ? 0.1f : 0.05f;
+        Params rp = studyParams(Mode::Fvr, refStep);
+        r->renderStraight(study::straightPushed(n, push, refStep), c.cam, rp, c.ref);
+        c.refHow = "straight rays at " + fmt("%.2f", refStep) + " voxel, exact inverse of the push";
+        c.bmin = glm::vec3(3e38f);
+        c.bmax = glm::vec3(-3e38f);
+        for (const glm::vec3& p : pos) { c.bmin = glm::min(c.bmin, p); c.bmax = glm::max(c.bmax, p); }
+        c.volumeMb = double(ph.voxels.size()) * 4.0 / 1048576.0;
+        c.meshMb = (double(mesh.vertexCount()) * 72 + double(mesh.tetCount()) * 108) / 1048576.0;
+        crossoverRows(*r, c, o.frames, out, csv);
+    }
+    if (!o.scene.empty()) {
+        const BrainBenchScene sc = loadBrainBenchScene(o.scene);
+        r->setVolume(sc.mri, sc.mriDims);
+        r->setTransferFunction(mrBrainTransfer()); // the session's (BrainLayer)
+        r->setMesh(prepareMesh(sc.brain));
+        // A 6 mm push at the opening, as a trainee's tool makes it (σ 12 mm).
+        GaussianPush push;
+        push.centre = glm::vec3(sc.surface);
+        push.offset = -6.0f * glm::vec3(sc.outward);
+        push.sigma = 12.0f;
+        std::vector<glm::vec3> pos(sc.brain.positions.size());
+        for (std::size_t i = 0; i < pos.size(); ++i) pos[i] = push.apply(sc.brain.positions[i]);
+        r->setPositions(pos);
+        CrossCase c;
+        c.name = "default brain + Colin27 MRI, 6 mm push, the session's camera";
+        c.cam = lookAt(sc.eye, sc.focal, sc.up, sc.fovYDeg, sc.width, sc.height);
+        c.tets = sc.brain.tetCount();
+        // The converged image of the same deformed model: the ray caster itself at 0.05 voxel
+        // (no analytic inverse exists for a registered mesh).
+        Params rp = studyParams(Mode::Fvr, 0.05f);
+        rp.rounding = Rounding::Floor;
+        r->render(c.cam, rp, c.ref);
+        c.refHow = "the ray caster at 0.05 voxel, floor rounding";
+        c.bmin = glm::vec3(3e38f);
+        c.bmax = glm::vec3(-3e38f);
+        for (const glm::vec3& p : pos) { c.bmin = glm::min(c.bmin, p); c.bmax = glm::max(c.bmax, p); }
+        // The MRI's voxel size in the mesh's world: the mean |∂world/∂volume| over the tets.
+        double scale = 0.0;
+        for (std::size_t t = 0; t < sc.brain.tetCount(); ++t) {
+            const glm::ivec4 v = sc.brain.tets[t];
+            const glm::vec3 w = sc.brain.positions[std::size_t(v.y)] - sc.brain.positions[std::size_t(v.x)];
+            const glm::vec3 q = sc.brain.volumeCoords[std::size_t(v.y)] - sc.brain.volumeCoords[std::size_t(v.x)];
+            if (glm::length(q) > 1e-6f) scale += glm::length(w) / glm::length(q);
+        }
+        c.h = float(scale / double(sc.brain.tetCount()));
+        c.volumeMb = double(sc.mri.size()) * 4.0 / 1048576.0;
+        c.meshMb = (double(sc.brain.vertexCount()) * 72 + double(sc.brain.tetCount()) * 108) / 1048576.0;
+        crossoverRows(*r, c, o.frames, out, csv);
+    }
+    if (!o.csv.empty()) writeTextAtomically(o.csv, csv.str());
     return 0;
 }
 

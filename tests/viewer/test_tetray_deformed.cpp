@@ -335,3 +335,109 @@ TEST(TetRayDeformed, EveryRoundingModeJitters) {
         EXPECT_GT(dbMean, dbPlain + 1.0) << roundingName(r);
     }
 }
+
+// ------------------------------------------------------------------------------------------------
+// Empty-space skipping and adaptive steps (TetClassifier)
+
+TEST(TetRayClassifier, RangesHoldEverySampleATetCanTake) {
+    const study::Phantom ph = study::makePhantom(kN);
+    const Twisted tw(6);
+    TetClassifier cls;
+    cls.setMesh(tw.prepared);
+    cls.setVolume(ph.voxels, ph.dims);
+    const std::vector<glm::vec2>& r = cls.ranges();
+    ASSERT_EQ(r.size(), tw.mesh.tetCount());
+    const HostVolume vol{ph.voxels.data(), kN, kN, kN};
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int outside = 0, checked = 0;
+    for (std::size_t t = 0; t < r.size(); ++t) {
+        const glm::ivec4 v = tw.mesh.tets[t];
+        for (int s = 0; s < 200; ++s) {
+            float b[4] = {u(rng), u(rng), u(rng), u(rng)};
+            const float sum = b[0] + b[1] + b[2] + b[3];
+            glm::vec3 X(0.0f);
+            for (int i = 0; i < 4; ++i) X += b[i] / sum * tw.mesh.volumeCoords[std::size_t(v[i])];
+            const float val = vol(X);
+            outside += val < r[t].x - 1e-6f || val > r[t].y + 1e-6f;
+            ++checked;
+        }
+    }
+    EXPECT_EQ(outside, 0) << "of " << checked << " samples inside tets";
+}
+
+TEST(TetRayClassifier, EmptySpaceSkippingDrawsTheSamePictureWithFewerSamples) {
+    // The twisted mesh over the whole volume: the phantom's ball leaves its corners empty.
+    const study::Phantom ph = study::makePhantom(kN);
+    const TetMesh mesh = study::makeCubeMesh(12, kN, glm::vec3(0.0f), glm::vec3(float(kN - 1)));
+    auto r = makeCpuRenderer();
+    r->setVolume(ph.voxels, ph.dims);
+    r->setTransferFunction(study::phantomTransfer());
+    r->setMesh(prepareMesh(mesh));
+    r->setPositions(study::deformed(mesh, study::defaultTwist(kN)));
+    const Camera cam = lookAt(glm::vec3(95.0f, -120.0f, 70.0f), glm::vec3(0.0f), glm::vec3(0, 0, 1), 30.0f, 64, 64);
+    for (Rounding rounding : {Rounding::Floor, Rounding::Ceil, Rounding::None}) {
+        Params p = fvr(rounding, 0.5f);
+        p.shade = 1;
+        p.earlyTermination = 0.99f;
+        Image off, on;
+        r->render(cam, p, off);
+        p.emptySkip = 1;
+        r->render(cam, p, on);
+        const double db = psnr(on, off);
+        std::printf("%s: empty-space skipping %.2f vs %.2f samples per ray, %.1f dB against off\n", roundingName(rounding),
+                    on.samplesPerTracedRay, off.samplesPerTracedRay, db);
+        EXPECT_LT(on.samplesPerTracedRay, 0.85 * off.samplesPerTracedRay) << roundingName(rounding);
+        EXPECT_GT(db, 45.0) << roundingName(rounding) << ": skipping only transparent tets must not change the picture";
+    }
+    // An opaque transfer function leaves nothing to skip: the same samples.
+    r->setTransferFunction(TransferFunction{{{0.0f, {1, 1, 1}, 0.02f}, {1.0f, {1, 1, 1}, 0.02f}}});
+    Params p = fvr(Rounding::Floor, 0.5f);
+    Image off, on;
+    r->render(cam, p, off);
+    p.emptySkip = 1;
+    r->render(cam, p, on);
+    EXPECT_EQ(on.samplesPerTracedRay, off.samplesPerTracedRay);
+}
+
+TEST(TetRayClassifier, AdaptiveStepsAreExactWhereTheClassifiedVolumeIsUniform) {
+    // Uniform density, exact per-segment weights (no rounding): the opacity is a function of the
+    // chord whatever the step, so a 4× step must give the same opacity with a quarter of the samples.
+    const float a = 0.03f;
+    const study::Phantom uni = study::makeUniform(kN, 0.5f);
+    const TetMesh mesh = study::makeCubeMesh(6, kN, kLo, kHi);
+    auto r = makeCpuRenderer();
+    r->setVolume(uni.voxels, uni.dims);
+    r->setTransferFunction(TransferFunction{{{0.0f, {1, 1, 1}, a}, {1.0f, {1, 1, 1}, a}}});
+    r->setMesh(prepareMesh(mesh));
+    const glm::vec3 off(0.5f * float(kN - 1));
+    const Camera cam = lookAt(glm::vec3(80.0f, -100.0f, 40.0f), glm::vec3(0.0f), glm::vec3(0, 0, 1), 32.0f, 48, 48);
+    Params p = fvr(Rounding::None, 0.5f);
+    Image base, adaptive;
+    r->render(cam, p, base);
+    p.adaptiveMaxScale = 4.0f;
+    r->render(cam, p, adaptive);
+    float worst = 0.0f;
+    for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) {
+            const glm::vec3 d = pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
+            float t0, t1;
+            const float chord = rayBox(cam.eye, d, kLo - off, kHi - off, t0, t1) ? t1 - t0 : 0.0f;
+            worst = std::max(worst, std::abs(adaptive.rgba[std::size_t(y * cam.width + x)].w - (1.0f - std::pow(1.0f - a, chord))));
+        }
+    std::printf("adaptive 4x: %.1f vs %.1f samples per ray, worst opacity error %.2g\n", adaptive.samplesPerTracedRay,
+                base.samplesPerTracedRay, worst);
+    EXPECT_LT(worst, 2e-3f);
+    // No rounding restarts in every tet: ceil(len / 4·step) samples per segment, not a quarter.
+    EXPECT_LT(adaptive.samplesPerTracedRay, 0.45 * base.samplesPerTracedRay);
+    // Where the classified values vary across the tets (the layered phantom under a steep ramp)
+    // the step stays (nearly everywhere) the base step.
+    const study::Phantom ph = study::makePhantom(kN);
+    r->setVolume(ph.voxels, ph.dims);
+    r->setTransferFunction(TransferFunction{{{0.0f, {0, 0, 0}, 0.0f}, {1.0f, {1, 1, 1}, 1.0f}}});
+    Image varied, variedBase;
+    r->render(cam, p, varied);
+    p.adaptiveMaxScale = 1.0f;
+    r->render(cam, p, variedBase);
+    EXPECT_GT(varied.samplesPerTracedRay, 0.95 * variedBase.samplesPerTracedRay);
+}

@@ -136,12 +136,14 @@ class CpuRenderer final : public Renderer {
         m_mesh = mesh;
         m_positions.clear();
         m_disp = nullptr;
+        m_classifier.setMesh(mesh);
     }
     void setVolume(const std::vector<float>& voxels, const glm::ivec3& dims) override {
         if (std::size_t(dims.x) * std::size_t(dims.y) * std::size_t(dims.z) != voxels.size() || dims.x < 1 || dims.y < 1 || dims.z < 1)
             throw Error("tetray: volume size does not match its dimensions");
         m_voxels = voxels;
         m_dims = dims;
+        m_classifier.setVolume(voxels, dims);
     }
     void setTransferFunction(const TransferFunction& tf) override {
         m_table = tf.table();
@@ -171,6 +173,7 @@ class CpuRenderer final : public Renderer {
 #pragma omp parallel for schedule(static)
         for (int t = 0; t < nt; ++t) m_tetA[std::size_t(t)] = tetAffine(m, t, m_mesh.restA[std::size_t(t)]);
         m.tetA = m_tetA.data();
+        if (const std::vector<float>* sc = m_styles ? nullptr : m_classifier.scales(m_table, m_lo, m_hi, p)) m.tetStep = sc->data();
         if (p.smoothGradient) {
             m_vertA.resize(std::size_t(nv));
 #pragma omp parallel for schedule(static)
@@ -285,6 +288,7 @@ class CpuRenderer final : public Renderer {
     std::vector<glm::mat3> m_tetA, m_vertA;
     std::optional<StyleView> m_styles;
     std::vector<std::uint64_t> m_layers;
+    TetClassifier m_classifier;
 };
 
 } // namespace
@@ -295,6 +299,122 @@ std::unique_ptr<Renderer> makeCpuRenderer() { return std::make_unique<CpuRendere
 std::unique_ptr<Renderer> makeCudaRenderer() { return nullptr; }
 std::string cudaRendererDevice() { return {}; }
 #endif
+
+void TetClassifier::setMesh(const PreparedMesh& mesh) {
+    const std::size_t nt = mesh.tets.size();
+    m_lo.resize(nt);
+    m_hi.resize(nt);
+    for (std::size_t t = 0; t < nt; ++t) {
+        const glm::ivec4 v = mesh.tets[t];
+        glm::vec3 lo(3e38f), hi(-3e38f);
+        for (int i = 0; i < 4; ++i) {
+            lo = glm::min(lo, mesh.vol[std::size_t(v[i])]);
+            hi = glm::max(hi, mesh.vol[std::size_t(v[i])]);
+        }
+        m_lo[t] = lo;
+        m_hi[t] = hi;
+    }
+    m_rangesValid = false;
+    m_skip = -1;
+}
+
+void TetClassifier::setVolume(const std::vector<float>& voxels, const glm::ivec3& dims) {
+    m_dims = dims;
+    m_brickDims = (dims + 3) / 4;
+    m_bricks.assign(std::size_t(m_brickDims.x) * std::size_t(m_brickDims.y) * std::size_t(m_brickDims.z), glm::vec2(3e38f, -3e38f));
+    auto at = [&](int i, int j, int k) {
+        return voxels[(std::size_t(k) * std::size_t(dims.y) + std::size_t(j)) * std::size_t(dims.x) + std::size_t(i)];
+    };
+#pragma omp parallel for schedule(static)
+    for (int bz = 0; bz < m_brickDims.z; ++bz)
+        for (int by = 0; by < m_brickDims.y; ++by)
+            for (int bx = 0; bx < m_brickDims.x; ++bx) {
+                glm::vec2 r(3e38f, -3e38f);
+                for (int k = std::max(4 * bz - 1, 0); k <= std::min(4 * bz + 4, dims.z - 1); ++k)
+                    for (int j = std::max(4 * by - 1, 0); j <= std::min(4 * by + 4, dims.y - 1); ++j)
+                        for (int i = std::max(4 * bx - 1, 0); i <= std::min(4 * bx + 4, dims.x - 1); ++i) {
+                            const float v = at(i, j, k);
+                            r.x = std::min(r.x, v);
+                            r.y = std::max(r.y, v);
+                        }
+                m_bricks[(std::size_t(bz) * std::size_t(m_brickDims.y) + std::size_t(by)) * std::size_t(m_brickDims.x) + std::size_t(bx)] = r;
+            }
+    m_rangesValid = false;
+    m_skip = -1;
+}
+
+const std::vector<glm::vec2>& TetClassifier::ranges() {
+    if (m_lo.empty() || m_bricks.empty()) throw Error("tetray: classifying tets needs a mesh and a volume");
+    if (m_rangesValid) return m_ranges;
+    const std::size_t nt = m_lo.size();
+    m_ranges.resize(nt);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t t = 0; t < std::ptrdiff_t(nt); ++t) {
+        // Samples at p read voxels floor(p)..floor(p)+1 (clamped); the gradient ±0.5 further. A
+        // brick's range already includes one voxel around it.
+        const glm::ivec3 v0 = glm::clamp(glm::ivec3(glm::floor(m_lo[std::size_t(t)])), glm::ivec3(0), m_dims - 1);
+        const glm::ivec3 v1 = glm::clamp(glm::ivec3(glm::ceil(m_hi[std::size_t(t)])), glm::ivec3(0), m_dims - 1);
+        const glm::ivec3 b0 = v0 / 4, b1 = v1 / 4;
+        glm::vec2 r(3e38f, -3e38f);
+        for (int k = b0.z; k <= b1.z; ++k)
+            for (int j = b0.y; j <= b1.y; ++j)
+                for (int i = b0.x; i <= b1.x; ++i) {
+                    const glm::vec2 b = m_bricks[(std::size_t(k) * std::size_t(m_brickDims.y) + std::size_t(j)) * std::size_t(m_brickDims.x) + std::size_t(i)];
+                    r.x = std::min(r.x, b.x);
+                    r.y = std::max(r.y, b.y);
+                }
+        m_ranges[std::size_t(t)] = r;
+    }
+    m_rangesValid = true;
+    return m_ranges;
+}
+
+const std::vector<float>* TetClassifier::scales(const std::vector<glm::vec4>& table, float lo, float hi, const Params& p) {
+    const bool adaptive = p.adaptiveMaxScale > 1.0f;
+    if (p.mode != Mode::Fvr || p.smoothRay || (!p.emptySkip && !adaptive) || table.size() < 2) return nullptr;
+    const float maxScale = adaptive ? p.adaptiveMaxScale : 1.0f;
+    if (m_skip == p.emptySkip && m_max == maxScale && m_tol == p.adaptiveTolerance && m_tlo == lo && m_thi == hi && m_table == table)
+        return &m_scales;
+    const std::vector<glm::vec2>& r = ranges();
+    m_scales.resize(r.size());
+    const int n = int(table.size());
+    auto bin = [&](float v) { return std::clamp((v - lo) / (hi - lo) * float(n - 1), 0.0f, float(n - 1)); };
+    long transparent = 0;
+    double scaleSum = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : transparent, scaleSum)
+    for (std::ptrdiff_t t = 0; t < std::ptrdiff_t(r.size()); ++t) {
+        // lookupTransfer interpolates between bins floor(x) and floor(x) + 1.
+        const int i0 = int(std::floor(bin(r[std::size_t(t)].x))), i1 = std::min(int(std::floor(bin(r[std::size_t(t)].y))) + 1, n - 1);
+        float amin = 3e38f, amax = 0.0f;
+        glm::vec3 cmin(3e38f), cmax(-3e38f);
+        for (int i = i0; i <= i1; ++i) {
+            const glm::vec4 e = table[std::size_t(i)];
+            amin = std::min(amin, e.w);
+            amax = std::max(amax, e.w);
+            cmin = glm::min(cmin, glm::vec3(e) * e.w);
+            cmax = glm::max(cmax, glm::vec3(e) * e.w);
+        }
+        float sc = 1.0f;
+        if (p.emptySkip && !(amax > 0.0f)) sc = 0.0f;
+        else if (adaptive) {
+            const float var = std::max(amax - amin, std::max(std::max(cmax.x - cmin.x, cmax.y - cmin.y), cmax.z - cmin.z));
+            sc = var > 0.0f ? std::clamp(p.adaptiveTolerance / var, 1.0f, maxScale) : maxScale;
+        }
+        m_scales[std::size_t(t)] = sc;
+        if (sc == 0.0f) ++transparent;
+        else scaleSum += sc;
+    }
+    m_transparent = r.empty() ? 0.0 : double(transparent) / double(r.size());
+    m_meanScale = r.size() > std::size_t(transparent) ? scaleSum / double(r.size() - std::size_t(transparent)) : 1.0;
+    m_skip = p.emptySkip;
+    m_max = maxScale;
+    m_tol = p.adaptiveTolerance;
+    m_tlo = lo;
+    m_thi = hi;
+    m_table = table;
+    ++m_version;
+    return &m_scales;
+}
 
 tetray::TransferFunction mrBrainTransfer() {
     // 8-bit T1 (Colin27 scale): CSF < 45 transparent, grey matter ~70–110 rose, white matter

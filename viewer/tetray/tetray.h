@@ -51,6 +51,44 @@ struct TransferFunction {
     float hi() const { return points.empty() ? 1.0f : points.back().value; }
 };
 
+/// Per-tet sampling classes for empty-space skipping and adaptive steps (Params::emptySkip,
+/// adaptiveMaxScale). A tet samples the volume only inside its rest volume-space box (its
+/// samples live there whatever the deformation), so its value range is fixed: taken from 4³
+/// min/max bricks covering the box plus the one-voxel footprint of trilinear sampling and the
+/// gradient (conservative). The transfer function classifies the range: 0 when every value in
+/// it is transparent, else a step multiplier in [1, adaptiveMaxScale] that is > 1 only where
+/// opacity per voxel and opacity-weighted colour vary by less than adaptiveTolerance.
+/// Both backends use it on the host: ranges once per mesh and volume, classes once per transfer
+/// function and parameters (cached).
+class TetClassifier {
+  public:
+    void setMesh(const PreparedMesh& mesh);
+    void setVolume(const std::vector<float>& voxels, const glm::ivec3& dims);
+    /// nullptr when `p` asks for neither option (or the mode cannot use them); else one value
+    /// per tet. Throws Error when the mesh or volume is missing.
+    const std::vector<float>* scales(const std::vector<glm::vec4>& table, float lo, float hi, const Params& p);
+    /// Min and max volume value each tet can sample.
+    const std::vector<glm::vec2>& ranges();
+    /// Fraction of tets classified transparent and mean step multiplier of the others (last call).
+    double transparentFraction() const { return m_transparent; }
+    double meanScale() const { return m_meanScale; }
+    /// Changes whenever scales() recomputes (for backends that upload them).
+    unsigned version() const { return m_version; }
+
+  private:
+    unsigned m_version = 0;
+    std::vector<glm::vec3> m_lo, m_hi; // per tet, rest volume-space box
+    std::vector<glm::vec2> m_bricks;   // per 4³ brick: min, max over its voxels plus one around
+    glm::ivec3 m_brickDims{0}, m_dims{0};
+    std::vector<glm::vec2> m_ranges;
+    bool m_rangesValid = false;
+    std::vector<float> m_scales;
+    std::vector<glm::vec4> m_table;
+    float m_tlo = 0, m_thi = 0, m_tol = -1, m_max = -1;
+    int m_skip = -1;
+    double m_transparent = 0.0, m_meanScale = 1.0;
+};
+
 /// The T1 MRI transfer function used for the brain (values of an 8-bit T1 such as Colin27).
 TransferFunction mrBrainTransfer();
 

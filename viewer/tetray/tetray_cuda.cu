@@ -155,15 +155,20 @@ class CudaRenderer final : public Renderer {
         m_nbf = int(mesh.bfaces.size());
         m_usePositions = false;
         m_disp = nullptr;
+        m_classifier.setMesh(mesh);
+        m_uploadedScales = ~0u;
     }
     void setVolume(const std::vector<float>& voxels, const glm::ivec3& dims) override {
         if (std::size_t(dims.x) * std::size_t(dims.y) * std::size_t(dims.z) != voxels.size())
             throw Error("tetray: volume size does not match its dimensions");
         m_volume.upload(voxels.data(), dims, false);
+        m_classifier.setVolume(voxels, dims);
+        m_uploadedScales = ~0u;
     }
     void setTransferFunction(const TransferFunction& tf) override {
         const std::vector<glm::vec4> t = tf.table();
         m_table.upload(t);
+        m_hostTable = t;
         m_tfSize = int(t.size());
         m_lo = tf.lo();
         m_hi = tf.hi();
@@ -212,6 +217,13 @@ class CudaRenderer final : public Renderer {
             m_opaque.upload(*opaque);
         }
         MeshView m = view();
+        if (const std::vector<float>* sc = m_classifier.scales(m_hostTable, m_lo, m_hi, p)) {
+            if (m_uploadedScales != m_classifier.version()) {
+                m_tetStep.upload(*sc);
+                m_uploadedScales = m_classifier.version();
+            }
+            m.tetStep = m_tetStep.ptr;
+        }
         TREPHINE_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
         TREPHINE_CUDA(cudaEventRecord(m_start));
         tetAKernel<<<(m_nt + 255) / 256, 256>>>(m, m_restA.ptr, m_tetA.ptr);
@@ -308,7 +320,10 @@ class CudaRenderer final : public Renderer {
     DeviceBuffer<glm::vec3> m_rest, m_vol, m_positions;
     DeviceBuffer<glm::ivec4> m_tets, m_nb;
     DeviceBuffer<glm::mat3> m_volToBary, m_restA, m_tetA, m_vertA;
-    DeviceBuffer<float> m_restVolume, m_opaque, m_depth, m_grid;
+    DeviceBuffer<float> m_restVolume, m_opaque, m_depth, m_grid, m_tetStep;
+    TetClassifier m_classifier;
+    unsigned m_uploadedScales = ~0u;
+    std::vector<glm::vec4> m_hostTable;
     DeviceBuffer<glm::ivec2> m_bfaces;
     DeviceBuffer<int> m_incOffset, m_incTets;
     DeviceBuffer<glm::vec4> m_table, m_rgba;

@@ -64,6 +64,10 @@ struct MeshView {
     const glm::mat3* tetA = nullptr;      ///< per tet ∂vol/∂world (per frame)
     const glm::mat3* vertA = nullptr;     ///< per vertex, rest-volume-weighted mean of tetA (per frame)
     const glm::ivec2* bfaces = nullptr;   ///< boundary (tet, face)
+    /// Optional per tet (FVR with the transfer function, straight segments): 0 = every value
+    /// the tet can sample is transparent (crossed without sampling), else the step multiplier
+    /// (≥ 1) its classified values allow (TetClassifier).
+    const float* tetStep = nullptr;
     int boundaryCount = 0;
     int tetCount = 0;
     int vertexCount = 0;
@@ -134,6 +138,13 @@ struct Params {
     glm::vec3 lightDir{0, 0, 1}; ///< world, toward the light
     float earlyTermination = 0.99f;
     int shade = 1;
+    /// Round 2, FVR with a transfer function on straight segments (the renderer ignores them
+    /// otherwise): cross tets whose value range is wholly transparent without sampling, and
+    /// lengthen the step up to `adaptiveMaxScale`× in tets whose classified colour and opacity
+    /// vary by less than `adaptiveTolerance` over their range (1 = off).
+    int emptySkip = 0;
+    float adaptiveMaxScale = 1.0f;
+    float adaptiveTolerance = 0.02f;
 };
 
 struct PixelResult {
@@ -559,10 +570,9 @@ TREPHINE_HD ShadeFrame frameFromA(const glm::mat3& A, const glm::vec3& Lw, const
 /// Samples the straight segment n0→n1 of tet `tet` (C⁰ rays).
 template <class Sampler>
 TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, const RayNode& n0, const RayNode& n1,
-                                 const ShadeFrame& tetFrame) {
+                                 const ShadeFrame& tetFrame, float step) {
     const glm::vec3 dv = n1.v - n0.v;
     const float len = glm::length(dv);
-    const float step = c.p.step;
     auto frameAt = [&](float f) { return c.p.smoothGradient ? lerpFrame(n0.frame, n1.frame, f) : tetFrame; };
     if (c.p.rounding == Rounding::Floor) {
         float s = it.carry;
@@ -609,6 +619,13 @@ TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, c
             takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, w, frameAt(f));
         }
     }
+}
+
+/// A segment crossed without sampling (its tet is transparent): the next sampled segment starts
+/// afresh at its entry plus the ray's jitter offset, as a new entry layer does.
+TREPHINE_HD void skipLinear(Integrator& it) {
+    it.carry = it.startOffset;
+    it.haveCur = false;
 }
 
 /// Samples the Hermite segment n0→n1 of tet `tet` with tangents m0, m1 (G¹ rays): the step is
@@ -792,7 +809,9 @@ TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const
 
             out.length += glm::length(exitNode.v - node.v);
             if (!p.smoothRay) {
-                integrateLinear(c, it, node, exitNode, tetFrameOf(tet));
+                const float scale = m.tetStep ? m.tetStep[tet] : 1.0f;
+                if (scale > 0.0f) integrateLinear(c, it, node, exitNode, tetFrameOf(tet), p.step * scale);
+                else skipLinear(it);
             } else {
                 if (havePending) { // draw the pending segment n0→n1 now that its successor is known
                     drawSmooth(n0, n1, havePrevNode ? &nPrev.v : nullptr, &exitNode.v);
