@@ -58,7 +58,7 @@ Params studyParams(Mode mode, float step) {
     Params p;
     p.mode = mode;
     p.step = step;
-    p.rounding = Rounding::Ceil;
+    p.rounding = Rounding::Floor;
     p.illumination = Illumination::GradientCorrection;
     p.isovalue = 0.3f;
     p.headlight = 0;
@@ -129,7 +129,7 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
     if (!r) r = makeCpuRenderer();
     out << "# Tetrahedral ray caster study (reference 4.5): backend " << r->name() << ", device " << device << "\n";
     out << "# viewport " << o.size << "x" << o.size << ", phantom " << o.volume << "^3, step " << o.step
-        << " voxel, ceil rounding, normals corrected by A^T (=F^-T), no jitter, " << o.frames
+        << " voxel, floor rounding, normals corrected by A^T (=F^-T), no jitter, " << o.frames
         << " timed frames (median) after a warm-up; error = PSNR of RGB vs the converged reference (straight rays, step "
         << o.referenceStep << ", exact per-sample inverse of the analytic push by Newton, normals by its exact Jacobian)\n";
     const int n = o.volume;
@@ -222,8 +222,8 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
             return t;
         };
         Params base = studyParams(Mode::Fvr, o.step);
-        row("ceil rounding, gradient correction F^-T (study default)", base);
-        { Params p = base; p.rounding = Rounding::Floor; row("floor rounding", p); }
+        row("floor rounding, gradient correction F^-T (study default)", base);
+        { Params p = base; p.rounding = Rounding::Ceil; row("ceil rounding (the reference's choice; overshoot carried)", p); }
         { Params p = base; p.rounding = Rounding::None; row("no rounding", p); }
         { Params p = base; p.illumination = Illumination::LightTransform; row("light/camera transformed by F^-1 (the reference's choice)", p); }
         { Params p = base; p.illumination = Illumination::LightTransform; p.smoothGradient = 1; row("light transform, smooth gradients", p); }
@@ -362,7 +362,7 @@ void crossoverRows(Renderer& r, const CrossCase& c, int frames, std::ostream& ou
     }
     struct Opt { const char* name; int skip; float adaptive; };
     const Opt opts[] = {{"floor", 0, 1.0f}, {"floor + empty-space skipping", 1, 1.0f}, {"floor + skipping + adaptive <=2x", 1, 2.0f},
-                        {"floor + skipping + adaptive <=4x", 1, 4.0f}, {"ceil (the study's default)", 0, 1.0f}};
+                        {"floor + skipping + adaptive <=4x", 1, 4.0f}, {"ceil (the reference's choice)", 0, 1.0f}};
     for (const Opt& o : opts)
         for (float step : {3.0f, 2.0f, 1.5f, 1.0f, 0.75f, 0.5f, 0.35f}) {
             Params p = studyParams(Mode::Fvr, step);

@@ -286,7 +286,7 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
         m_stats.maxForceN = std::max(m_stats.maxForceN, mag);
         m_stats.sumForceN += mag;
         m_stats.forceSamples.push_back(float(mag));
-        if (drillOn && speed > 0) r.removedMm3 = removeBone(mag, dt, std::clamp(speed, 0.0, 1.0));
+        if (drillOn && speed > 0) r.removedMm3 = removeBone(mag, dt, std::clamp(speed, 0.0, 1.0), sepLen > 0.25 * m_voxel ? -sep / sepLen : glm::dvec3(0.0));
     }
     m_lastDevice = device.tip;
     // Once the brain is open to touch, only a running drill's contacts count as craniotomy faults.
@@ -304,40 +304,115 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
     return r;
 }
 
-double DrillSimulator::removeBone(double forceN, double dt, double speed) {
+double DrillSimulator::removeBone(double forceN, double dt, double speed, const glm::dvec3& push) {
     const double maxStep = m_p.removalPerNs * std::max(forceN, m_p.idleCutN) * speed * dt;
     if (!(maxStep > 0)) return 0.0;
     const glm::dvec3 c = m_proxy.toWorld(m_burr.centre());
-    const double R = m_burr.boundingRadius() + m_voxel;
+    const glm::dvec3 spacing = glm::abs(m_bone.geometry().spacing);
+    const double wMax = spacing.x + spacing.y + spacing.z; // the widest ramp (a box's diagonal extent)
+    const double R = m_burr.boundingRadius() + wMax;
     const glm::dvec3 q = m_bone.toIndex(c);
-    const glm::dvec3 rad = glm::dvec3(R) / glm::abs(m_bone.geometry().spacing) + 1.0;
+    const glm::dvec3 rad = glm::dvec3(R) / spacing + 1.0;
+    // patient direction → index axes, for the grid's extent along the burr's surface normal
+    const glm::dmat3 toAxes = glm::transpose(m_bone.geometry().direction);
     const glm::ivec3 lo = glm::max(glm::ivec3(glm::floor(q - rad)), glm::ivec3(0));
     const glm::ivec3 hi = glm::min(glm::ivec3(glm::ceil(q + rad)), m_bone.dims() - 1);
     double removed = 0, outside = 0;
     const double vv = m_bone.voxelVolume();
     const glm::dmat3 toLocal = glm::transpose(frameOf(m_proxy.axis));
+    auto coverOf = [&](const glm::dvec3& local) {
+        const double sd = m_burr.sdf(local);
+        if (sd >= 0.5 * wMax) return 0.0;
+        if (sd <= -0.5 * wMax) return 1.0;
+        const double e = 0.05 * m_voxel;
+        const double xp = m_burr.sdf(local + glm::dvec3(e, 0, 0)), xm = m_burr.sdf(local - glm::dvec3(e, 0, 0));
+        const double yp = m_burr.sdf(local + glm::dvec3(0, e, 0)), ym = m_burr.sdf(local - glm::dvec3(0, e, 0));
+        const double zp = m_burr.sdf(local + glm::dvec3(0, 0, e)), zm = m_burr.sdf(local - glm::dvec3(0, 0, e));
+        const glm::dvec3 g(xp - xm, yp - ym, zp - zm);
+        const double gl = glm::length(g);
+        const glm::dvec3 n = gl > 1e-12 ? glm::transpose(toLocal) * (g / gl) : glm::dvec3(0, 0, 1);
+        const double w = std::clamp(glm::dot(spacing, glm::abs(toAxes * n)), m_voxel, wMax);
+        const double kappa = 0.5 * (xp + xm + yp + ym + zp + zm - 6.0 * sd) / (e * e);
+        const double c = std::clamp(kappa * w * w / 24.0, -0.25 * w, 0.25 * w);
+        return std::clamp(0.5 - (sd + c) / w, 0.0, 1.0);
+    };
+    auto take = [&](int i, int j, int k, float target, float step) {
+        const double dm = m_bone.removeAt(i, j, k, target, step);
+        if (dm <= 0) return;
+        removed += dm * vv;
+        if (m_craniotomy) {
+            const Craniotomy& cr = *m_craniotomy;
+            const glm::dvec3 d = m_bone.toPatient(glm::dvec3(i, j, k)) - cr.centre;
+            const glm::dvec3 inPlane = d - glm::dot(d, cr.normal) * cr.normal;
+            if (glm::length(inPlane) > cr.radiusMm) {
+                outside += dm * vv;
+                const glm::dmat3 f = frameOf(cr.normal);
+                m_outsideCells.insert({int(std::floor(glm::dot(inPlane, f[0]))), int(std::floor(glm::dot(inPlane, f[1])))});
+            }
+        }
+    };
     for (int k = lo.z; k <= hi.z; ++k)
         for (int j = lo.y; j <= hi.y; ++j)
             for (int i = lo.x; i <= hi.x; ++i) {
                 if (m_bone.at(i, j, k) <= 0.0f) continue;
                 const glm::dvec3 p = m_bone.toPatient(glm::dvec3(i, j, k));
-                // Share of the voxel the burr covers: linear in its signed distance over a voxel.
-                const double cover = std::clamp(0.5 - m_burr.sdf(toLocal * (p - m_proxy.tip)) / m_voxel, 0.0, 1.0);
+                // Share of the voxel the burr covers: linear in its signed distance over the
+                // voxel box's extent along the burr's surface normal there, w = Σ sᵢ|nᵢ| (index
+                // axes). A voxel weighs in the trilinear field (which holds the proxy) out to one
+                // spacing along each axis, so its reach for cutting must be measured in the same
+                // per-axis units: with the smallest spacing instead, a voxel 0.55 mm below the burr
+                // on a 1.5 mm slice axis was never cut yet held the shell at the contact level
+                // (the stall on anisotropic CTs). A linear ramp across a curved surface adds
+                // volume (w²/12 per unit length of a cylinder of any radius); the surface is moved
+                // in by c = κ·w²/24 (κ = half the sdf's Laplacian: 1/r on a round burr), which
+                // cancels it for the swept wall a moving burr leaves and halves it on its cap.
+                const double cover = coverOf(toLocal * (p - m_proxy.tip));
                 if (cover <= 0.0) continue;
-                const double dm = m_bone.removeAt(i, j, k, float(1.0 - cover), float(maxStep * cover));
-                if (dm <= 0) continue;
-                removed += dm * vv;
-                if (m_craniotomy) {
-                    const Craniotomy& cr = *m_craniotomy;
-                    const glm::dvec3 d = p - cr.centre;
-                    const glm::dvec3 inPlane = d - glm::dot(d, cr.normal) * cr.normal;
-                    if (glm::length(inPlane) > cr.radiusMm) {
-                        outside += dm * vv;
-                        const glm::dmat3 f = frameOf(cr.normal);
-                        m_outsideCells.insert({int(std::floor(glm::dot(inPlane, f[0]))), int(std::floor(glm::dot(inPlane, f[1])))});
-                    }
-                }
+                take(i, j, k, float(1.0 - cover), float(maxStep * cover));
             }
+    // Grinding where the burr is held (the hand a quarter voxel or more ahead of it): a shell
+    // point at the contact level on the burr's leading face (its normal within 70° of the push)
+    // is held up by the 8 voxels of its trilinear cell,
+    // some of which may lie beyond the cover's reach (a small burr on a coarse grid: its bottom is
+    // narrower than a voxel, so the cell's corners sit beside it, within a spacing). Those voxels
+    // are lowered, each by its least-norm share of the excess over a level a little below the
+    // contact level, at the same force-set rate: every voxel that holds the burr against the hand
+    // is one it is cutting. The sides are left to the cover (grinding every shell point widened a
+    // 2 mm burr's hole by a fifth of a voxel all round).
+    if (glm::length(push) > 0.5) {
+        const double grindLevel = m_p.contactLevel - 0.05, holding = m_p.contactLevel - 0.02;
+        m_grind.clear();
+        const glm::dmat3 f = frameOf(m_proxy.axis);
+        const glm::ivec3 d = m_bone.dims();
+        for (std::size_t si = 0; si < m_shell.size(); ++si) {
+            if (glm::dot(f * m_shellNormals[si], push) < 0.34) continue;
+            const glm::dvec3 pw = m_proxy.tip + f * m_shell[si];
+            const double reading = double(m_bone.sample(pw));
+            if (reading <= holding) continue; // not what holds the burr back
+            const double excess = reading - grindLevel;
+            const glm::dvec3 qi = m_bone.toIndex(pw), fl = glm::floor(qi), t = qi - fl;
+            double w[8], w2 = 0.0;
+            for (int c = 0; c < 8; ++c) {
+                const glm::dvec3 b((c & 1) ? t.x : 1.0 - t.x, (c & 2) ? t.y : 1.0 - t.y, (c & 4) ? t.z : 1.0 - t.z);
+                w[c] = b.x * b.y * b.z;
+                w2 += w[c] * w[c];
+            }
+            if (!(w2 > 0.0)) continue;
+            for (int c = 0; c < 8; ++c) {
+                const glm::ivec3 v = glm::ivec3(fl) + glm::ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+                if (glm::any(glm::lessThan(v, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(v, d))) continue;
+                const float share = float(excess * w[c] / w2);
+                if (share <= 0.0f) continue;
+                const std::int64_t key = (std::int64_t(v.z) * d.y + v.y) * d.x + v.x;
+                float& want = m_grind[key];
+                want = std::max(want, share);
+            }
+        }
+        for (const auto& [key, want] : m_grind) {
+            const int i = int(key % d.x), j = int((key / d.x) % d.y), k = int(key / (std::int64_t(d.x) * d.y));
+            take(i, j, k, m_bone.at(i, j, k) - want, float(maxStep));
+        }
+    }
     m_stats.removedMm3 += removed;
     m_stats.removedOutsidePlanMm3 += outside;
     m_stats.outsideAreaMm2 = double(m_outsideCells.size());

@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <optional>
 #include <set>
+#include <unordered_map>
 #include <string>
 #include <vector>
 
@@ -162,7 +163,8 @@ class DrillSimulator {
   private:
     bool resolve(ToolPose& pose, glm::dvec3* normal) const;
     bool anyInside(const ToolPose& pose) const;
-    double removeBone(double forceN, double dt, double speed);
+    /// `push`: unit direction from the proxy toward the device (the way the hand presses), or 0.
+    double removeBone(double forceN, double dt, double speed, const glm::dvec3& push);
     void watch(TickResult& r, bool count);
 
     BoneField& m_bone;
@@ -178,6 +180,7 @@ class DrillSimulator {
     bool m_wasBrainContact = false;
     double m_time = 0;
     double m_voxel = 1.0; ///< smallest spacing (mm)
+    std::unordered_map<std::int64_t, float> m_grind; ///< removeBone's scratch: voxel → share to grind
     DrillStats m_stats;
     std::set<std::pair<int, int>> m_outsideCells;
     mutable std::vector<int> m_active; ///< shell points near the bone (scratch of resolve)

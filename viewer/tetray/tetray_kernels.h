@@ -117,7 +117,10 @@ TREPHINE_HD glm::vec4 lookupSphere(const StyleView& s, int k, glm::vec3 n) {
 /// Everything that selects the speed/accuracy trade of one frame.
 struct Params {
     Mode mode = Mode::Fvr;
-    Rounding rounding = Rounding::Ceil;
+    /// Floor: every sample inside the tet whose map it uses (exact on deformed meshes); ceil's
+    /// straddling samples are extrapolated (TetRayDeformed: up to 0.27 step off the ray), and
+    /// it is no faster since it carries its overshoot the same way.
+    Rounding rounding = Rounding::Floor;
     Illumination illumination = Illumination::GradientCorrection;
     int smoothRay = 0;          ///< G¹ Hermite segments (reference 4.4.2)
     int smoothGradient = 0;     ///< per-vertex A interpolated (Eq. 4.18/4.19) instead of per-tet
