@@ -10,6 +10,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "tests/support/one_ray.h"
 #include "viewer/tetray/host_volume.h"
 #include "viewer/tetray/study.h"
 #include "viewer/tetray/tetray.h"
@@ -123,25 +124,7 @@ TEST(TetRayOracle, RigidMotionEqualsTheInverseMotionOfCameraAndLight) {
     EXPECT_LT(movedVsInverse(p), 32.0);
 }
 
-namespace {
-
-/// One ray through a prepared mesh: a 1×1 camera whose pixel ray is d.
-PixelResult traceOne(const MeshView& m, const HostVolume& vol, const TransferView& tf, const Params& p, const glm::vec3& o,
-                     const glm::vec3& d, std::vector<std::uint64_t>& layers) {
-    Camera c;
-    c.eye = o;
-    c.forward = d;
-    c.right = glm::normalize(glm::cross(d, std::abs(d.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
-    c.up = glm::cross(c.right, d);
-    c.tanHalfFovY = 1e-4f;
-    c.width = c.height = 1;
-    const int slotCount = p.arbitraryOrientation ? 2 * p.layers : p.layers;
-    layers.assign(std::size_t(slotCount), kEmptyLayer);
-    for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, c, f, slotCount, p.arbitraryOrientation, layers.data());
-    return renderPixel(m, vol, tf, p, c, layers.data(), 0, 0, 3.0e38f);
-}
-
-} // namespace
+using trephine::test::traceOne;
 
 TEST(TetRayWatertight, MillionRaysThroughVerticesAndEdgesNeitherLeakNorDoubleCount) {
     // A 4³-cube box with its interior vertices jittered (shared vertices, irregular tets); its

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <random>
 
+#include "tests/support/one_ray.h"
 #include "viewer/tetray/host_volume.h"
 #include "viewer/tetray/study.h"
 #include "viewer/tetray/tetray.h"
@@ -86,22 +87,12 @@ struct Twisted {
     }
 };
 
-/// One ray (a 1×1 camera whose pixel ray is d), sampled through `vol`; `entries`: the entry
-/// layers the rasteriser found for it.
+/// One ray through `vol` (tests/support/one_ray.h).
 template <class Sampler>
 PixelResult traceOne(const MeshView& m, const Sampler& vol, const TransferView& tf, const Params& p, const glm::vec3& o,
                      const glm::vec3& d, int* entries = nullptr) {
-    Camera c;
-    c.eye = o;
-    c.forward = d;
-    c.right = glm::normalize(glm::cross(d, std::abs(d.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
-    c.up = glm::cross(c.right, d);
-    c.tanHalfFovY = 1e-4f;
-    c.width = c.height = 1;
-    std::vector<std::uint64_t> layers(std::size_t(p.layers), kEmptyLayer);
-    for (int f = 0; f < m.boundaryCount; ++f) rasterizeBoundaryFace(m, c, f, p.layers, 0, layers.data());
-    if (entries) *entries = int(std::count_if(layers.begin(), layers.end(), [](std::uint64_t k) { return k != kEmptyLayer; }));
-    return renderPixel(m, vol, tf, p, c, layers.data(), 0, 0, 3.0e38f);
+    std::vector<std::uint64_t> layers;
+    return test::traceOne(m, vol, tf, p, o, d, layers, entries);
 }
 
 /// Rays from around the twisted mesh aimed at random points inside it.
