@@ -66,7 +66,8 @@ drill::Trajectory flapTrajectory(const CraniotomySetup& s, const drill::BurrSpec
     if (thick <= 0) throw Error("no bone under the entry to cut through");
     // The burr's outer edge runs on the outline. Around it the cut goes as deep as the skull's
     // inner surface under each point of the circle (the head curves away from the entry's plane,
-    // and its thickness varies) and 1.5 mm more (the proxy lags the hand while it cuts).
+    // and its thickness varies) and 0.3 mm more, just through it. (It took 1.5 mm more while the
+    // burr stalled in the anisotropic CT's bone and the proxy lagged the hand.)
     const double radius = std::max(2.0, s.flap.radiusMm - 0.5 * burr.diameterMm);
     glm::dvec3 u, v;
     drill::circleFrame(s.outward, u, v);
@@ -76,7 +77,7 @@ drill::Trajectory flapTrajectory(const CraniotomySetup& s, const drill::BurrSpec
         const glm::dvec3 p0 = s.entry + (u * std::cos(th) + v * std::sin(th)) * radius;
         // Where the bone ends below p0 (mm along −normal from the entry's plane).
         const auto span = firstSpan(p0, -s.outward, -15.0, 40.0, 0.1, 2.0, std::numeric_limits<double>::infinity(), BoneAt{s.ct});
-        depth[i] = (span ? span->end : thick) + 1.5;
+        depth[i] = (span ? span->end : thick) + 0.3;
     }
     auto depthAt = [&depth](double th) {
         const double x = std::fmod(th / (2.0 * M_PI) + 1.0, 1.0) * double(depth.size());
