@@ -12,7 +12,11 @@
 #include "bench/integrated_desktop.h"
 #include "bench/rigid_bench.h"
 #include "bench/tetray_bench.h"
+#include "planning/case/patient_case.h"
+#include "simulation/common/atomic_file.h"
 #include "simulation/common/error.h"
+#include "simulation/drill/burrs.h"
+#include "simulation/drill/plunge.h"
 #include "viewer/core/offscreen.h"
 
 namespace trephine::bench {
@@ -115,6 +119,51 @@ void addBenchVerbs(CLI::App& app, int& rc) {
         }
         o.analytic = !rg->noAnalytic;
         rc = runRigidStudy(o, std::cout);
+    });
+
+    struct BurrHole {
+        std::string caseDir, svg, csv;
+        std::vector<double> entry = {-40, -45, 62}, target = {-18, 0, 12}; // README's example plan (right frontal)
+        std::size_t burr = 3;                                              // Round 6 mm
+        double speed = 0.5;
+    };
+    auto bh = std::make_shared<BurrHole>();
+    CLI::App* benchBurr = benchCmd->add_subcommand(
+        "burr-hole", "A straight burr hole through both tables of the case's CT: time, force over depth, bone removed");
+    benchBurr->add_option("--case", bh->caseDir, "Case folder")->required();
+    benchBurr->add_option("--entry", bh->entry, "Entry x y z (LPS mm; default the README's example plan)")->expected(3);
+    benchBurr->add_option("--target", bh->target, "Target x y z (LPS mm)")->expected(3);
+    benchBurr->add_option("--burr", bh->burr, "Index in the burr catalogue (default 3: Round 6 mm)");
+    benchBurr->add_option("--speed", bh->speed, "Hand speed along the line, mm/s (default 0.5)");
+    benchBurr->add_option("--svg", bh->svg, "Write the force over depth as SVG");
+    benchBurr->add_option("--csv", bh->csv, "Write t, hand depth, tip depth, force per 10 ticks");
+    benchBurr->callback([bh, &rc] {
+        const PatientCase c = PatientCase::open(bh->caseDir);
+        drill::BoneField bone(c.ct());
+        const drill::BurrSpec& spec = drill::standardBurr(bh->burr);
+        drill::PlungeOptions o;
+        o.entry = {bh->entry[0], bh->entry[1], bh->entry[2]};
+        o.target = {bh->target[0], bh->target[1], bh->target[2]};
+        o.speedMmS = bh->speed;
+        const drill::PlungeResult r = drill::plungeBurr(bone, spec.geometry(), o);
+        const glm::ivec3 d = bone.dims();
+        const glm::dvec3 sp = bone.geometry().spacing;
+        std::printf("burr hole with %s at %.2f mm/s on %dx%dx%d voxels of %.3fx%.3fx%.3f mm: skull %.1f mm along the line\n",
+                    spec.name.c_str(), bh->speed, d.x, d.y, d.z, sp.x, sp.y, sp.z, r.innerMm - r.outerMm);
+        std::printf("burr-hole: %s\n", r.summary().c_str());
+        if (!bh->csv.empty()) {
+            std::string t = "t_s,hand_mm,tip_mm,force_n\n";
+            char line[96];
+            for (const drill::PlungeSample& p : r.samples) {
+                std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.4f\n", p.t, p.handMm, p.tipMm, p.forceN);
+                t += line;
+            }
+            writeTextAtomically(bh->csv, t);
+        }
+        if (!bh->svg.empty())
+            writeTextAtomically(bh->svg, drill::plungeSvg(r, "Burr hole, " + spec.name + " at " + std::to_string(bh->speed).substr(0, 4) +
+                                                               " mm/s, default CT: force over depth"));
+        rc = r.through ? 0 : 1;
     });
 }
 

@@ -68,3 +68,54 @@ TEST(DefaultCaseSession, TheCaseNamesItsFilesAndAMissingOneIsAClearError) {
     EXPECT_NE(e.find("case register"), std::string::npos) << e;
     EXPECT_FALSE(app::caseBrainLoader(dir));
 }
+
+#include "simulation/drill/burrs.h"
+#include "simulation/drill/plunge.h"
+
+TEST(DefaultCaseBurrHole, EveryRoundBurrGoesThroughBothTablesAtTheExamplePlansEntry) {
+    ASSERT_FALSE(caseDir().empty()) << "TREPHINE_TEST_CASE is not set: run through ctest (its default_case fixture builds the case)";
+    // The README's example plan (right frontal) on the shipped CT (0.957 × 0.957 × 1.5 mm voxels),
+    // pushed straight in at 0.5 mm/s: every burr stalled ~1.7 mm into the bone before round 2.
+    const PatientCase c = PatientCase::open(caseDir());
+    const Image ct = c.ct();
+    for (const char* name : {"Round 2 mm", "Round 4 mm", "Round 6 mm", "Round 8 mm"}) {
+        const drill::BurrSpec* spec = nullptr;
+        for (const drill::BurrSpec& b : drill::standardBurrs())
+            if (b.name == name) spec = &b;
+        ASSERT_TRUE(spec) << name;
+        drill::BoneField bone(ct);
+        const drill::BoneField original = bone;
+        drill::PlungeOptions o;
+        o.entry = {-40, -45, 62};
+        o.target = {-18, 0, 12};
+        o.speedMmS = 0.5;
+        o.limitS = 60.0;
+        const drill::PlungeResult r = drill::plungeBurr(bone, spec->geometry(), o);
+        std::printf("%s: %s\n", name, r.summary().c_str());
+        EXPECT_GT(r.innerMm - r.outerMm, 5.0) << "the skull along the example plan";
+        ASSERT_TRUE(r.through) << name << ": " << r.summary();
+        // At the hand's speed: the skull plus the 1 mm past it at 0.5 mm/s, with 10 s to spare.
+        EXPECT_LT(r.throughS, (r.innerMm - r.outerMm + 1.0) / 0.5 + 10.0) << name;
+        // The bone inside the cylinder the burr swept (its radius around the line, from the outer
+        // table to where it stopped), from the CT's own occupancy: what was removed.
+        const glm::dvec3 dir = glm::normalize(o.target - o.entry);
+        glm::dvec3 u = glm::normalize(glm::cross(dir, glm::dvec3(0, 0, 1))), v = glm::cross(dir, u);
+        const double rad = 0.5 * spec->diameterMm, h = 0.2, end = r.samples.back().tipMm;
+        double swept = 0.0;
+        for (double a = -rad; a <= rad; a += h)
+            for (double b = -rad; b <= rad; b += h) {
+                if (a * a + b * b > rad * rad) continue;
+                for (double z = r.outerMm - 1.0; z <= r.outerMm + end + rad; z += h) {
+                    const glm::dvec3 p = o.entry + a * u + b * v + z * dir;
+                    // inside the swept capsule: the cylinder plus the round tip at the end
+                    const double below = z - (r.outerMm + end - rad);
+                    if (below > 0 && a * a + b * b + below * below > rad * rad) continue;
+                    swept += double(original.sample(p)) * h * h * h;
+                }
+            }
+        const double removed = original.boneVolume() - bone.boneVolume();
+        std::printf("  removed %.1f mm3, bone in the swept volume %.1f mm3 (%+.1f %%)\n", removed, swept, 100.0 * (removed / swept - 1.0));
+        const double tol = 0.05 + 0.5 * (1.5 / spec->diameterMm) * (1.5 / spec->diameterMm); // as on the analytic plates
+        EXPECT_NEAR(removed, swept, tol * swept) << name;
+    }
+}

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "simulation/drill/plunge.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "simulation/common/error.h"
+#include "simulation/image/ray_march.h"
+
+namespace trephine::drill {
+
+PlungeResult plungeBurr(BoneField& bone, const BurrGeometry& burr, const PlungeOptions& o, const DrillParams& params) {
+    const glm::dvec3 dir = glm::normalize(o.target - o.entry);
+    auto isBone = [&](const glm::dvec3& p) { return bone.sample(p) >= 0.5f; };
+    const auto span = firstSpan(o.entry - 15.0 * dir, dir, 0.0, 80.0, 0.1, 2.0, 55.0, isBone);
+    if (!span) throw Error("burr hole: no bone along the line within 40 mm of the entry");
+    PlungeResult r;
+    r.outerMm = span->start - 15.0;
+    r.innerMm = span->end - 15.0;
+    DrillSimulator sim(bone, params);
+    sim.setBurr(burr);
+    const glm::dvec3 axis = -dir; // tip toward the target, handle back along the line
+    const glm::dvec3 start = o.entry + (r.outerMm - 3.0) * dir;
+    sim.reset({start, axis});
+    const double dt = 1e-3, goal = r.innerMm - r.outerMm + 3.0 + o.pastInnerMm;
+    bool touched = false;
+    double holdUntil = -1.0;
+    for (long k = 0; k * dt < o.limitS; ++k) {
+        const double t = double(k) * dt;
+        const double travel = std::min(o.speedMmS * t, goal + 2.0);
+        const TickResult tr = sim.step({start + travel * dir, axis}, dt, true, 1.0);
+        const double tip = glm::dot(tr.proxy.tip - o.entry, dir) - r.outerMm;
+        const double f = glm::length(tr.force);
+        if (!touched && tr.contact) touched = true, r.touchS = t;
+        r.maxForceN = std::max(r.maxForceN, f);
+        if (k % 10 == 0) r.samples.push_back({float(t), float(travel - 3.0), float(tip), float(f)});
+        if (!r.through && tip >= r.innerMm - r.outerMm + o.pastInnerMm) {
+            r.through = true;
+            r.throughS = t - r.touchS;
+            holdUntil = t + o.dwellS;
+        }
+        if (r.through && t >= holdUntil) break;
+    }
+    r.removedMm3 = sim.stats().removedMm3;
+    return r;
+}
+
+std::string PlungeResult::summary() const {
+    char b[256];
+    if (through)
+        std::snprintf(b, sizeof b, "through both tables (%.1f mm of skull) in %.1f s from the first contact; peak force %.2f N; %.1f mm3 removed",
+                      innerMm - outerMm, throughS, maxForceN, removedMm3);
+    else
+        std::snprintf(b, sizeof b, "stalled: %.1f mm into %.1f mm of skull after %.1f s; peak force %.2f N; %.1f mm3 removed",
+                      samples.empty() ? 0.0 : double(samples.back().tipMm), innerMm - outerMm, samples.empty() ? 0.0 : double(samples.back().t),
+                      maxForceN, removedMm3);
+    return b;
+}
+
+std::string plungeSvg(const PlungeResult& r, const std::string& title) {
+    const int W = 720, H = 380, L = 60, T = 40, PW = 620, PH = 280;
+    double dmax = r.innerMm - r.outerMm + 2.0, fmax = std::max(0.5, r.maxForceN * 1.1);
+    auto X = [&](double d) { return L + std::clamp(d + 1.0, 0.0, dmax + 1.0) / (dmax + 1.0) * PW; };
+    auto Y = [&](double f) { return T + PH - std::clamp(f, 0.0, fmax) / fmax * PH; };
+    std::ostringstream s;
+    s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' font-family='sans-serif' font-size='12'>\n"
+      << "<rect width='100%' height='100%' fill='white'/>\n<text x='" << L << "' y='22' font-size='14'>" << title << "</text>\n"
+      << "<rect x='" << X(0) << "' y='" << T << "' width='" << X(r.innerMm - r.outerMm) - X(0) << "' height='" << PH
+      << "' fill='#f3ead8'/>\n<rect x='" << L << "' y='" << T << "' width='" << PW << "' height='" << PH << "' fill='none' stroke='#444'/>\n";
+    for (int i = 0; i <= 4; ++i) {
+        const double f = fmax * i / 4.0;
+        char b[32];
+        std::snprintf(b, sizeof b, "%.2f", f);
+        s << "<text x='" << L - 40 << "' y='" << Y(f) + 4 << "'>" << b << "</text>\n";
+    }
+    for (int d = 0; d <= int(dmax); ++d)
+        s << "<text x='" << X(d) - 4 << "' y='" << T + PH + 16 << "'>" << d << "</text>\n";
+    s << "<text x='" << L + PW / 2 - 110 << "' y='" << T + PH + 34 << "'>burr tip depth below the outer table (mm); skull shaded</text>\n"
+      << "<text x='6' y='" << T - 8 << "'>force N</text>\n<polyline fill='none' stroke='#c0392b' stroke-width='1.5' points='";
+    for (const PlungeSample& p : r.samples) s << X(p.tipMm) << "," << Y(p.forceN) << " ";
+    s << "'/>\n</svg>\n";
+    return s.str();
+}
+
+} // namespace trephine::drill
