@@ -60,26 +60,42 @@ std::string PlungeResult::summary() const {
 }
 
 std::string plungeSvg(const PlungeResult& r, const std::string& title) {
-    const int W = 720, H = 380, L = 60, T = 40, PW = 620, PH = 280;
-    double dmax = r.innerMm - r.outerMm + 2.0, fmax = std::max(0.5, r.maxForceN * 1.1);
-    auto X = [&](double d) { return L + std::clamp(d + 1.0, 0.0, dmax + 1.0) / (dmax + 1.0) * PW; };
-    auto Y = [&](double f) { return T + PH - std::clamp(f, 0.0, fmax) / fmax * PH; };
+    // Left: force over the tip's depth (the skull shaded). Right: hand and tip depth over time
+    // (a burr that keeps up with the hand is cutting; one that falls behind is held).
+    const int W = 980, H = 380, T = 40, PW = 400, PH = 280, L1 = 60, L2 = 540;
+    const double dmax = r.innerMm - r.outerMm + 2.0, fmax = std::max(0.5, r.maxForceN * 1.1);
+    const double tmax = r.samples.empty() ? 1.0 : std::max(1.0, double(r.samples.back().t));
+    auto X1 = [&](double d) { return L1 + std::clamp(d + 1.0, 0.0, dmax + 1.0) / (dmax + 1.0) * PW; };
+    auto Y1 = [&](double f) { return T + PH - std::clamp(f, 0.0, fmax) / fmax * PH; };
+    auto X2 = [&](double t) { return L2 + std::clamp(t, 0.0, tmax) / tmax * PW; };
+    auto Y2 = [&](double d) { return T + std::clamp(d + 3.0, 0.0, dmax + 3.0) / (dmax + 3.0) * PH; }; // depth grows downward
+    char b[96];
     std::ostringstream s;
     s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' font-family='sans-serif' font-size='12'>\n"
-      << "<rect width='100%' height='100%' fill='white'/>\n<text x='" << L << "' y='22' font-size='14'>" << title << "</text>\n"
-      << "<rect x='" << X(0) << "' y='" << T << "' width='" << X(r.innerMm - r.outerMm) - X(0) << "' height='" << PH
-      << "' fill='#f3ead8'/>\n<rect x='" << L << "' y='" << T << "' width='" << PW << "' height='" << PH << "' fill='none' stroke='#444'/>\n";
+      << "<rect width='100%' height='100%' fill='white'/>\n<text x='" << L1 << "' y='22' font-size='14'>" << title << "</text>\n"
+      << "<rect x='" << X1(0) << "' y='" << T << "' width='" << X1(r.innerMm - r.outerMm) - X1(0) << "' height='" << PH << "' fill='#f3ead8'/>\n"
+      << "<rect x='" << L2 << "' y='" << Y2(0) << "' width='" << PW << "' height='" << Y2(r.innerMm - r.outerMm) - Y2(0) << "' fill='#f3ead8'/>\n";
+    for (int L : {L1, L2}) s << "<rect x='" << L << "' y='" << T << "' width='" << PW << "' height='" << PH << "' fill='none' stroke='#444'/>\n";
     for (int i = 0; i <= 4; ++i) {
-        const double f = fmax * i / 4.0;
-        char b[32];
-        std::snprintf(b, sizeof b, "%.2f", f);
-        s << "<text x='" << L - 40 << "' y='" << Y(f) + 4 << "'>" << b << "</text>\n";
+        std::snprintf(b, sizeof b, "%.2f", fmax * i / 4.0);
+        s << "<text x='" << L1 - 40 << "' y='" << Y1(fmax * i / 4.0) + 4 << "'>" << b << "</text>\n";
+        std::snprintf(b, sizeof b, "%.0f", tmax * i / 4.0);
+        s << "<text x='" << X2(tmax * i / 4.0) - 6 << "' y='" << T + PH + 16 << "'>" << b << "</text>\n";
     }
-    for (int d = 0; d <= int(dmax); ++d)
-        s << "<text x='" << X(d) - 4 << "' y='" << T + PH + 16 << "'>" << d << "</text>\n";
-    s << "<text x='" << L + PW / 2 - 110 << "' y='" << T + PH + 34 << "'>burr tip depth below the outer table (mm); skull shaded</text>\n"
-      << "<text x='6' y='" << T - 8 << "'>force N</text>\n<polyline fill='none' stroke='#c0392b' stroke-width='1.5' points='";
-    for (const PlungeSample& p : r.samples) s << X(p.tipMm) << "," << Y(p.forceN) << " ";
+    for (int d = 0; d <= int(dmax); d += 2) {
+        s << "<text x='" << X1(d) - 4 << "' y='" << T + PH + 16 << "'>" << d << "</text>\n";
+        s << "<text x='" << L2 - 24 << "' y='" << Y2(d) + 4 << "'>" << d << "</text>\n";
+    }
+    s << "<text x='" << L1 + 40 << "' y='" << T + PH + 34 << "'>burr tip depth below the outer table (mm); skull shaded</text>\n"
+      << "<text x='" << L1 - 50 << "' y='" << T - 8 << "'>force N</text>\n"
+      << "<text x='" << L2 + 120 << "' y='" << T + PH + 34 << "'>time (s)</text>\n"
+      << "<text x='" << L2 - 30 << "' y='" << T - 8 << "'>depth mm: hand (grey), burr tip (red)</text>\n";
+    s << "<polyline fill='none' stroke='#c0392b' stroke-width='1.5' points='";
+    for (const PlungeSample& p : r.samples) s << X1(p.tipMm) << "," << Y1(p.forceN) << " ";
+    s << "'/>\n<polyline fill='none' stroke='#888' stroke-width='3' points='";
+    for (const PlungeSample& p : r.samples) s << X2(p.t) << "," << Y2(p.handMm) << " ";
+    s << "'/>\n<polyline fill='none' stroke='#c0392b' stroke-width='1.5' points='";
+    for (const PlungeSample& p : r.samples) s << X2(p.t) << "," << Y2(p.tipMm) << " ";
     s << "'/>\n</svg>\n";
     return s.str();
 }
