@@ -17,6 +17,7 @@
 #include "simulation/devices/input_device.h"
 #include "simulation/drill/bone_field.h"
 #include "simulation/drill/session.h"
+#include "simulation/fem/tled.h"
 #include "simulation/haptics/haptic_loop.h"
 
 namespace trephine::bench {
@@ -239,6 +240,53 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
                       occluded ? "only where the opening shows the brain" : "the whole brain (no skull)", ms, 1e3 / ms, img.pixelsTraced,
                       img.pixelsSkipped);
         out << row;
+    }
+
+    // ---- Zero-copy deformation: the whole brain's FEM on the GPU, its deformed positions drawn
+    // either through the host (read back, converted to positions, uploaded: what the session's
+    // brain layer does with a region) or straight from the FEM's device displacement buffer.
+    if (o.gpu) {
+        std::unique_ptr<fem::FemBackend> cuda = fem::makeCudaBackend();
+        if (cuda) {
+            fem::TledSolver solver(scene.brain, {fem::Tissue{}}, fem::FemOptions{}, std::move(cuda));
+            // A 6 mm push on the nodes under the opening, the rest free; 20 ms of tissue time.
+            int pushed = 0;
+            for (int i = 0; i < int(scene.brain.vertexCount()); ++i) {
+                const glm::dvec3 p(scene.brain.positions[std::size_t(i)]);
+                if (glm::length(p - scene.surface) < 6.0) {
+                    solver.prescribe(i, glm::vec3(p - 6.0 * scene.outward));
+                    ++pushed;
+                }
+            }
+            solver.advance(0.02);
+            solver.backend().synchronize();
+            auto timeFrames = [&](bool direct) {
+                tetray::Image img;
+                double total = 0;
+                int n = 0;
+                const auto t0 = clock_t_::now();
+                while (since(t0) < std::min(o.seconds, 2.0) || n < 5) {
+                    const auto f0 = clock_t_::now();
+                    if (direct) ren->setDisplacementBuffer(solver.displacementBuffer(), 1000.0);
+                    else ren->setPositions(solver.positionsMm());
+                    ++rp.frame;
+                    ren->render(cam, rp, img, &scene.opaqueDepth);
+                    total += since(f0);
+                    ++n;
+                }
+                return 1e3 * total / n;
+            };
+            timeFrames(false);
+            const double hostMs = timeFrames(false), directMs = timeFrames(true);
+            char row[300];
+            std::snprintf(row, sizeof row,
+                          "| deformed (whole brain on the GPU FEM, %d nodes pushed 6 mm): positions through the host | %.3f | %.1f | | |\n"
+                          "| the same, drawn straight from the FEM's device buffer (zero copy) | %.3f | %.1f | | |\n",
+                          pushed, hostMs, 1e3 / hostMs, directMs, 1e3 / directMs);
+            out << row << "# zero-copy deformation saves " << std::setprecision(3) << hostMs - directMs << " ms per frame at " << scene.width
+                << "x" << scene.height << " (" << std::setprecision(2) << 100.0 * (hostMs - directMs) / hostMs << " %)\n"
+                << std::setprecision(3);
+        }
     }
 
     // ---- Sessions: the haptic loop pushing the brain through the FEM thread, without and with
