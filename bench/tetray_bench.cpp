@@ -401,30 +401,7 @@ int runTetrayCrossover(const CrossoverOptions& o, std::ostream& out) {
         << o.frames << " timed frames (median) after a warm-up; resampling time = rasterise the deformed mesh into the grid + cast it\n";
     std::ostringstream csv;
     csv << "case,path,option,step,ms,psnr\n";
-    for (int n : o.volumes) {
-        const study::Phantom ph = study::makePhantom(n);
-        const GaussianPush push = study::defaultPush(n);
-        r->setVolume(ph.voxels, ph.dims);
-        r->setTransferFunction(study::phantomTransfer());
-        TetMesh mesh = study::makeCubeMesh(study::cubesForTets(o.tets), n, glm::vec3(0.0f), glm::vec3(float(n - 1)));
-        const std::vector<glm::vec3> pos = study::deformed(mesh, push);
-        r->setMesh(prepareMesh(mesh));
-        r->setPositions(pos);
-        CrossCase c;
-        c.name = "phantom " + std::to_string(n) + "^3, pushed";
-        c.cam = study::studyCamera(n, o.width, o.height);
-        c.tets = mesh.tetCount();
-        const float refStep = n > 300 ? 0.1f : 0.05f;
-        Params rp = studyParams(Mode::Fvr, refStep);
-        r->renderStraight(study::straightPushed(n, push, refStep), c.cam, rp, c.ref);
-        c.refHow = "straight rays at " + fmt("%.2f", refStep) + " voxel, exact inverse of the push";
-        c.bmin = glm::vec3(3e38f);
-        c.bmax = glm::vec3(-3e38f);
-        for (const glm::vec3& p : pos) { c.bmin = glm::min(c.bmin, p); c.bmax = glm::max(c.bmax, p); }
-        c.volumeMb = double(ph.voxels.size()) * 4.0 / 1048576.0;
-        c.meshMb = (double(mesh.vertexCount()) * 72 + double(mesh.tetCount()) * 108) / 1048576.0;
-        crossoverRows(*r, c, o.frames, out, csv);
-    }
+    // The real case first (what the trainee sees), then the phantoms.
     if (!o.scene.empty()) {
         const BrainBenchScene sc = loadBrainBenchScene(o.scene);
         r->setVolume(sc.mri, sc.mriDims);
@@ -462,6 +439,30 @@ int runTetrayCrossover(const CrossoverOptions& o, std::ostream& out) {
         c.h = float(scale / double(sc.brain.tetCount()));
         c.volumeMb = double(sc.mri.size()) * 4.0 / 1048576.0;
         c.meshMb = (double(sc.brain.vertexCount()) * 72 + double(sc.brain.tetCount()) * 108) / 1048576.0;
+        crossoverRows(*r, c, o.frames, out, csv);
+    }
+    for (int n : o.volumes) {
+        const study::Phantom ph = study::makePhantom(n);
+        const GaussianPush push = study::defaultPush(n);
+        r->setVolume(ph.voxels, ph.dims);
+        r->setTransferFunction(study::phantomTransfer());
+        TetMesh mesh = study::makeCubeMesh(study::cubesForTets(o.tets), n, glm::vec3(0.0f), glm::vec3(float(n - 1)));
+        const std::vector<glm::vec3> pos = study::deformed(mesh, push);
+        r->setMesh(prepareMesh(mesh));
+        r->setPositions(pos);
+        CrossCase c;
+        c.name = "phantom " + std::to_string(n) + "^3, pushed";
+        c.cam = study::studyCamera(n, o.width, o.height);
+        c.tets = mesh.tetCount();
+        const float refStep = n > 300 ? 0.1f : 0.05f;
+        Params rp = studyParams(Mode::Fvr, refStep);
+        r->renderStraight(study::straightPushed(n, push, refStep), c.cam, rp, c.ref);
+        c.refHow = "straight rays at " + fmt("%.2f", refStep) + " voxel, exact inverse of the push";
+        c.bmin = glm::vec3(3e38f);
+        c.bmax = glm::vec3(-3e38f);
+        for (const glm::vec3& p : pos) { c.bmin = glm::min(c.bmin, p); c.bmax = glm::max(c.bmax, p); }
+        c.volumeMb = double(ph.voxels.size()) * 4.0 / 1048576.0;
+        c.meshMb = (double(mesh.vertexCount()) * 72 + double(mesh.tetCount()) * 108) / 1048576.0;
         crossoverRows(*r, c, o.frames, out, csv);
     }
     if (!o.csv.empty()) writeTextAtomically(o.csv, csv.str());
