@@ -277,7 +277,8 @@ TEST(TetRayDeformed, EveryRoundingModeJitters) {
     const auto rays = randomRays(tw, 200, 13);
     for (Rounding r : {Rounding::Floor, Rounding::Ceil, Rounding::None}) {
         int identical = 0, same = 0;
-        for (const auto& [o, d] : rays) {
+        for (const auto& ray : rays) {
+            const glm::vec3 o = ray.first, d = ray.second; // (clang 14 lambdas cannot capture bindings)
             auto samplesOf = [&](float jitter, unsigned frame) {
                 std::vector<glm::vec3> where;
                 const RecordingVolume vol{HostVolume{one.voxels.data(), 8, 8, 8}, &where};
