@@ -163,9 +163,10 @@ TEST(TetRayDeformed, SamplesStayOnTheRayAndAdvanceAlongIt) {
             // re-aimed ceil went 1.7 steps off.
             EXPECT_LT(worst, r == Rounding::Ceil ? 0.3f * step : 0.01f) << roundingName(r) << " step " << step;
             EXPECT_EQ(backwards, 0) << roundingName(r) << " step " << step;
-            // Ceil's last sample of an entry layer lies past the mesh's exit face; a sample on a
-            // boundary face may round to just outside it.
-            EXPECT_LE(outside, (r == Rounding::Ceil ? entries : 0) + int(off.size() / 1000)) << roundingName(r) << " step " << step;
+            // Ceil's last sample of an entry layer lies past the mesh's exit face, and a straddling
+            // sample extrapolated near the boundary may leave it too (1 % here); for floor and no
+            // rounding only a sample on a boundary face may round to just outside it.
+            EXPECT_LE(outside, r == Rounding::Ceil ? entries + int(off.size() / 100) : int(off.size() / 1000)) << roundingName(r) << " step " << step;
         }
 }
 
