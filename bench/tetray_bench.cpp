@@ -54,6 +54,38 @@ Timing timeFrames(Renderer& r, const Camera& cam, const Params& p, int frames, c
     return t;
 }
 
+/// The world box of deformed positions.
+void boundsOf(const std::vector<glm::vec3>& pos, glm::vec3& bmin, glm::vec3& bmax) {
+    bmin = glm::vec3(3e38f);
+    bmax = glm::vec3(-3e38f);
+    for (const glm::vec3& p : pos) { bmin = glm::min(bmin, p); bmax = glm::max(bmax, p); }
+}
+
+/// The resampling path's grid: spacing h over the world box.
+GridGeometry gridOver(const glm::vec3& bmin, const glm::vec3& bmax, float h) {
+    GridGeometry g;
+    g.h = h;
+    g.origin = bmin;
+    g.dims = glm::ivec3(glm::ceil((bmax - bmin) / h)) + 1;
+    return g;
+}
+
+/// Straight rays through the box over the last resampled grid `g`.
+Renderer::StraightSetup gridCast(const GridGeometry& g, const glm::vec3& bmin, const glm::vec3& bmax, float worldStep) {
+    Renderer::StraightSetup s;
+    s.kind = 0;
+    s.affine.A = glm::mat3(1.0f / g.h);
+    s.affine.w0 = g.origin;
+    s.affine.v0 = glm::vec3(0.0f);
+    s.affine.lo = glm::vec3(0.0f);
+    s.affine.hi = glm::vec3(g.dims - 1);
+    s.bmin = bmin;
+    s.bmax = bmax;
+    s.worldStep = worldStep;
+    s.sampleGrid = true;
+    return s;
+}
+
 Params studyParams(Mode mode, float step) {
     Params p;
     p.mode = mode;
@@ -253,27 +285,14 @@ int runTetrayStudy(const TetrayStudyOptions& o, std::ostream& out) {
 
         // The path the reference avoids: deform, resample into a grid, ray cast the grid.
         out << "\n## Resampling path vs inverse ray deformation, " << mesh.tetCount() << " tets, step " << o.step << "\n";
-        GridGeometry g;
-        g.h = 1.0f;
-        glm::vec3 bmin(3e38f), bmax(-3e38f);
-        for (const glm::vec3& p : pos) { bmin = glm::min(bmin, p); bmax = glm::max(bmax, p); }
-        g.origin = bmin;
-        g.dims = glm::ivec3(glm::ceil((bmax - bmin) / g.h)) + 1;
+        glm::vec3 bmin, bmax;
+        boundsOf(pos, bmin, bmax);
+        const GridGeometry g = gridOver(bmin, bmax, 1.0f);
         std::vector<double> rs;
         for (int i = 0; i < std::max(1, o.frames / 2); ++i) rs.push_back(r->resampleGrid(g));
         std::sort(rs.begin(), rs.end());
         const double resampleMs = rs[rs.size() / 2];
-        Renderer::StraightSetup s;
-        s.kind = 0;
-        s.affine.A = glm::mat3(1.0f / g.h);
-        s.affine.w0 = g.origin;
-        s.affine.v0 = glm::vec3(0.0f);
-        s.affine.lo = glm::vec3(0.0f);
-        s.affine.hi = glm::vec3(g.dims - 1);
-        s.bmin = bmin;
-        s.bmax = bmax;
-        s.worldStep = o.step * g.h;
-        s.sampleGrid = true;
+        const Renderer::StraightSetup s = gridCast(g, bmin, bmax, o.step * g.h);
         const double gridMb = double(g.dims.x) * g.dims.y * g.dims.z * 4.0 / 1048576.0;
         const double meshMb = (double(mesh.vertexCount()) * (12 + 12 + 12 + 36) + double(mesh.tetCount()) * (16 + 16 + 36 + 36 + 4)) /
                               1048576.0;
@@ -328,23 +347,12 @@ void crossoverRows(Renderer& r, const CrossCase& c, int frames, std::ostream& ou
     struct Row { std::string path, option; float step; double ms, db; };
     std::vector<Row> resampled, tet;
     // Resampling: rasterise the deformed mesh into a grid at the volume's resolution, then cast it.
-    GridGeometry g;
-    g.h = c.h;
-    g.origin = c.bmin;
-    g.dims = glm::ivec3(glm::ceil((c.bmax - c.bmin) / g.h)) + 1;
+    const GridGeometry g = gridOver(c.bmin, c.bmax, c.h);
     const double gridMb = double(g.dims.x) * g.dims.y * g.dims.z * 4.0 / 1048576.0;
     for (float step : {1.0f, 0.5f}) {
         Params p = studyParams(Mode::Fvr, step);
         p.rounding = Rounding::Floor;
-        Renderer::StraightSetup s;
-        s.affine.A = glm::mat3(1.0f / g.h);
-        s.affine.w0 = g.origin;
-        s.affine.lo = glm::vec3(0.0f);
-        s.affine.hi = glm::vec3(g.dims - 1);
-        s.bmin = c.bmin;
-        s.bmax = c.bmax;
-        s.worldStep = step * g.h;
-        s.sampleGrid = true;
+        const Renderer::StraightSetup s = gridCast(g, c.bmin, c.bmax, step * g.h);
         std::vector<double> ms;
         Image img;
         for (int i = 0; i < std::max(1, frames); ++i) {
@@ -425,9 +433,7 @@ int runTetrayCrossover(const CrossoverOptions& o, std::ostream& out) {
         rp.rounding = Rounding::Floor;
         r->render(c.cam, rp, c.ref);
         c.refHow = "the ray caster at 0.05 voxel, floor rounding";
-        c.bmin = glm::vec3(3e38f);
-        c.bmax = glm::vec3(-3e38f);
-        for (const glm::vec3& p : pos) { c.bmin = glm::min(c.bmin, p); c.bmax = glm::max(c.bmax, p); }
+        boundsOf(pos, c.bmin, c.bmax);
         // The MRI's voxel size in the mesh's world: the mean |∂world/∂volume| over the tets.
         double scale = 0.0;
         for (std::size_t t = 0; t < sc.brain.tetCount(); ++t) {
@@ -458,9 +464,7 @@ int runTetrayCrossover(const CrossoverOptions& o, std::ostream& out) {
         Params rp = studyParams(Mode::Fvr, refStep);
         r->renderStraight(study::straightPushed(n, push, refStep), c.cam, rp, c.ref);
         c.refHow = "straight rays at " + fmt("%.2f", refStep) + " voxel, exact inverse of the push";
-        c.bmin = glm::vec3(3e38f);
-        c.bmax = glm::vec3(-3e38f);
-        for (const glm::vec3& p : pos) { c.bmin = glm::min(c.bmin, p); c.bmax = glm::max(c.bmax, p); }
+        boundsOf(pos, c.bmin, c.bmax);
         c.volumeMb = double(ph.voxels.size()) * 4.0 / 1048576.0;
         c.meshMb = (double(mesh.vertexCount()) * 72 + double(mesh.tetCount()) * 108) / 1048576.0;
         crossoverRows(*r, c, o.frames, out, csv);

@@ -55,6 +55,12 @@ BoneField::BoneField(const ImageGeometry& g, std::vector<float> occupancy) : m_g
     initMapping();
 }
 
+glm::ivec3 BoneField::cell(const glm::dvec3& p, double (&w)[8]) const {
+    const glm::dvec3 q = toIndex(p), fl = glm::floor(q), t = q - fl;
+    for (int c = 0; c < 8; ++c) w[c] = ((c & 1) ? t.x : 1.0 - t.x) * ((c & 2) ? t.y : 1.0 - t.y) * ((c & 4) ? t.z : 1.0 - t.z);
+    return glm::ivec3(fl);
+}
+
 float BoneField::sample(const glm::dvec3& p) const {
     const glm::dvec3 q = toIndex(p);
     const glm::ivec3 d = m_geometry.dims;

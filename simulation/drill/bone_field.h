@@ -40,6 +40,9 @@ class BoneField {
     glm::ivec3 dims() const { return m_geometry.dims; }
     /// Occupancy at a patient point (trilinear; 0 outside the grid).
     float sample(const glm::dvec3& p) const;
+    /// The trilinear cell sample(p) reads: its lowest corner (index; it may lie outside the grid)
+    /// and the weights of its 8 corners, corner c at that + (c & 1, (c >> 1) & 1, (c >> 2) & 1).
+    glm::ivec3 cell(const glm::dvec3& p, double (&weights)[8]) const;
     /// Gradient of the occupancy at a patient point (per mm, central differences of the
     /// trilinear field half a voxel apart); points into the bone.
     glm::dvec3 gradient(const glm::dvec3& p) const;

@@ -372,8 +372,7 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed, const 
             }
     // Grinding where the burr is held (the hand a quarter voxel or more ahead of it): a shell
     // point at the contact level on the burr's leading face (its normal within 70° of the push)
-    // is held up by the 8 voxels of its trilinear cell,
-    // some of which may lie beyond the cover's reach (a small burr on a coarse grid: its bottom is
+    // is held up by the 8 voxels of its trilinear cell, some of which may lie beyond the cover's reach (a small burr on a coarse grid: its bottom is
     // narrower than a voxel, so the cell's corners sit beside it, within a spacing). Those voxels
     // are lowered, each by its least-norm share of the excess over a level a little below the
     // contact level, at the same force-set rate: every voxel that holds the burr against the hand
@@ -390,27 +389,25 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed, const 
             const double reading = double(m_bone.sample(pw));
             if (reading <= holding) continue; // not what holds the burr back
             const double excess = reading - grindLevel;
-            const glm::dvec3 qi = m_bone.toIndex(pw), fl = glm::floor(qi), t = qi - fl;
             double w[8], w2 = 0.0;
-            for (int c = 0; c < 8; ++c) {
-                const glm::dvec3 b((c & 1) ? t.x : 1.0 - t.x, (c & 2) ? t.y : 1.0 - t.y, (c & 4) ? t.z : 1.0 - t.z);
-                w[c] = b.x * b.y * b.z;
-                w2 += w[c] * w[c];
-            }
+            const glm::ivec3 base = m_bone.cell(pw, w);
+            for (double x : w) w2 += x * x;
             if (!(w2 > 0.0)) continue;
             for (int c = 0; c < 8; ++c) {
-                const glm::ivec3 v = glm::ivec3(fl) + glm::ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+                const glm::ivec3 v = base + glm::ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
                 if (glm::any(glm::lessThan(v, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(v, d))) continue;
                 const float share = float(excess * w[c] / w2);
                 if (share <= 0.0f) continue;
-                const std::int64_t key = (std::int64_t(v.z) * d.y + v.y) * d.x + v.x;
-                float& want = m_grind[key];
-                want = std::max(want, share);
+                m_grind.push_back({(std::int64_t(v.z) * d.y + v.y) * d.x + v.x, share});
             }
         }
-        for (const auto& [key, want] : m_grind) {
+        // A voxel shared by several cells is lowered once, by the largest share asked of it.
+        std::sort(m_grind.begin(), m_grind.end(), [](const auto& a, const auto& b) { return a.first < b.first || (a.first == b.first && a.second > b.second); });
+        for (std::size_t g = 0; g < m_grind.size(); ++g) {
+            if (g > 0 && m_grind[g].first == m_grind[g - 1].first) continue;
+            const std::int64_t key = m_grind[g].first;
             const int i = int(key % d.x), j = int((key / d.x) % d.y), k = int(key / (std::int64_t(d.x) * d.y));
-            take(i, j, k, m_bone.at(i, j, k) - want, float(maxStep));
+            take(i, j, k, m_bone.at(i, j, k) - m_grind[g].second, float(maxStep));
         }
     }
     m_stats.removedMm3 += removed;

@@ -21,7 +21,6 @@
 #include <cstdint>
 #include <optional>
 #include <set>
-#include <unordered_map>
 #include <string>
 #include <vector>
 
@@ -180,7 +179,7 @@ class DrillSimulator {
     bool m_wasBrainContact = false;
     double m_time = 0;
     double m_voxel = 1.0; ///< smallest spacing (mm)
-    std::unordered_map<std::int64_t, float> m_grind; ///< removeBone's scratch: voxel → share to grind
+    std::vector<std::pair<std::int64_t, float>> m_grind; ///< removeBone's scratch: (voxel, share to grind)
     DrillStats m_stats;
     std::set<std::pair<int, int>> m_outsideCells;
     mutable std::vector<int> m_active; ///< shell points near the bone (scratch of resolve)

@@ -52,14 +52,9 @@ struct Twisted {
     explicit Twisted(int c) : cubes(c), mesh(study::makeCubeMesh(c, kN, kLo, kHi)) {
         world = study::deformed(mesh, twist);
         prepared = prepareMesh(mesh);
+        const MeshView m = hostView(prepared, &world);
         tetA.resize(mesh.tets.size());
-        for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-            const glm::ivec4 v = mesh.tets[t];
-            auto W = [&](int i) { return world[std::size_t(v[i])]; };
-            auto V = [&](int i) { return mesh.volumeCoords[std::size_t(v[i])]; };
-            const glm::mat3 DW(W(1) - W(0), W(2) - W(0), W(3) - W(0)), DV(V(1) - V(0), V(2) - V(0), V(3) - V(0));
-            tetA[t] = DV * glm::inverse(DW);
-        }
+        for (std::size_t t = 0; t < mesh.tets.size(); ++t) tetA[t] = tetAffine(m, int(t), prepared.restA[t]);
     }
     MeshView view() const { return hostView(prepared, &world, &tetA); }
 
@@ -72,10 +67,7 @@ struct Twisted {
         for (int s = 0; s < 6; ++s) {
             const std::size_t t = std::size_t(6 * ((c.z * cubes + c.y) * cubes + c.x) + s);
             const glm::ivec4 v = mesh.tets[t];
-            const glm::vec3 v0 = mesh.volumeCoords[std::size_t(v.x)];
-            const glm::mat3 DV(mesh.volumeCoords[std::size_t(v.y)] - v0, mesh.volumeCoords[std::size_t(v.z)] - v0,
-                               mesh.volumeCoords[std::size_t(v.w)] - v0);
-            const glm::vec3 q = glm::inverse(DV) * (X - v0);
+            const glm::vec3 q = prepared.volToBary[t] * (X - mesh.volumeCoords[std::size_t(v.x)]);
             const float q0 = 1.0f - q.x - q.y - q.z;
             const float mn = std::min(std::min(q0, q.x), std::min(q.y, q.z));
             if (mn <= bestMin) continue;

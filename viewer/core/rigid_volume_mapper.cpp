@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "viewer/core/rigid_volume_mapper.h"
 
+#include "simulation/image/min_max_bricks.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -182,6 +184,7 @@ void RigidVolumeMapper::BuildBricks(const int* box) {
     auto* image = vtkImageData::SafeDownCast(GetInput());
     int d[3];
     image->GetDimensions(d);
+    static_assert(BrickSize == kBrickSize, "the bricks are scanned by scanMinMaxBricks");
     const int B = BrickSize;
     int nb[3];
     for (int k = 0; k < 3; ++k) nb[k] = (d[k] + B - 1) / B;
@@ -200,26 +203,7 @@ void RigidVolumeMapper::BuildBricks(const int* box) {
     const void* ptr = image->GetScalarPointer();
     const auto bidx = [&](int x, int y, int z) { return 2 * ((std::size_t(z) * nb[1] + std::size_t(y)) * nb[0] + std::size_t(x)); };
     const auto scan = [&](const auto* v) {
-        using T = std::remove_cv_t<std::remove_pointer_t<decltype(v)>>;
-            for (int bz = lo[2]; bz <= hi[2]; ++bz)
-                for (int by = lo[1]; by <= hi[1]; ++by)
-                    for (int bx = lo[0]; bx <= hi[0]; ++bx) {
-                        double mn = std::numeric_limits<double>::max(), mx = -mn;
-                        const int x0 = std::max(0, bx * B - 1), x1 = std::min(d[0] - 1, (bx + 1) * B);
-                        const int y0 = std::max(0, by * B - 1), y1 = std::min(d[1] - 1, (by + 1) * B);
-                        const int z0 = std::max(0, bz * B - 1), z1 = std::min(d[2] - 1, (bz + 1) * B);
-                        for (int z = z0; z <= z1; ++z)
-                            for (int y = y0; y <= y1; ++y) {
-                                const T* row = v + (std::size_t(z) * d[1] + std::size_t(y)) * d[0];
-                                for (int x = x0; x <= x1; ++x) {
-                                    const double a = double(row[x]);
-                                    mn = std::min(mn, a);
-                                    mx = std::max(mx, a);
-                                }
-                            }
-                        BrickRaw[bidx(bx, by, bz)] = float(mn);
-                        BrickRaw[bidx(bx, by, bz) + 1] = float(mx);
-                    }
+        scanMinMaxBricks(v, glm::ivec3(d[0], d[1], d[2]), glm::ivec3(lo[0], lo[1], lo[2]), glm::ivec3(hi[0], hi[1], hi[2]), BrickRaw.data());
     };
     switch (image->GetScalarType()) {
         vtkTemplateMacro(scan(static_cast<const VTK_TT*>(ptr)));

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "simulation/image/min_max_bricks.h"
 #include "viewer/tetray/host_volume.h"
 
 namespace trephine::tetray {
@@ -234,9 +235,9 @@ class CpuRenderer final : public Renderer {
 #pragma omp parallel for schedule(dynamic, 1) reduction(+ : samples)
         for (int y = 0; y < cam.height; ++y)
             for (int x = 0; x < cam.width; ++x) {
-                const PixelResult r = s.kind == 1   ? renderStraightPixel(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f)
-                                      : s.kind == 2 ? renderStraightPixel(s.twist, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f)
-                                                    : renderStraightPixel(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f);
+                const PixelResult r = withStraightMap(s, [&](const auto& map) {
+                    return renderStraightPixel(map, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, x, y, 3.0e38f);
+                });
                 out.rgba[std::size_t(y * cam.width + x)] = r.rgba;
                 out.depth[std::size_t(y * cam.width + x)] = r.depth;
                 samples += r.samples;
@@ -315,32 +316,18 @@ void TetClassifier::setMesh(const PreparedMesh& mesh) {
         m_hi[t] = hi;
     }
     m_rangesValid = false;
-    m_skip = -1;
+    m_key = {};
 }
 
 void TetClassifier::setVolume(const std::vector<float>& voxels, const glm::ivec3& dims) {
     m_dims = dims;
-    m_brickDims = (dims + 3) / 4;
-    m_bricks.assign(std::size_t(m_brickDims.x) * std::size_t(m_brickDims.y) * std::size_t(m_brickDims.z), glm::vec2(3e38f, -3e38f));
-    auto at = [&](int i, int j, int k) {
-        return voxels[(std::size_t(k) * std::size_t(dims.y) + std::size_t(j)) * std::size_t(dims.x) + std::size_t(i)];
-    };
+    m_brickDims = brickGridDims(dims);
+    m_bricks.assign(2 * std::size_t(m_brickDims.x) * std::size_t(m_brickDims.y) * std::size_t(m_brickDims.z), 0.0f);
 #pragma omp parallel for schedule(static)
     for (int bz = 0; bz < m_brickDims.z; ++bz)
-        for (int by = 0; by < m_brickDims.y; ++by)
-            for (int bx = 0; bx < m_brickDims.x; ++bx) {
-                glm::vec2 r(3e38f, -3e38f);
-                for (int k = std::max(4 * bz - 1, 0); k <= std::min(4 * bz + 4, dims.z - 1); ++k)
-                    for (int j = std::max(4 * by - 1, 0); j <= std::min(4 * by + 4, dims.y - 1); ++j)
-                        for (int i = std::max(4 * bx - 1, 0); i <= std::min(4 * bx + 4, dims.x - 1); ++i) {
-                            const float v = at(i, j, k);
-                            r.x = std::min(r.x, v);
-                            r.y = std::max(r.y, v);
-                        }
-                m_bricks[(std::size_t(bz) * std::size_t(m_brickDims.y) + std::size_t(by)) * std::size_t(m_brickDims.x) + std::size_t(bx)] = r;
-            }
+        scanMinMaxBricks(voxels.data(), dims, glm::ivec3(0, 0, bz), glm::ivec3(m_brickDims.x - 1, m_brickDims.y - 1, bz), m_bricks.data());
     m_rangesValid = false;
-    m_skip = -1;
+    m_key = {};
 }
 
 const std::vector<glm::vec2>& TetClassifier::ranges() {
@@ -359,9 +346,9 @@ const std::vector<glm::vec2>& TetClassifier::ranges() {
         for (int k = b0.z; k <= b1.z; ++k)
             for (int j = b0.y; j <= b1.y; ++j)
                 for (int i = b0.x; i <= b1.x; ++i) {
-                    const glm::vec2 b = m_bricks[(std::size_t(k) * std::size_t(m_brickDims.y) + std::size_t(j)) * std::size_t(m_brickDims.x) + std::size_t(i)];
-                    r.x = std::min(r.x, b.x);
-                    r.y = std::max(r.y, b.y);
+                    const std::size_t b = 2 * ((std::size_t(k) * std::size_t(m_brickDims.y) + std::size_t(j)) * std::size_t(m_brickDims.x) + std::size_t(i));
+                    r.x = std::min(r.x, m_bricks[b]);
+                    r.y = std::max(r.y, m_bricks[b + 1]);
                 }
         m_ranges[std::size_t(t)] = r;
     }
@@ -372,16 +359,14 @@ const std::vector<glm::vec2>& TetClassifier::ranges() {
 const std::vector<float>* TetClassifier::scales(const std::vector<glm::vec4>& table, float lo, float hi, const Params& p) {
     const bool adaptive = p.adaptiveMaxScale > 1.0f;
     if (p.mode != Mode::Fvr || p.smoothRay || (!p.emptySkip && !adaptive) || table.size() < 2) return nullptr;
-    const float maxScale = adaptive ? p.adaptiveMaxScale : 1.0f;
-    if (m_skip == p.emptySkip && m_max == maxScale && m_tol == p.adaptiveTolerance && m_tlo == lo && m_thi == hi && m_table == table)
-        return &m_scales;
+    const Key key{p.emptySkip, adaptive ? p.adaptiveMaxScale : 1.0f, p.adaptiveTolerance, lo, hi, table};
+    if (key == m_key) return &m_scales;
+    const float maxScale = key.maxScale;
     const std::vector<glm::vec2>& r = ranges();
     m_scales.resize(r.size());
     const int n = int(table.size());
     auto bin = [&](float v) { return std::clamp((v - lo) / (hi - lo) * float(n - 1), 0.0f, float(n - 1)); };
-    long transparent = 0;
-    double scaleSum = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : transparent, scaleSum)
+#pragma omp parallel for schedule(static)
     for (std::ptrdiff_t t = 0; t < std::ptrdiff_t(r.size()); ++t) {
         // lookupTransfer interpolates between bins floor(x) and floor(x) + 1.
         const int i0 = int(std::floor(bin(r[std::size_t(t)].x))), i1 = std::min(int(std::floor(bin(r[std::size_t(t)].y))) + 1, n - 1);
@@ -401,17 +386,8 @@ const std::vector<float>* TetClassifier::scales(const std::vector<glm::vec4>& ta
             sc = var > 0.0f ? std::clamp(p.adaptiveTolerance / var, 1.0f, maxScale) : maxScale;
         }
         m_scales[std::size_t(t)] = sc;
-        if (sc == 0.0f) ++transparent;
-        else scaleSum += sc;
     }
-    m_transparent = r.empty() ? 0.0 : double(transparent) / double(r.size());
-    m_meanScale = r.size() > std::size_t(transparent) ? scaleSum / double(r.size() - std::size_t(transparent)) : 1.0;
-    m_skip = p.emptySkip;
-    m_max = maxScale;
-    m_tol = p.adaptiveTolerance;
-    m_tlo = lo;
-    m_thi = hi;
-    m_table = table;
+    m_key = key;
     ++m_version;
     return &m_scales;
 }

@@ -69,24 +69,28 @@ class TetClassifier {
     const std::vector<float>* scales(const std::vector<glm::vec4>& table, float lo, float hi, const Params& p);
     /// Min and max volume value each tet can sample.
     const std::vector<glm::vec2>& ranges();
-    /// Fraction of tets classified transparent and mean step multiplier of the others (last call).
-    double transparentFraction() const { return m_transparent; }
-    double meanScale() const { return m_meanScale; }
     /// Changes whenever scales() recomputes (for backends that upload them).
     unsigned version() const { return m_version; }
 
   private:
+    /// What the classes were computed for.
+    struct Key {
+        int emptySkip = -1;
+        float maxScale = -1, tolerance = -1, lo = 0, hi = 0;
+        std::vector<glm::vec4> table;
+        bool operator==(const Key& o) const { // (spelled out: the CUDA build is C++17)
+            return emptySkip == o.emptySkip && maxScale == o.maxScale && tolerance == o.tolerance && lo == o.lo && hi == o.hi &&
+                   table == o.table;
+        }
+    };
     unsigned m_version = 0;
     std::vector<glm::vec3> m_lo, m_hi; // per tet, rest volume-space box
-    std::vector<glm::vec2> m_bricks;   // per 4³ brick: min, max over its voxels plus one around
+    std::vector<float> m_bricks;       // scanMinMaxBricks: (min, max) per 4³ brick
     glm::ivec3 m_brickDims{0}, m_dims{0};
     std::vector<glm::vec2> m_ranges;
     bool m_rangesValid = false;
     std::vector<float> m_scales;
-    std::vector<glm::vec4> m_table;
-    float m_tlo = 0, m_thi = 0, m_tol = -1, m_max = -1;
-    int m_skip = -1;
-    double m_transparent = 0.0, m_meanScale = 1.0;
+    Key m_key;
 };
 
 /// The T1 MRI transfer function used for the brain (values of an 8-bit T1 such as Colin27).
@@ -143,6 +147,16 @@ class Renderer {
     /// grid (volume values at each covered voxel centre, 0 elsewhere). Returns milliseconds.
     virtual double resampleGrid(const GridGeometry& grid) = 0;
 };
+
+/// Calls f with the setup's map by its kind (affine, push or twist): one dispatch for both backends.
+template <class F>
+decltype(auto) withStraightMap(const Renderer::StraightSetup& s, F&& f) {
+    switch (s.kind) {
+    case 1: return f(s.push);
+    case 2: return f(s.twist);
+    default: return f(s.affine);
+    }
+}
 
 std::unique_ptr<Renderer> makeCpuRenderer();
 /// nullptr when this build has no CUDA or no GPU is present.

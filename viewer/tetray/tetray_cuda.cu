@@ -269,12 +269,9 @@ class CudaRenderer final : public Renderer {
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
         TREPHINE_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
         TREPHINE_CUDA(cudaEventRecord(m_start));
-        if (s.kind == 1)
-            straightKernel<<<grid, block>>>(s.push, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
-        else if (s.kind == 2)
-            straightKernel<<<grid, block>>>(s.twist, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
-        else
-            straightKernel<<<grid, block>>>(s.affine, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
+        withStraightMap(s, [&](const auto& map) {
+            straightKernel<<<grid, block>>>(map, vol, tf, p, cam, s.bmin, s.bmax, s.worldStep, m_rgba.ptr, m_depth.ptr, m_counters.ptr);
+        });
         const Counters c = finishFrame(cam, out);
         out.samplesPerTracedRay = double(c.samples) / double(npix);
     }
