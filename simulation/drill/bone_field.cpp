@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <variant>
 
 #include "simulation/common/error.h"
@@ -31,13 +32,43 @@ float smoothRamp(double hu, const BoneRamp& r) {
 }
 } // namespace
 
-BoneField::BoneField(const Image& ct, const BoneRamp& ramp) : m_geometry(ct.geometry()), m_ramp(ramp) {
+BoneField::BoneField(const Image& ct, const BoneRamp& ramp, const BoneMaterial& material) : m_geometry(ct.geometry()), m_ramp(ramp) {
     if (!(ramp.boneHu > ramp.airHu)) throw Error("bone ramp: boneHu must exceed airHu");
+    if (!(material.corticalHu > material.cancellousHu))
+        throw Error("bone material: the cortical threshold (" + std::to_string(material.corticalHu) + " HU) must exceed the cancellous one (" +
+                    std::to_string(material.cancellousHu) + " HU)");
     const glm::ivec3 d = m_geometry.dims;
     m_occ.resize(m_geometry.voxelCount());
+    std::vector<float> h(m_geometry.voxelCount());
     for (int k = 0; k < d.z; ++k)
         for (int j = 0; j < d.y; ++j)
-            for (int i = 0; i < d.x; ++i) m_occ[index(i, j, k)] = smoothRamp(ct.at(i, j, k), ramp);
+            for (int i = 0; i < d.x; ++i) {
+                const double hu = ct.at(i, j, k);
+                m_occ[index(i, j, k)] = smoothRamp(hu, ramp);
+                h[index(i, j, k)] = float(material.hardness(hu));
+            }
+    // A surface voxel's HU is part air (or soft tissue): it takes the hardest of its face
+    // neighbours, so a table's outermost voxel is as hard as the table, not as the diploë its
+    // blurred HU would say. Surface: partial occupancy, or a face neighbour with partial or none.
+    m_hard = h;
+    for (int k = 0; k < d.z; ++k)
+        for (int j = 0; j < d.y; ++j)
+            for (int i = 0; i < d.x; ++i) {
+                const std::size_t n = index(i, j, k);
+                if (m_occ[n] <= 0.0f) continue;
+                const bool surface = (i > 0 && m_occ[index(i - 1, j, k)] < 1.0f) || (i + 1 < d.x && m_occ[index(i + 1, j, k)] < 1.0f) ||
+                                     (j > 0 && m_occ[index(i, j - 1, k)] < 1.0f) || (j + 1 < d.y && m_occ[index(i, j + 1, k)] < 1.0f) ||
+                                     (k > 0 && m_occ[index(i, j, k - 1)] < 1.0f) || (k + 1 < d.z && m_occ[index(i, j, k + 1)] < 1.0f);
+                if (!surface && m_occ[n] >= 1.0f) continue;
+                float m = h[n];
+                if (i > 0) m = std::max(m, h[index(i - 1, j, k)]);
+                if (i + 1 < d.x) m = std::max(m, h[index(i + 1, j, k)]);
+                if (j > 0) m = std::max(m, h[index(i, j - 1, k)]);
+                if (j + 1 < d.y) m = std::max(m, h[index(i, j + 1, k)]);
+                if (k > 0) m = std::max(m, h[index(i, j, k - 1)]);
+                if (k + 1 < d.z) m = std::max(m, h[index(i, j, k + 1)]);
+                m_hard[n] = m;
+            }
     initMapping();
 }
 
@@ -48,10 +79,14 @@ void BoneField::initMapping() {
     m_invSpacing = 1.0 / m_geometry.spacing;
 }
 
-BoneField::BoneField(const ImageGeometry& g, std::vector<float> occupancy) : m_geometry(g), m_occ(std::move(occupancy)) {
+BoneField::BoneField(const ImageGeometry& g, std::vector<float> occupancy, std::vector<float> hardness)
+    : m_geometry(g), m_occ(std::move(occupancy)), m_hard(std::move(hardness)) {
     g.validate("bone field");
     if (m_occ.size() != g.voxelCount()) throw Error("bone field: occupancy count does not match the grid");
+    if (m_hard.empty()) m_hard.assign(m_occ.size(), 0.0f);
+    if (m_hard.size() != m_occ.size()) throw Error("bone field: hardness count does not match the grid");
     for (float& o : m_occ) o = std::clamp(o, 0.0f, 1.0f);
+    for (float& o : m_hard) o = std::isfinite(o) ? std::clamp(o, 0.0f, 1.0f) : 0.0f;
     initMapping();
 }
 
@@ -84,6 +119,22 @@ float BoneField::sample(const glm::dvec3& p) const {
     const double x01 = v[4] + tx * (v[5] - v[4]), x11 = v[6] + tx * (v[7] - v[6]);
     const double y0 = x00 + ty * (x10 - x00), y1 = x01 + ty * (x11 - x01);
     return float(y0 + tz * (y1 - y0));
+}
+
+float BoneField::hardness(const glm::dvec3& p) const {
+    double w[8];
+    const glm::ivec3 b = cell(p, w);
+    const glm::ivec3 d = m_geometry.dims;
+    double hs = 0.0, ws = 0.0;
+    for (int c = 0; c < 8; ++c) {
+        const glm::ivec3 v = b + glm::ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+        if (v.x < 0 || v.y < 0 || v.z < 0 || v.x >= d.x || v.y >= d.y || v.z >= d.z) continue;
+        const std::size_t n = index(v.x, v.y, v.z);
+        const double wo = w[c] * double(m_occ[n]);
+        hs += wo * double(m_hard[n]);
+        ws += wo;
+    }
+    return ws > 1e-9 ? float(hs / ws) : 0.0f;
 }
 
 glm::dvec3 BoneField::gradient(const glm::dvec3& p) const {

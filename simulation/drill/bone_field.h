@@ -12,6 +12,7 @@
 
 #include <glm/glm.hpp>
 
+#include "simulation/drill/bone_material.h"
 #include "simulation/image/image.h"
 
 namespace trephine::drill {
@@ -32,9 +33,13 @@ struct BoneRamp {
 class BoneField {
   public:
     /// From a CT (any pixel type); the ramp maps HU to occupancy smoothly (smoothstep).
-    explicit BoneField(const Image& ct, const BoneRamp& ramp = {});
-    /// A field given directly (tests, analytic volumes): occupancies in [0, 1].
-    BoneField(const ImageGeometry& g, std::vector<float> occupancy);
+    /// Each voxel's hardness (0 cancellous .. 1 cortical) comes from its HU by the material's
+    /// thresholds (bone_material.h); a voxel on a bone surface (whose HU the partial volume
+    /// lowers) takes the hardest of itself and its six neighbours.
+    explicit BoneField(const Image& ct, const BoneRamp& ramp = {}, const BoneMaterial& material = {});
+    /// A field given directly (tests, analytic volumes): occupancies in [0, 1]; hardness in [0, 1]
+    /// per voxel (empty: all cancellous, 0).
+    BoneField(const ImageGeometry& g, std::vector<float> occupancy, std::vector<float> hardness = {});
 
     const ImageGeometry& geometry() const { return m_geometry; }
     glm::ivec3 dims() const { return m_geometry.dims; }
@@ -47,6 +52,10 @@ class BoneField {
     /// trilinear field half a voxel apart); points into the bone.
     glm::dvec3 gradient(const glm::dvec3& p) const;
     float at(int i, int j, int k) const { return m_occ[index(i, j, k)]; }
+    /// The bone's hardness (0 cancellous .. 1 cortical) at a patient point (trilinear, weighted by
+    /// the bone left in each corner so that drilled-out voxels do not dilute it; 0 in no bone).
+    float hardness(const glm::dvec3& p) const;
+    float hardnessAt(int i, int j, int k) const { return m_hard[index(i, j, k)]; }
     /// Lowers a voxel's occupancy to at most `target` by at most `maxStep`; returns the amount
     /// removed and records the voxel as changed.
     float removeAt(int i, int j, int k, float target, float maxStep);
@@ -91,6 +100,7 @@ class BoneField {
     glm::dvec3 m_invSpacing{1.0};
     void initMapping();
     std::vector<float> m_occ;
+    std::vector<float> m_hard; ///< per voxel, fixed (the material does not change as it is cut)
     VoxelBox m_changed;
     BoneRamp m_ramp;
     std::vector<Delta>* m_log = nullptr;

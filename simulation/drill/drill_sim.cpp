@@ -33,6 +33,16 @@ double sdRoundCone(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b
 
 } // namespace
 
+double BurrGeometry::cuttingEfficiency(double c) const {
+    c = std::clamp(std::abs(c), 0.0, 1.0);
+    switch (kind) {
+    case BurrKind::Round: return 1.0;
+    case BurrKind::Acorn: return 1.0 - 0.35 * c * c;             // its point: fewer edges meet the bone
+    case BurrKind::Cylinder: return 1.0 - 0.65 * c * c * c * c;  // its end barely cuts
+    }
+    return 1.0;
+}
+
 double BurrGeometry::sdf(const glm::dvec3& p) const {
     const double r = radius;
     switch (kind) {
@@ -127,7 +137,7 @@ double DrillSimulator::penetration(const ToolPose& pose) const {
     return worst;
 }
 
-bool DrillSimulator::resolve(ToolPose& pose, glm::dvec3* normal) const {
+bool DrillSimulator::resolve(ToolPose& pose, glm::dvec3* normal, int iterations) const {
     const glm::dmat3 f = frameOf(pose.axis);
     // Pass over every shell point once: the active set (near or past the contact level) is all
     // the pushes and the bisection need to look at; a push moves the burr away from the bone.
@@ -141,7 +151,7 @@ bool DrillSimulator::resolve(ToolPose& pose, glm::dvec3* normal) const {
         return false;
     };
     bool first = true;
-    for (int it = 0; it < m_p.maxResolveIterations; ++it) {
+    for (int it = 0; it < iterations; ++it) {
         glm::dvec3 push(0.0);
         double deepest = 0.0;
         int inside = 0;
@@ -192,7 +202,8 @@ bool DrillSimulator::anyInside(const ToolPose& pose) const {
 void DrillSimulator::reset(const ToolPose& pose) {
     m_proxy = pose;
     m_proxy.axis = glm::normalize(pose.axis);
-    if (anyInside(m_proxy)) resolve(m_proxy, nullptr);
+    if (anyInside(m_proxy)) resolve(m_proxy, nullptr, m_p.maxResolveIterations);
+    m_held = false;
     m_lastDevice.reset();
 }
 
@@ -220,6 +231,7 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
     const double dist = std::max(glm::length(device.tip - m_proxy.tip), glm::length(c1 - c0));
     const int n = std::clamp(int(std::ceil(dist / (0.25 * m_voxel))), 1, 256);
     bool resolved = false;
+    std::optional<ToolPose> blocked; // the next sub-step's pose when bone held the proxy short of it
     glm::dvec3 normal(0.0);
     // Far from any bone: jump (nothing to collide with along the way).
     const double reach = m_burr.boundingRadius() + dist + m_voxel;
@@ -234,7 +246,12 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
             cand.axis = glm::normalize(glm::mix(m_proxy.axis, device.axis, share));
             if (anyInside(cand)) {
                 glm::dvec3 nrm(0.0);
-                if (!resolve(cand, &nrm)) break; // stay at the last free pose
+                // Held last tick too (a burr pressed into bone it is still cutting): a few
+                // iterations find a slide if there is one; the full count failed a tick ago.
+                if (!resolve(cand, &nrm, m_held ? 3 : m_p.maxResolveIterations)) { // stay at the last free pose, held by this one's bone
+                    blocked = cand;
+                    break;
+                }
                 resolved = true;
                 normal = nrm;
                 m_proxy = cand;
@@ -244,34 +261,46 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
         }
     }
     r.proxy = m_proxy;
+    m_held = blocked.has_value();
 
     // Contact: the device is held back by bone, and the proxy rests on it. The contact normal:
     // the field's gradient over the shell points near the contact level.
     const glm::dvec3 sep = m_proxy.tip - device.tip;
     const double sepLen = glm::length(sep);
-    const glm::dmat3 fr = frameOf(m_proxy.axis);
+    // The contact patch: on the proxy's shell, or where it is held short of its next sub-step
+    // (the bone there holds it, a steep edge of the field within a sub-step), on that pose's.
+    const ToolPose& patch = blocked ? *blocked : m_proxy;
+    const glm::dmat3 fr = frameOf(patch.axis);
     glm::dvec3 gsum(0.0), psum(0.0);
-    double nearest = -1.0, wsum = 0.0;
-    if (resolved || sepLen > 1e-3 * m_voxel) {
+    double nearest = -1.0, wsum = 0.0, hsum = 0.0, hw = 0.0;
+    if (resolved || blocked || sepLen > 1e-3 * m_voxel) {
         const double band = 0.25;
-        for (const glm::dvec3& sp : m_shell) {
-            const glm::dvec3 p = m_proxy.tip + fr * sp;
+        const glm::dvec3 pushDir = sepLen > 1e-9 ? -sep / sepLen : glm::dvec3(0.0);
+        for (std::size_t si = 0; si < m_shell.size(); ++si) {
+            const glm::dvec3 p = patch.tip + fr * m_shell[si];
             const double phi = double(m_bone.sample(p));
             nearest = std::max(nearest, phi - m_p.contactLevel);
             const double w = phi - (m_p.contactLevel - band);
-            if (w > 0) psum += w * p, wsum += w;
+            if (w <= 0) continue;
+            psum += w * p, wsum += w;
+            // The bone the hand presses on: the patch's material weighted toward the leading face
+            // (a burr in its hole touches the walls too, which may be another bone).
+            const double lead = w * std::max(0.05, glm::dot(fr * m_shellNormals[si], pushDir));
+            hsum += lead * double(m_bone.hardness(p)), hw += lead;
         }
         // The field's gradient at the weighted centre of the contact patch: sampling-independent
         // (an average of per-point gradients leans toward wherever the shell has more points).
         if (wsum > 0) gsum = m_bone.gradient(psum / wsum);
     }
-    r.contact = (resolved || sepLen > 1e-3 * m_voxel) && nearest > -0.05;
+    r.contact = blocked || ((resolved || sepLen > 1e-3 * m_voxel) && nearest > -0.05);
     if (r.contact) {
         if (glm::length(gsum) > 1e-12) normal = -glm::normalize(gsum);
         else if (!resolved) normal = sepLen > 0 ? sep / sepLen : glm::dvec3(0.0);
         r.normal = normal;
         r.penetrationMm = std::max(0.0, glm::dot(sep, normal));
-        glm::dvec3 f = m_p.stiffnessNPerMm * sep;
+        // The spring is as stiff as the bone it rests on (the diploë gives, the tables do not).
+        r.hardness = hw > 0 ? hsum / hw : 0.0;
+        glm::dvec3 f = m_p.material.stiffnessNPerMm(r.hardness) * sep;
         if (m_lastDevice) {
             const glm::dvec3 v = (device.tip - *m_lastDevice) / dt;
             f -= m_p.dampingNsPerMm * glm::dot(v, normal) * normal;
@@ -286,7 +315,7 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
         m_stats.maxForceN = std::max(m_stats.maxForceN, mag);
         m_stats.sumForceN += mag;
         m_stats.forceSamples.push_back(float(mag));
-        if (drillOn && speed > 0) r.removedMm3 = removeBone(mag, dt, std::clamp(speed, 0.0, 1.0), sepLen > 0.25 * m_voxel ? -sep / sepLen : glm::dvec3(0.0));
+        if (drillOn && speed > 0) r.removedMm3 = removeBone(mag, dt, std::clamp(speed, 0.0, 1.0), sepLen > 0.25 * m_voxel ? -sep / sepLen : glm::dvec3(0.0), patch);
     }
     m_lastDevice = device.tip;
     // Once the brain is open to touch, only a running drill's contacts count as craniotomy faults.
@@ -304,9 +333,15 @@ TickResult DrillSimulator::step(const ToolPose& deviceIn, double dt, bool drillO
     return r;
 }
 
-double DrillSimulator::removeBone(double forceN, double dt, double speed, const glm::dvec3& push) {
-    const double maxStep = m_p.removalPerNs * std::max(forceN, m_p.idleCutN) * speed * dt;
-    if (!(maxStep > 0)) return 0.0;
+double DrillSimulator::removeBone(double forceN, double dt, double speed, const glm::dvec3& push, const ToolPose& held) {
+    // Per voxel: its bone's rate per newton (cortical cuts slower), times the head's efficiency
+    // where it meets the voxel, times this: the force (at least the idle cut) at this speed.
+    const BoneMaterial& mat = m_p.material;
+    const double drive = std::max(forceN, mat.idleCutN) * mat.speedEfficiency(speed) * dt;
+    if (!(drive > 0)) return 0.0;
+    // The rate is a depth per second (mm): a voxel `w` mm deep along the cut loses w⁻¹ of that in
+    // occupancy, so the burr advances as fast on 1.5 mm slices as on 0.5 mm voxels.
+    auto rateAt = [&](int i, int j, int k, double w) { return drive * mat.removalPerNs(double(m_bone.hardnessAt(i, j, k))) / w; };
     const glm::dvec3 c = m_proxy.toWorld(m_burr.centre());
     const glm::dvec3 spacing = glm::abs(m_bone.geometry().spacing);
     const double wMax = spacing.x + spacing.y + spacing.z; // the widest ramp (a box's diagonal extent)
@@ -320,18 +355,27 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed, const 
     double removed = 0, outside = 0;
     const double vv = m_bone.voxelVolume();
     const glm::dmat3 toLocal = glm::transpose(frameOf(m_proxy.axis));
+    // The share of a voxel the burr covers, and the head's cutting efficiency there (from the
+    // head's normal; deep inside the head, where the normal is not needed, the axis's).
+    double eff = 1.0, depth = m_voxel; // the head's efficiency, the voxel's extent along its normal
     auto coverOf = [&](const glm::dvec3& local) {
         const double sd = m_burr.sdf(local);
         if (sd >= 0.5 * wMax) return 0.0;
-        if (sd <= -0.5 * wMax) return 1.0;
+        if (sd <= -0.5 * wMax) {
+            eff = m_burr.cuttingEfficiency(1.0);
+            depth = m_voxel;
+            return 1.0;
+        }
         const double e = 0.05 * m_voxel;
         const double xp = m_burr.sdf(local + glm::dvec3(e, 0, 0)), xm = m_burr.sdf(local - glm::dvec3(e, 0, 0));
         const double yp = m_burr.sdf(local + glm::dvec3(0, e, 0)), ym = m_burr.sdf(local - glm::dvec3(0, e, 0));
         const double zp = m_burr.sdf(local + glm::dvec3(0, 0, e)), zm = m_burr.sdf(local - glm::dvec3(0, 0, e));
         const glm::dvec3 g(xp - xm, yp - ym, zp - zm);
         const double gl = glm::length(g);
+        eff = m_burr.cuttingEfficiency(gl > 1e-12 ? g.z / gl : 1.0);
         const glm::dvec3 n = gl > 1e-12 ? glm::transpose(toLocal) * (g / gl) : glm::dvec3(0, 0, 1);
         const double w = std::clamp(glm::dot(spacing, glm::abs(toAxes * n)), m_voxel, wMax);
+        depth = w;
         const double kappa = 0.5 * (xp + xm + yp + ym + zp + zm - 6.0 * sd) / (e * e);
         const double c = std::clamp(kappa * w * w / 24.0, -0.25 * w, 0.25 * w);
         return std::clamp(0.5 - (sd + c) / w, 0.0, 1.0);
@@ -368,12 +412,14 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed, const 
                 // cancels it for the swept wall a moving burr leaves and halves it on its cap.
                 const double cover = coverOf(toLocal * (p - m_proxy.tip));
                 if (cover <= 0.0) continue;
-                take(i, j, k, float(1.0 - cover), float(maxStep * cover));
+                take(i, j, k, float(1.0 - cover), float(rateAt(i, j, k, depth) * eff * cover));
             }
     // Grinding where the burr is held (the hand a quarter voxel or more ahead of it): a shell
     // point at the contact level on the burr's leading face (its normal within 70° of the push)
-    // is held up by the 8 voxels of its trilinear cell, some of which may lie beyond the cover's reach (a small burr on a coarse grid: its bottom is
-    // narrower than a voxel, so the cell's corners sit beside it, within a spacing). Those voxels
+    // (on the pose it is held short of, when bone stopped it within a sub-step) is held up by the
+    // 8 voxels of its trilinear cell, some of which may lie beyond the cover's reach (a small burr
+    // on a coarse grid: its bottom is narrower than a voxel, so the cell's corners sit beside it,
+    // within a spacing; or a steep edge of the field just ahead of a slowly cutting burr). Those voxels
     // are lowered, each by its least-norm share of the excess over a level a little below the
     // contact level, at the same force-set rate: every voxel that holds the burr against the hand
     // is one it is cutting. The sides are left to the cover (grinding every shell point widened a
@@ -381,13 +427,15 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed, const 
     if (glm::length(push) > 0.5) {
         const double grindLevel = m_p.contactLevel - 0.05, holding = m_p.contactLevel - 0.02;
         m_grind.clear();
-        const glm::dmat3 f = frameOf(m_proxy.axis);
+        const glm::dmat3 f = frameOf(held.axis);
         const glm::ivec3 d = m_bone.dims();
+        const double pushDepth = std::clamp(glm::dot(spacing, glm::abs(toAxes * push)), m_voxel, wMax); // a voxel's extent along the push
         for (std::size_t si = 0; si < m_shell.size(); ++si) {
             if (glm::dot(f * m_shellNormals[si], push) < 0.34) continue;
-            const glm::dvec3 pw = m_proxy.tip + f * m_shell[si];
+            const glm::dvec3 pw = held.tip + f * m_shell[si];
             const double reading = double(m_bone.sample(pw));
             if (reading <= holding) continue; // not what holds the burr back
+            const float headEff = float(m_burr.cuttingEfficiency(m_shellNormals[si].z));
             const double excess = reading - grindLevel;
             double w[8], w2 = 0.0;
             const glm::ivec3 base = m_bone.cell(pw, w);
@@ -398,16 +446,16 @@ double DrillSimulator::removeBone(double forceN, double dt, double speed, const 
                 if (glm::any(glm::lessThan(v, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(v, d))) continue;
                 const float share = float(excess * w[c] / w2);
                 if (share <= 0.0f) continue;
-                m_grind.push_back({(std::int64_t(v.z) * d.y + v.y) * d.x + v.x, share});
+                m_grind.push_back({(std::int64_t(v.z) * d.y + v.y) * d.x + v.x, share, headEff});
             }
         }
         // A voxel shared by several cells is lowered once, by the largest share asked of it.
-        std::sort(m_grind.begin(), m_grind.end(), [](const auto& a, const auto& b) { return a.first < b.first || (a.first == b.first && a.second > b.second); });
+        std::sort(m_grind.begin(), m_grind.end(), [](const Grind& a, const Grind& b) { return a.voxel < b.voxel || (a.voxel == b.voxel && a.share > b.share); });
         for (std::size_t g = 0; g < m_grind.size(); ++g) {
-            if (g > 0 && m_grind[g].first == m_grind[g - 1].first) continue;
-            const std::int64_t key = m_grind[g].first;
+            if (g > 0 && m_grind[g].voxel == m_grind[g - 1].voxel) continue;
+            const std::int64_t key = m_grind[g].voxel;
             const int i = int(key % d.x), j = int((key / d.x) % d.y), k = int(key / (std::int64_t(d.x) * d.y));
-            take(i, j, k, m_bone.at(i, j, k) - m_grind[g].second, float(maxStep));
+            take(i, j, k, m_bone.at(i, j, k) - m_grind[g].share, float(rateAt(i, j, k, pushDepth) * m_grind[g].eff));
         }
     }
     m_stats.removedMm3 += removed;

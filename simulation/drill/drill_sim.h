@@ -27,6 +27,7 @@
 #include <glm/glm.hpp>
 
 #include "simulation/drill/bone_field.h"
+#include "simulation/drill/bone_material.h"
 
 namespace trephine::drill {
 
@@ -37,6 +38,9 @@ struct BurrGeometry {
     BurrKind kind = BurrKind::Round;
     double radius = 2.0; ///< mm (half the diameter)
     double sdf(const glm::dvec3& p) const;
+    /// How well the head cuts where its surface normal makes `cosToAxis` with the tool axis
+    /// (bone_material.h): 1 all round a round burr; an acorn's point and a cylinder's end cut less.
+    double cuttingEfficiency(double cosToAxis) const;
     /// Points on the head's surface, spaced at most `spacing` mm (tool frame), with outward normals.
     void shell(double spacing, std::vector<glm::dvec3>& points, std::vector<glm::dvec3>& normals) const;
     double boundingRadius() const; ///< about centre()
@@ -59,13 +63,11 @@ struct Craniotomy {
 };
 
 struct DrillParams {
-    double stiffnessNPerMm = 0.6;   ///< spring between proxy and device
+    /// The bone's removal rates and contact stiffness (cortical/cancellous, from the CT), the
+    /// spinning burr's idle cut and its speed efficiency: bone_material.h.
+    BoneMaterial material;
     double dampingNsPerMm = 0.002;  ///< on the device's velocity while in contact
     double maxForceN = 4.0;         ///< the clamp: never more than this to the hand
-    double removalPerNs = 20.0;     ///< occupancy removed per second per newton at full speed
-    /// A spinning burr cuts what it overlaps at least as fast as if pressed with this force: bone
-    /// films thinner than the contact level (which the proxy passes without force) still go.
-    double idleCutN = 0.25;
     double vibrationN = 0.0;        ///< amplitude of the drill's vibration (0: off)
     double vibrationHz = 180.0;
     double shellSpacingVoxels = 0.6;
@@ -82,6 +84,7 @@ struct TickResult {
     bool contact = false;
     glm::dvec3 normal{0.0};    ///< contact normal (out of the bone), when in contact
     double penetrationMm = 0;  ///< device behind the proxy, along the normal
+    double hardness = 0;       ///< the bone at the contact: 0 cancellous .. 1 cortical (bone_material.h)
     double removedMm3 = 0;     ///< this tick
     bool brainContact = false;
     double cavityDepthMm = 0;  ///< how far the burr reaches into the intracranial cavity
@@ -160,10 +163,11 @@ class DrillSimulator {
     double penetration(const ToolPose& pose) const;
 
   private:
-    bool resolve(ToolPose& pose, glm::dvec3* normal) const;
+    bool resolve(ToolPose& pose, glm::dvec3* normal, int iterations) const;
     bool anyInside(const ToolPose& pose) const;
-    /// `push`: unit direction from the proxy toward the device (the way the hand presses), or 0.
-    double removeBone(double forceN, double dt, double speed, const glm::dvec3& push);
+    /// `push`: unit direction from the proxy toward the device (the way the hand presses), or 0;
+    /// `held`: the pose whose bone holds the burr (the proxy's, or the sub-step it was held short of).
+    double removeBone(double forceN, double dt, double speed, const glm::dvec3& push, const ToolPose& held);
     void watch(TickResult& r, bool count);
 
     BoneField& m_bone;
@@ -177,9 +181,14 @@ class DrillSimulator {
     glm::dmat4 m_brainToIndex{1.0}, m_cavityToIndex{1.0};
     std::optional<Craniotomy> m_craniotomy, m_flapOutline;
     bool m_wasBrainContact = false;
+    bool m_held = false; ///< last tick, bone held the proxy short of its next sub-step
     double m_time = 0;
     double m_voxel = 1.0; ///< smallest spacing (mm)
-    std::vector<std::pair<std::int64_t, float>> m_grind; ///< removeBone's scratch: (voxel, share to grind)
+    struct Grind {
+        std::int64_t voxel;
+        float share, eff; ///< occupancy to grind; the head's efficiency where it grinds
+    };
+    std::vector<Grind> m_grind; ///< removeBone's scratch
     DrillStats m_stats;
     std::set<std::pair<int, int>> m_outsideCells;
     mutable std::vector<int> m_active; ///< shell points near the bone (scratch of resolve)

@@ -22,6 +22,16 @@ struct PlungeOptions {
 
 struct PlungeSample {
     float t, handMm, tipMm, forceN; ///< time; hand and burr tip depth along the line from the outer table
+    float hardness;                 ///< the bone the burr rests on (0 cancellous .. 1 cortical; 0 free)
+};
+
+/// A run of one bone along the line (from the CT's material before drilling) and the force the
+/// hand felt while the burr's tip was in it.
+struct PlungeLayer {
+    bool cortical = true;
+    double fromMm = 0, toMm = 0;   ///< below the outer table's surface
+    double meanForceN = 0, peakForceN = 0;
+    const char* name() const { return cortical ? "cortical" : "cancellous"; }
 };
 
 struct PlungeResult {
@@ -31,6 +41,10 @@ struct PlungeResult {
     double touchS = 0;                 ///< first contact
     double removedMm3 = 0, maxForceN = 0;
     std::vector<PlungeSample> samples; ///< every 10 ticks
+    /// Outer table, diploë, inner table (as the material along the line has them; a skull without
+    /// diploë there is one cortical layer).
+    std::vector<PlungeLayer> layers;
+    double diploeS = -1;               ///< when the tip broke into the diploë (from touching bone; −1: never)
     std::string summary() const;
 };
 

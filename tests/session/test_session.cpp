@@ -62,7 +62,9 @@ SessionOptions options() {
     o.burr = 1; // Round 3 mm
     o.brainParams.preferGpu = false;
     o.brainParams.threads = 1;
-    o.drill.removalPerNs = 30.0; // a sharp burr: the test's cut goes through in seconds of replay
+    // A sharp burr: the test's cut goes through its plate (1200 HU, nearly cortical) in seconds of replay.
+    o.drill.material.cancellousRemovalPerNs = 30.0;
+    o.drill.material.corticalRemovalPerNs = 30.0;
     return o;
 }
 

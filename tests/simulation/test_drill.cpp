@@ -506,7 +506,7 @@ TEST(Flap, DrillingTheOutlineThenPressingLiftInAReplayLiftsIt) {
     // "lift flap"; the report says the flap came away.
     BoneField b = plate();
     DrillParams fast;
-    fast.removalPerNs = 30.0; // a sharp burr: the test's minute of drilling cuts through
+    fast.material.cancellousRemovalPerNs = 30.0; // a sharp burr: the test's minute of drilling cuts through
     DrillSimulator sim(b, fast);
     sim.setBurr({BurrKind::Round, 1.5});
     const Craniotomy plan{{0, 0, 3}, {0, 0, 1}, 8.0};
