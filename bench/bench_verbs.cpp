@@ -136,7 +136,7 @@ void addBenchVerbs(CLI::App& app, int& rc) {
     benchBurr->add_option("--burr", bh->burr, "Index in the burr catalogue (default 3: Round 6 mm)");
     benchBurr->add_option("--speed", bh->speed, "Hand speed along the line, mm/s (default 0.5)");
     benchBurr->add_option("--svg", bh->svg, "Write the force over depth as SVG");
-    benchBurr->add_option("--csv", bh->csv, "Write t, hand depth, tip depth, force per 10 ticks");
+    benchBurr->add_option("--csv", bh->csv, "Write t, hand depth, tip depth, force, hardness per 10 ticks");
     benchBurr->callback([bh, &rc] {
         const PatientCase c = PatientCase::open(bh->caseDir);
         drill::BoneField bone(c.ct());
@@ -145,6 +145,9 @@ void addBenchVerbs(CLI::App& app, int& rc) {
         o.entry = {bh->entry[0], bh->entry[1], bh->entry[2]};
         o.target = {bh->target[0], bh->target[1], bh->target[2]};
         o.speedMmS = bh->speed;
+        // On until the head is through, not only its tip: the force falls as the last of the
+        // inner table goes (the break-through a surgeon feels for).
+        o.pastInnerMm = 0.5 * spec.diameterMm + 0.5;
         const drill::PlungeResult r = drill::plungeBurr(bone, spec.geometry(), o);
         const glm::ivec3 d = bone.dims();
         const glm::dvec3 sp = bone.geometry().spacing;
@@ -152,10 +155,10 @@ void addBenchVerbs(CLI::App& app, int& rc) {
                     spec.name.c_str(), bh->speed, d.x, d.y, d.z, sp.x, sp.y, sp.z, r.innerMm - r.outerMm);
         std::printf("burr-hole: %s\n", r.summary().c_str());
         if (!bh->csv.empty()) {
-            std::string t = "t_s,hand_mm,tip_mm,force_n\n";
-            char line[96];
+            std::string t = "t_s,hand_mm,tip_mm,force_n,hardness\n";
+            char line[112];
             for (const drill::PlungeSample& p : r.samples) {
-                std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.4f\n", p.t, p.handMm, p.tipMm, p.forceN);
+                std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.4f,%.3f\n", p.t, p.handMm, p.tipMm, p.forceN, p.hardness);
                 t += line;
             }
             writeTextAtomically(bh->csv, t);
