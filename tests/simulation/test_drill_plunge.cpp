@@ -47,7 +47,7 @@ BoneField plate(const Grid& gr, glm::ivec3 dims, const glm::dvec3& normal, doubl
 }
 
 struct Plunge {
-    double reachedMm = 0, timeS = 0, removedMm3 = 0, sweptMm3 = 0, outsideMm3 = 0, forceN = 0;
+    double reachedMm = 0, timeS = 0, removedMm3 = 0, sweptMm3 = 0, outsideMm3 = 0, forceN = 0, peakForceN = 0;
 };
 
 /// Presses the burr along −axis from 3 mm above the plate at `speed` mm/s toward `depth` mm
@@ -73,6 +73,7 @@ Plunge plunge(const Grid& gr, const BurrSpec& spec, const glm::dvec3& axis, doub
         if (k % 20 == 0) path.push_back(r.proxy);
         out.reachedMm = std::max(out.reachedMm, -glm::dot(r.proxy.tip, axis));
         out.forceN = glm::length(r.force);
+        out.peakForceN = std::max(out.peakForceN, out.forceN);
         out.timeS = t;
         if (out.reachedMm >= depth) break;
     }
@@ -139,16 +140,18 @@ TEST(DrillPlunge, EveryBurrReachesItsDepthOnAnisotropicGridsAndRemovesWhatItSwee
                 if (!ct && b.name != "Round 2 mm" && b.name != "Round 8 mm" && b.name != "Acorn 8 mm" && b.name != "Cylinder 3 mm")
                     continue;
                 const Plunge p = plunge(g, b, axis, depth, speed, limit);
-                std::printf("%-34s axis (%.2f %.2f %.2f) %-13s reached %.2f mm in %.2f s at %.2f N; removed %.1f mm3 of %.1f swept "
+                std::printf("%-34s axis (%.2f %.2f %.2f) %-13s reached %.2f mm in %.2f s at %.2f N (peak %.2f); removed %.1f mm3 of %.1f swept "
                             "(%.1f %%), %.2f mm3 outside\n",
-                            g.name, axis.x, axis.y, axis.z, b.name.c_str(), p.reachedMm, p.timeS, p.forceN, p.removedMm3, p.sweptMm3,
+                            g.name, axis.x, axis.y, axis.z, b.name.c_str(), p.reachedMm, p.timeS, p.forceN, p.peakForceN, p.removedMm3, p.sweptMm3,
                             100.0 * (p.removedMm3 - p.sweptMm3) / std::max(p.sweptMm3, 1e-9), p.outsideMm3);
                 EXPECT_GE(p.reachedMm, depth) << g.name << " " << b.name << ": the burr stalled";
                 // 3 mm of air at 1 mm/s, then 4 mm of bone: within 3 s of the device's own time.
                 EXPECT_LT(p.timeS, 3.0 + depth / speed + 3.0) << g.name << " " << b.name;
+                // ...asking no more of the hand than a desktop device renders continuously.
+                EXPECT_LT(p.peakForceN, 2.0) << g.name << " " << b.name;
                 // Within 5 %, plus the partial-volume ramp's share, which grows as (voxel extent /
                 // burr diameter)²: a 2 mm burr on 1.5 mm slices cuts a hole two voxels wide whose
-                // ramped wall is as wide as its radius (measured: +24 % here, +32 % on the default
+                // ramped wall is as wide as its radius (measured: +24 % here, +41 % on the default
                 // CT; 4–8 mm burrs ≤ 5 %).
                 const double hMax = std::max({g.spacing.x, g.spacing.y, g.spacing.z});
                 const double tol = 0.05 + 0.5 * (hMax / b.diameterMm) * (hMax / b.diameterMm);
