@@ -1,0 +1,183 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "planning/risk/risk.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "simulation/common/error.h"
+#include "simulation/image/ray_march.h"
+
+namespace trephine::risk {
+
+ClosestApproach ClearanceProfile::worst() const {
+    ClosestApproach w;
+    for (const ClosestApproach& m : minima)
+        if (m.clearanceMm < w.clearanceMm) w = m;
+    return w;
+}
+
+std::vector<std::pair<double, double>> ClearanceProfile::within(double marginMm) const {
+    std::vector<std::pair<double, double>> runs;
+    bool open = false;
+    for (std::size_t i = 0; i < depthMm.size(); ++i) {
+        bool near = false;
+        for (const auto& c : clearanceMm) near = near || double(c[i]) < marginMm;
+        if (near && !open) runs.push_back({depthMm[i], depthMm[i]}), open = true;
+        if (near) runs.back().second = depthMm[i];
+        open = near;
+    }
+    return runs;
+}
+
+std::string ClearanceProfile::csv() const {
+    std::string s = "depth_mm";
+    for (const std::string& n : names) s += "," + n + "_mm";
+    s += "\n";
+    char b[32];
+    for (std::size_t i = 0; i < depthMm.size(); ++i) {
+        std::snprintf(b, sizeof b, "%.3f", depthMm[i]);
+        s += b;
+        for (const auto& c : clearanceMm) {
+            std::snprintf(b, sizeof b, ",%.3f", double(c[i]));
+            s += b;
+        }
+        s += "\n";
+    }
+    return s;
+}
+
+std::string ClearanceProfile::text(double marginMm) const {
+    std::string s;
+    char b[256];
+    for (const ClosestApproach& m : minima) {
+        if (m.clearanceMm > 1e8) std::snprintf(b, sizeof b, "%s: not near the path\n", m.structure.c_str());
+        else
+            std::snprintf(b, sizeof b, "%s: %.1f mm at %.1f mm depth%s\n", m.structure.c_str(), m.clearanceMm, m.depthMm,
+                          m.clearanceMm < 0 ? " (the tool enters it)" : m.clearanceMm < marginMm ? " (within the margin)" : "");
+        s += b;
+    }
+    return s;
+}
+
+ClearanceProfile clearanceProfile(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
+                                  double toolRadiusMm, double stepMm) {
+    if (!(stepMm > 0)) throw Error("clearance profile: the step must be positive");
+    ClearanceProfile p;
+    p.toolRadiusMm = toolRadiusMm;
+    const double len = glm::length(target - entry);
+    if (!(len > 0)) throw Error("clearance profile: the entry and the target are the same point");
+    const glm::dvec3 dir = (target - entry) / len;
+    const long n = long(std::ceil(len / stepMm - 1e-9));
+    for (long i = 0; i <= n; ++i) p.depthMm.push_back(std::min(double(i) * stepMm, len));
+    for (const Structure& s : structures) {
+        p.names.push_back(s.name);
+        std::vector<float> c(p.depthMm.size());
+        ClosestApproach m;
+        m.structure = s.name;
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            const glm::dvec3 q = entry + dir * p.depthMm[i];
+            const double v = s.distanceAt(q) - toolRadiusMm;
+            c[i] = float(v);
+            if (v < m.clearanceMm) m.clearanceMm = v, m.depthMm = p.depthMm[i], m.point = q;
+        }
+        p.clearanceMm.push_back(std::move(c));
+        p.minima.push_back(m);
+    }
+    return p;
+}
+
+ClosestApproach pathClearance(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
+                              double toolRadiusMm, double resolutionMm) {
+    ClosestApproach best;
+    const double len = glm::length(target - entry);
+    if (!(len > 0) || !(resolutionMm > 0)) return best;
+    const glm::dvec3 dir = (target - entry) / len;
+    for (const Structure& s : structures) {
+        // A distance map is 1-Lipschitz: from a point at distance d, the next d − m mm cannot come
+        // closer than m (the least so far), so step by that, never less than the resolution.
+        double least = 1e9, at = 0;
+        for (double t = 0;; ) {
+            const double d = s.distanceAt(entry + dir * t);
+            if (d < least) least = d, at = t;
+            if (t >= len) break;
+            t = std::min(len, t + std::max(resolutionMm, d - least));
+        }
+        const double c = least - toolRadiusMm;
+        if (c < best.clearanceMm) best = {s.name, c, at, entry + dir * at};
+    }
+    return best;
+}
+
+std::vector<float> riskMap(const std::vector<glm::dvec3>& entries, const glm::dvec3& target, const std::vector<Structure>& structures,
+                           double toolRadiusMm, const std::function<void(double)>& progress) {
+    std::vector<float> out(entries.size(), 1e9f);
+    std::atomic<std::size_t> next{0}, done{0};
+    const int nt = int(std::clamp(std::thread::hardware_concurrency(), 1u, 16u));
+    // Chunks of 64 entries taken in turn; the calling thread works too and reports progress.
+    auto work = [&](bool report) {
+        for (std::size_t i; (i = next.fetch_add(64)) < entries.size();) {
+            const std::size_t e = std::min(entries.size(), i + 64);
+            for (std::size_t k = i; k < e; ++k) out[k] = float(pathClearance(entries[k], target, structures, toolRadiusMm).clearanceMm);
+            done += e - i;
+            if (report && progress) progress(double(done.load()) / double(entries.size()));
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nt; ++t) pool.emplace_back(work, false);
+    work(true);
+    for (std::thread& t : pool) t.join();
+    if (progress) progress(1.0);
+    return out;
+}
+
+std::vector<glm::dvec3> candidateEntries(const glm::dvec3& entry, const glm::dvec3& target, double withinMm, double spacingMm,
+                                         const std::function<bool(const glm::dvec3&)>& onSurface) {
+    if (!(spacingMm > 0) || !(withinMm >= 0)) throw Error("suggest entry: the radius and the spacing must be positive");
+    const glm::dvec3 axis = glm::normalize(entry - target); // outward
+    const glm::dvec3 helper = std::abs(axis.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 u = glm::normalize(glm::cross(axis, helper)), v = glm::cross(axis, u);
+    std::vector<glm::dvec3> out;
+    const int n = int(std::floor(withinMm / spacingMm));
+    for (int a = -n; a <= n; ++a)
+        for (int b = -n; b <= n; ++b) {
+            const double x = a * spacingMm, y = b * spacingMm;
+            if (x * x + y * y > withinMm * withinMm + 1e-9) continue;
+            const glm::dvec3 through = entry + u * x + v * y;
+            const glm::dvec3 dir = glm::normalize(target - through);
+            // From 60 mm outside the disc toward the target: where the surface begins.
+            MarchOptions m;
+            m.tMin = 0.0;
+            m.tMax = 60.0 + glm::length(target - through);
+            m.step = 0.25;
+            m.bisections = 4;
+            const glm::dvec3 origin = through - dir * 60.0;
+            if (const auto t = firstCrossing(origin, dir, m, onSurface)) out.push_back(origin + dir * *t);
+        }
+    return out;
+}
+
+std::optional<Suggestion> suggestEntry(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
+                                       double toolRadiusMm, double withinMm, const std::function<bool(const glm::dvec3&)>& onSurface,
+                                       double spacingMm) {
+    if (structures.empty()) return std::nullopt;
+    std::vector<glm::dvec3> cands = candidateEntries(entry, target, withinMm, spacingMm, onSurface);
+    cands.push_back(entry); // never worse than where it is
+    const std::vector<float> c = riskMap(cands, target, structures, toolRadiusMm);
+    std::size_t best = cands.size() - 1;
+    for (std::size_t i = 0; i < cands.size(); ++i) {
+        const double di = glm::length(cands[i] - entry), db = glm::length(cands[best] - entry);
+        if (c[i] > c[best] + 1e-6 || (std::abs(c[i] - c[best]) <= 1e-6 && di < db)) best = i;
+    }
+    Suggestion s;
+    s.entry = cands[best];
+    s.clearance = pathClearance(s.entry, target, structures, toolRadiusMm);
+    s.current = pathClearance(entry, target, structures, toolRadiusMm);
+    s.movedMm = glm::length(s.entry - entry);
+    s.candidates = cands.size() - 1;
+    return s;
+}
+
+} // namespace trephine::risk

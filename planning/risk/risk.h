@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+/// @file
+/// What a trajectory passes near: structures at risk as signed distance maps in the CT frame
+/// (ventricles, sulcal CSF as a stand-in for the vessels that run in the sulci, any label mask
+/// a user adds), the clearance of a straight path (its distance to each structure less the
+/// tool's radius) over depth, a risk map over candidate entries, and the entry of greatest
+/// clearance near the current one. No Qt, VTK or ITK: the plan's logic, tested on phantoms.
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "simulation/image/image.h"
+
+namespace trephine::risk {
+
+/// One structure: its signed distance (mm, Float32, negative inside) on the CT's grid.
+struct Structure {
+    std::string name;
+    Image sdf;
+    /// mm at a point (outside the grid: far, +1e9).
+    double distanceAt(const glm::dvec3& p) const { return sdf.samplePatient(p, 1e9); }
+};
+
+/// The closest a path comes to one structure.
+struct ClosestApproach {
+    std::string structure;
+    double clearanceMm = 1e9; ///< distance less the tool's radius (negative: the tool enters it)
+    double depthMm = 0;       ///< from the entry along the path
+    glm::dvec3 point{0.0};
+};
+
+/// Clearance over depth along entry → target, sampled every `stepMm` (the last sample at the
+/// target): per structure, and its minimum.
+struct ClearanceProfile {
+    double toolRadiusMm = 0;
+    std::vector<std::string> names;
+    std::vector<double> depthMm;
+    std::vector<std::vector<float>> clearanceMm; ///< [structure][sample]
+    std::vector<ClosestApproach> minima;         ///< per structure
+    /// The least clearance over every structure (structure "" when there are none).
+    ClosestApproach worst() const;
+    /// The samples within `marginMm` of a structure (what is drawn red), as [from, to] depth runs.
+    std::vector<std::pair<double, double>> within(double marginMm) const;
+    /// depth_mm,<name>_mm,... per sample.
+    std::string csv() const;
+    /// One line per structure: "ventricles: 4.2 mm at 38.0 mm depth" (and "(within the 3 mm margin)").
+    std::string text(double marginMm) const;
+};
+
+ClearanceProfile clearanceProfile(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
+                                  double toolRadiusMm, double stepMm = 0.25);
+
+/// The least clearance (mm, tool radius subtracted) of the straight path over every structure:
+/// exact to `resolutionMm` but faster than the profile, since a distance map changes by at most
+/// its own distance along the path (steps of the distance above the least so far).
+ClosestApproach pathClearance(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
+                              double toolRadiusMm, double resolutionMm = 0.25);
+
+/// Clearance of the path from each point to the target (threaded; `progress` gets 0..1).
+std::vector<float> riskMap(const std::vector<glm::dvec3>& entries, const glm::dvec3& target, const std::vector<Structure>& structures,
+                           double toolRadiusMm, const std::function<void(double)>& progress = {});
+
+/// Candidate entries around `entry`: the lines from the target through the points of a disc of
+/// radius `withinMm` about the entry (perpendicular to the current path, every `spacingMm`), each
+/// placed where it meets the head's surface from outside (`onSurface(p)` true inside the
+/// surface: the skin or the bone, the kind the current entry sits on).
+std::vector<glm::dvec3> candidateEntries(const glm::dvec3& entry, const glm::dvec3& target, double withinMm, double spacingMm,
+                                         const std::function<bool(const glm::dvec3&)>& onSurface);
+
+struct Suggestion {
+    glm::dvec3 entry{0.0};
+    ClosestApproach clearance; ///< of the suggested path
+    ClosestApproach current;   ///< of the current path
+    double movedMm = 0;        ///< from the current entry
+    std::size_t candidates = 0;
+};
+
+/// The candidate of greatest clearance (ties: the nearest to the current entry); nullopt when
+/// there is no structure or no candidate. Never worse than the current entry (which is a candidate).
+std::optional<Suggestion> suggestEntry(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
+                                       double toolRadiusMm, double withinMm, const std::function<bool(const glm::dvec3&)>& onSurface,
+                                       double spacingMm = 1.0);
+
+} // namespace trephine::risk

@@ -1,0 +1,135 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// Structures at risk on a phantom: a tube of known radius beside a slanted trajectory. The
+// clearance profile against the analytic distance, the risk map's value at an entry against the
+// analytic clearance of its path, and the suggested entry moving away from the tube.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "planning/risk/risk.h"
+#include "simulation/image/distance_map.h"
+
+using namespace trephine;
+
+namespace {
+constexpr double kTubeX = 10.0, kTubeR = 3.0, kHeadR = 60.0; // the tube runs along z through (10, 0)
+
+/// A 0.8 × 0.8 × 1.5 mm grid over the head with a structure where `in(p)`.
+template <class In> risk::Structure structure(const char* name, In&& in) {
+    ImageGeometry g;
+    g.dims = {160, 160, 84};
+    g.spacing = {0.8, 0.8, 1.5};
+    g.origin = {-64.0, -64.0, -62.0};
+    std::vector<std::uint8_t> m(g.voxelCount());
+    for (int k = 0; k < g.dims.z; ++k)
+        for (int j = 0; j < g.dims.y; ++j)
+            for (int i = 0; i < g.dims.x; ++i) {
+                const glm::dvec3 p = g.indexToPatient(glm::dvec3(i, j, k));
+                m[g.linearIndex(i, j, k)] = in(p);
+            }
+    return {name, signedDistanceMm(Image(g, std::move(m), Modality::Mask), [](double v) { return v > 0.5; })};
+}
+
+risk::Structure tube() {
+    return structure("vessel", [](const glm::dvec3& p) { return std::hypot(p.x - kTubeX, p.y) <= kTubeR; });
+}
+
+/// The analytic clearance of a point: its distance to the tube's surface less the tool's radius.
+double exactAt(const glm::dvec3& p, double toolR) { return std::hypot(p.x - kTubeX, p.y) - kTubeR - toolR; }
+
+/// The analytic least clearance of a straight path (finely sampled: the distance is smooth).
+double exactPath(const glm::dvec3& a, const glm::dvec3& b, double toolR) {
+    double m = 1e9;
+    for (int i = 0; i <= 20000; ++i) m = std::min(m, exactAt(a + (b - a) * (double(i) / 20000.0), toolR));
+    return m;
+}
+
+bool inHead(const glm::dvec3& p) { return glm::length(p) <= kHeadR; }
+} // namespace
+
+TEST(Risk, ClearanceProfileIsTheAnalyticDistanceWithinAVoxel) {
+    const std::vector<risk::Structure> s = {tube()};
+    const glm::dvec3 entry(-6.0, 2.0, 45.0), target(5.0, 0.5, -30.0); // slanted toward the tube
+    const double toolR = 1.5;
+    const risk::ClearanceProfile p = risk::clearanceProfile(entry, target, s, toolR, 0.5);
+    ASSERT_EQ(p.names.size(), 1u);
+    ASSERT_EQ(p.depthMm.size(), p.clearanceMm[0].size());
+    EXPECT_NEAR(p.depthMm.back(), glm::length(target - entry), 1e-9);
+    const glm::dvec3 dir = glm::normalize(target - entry);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < p.depthMm.size(); ++i)
+        worst = std::max(worst, std::abs(double(p.clearanceMm[0][i]) - exactAt(entry + dir * p.depthMm[i], toolR)));
+    EXPECT_LT(worst, 1.5) << "within a voxel (the largest spacing)";
+    // The closest approach: at the target, where the path ends nearest the tube.
+    const risk::ClosestApproach w = p.worst();
+    EXPECT_EQ(w.structure, "vessel");
+    EXPECT_NEAR(w.clearanceMm, exactPath(entry, target, toolR), 1.5);
+    EXPECT_NEAR(w.depthMm, glm::length(target - entry), 1.0);
+    // Red where within 3 mm: one run, ending at the target.
+    const auto runs = p.within(3.0);
+    ASSERT_EQ(runs.size(), 1u);
+    EXPECT_NEAR(runs[0].second, p.depthMm.back(), 1e-9);
+    EXPECT_GT(runs[0].first, 0.0);
+    EXPECT_NE(p.csv().find("depth_mm,vessel_mm"), std::string::npos);
+    EXPECT_NE(p.text(3.0).find("within the margin"), std::string::npos) << p.text(3.0);
+    // The fast path clearance agrees with the dense profile.
+    const risk::ClosestApproach f = risk::pathClearance(entry, target, s, toolR);
+    EXPECT_NEAR(f.clearanceMm, w.clearanceMm, 0.3);
+}
+
+TEST(Risk, RiskMapIsTheAnalyticClearanceOfEachPath) {
+    const std::vector<risk::Structure> s = {tube()};
+    const glm::dvec3 target(0.0, 0.0, -10.0);
+    std::vector<glm::dvec3> entries;
+    for (double a = 0.0; a < 2.0 * M_PI; a += M_PI / 8.0)
+        for (double el : {0.3, 0.8, 1.3}) entries.push_back(kHeadR * glm::dvec3(std::cos(a) * std::cos(el), std::sin(a) * std::cos(el), std::sin(el)));
+    double last = -1.0;
+    const std::vector<float> c = risk::riskMap(entries, target, s, 1.0, [&](double f) {
+        EXPECT_GE(f, last);
+        last = f;
+    });
+    EXPECT_DOUBLE_EQ(last, 1.0);
+    ASSERT_EQ(c.size(), entries.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < entries.size(); ++i) worst = std::max(worst, std::abs(double(c[i]) - exactPath(entries[i], target, 1.0)));
+    EXPECT_LT(worst, 1.5);
+    // Paths from the tube's side come closer than those from the far side.
+    EXPECT_LT(c[0], c[3 * 8]); // azimuth 0 (toward +x, the tube) against azimuth π
+}
+
+TEST(Risk, SuggestedEntryMovesAwayFromTheVesselAndIsNeverWorse) {
+    // A ball of 4 mm radius (an aneurysm, say) 6 mm beside the straight path down to the target.
+    const glm::dvec3 ball(6.0, 0.0, 25.0);
+    const std::vector<risk::Structure> s = {structure("aneurysm", [&](const glm::dvec3& p) { return glm::length(p - ball) <= 4.0; })};
+    const glm::dvec3 target(0.0, 0.0, -5.0), entry(0.0, 0.0, kHeadR);
+    const double toolR = 1.0;
+    auto exact = [&](const glm::dvec3& a) {
+        double m = 1e9;
+        for (int i = 0; i <= 20000; ++i) m = std::min(m, glm::length(a + (target - a) * (double(i) / 20000.0) - ball) - 4.0 - toolR);
+        return m;
+    };
+    const auto sug = risk::suggestEntry(entry, target, s, toolR, 20.0, inHead);
+    ASSERT_TRUE(sug);
+    EXPECT_GT(sug->candidates, 1200u); // a 20 mm disc every 1 mm: 1257 points
+    EXPECT_NEAR(sug->current.clearanceMm, exact(entry), 1.5);
+    EXPECT_GE(sug->clearance.clearanceMm, sug->current.clearanceMm);
+    EXPECT_GT(sug->clearance.clearanceMm, sug->current.clearanceMm + 2.0) << "there is room to do better";
+    EXPECT_NEAR(sug->clearance.clearanceMm, exact(sug->entry), 1.5);
+    EXPECT_NEAR(glm::length(sug->entry), kHeadR, 0.1) << "on the head's surface";
+    EXPECT_LE(sug->movedMm, 20.0 * 1.2);
+    // Away from the ball: to the −x side.
+    EXPECT_LT(sug->entry.x, entry.x - 10.0);
+    // No structures: nothing to suggest.
+    EXPECT_FALSE(risk::suggestEntry(entry, target, {}, toolR, 20.0, inHead));
+}
+
+TEST(Risk, ATargetInsideAStructureAndDegenerateInputs) {
+    const std::vector<risk::Structure> s = {tube()};
+    const risk::ClosestApproach c = risk::pathClearance({kTubeX, 0.0, 50.0}, {kTubeX, 0.0, 0.0}, s, 0.5);
+    EXPECT_LT(c.clearanceMm, -2.0) << "the whole path runs inside the tube";
+    EXPECT_THROW(risk::clearanceProfile({1, 2, 3}, {1, 2, 3}, s, 1.0), Error);
+    EXPECT_THROW(risk::clearanceProfile({1, 2, 3}, {1, 2, 9}, s, 1.0, 0.0), Error);
+    // A path outside the structure's grid is far from it, not an error.
+    const risk::ClosestApproach far = risk::pathClearance({500, 500, 500}, {510, 500, 500}, s, 1.0);
+    EXPECT_GT(far.clearanceMm, 1e8);
+}
