@@ -2,6 +2,7 @@
 #include "app/cli.h"
 #include "app/simulation.h"
 
+#include <chrono>
 #include <cmath>
 #include <cctype>
 #include <cstdio>
@@ -12,6 +13,10 @@
 #include <CLI/CLI.hpp>
 
 #include "planning/brain/brain_model.h"
+#include "planning/brain/risk_structures.h"
+#include "planning/risk/risk.h"
+#include "simulation/common/atomic_file.h"
+#include "simulation/image/ray_march.h"
 #include "planning/plan/plan.h"
 #include "stylefx/io/library_io.h"
 #include "stylefx/render/styled_render.h"
@@ -173,7 +178,59 @@ void addCaseVerbs(CLI::App& app, int& rc) {
         std::printf("%s", rep.text().c_str());
         rc = 0;
     });
+
+    struct Risk {
+        std::string caseDir, name, mask;
+    };
+    auto r = std::make_shared<Risk>();
+    CLI::App* riskCmd = caseCmd->add_subcommand(
+        "risk", "Find the structures at risk in the registered MRI (ventricles, sulcal CSF) and save their distance maps");
+    riskCmd->add_option("--case", r->caseDir, "Case folder (with a brain model)")->required();
+    riskCmd->callback([r, &rc] {
+        const brain::RiskSegmentationReport rep = brain::segmentRiskStructures(r->caseDir, stderrProgress());
+        std::printf("%s", rep.text().c_str());
+        rc = 0;
+    });
+    CLI::App* addMask = caseCmd->add_subcommand("add-mask", "Add a label mask on the CT's grid as a structure at risk (NRRD, NIfTI, .seg.nrrd)");
+    addMask->add_option("--case", r->caseDir, "Case folder")->required();
+    addMask->add_option("--name", r->name, "Structure name (e.g. vessels)")->required();
+    addMask->add_option("--mask", r->mask, "Mask file: non-zero voxels are inside")->required();
+    addMask->callback([r, &rc] {
+        brain::addRiskMask(r->caseDir, r->name, r->mask);
+        std::printf("%s: added '%s' as a structure at risk\n", r->caseDir.c_str(), r->name.c_str());
+        rc = 0;
+    });
 }
+
+namespace {
+/// Clearance and warnings of each trajectory of a plan on a case (plan show / suggest).
+std::string describeRisk(const PatientCase& c, const plan::Plan& p, const std::vector<risk::Structure>& s, double toolMm,
+                         double marginMm, const std::string& csvPath) {
+    std::string out;
+    std::optional<Image> brainMask, cavity;
+    if (c.hasBrainModel()) brainMask = readImage(c.brainMaskCtPath()).image, cavity = readImage(c.cavityPath()).image;
+    for (const plan::Trajectory& t : p.trajectories) {
+        if (!t.complete()) continue;
+        for (const std::string& w : risk::checkTrajectory(*t.entry, *t.target, c.ct(), brainMask ? &*brainMask : nullptr, s,
+                                                          cavity ? &*cavity : nullptr))
+            out += t.name + ": warning: " + w + "\n";
+        if (s.empty()) continue;
+        const risk::ClearanceProfile prof = risk::clearanceProfile(*t.entry, *t.target, s, 0.5 * toolMm);
+        char b[160];
+        std::snprintf(b, sizeof b, "%s: clearance (a %.1f mm tool; margin %.1f mm)\n", t.name.c_str(), toolMm, marginMm);
+        out += b;
+        std::string lines = prof.text(marginMm);
+        for (std::size_t at = 0; at < lines.size();) {
+            const std::size_t e = lines.find('\n', at);
+            out += "  " + lines.substr(at, e - at + 1);
+            at = e + 1;
+        }
+        if (!csvPath.empty() && &t == p.current()) writeTextAtomically(csvPath, prof.csv());
+    }
+    if (s.empty()) out += "no structures at risk in the case (run 'trephine case risk --case " + c.folder() + "')\n";
+    return out;
+}
+} // namespace
 
 void addMeshVerbs(CLI::App& app, int& rc) {
     struct Args {
@@ -358,16 +415,60 @@ void addRenderVerb(CLI::App& app, int& rc) {
 
 void addPlanVerbs(CLI::App& app, int& rc) {
     struct Args {
-        std::string planFile, markupsFile, planOut, planCase, planName = "Trajectory 1", entryText, targetText;
-        double planRadius = 15.0;
+        std::string planFile, markupsFile, planOut, planCase, planName = "Trajectory 1", entryText, targetText, csvOut;
+        double planRadius = 15.0, toolMm = 2.0, marginMm = 3.0, withinMm = 15.0;
     };
     auto a = std::make_shared<Args>();
     CLI::App* planCmd = app.add_subcommand("plan", "Surgical plans: show, create, export to and import from 3D Slicer markups");
     planCmd->require_subcommand(1);
     CLI::App* planShow = planCmd->add_subcommand("show", "Print the trajectories, lengths and angles of a plan");
     planShow->add_option("--plan", a->planFile, "Plan file (.json)")->required();
+    planShow->add_option("--case", a->planCase, "Case folder: also the clearance to its structures at risk and the warnings");
+    planShow->add_option("--tool-mm", a->toolMm, "Tool diameter for the clearance (mm, default 2)");
+    planShow->add_option("--margin-mm", a->marginMm, "Clearance below this is flagged (mm, default 3)");
+    planShow->add_option("--csv", a->csvOut, "Write the selected trajectory's clearance profile (depth, per structure) as CSV");
     planShow->callback([a, &rc] {
-        std::printf("%s", plan::describe(plan::loadPlan(a->planFile)).c_str());
+        const plan::Plan p = plan::loadPlan(a->planFile);
+        std::printf("%s", plan::describe(p).c_str());
+        if (!a->planCase.empty()) {
+            const PatientCase c = PatientCase::open(a->planCase);
+            std::printf("%s", describeRisk(c, p, brain::loadRiskStructures(c), a->toolMm, a->marginMm, a->csvOut).c_str());
+        }
+        rc = 0;
+    });
+    CLI::App* planSuggest = planCmd->add_subcommand("suggest", "The entry of greatest clearance near the selected trajectory's entry");
+    planSuggest->add_option("--case", a->planCase, "Case folder (with structures at risk)")->required();
+    planSuggest->add_option("--plan", a->planFile, "Plan file (.json)")->required();
+    planSuggest->add_option("--within-mm", a->withinMm, "Search radius about the current entry (mm, default 15)");
+    planSuggest->add_option("--tool-mm", a->toolMm, "Tool diameter (mm, default 2)");
+    planSuggest->add_option("--out", a->planOut, "Write the plan with the suggested entry here (default: only print it)");
+    planSuggest->callback([a, &rc] {
+        const PatientCase c = PatientCase::open(a->planCase);
+        plan::Plan p = plan::loadPlan(a->planFile, caseBounds(c));
+        plan::Trajectory* t = p.current();
+        if (!t || !t->complete()) throw Error(a->planFile + ": no selected trajectory with an entry and a target");
+        const std::vector<risk::Structure> s = brain::loadRiskStructures(c);
+        if (s.empty()) throw Error(a->planCase + ": no structures at risk (run 'trephine case risk --case " + a->planCase + "')");
+        // The candidates sit on the surface the current entry sits on: the skin, or the bone.
+        const Image& ct = c.ct();
+        const bool onBone = ct.samplePatient(*t->entry, hu::kAir) >= hu::kBone - 100.0;
+        const double level = onBone ? hu::kBone : hu::kSkin;
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto sug = risk::suggestEntry(*t->entry, *t->target, s, 0.5 * a->toolMm, a->withinMm,
+                                            [&](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= level; });
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (!sug) throw Error("suggest: no candidate entry found");
+        std::printf("%s: current entry %.1f, %.1f, %.1f: clearance %.1f mm (%s at %.1f mm depth)\n", t->name.c_str(), t->entry->x,
+                    t->entry->y, t->entry->z, sug->current.clearanceMm, sug->current.structure.c_str(), sug->current.depthMm);
+        std::printf("suggested entry %.1f, %.1f, %.1f (%.1f mm away, on the %s): clearance %.1f mm (%s at %.1f mm depth); "
+                    "%zu candidates within %.0f mm in %.2f s\n",
+                    sug->entry.x, sug->entry.y, sug->entry.z, sug->movedMm, onBone ? "bone" : "skin", sug->clearance.clearanceMm,
+                    sug->clearance.structure.c_str(), sug->clearance.depthMm, sug->candidates, a->withinMm, secs);
+        if (!a->planOut.empty()) {
+            t->entry = sug->entry;
+            plan::savePlan(p, a->planOut);
+            std::printf("wrote %s\n", a->planOut.c_str());
+        }
         rc = 0;
     });
     CLI::App* planNew = planCmd->add_subcommand("new", "Write a plan with one trajectory");

@@ -23,10 +23,10 @@ trephine_warnings(trephine_mesh_vtu)
 if(NOT TREPHINE_CORE_ONLY)
 # The brain model: cavity segmentation, registration (ITK, one translation unit), surface (VTK)
 # and meshing (TetGen).
-add_library(trephine_brain STATIC brain/masks.cpp brain/registration.cpp brain/surface.cpp brain/brain_model.cpp)
+add_library(trephine_brain STATIC brain/masks.cpp brain/registration.cpp brain/surface.cpp brain/brain_model.cpp brain/risk_structures.cpp)
 target_include_directories(trephine_brain PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(trephine_brain SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
-target_link_libraries(trephine_brain PUBLIC trephine_case trephine_tetgen trephine_mesh_vtu trephine_viewer_vtk PRIVATE ${ITK_LIBRARIES} nlohmann_json::nlohmann_json)
+target_link_libraries(trephine_brain PUBLIC trephine_case trephine_risk trephine_tetgen trephine_mesh_vtu trephine_viewer_vtk PRIVATE ${ITK_LIBRARIES} nlohmann_json::nlohmann_json)
 trephine_warnings(trephine_brain)
 endif()
 

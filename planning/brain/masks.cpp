@@ -8,6 +8,8 @@
 #include <limits>
 #include <vector>
 
+#include "simulation/image/distance_map.h"
+
 namespace trephine::brain {
 
 namespace {
@@ -19,72 +21,13 @@ const std::vector<std::uint8_t>& bits(const Image& m) {
 
 Image like(const Image& m) { return Image(m.geometry(), PixelType::UInt8, Modality::Mask); }
 
-/// 1D squared Euclidean distance transform (Felzenszwalb & Huttenlocher) of f, with sample
-/// spacing h, in place.
-void edt1d(std::vector<double>& f, double h, std::vector<double>& d, std::vector<int>& v, std::vector<double>& z) {
-    const int n = int(f.size());
-    d.resize(std::size_t(n));
-    v.resize(std::size_t(n));
-    z.resize(std::size_t(n) + 1);
-    int k = 0;
-    v[0] = 0;
-    z[0] = -std::numeric_limits<double>::infinity();
-    z[1] = std::numeric_limits<double>::infinity();
-    const double h2 = h * h;
-    for (int q = 1; q < n; ++q) {
-        double s;
-        for (;;) {
-            const int p = v[std::size_t(k)];
-            s = ((f[std::size_t(q)] + h2 * q * q) - (f[std::size_t(p)] + h2 * p * p)) / (2.0 * h2 * (q - p));
-            if (s <= z[std::size_t(k)] && k > 0) --k;
-            else break;
-        }
-        if (s <= z[std::size_t(k)]) { // k == 0 and still dominated: replace
-            v[0] = q;
-            z[1] = std::numeric_limits<double>::infinity();
-            continue;
-        }
-        ++k;
-        v[std::size_t(k)] = q;
-        z[std::size_t(k)] = s;
-        z[std::size_t(k) + 1] = std::numeric_limits<double>::infinity();
-    }
-    k = 0;
-    for (int q = 0; q < n; ++q) {
-        while (z[std::size_t(k) + 1] < q) ++k;
-        const int p = v[std::size_t(k)];
-        d[std::size_t(q)] = h2 * (q - p) * (q - p) + f[std::size_t(p)];
-    }
-    f.swap(d);
-}
-
-/// Squared distance (mm²) from every voxel to the nearest voxel where `seed` is true.
-std::vector<double> squaredDistance(const Image& m, bool seedValue) {
-    const ImageGeometry& g = m.geometry();
+/// Squared distance (mm²) from every voxel to the nearest voxel where `seed` is true (the core's
+/// exact transform, simulation/image/distance_map.h).
+std::vector<float> squaredDistance(const Image& m, bool seedValue) {
     const auto& b = bits(m);
-    const double inf = 1e30;
-    std::vector<double> dist(b.size());
-    for (std::size_t i = 0; i < b.size(); ++i) dist[i] = (b[i] != 0) == seedValue ? 0.0 : inf;
-    std::vector<double> f, d, z;
-    std::vector<int> v;
-    const int nx = g.dims.x, ny = g.dims.y, nz = g.dims.z;
-    for (int axis = 0; axis < 3; ++axis) {
-        const int n = g.dims[axis];
-        f.resize(std::size_t(n));
-        const int o1 = axis == 0 ? ny : nx, o2 = axis == 2 ? ny : nz;
-        for (int b2 = 0; b2 < o2; ++b2)
-            for (int b1 = 0; b1 < o1; ++b1) {
-                auto idx = [&](int t) {
-                    if (axis == 0) return g.linearIndex(t, b1, b2);
-                    if (axis == 1) return g.linearIndex(b1, t, b2);
-                    return g.linearIndex(b1, b2, t);
-                };
-                for (int t = 0; t < n; ++t) f[std::size_t(t)] = dist[idx(t)];
-                edt1d(f, g.spacing[axis], d, v, z);
-                for (int t = 0; t < n; ++t) dist[idx(t)] = f[std::size_t(t)];
-            }
-    }
-    return dist;
+    std::vector<std::uint8_t> seed(b.size());
+    for (std::size_t i = 0; i < b.size(); ++i) seed[i] = (b[i] != 0) == seedValue;
+    return squaredDistanceToSeedsMm2(m.geometry(), seed);
 }
 
 /// Flood fill over voxels equal to `value` from the given seeds (6-connected); marks `reached`.
@@ -122,7 +65,7 @@ Image dilate(const Image& mask, double r) {
     const auto d = squaredDistance(mask, true);
     Image out = like(mask);
     auto& o = std::get<std::vector<std::uint8_t>>(out.buffer());
-    for (std::size_t i = 0; i < d.size(); ++i) o[i] = d[i] <= r * r;
+    for (std::size_t i = 0; i < d.size(); ++i) o[i] = double(d[i]) <= r * r;
     return out;
 }
 
@@ -130,7 +73,7 @@ Image erode(const Image& mask, double r) {
     const auto d = squaredDistance(mask, false);
     Image out = like(mask);
     auto& o = std::get<std::vector<std::uint8_t>>(out.buffer());
-    for (std::size_t i = 0; i < d.size(); ++i) o[i] = d[i] > r * r;
+    for (std::size_t i = 0; i < d.size(); ++i) o[i] = double(d[i]) > r * r;
     return out;
 }
 

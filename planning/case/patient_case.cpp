@@ -140,6 +140,19 @@ PatientCase PatientCase::fromJson(const std::string& text, const std::string& fo
             };
             c.m_brain = BrainFiles{name("mesh"), name("brain_mask_ct"), name("cavity"), name("transform")};
         }
+        if (j.contains("risk")) {
+            const json& r = j["risk"];
+            if (!r.is_object() || !r.contains("structures") || !r["structures"].is_array())
+                throw Error(file + ": risk.structures must be a list");
+            for (const json& e : r["structures"]) {
+                if (!e.is_object() || !e.contains("name") || !e["name"].is_string() || !e.contains("sdf") || !e["sdf"].is_string())
+                    throw Error(file + ": each of risk.structures needs a name and an sdf file");
+                const std::string n = e["sdf"].get<std::string>();
+                if (n.empty() || fs::path(n).is_absolute() || n.find("..") != std::string::npos)
+                    throw Error(file + ": risk structure '" + e["name"].get<std::string>() + "' must name a file inside the case folder, not '" + n + "'");
+                c.m_risk.push_back({e["name"].get<std::string>(), n});
+            }
+        }
         if (v["ct"].contains("window") && v["ct"]["window"].is_array() && v["ct"]["window"].size() == 2) {
             c.ctWindowLevel = v["ct"]["window"][0].get<double>();
             c.ctWindowWidth = v["ct"]["window"][1].get<double>();
@@ -172,6 +185,13 @@ std::string PatientCase::brainMeshPath() const { return brainFile(&BrainFiles::m
 std::string PatientCase::brainMaskCtPath() const { return brainFile(&BrainFiles::brainMaskCt, "brain mask on the CT grid"); }
 std::string PatientCase::cavityPath() const { return brainFile(&BrainFiles::cavity, "intracranial cavity"); }
 std::string PatientCase::transformPath() const { return brainFile(&BrainFiles::transform, "MRI-to-CT transform"); }
+std::string PatientCase::riskPath(const RiskFile& f) const {
+    const fs::path p = fs::path(m_folder) / f.sdf;
+    std::error_code ec;
+    if (!fs::exists(p, ec))
+        throw Error(p.string() + ": the case's structure '" + f.name + "' is missing (run 'trephine case risk --case " + m_folder + "')");
+    return p.string();
+}
 std::string PatientCase::planPath() const { return (fs::path(m_folder) / kPlanFile).string(); }
 
 const Image& PatientCase::ct() const {

@@ -74,6 +74,13 @@ class PatientCase {
     /// The case's surgical plan (autosaved by Planning): a path in the folder whether or not the
     /// plan exists yet.
     std::string planPath() const;
+    /// Structures at risk (case.json "risk"): each a signed distance map on the CT grid.
+    struct RiskFile {
+        std::string name, sdf; ///< sdf: relative to the folder
+    };
+    const std::vector<RiskFile>& riskFiles() const { return m_risk; }
+    /// The file of a structure; throws Error naming it when missing.
+    std::string riskPath(const RiskFile& f) const;
     static constexpr const char* kPlanFile = "plan.json";
 
   private:
@@ -84,6 +91,7 @@ class PatientCase {
         std::string mesh, brainMaskCt, cavity, transform; ///< relative to the folder
     };
     std::optional<BrainFiles> m_brain;
+    std::vector<RiskFile> m_risk;
     std::string brainFile(const std::string BrainFiles::*which, const char* what) const;
     mutable std::optional<Image> m_ctImage, m_mriImage, m_maskImage;
 };

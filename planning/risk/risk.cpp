@@ -180,4 +180,66 @@ std::optional<Suggestion> suggestEntry(const glm::dvec3& entry, const glm::dvec3
     return s;
 }
 
+std::vector<std::string> checkTrajectory(const glm::dvec3& entry, const glm::dvec3& target, const Image& ct, const Image* brainMask,
+                                         const std::vector<Structure>& structures, const Image* cavity) {
+    std::vector<std::string> w;
+    char b[320];
+    const double len = glm::length(target - entry);
+    if (!(len > 0)) return {"the entry and the target are the same point"};
+    const glm::dvec3 dir = (target - entry) / len;
+    if (ct.samplePatient(entry, hu::kAir) < hu::kSkin) {
+        MarchOptions m;
+        m.tMax = len;
+        m.step = 0.25;
+        m.bisections = 4;
+        const auto t = firstCrossing(entry, dir, m, [&](const glm::dvec3& p) { return ct.samplePatient(p, hu::kAir) >= hu::kSkin; });
+        if (!t) std::snprintf(b, sizeof b, "the entry lies in the air and the trajectory never meets the skin on its way to the target");
+        else if (*t > 2.0) std::snprintf(b, sizeof b, "the entry lies in the air, %.1f mm in front of the skin along the trajectory", *t);
+        else b[0] = 0;
+        if (b[0]) w.push_back(b);
+    }
+    else if (ct.samplePatient(entry, hu::kAir) < hu::kBonePick && !(brainMask && brainMask->samplePatient(entry, 0.0) >= 0.5)) {
+        // In soft tissue: an entry belongs on the skin or the skull, so say how deep under the
+        // skin it is (back along the trajectory, outward) when that is more than a few mm.
+        MarchOptions m;
+        m.tMax = 150.0;
+        m.step = 0.25;
+        m.bisections = 4;
+        const auto t = firstCrossing(entry, -dir, m, [&](const glm::dvec3& p) { return ct.samplePatient(p, hu::kAir) < hu::kSkin; });
+        const auto bone = firstCrossing(entry, dir, m, [&](const glm::dvec3& p) { return ct.samplePatient(p, hu::kAir) >= hu::kBone; });
+        if (t && *t > 5.0) {
+            std::snprintf(b, sizeof b, "the entry lies in soft tissue %.1f mm under the skin along the trajectory, not on the skin or the skull%s",
+                          *t, bone ? "" : " (and the trajectory meets no bone on its way to the target)");
+            w.push_back(b);
+        }
+    }
+    const bool inBrain = brainMask && brainMask->samplePatient(entry, 0.0) >= 0.5;
+    if (inBrain) w.push_back("the entry lies inside the brain, below the skull");
+    if (cavity && !inBrain && cavity->samplePatient(entry, 0.0) < 0.5) {
+        // Over the cranium the skin, the scalp and the skull take 5-15 mm before the cavity; a
+        // path through the face, the orbit or the neck takes far more (or never gets there).
+        MarchOptions m;
+        m.tMax = len;
+        m.step = 0.25;
+        const auto skin = firstCrossing(entry, dir, m, [&](const glm::dvec3& p) { return ct.samplePatient(p, hu::kAir) >= hu::kSkin; });
+        const auto cav = firstCrossing(entry, dir, m, [&](const glm::dvec3& p) { return cavity->samplePatient(p, 0.0) >= 0.5; });
+        if (skin && !cav) w.push_back("the trajectory never enters the intracranial cavity");
+        else if (skin && cav && *cav - *skin > 25.0) {
+            std::snprintf(b, sizeof b,
+                          "the entry is not over the cranium: the trajectory runs %.1f mm from the skin to the intracranial cavity "
+                          "(through the face, the orbit or the skull base; over the cranium it takes 5-15 mm)",
+                          *cav - *skin);
+            w.push_back(b);
+        }
+    }
+    for (const Structure& s : structures) {
+        const double d = s.distanceAt(target);
+        if (d < 0) {
+            std::snprintf(b, sizeof b, "the target lies inside the %s (%.1f mm from its boundary)", s.name.c_str(), -d);
+            w.push_back(b);
+        }
+    }
+    return w;
+}
+
 } // namespace trephine::risk

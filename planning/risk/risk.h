@@ -85,4 +85,12 @@ std::optional<Suggestion> suggestEntry(const glm::dvec3& entry, const glm::dvec3
                                        double toolRadiusMm, double withinMm, const std::function<bool(const glm::dvec3&)>& onSurface,
                                        double spacingMm = 1.0);
 
+/// What is wrong with a trajectory before anyone drills it, as sentences (empty: nothing): an
+/// entry in the air in front of the head (with its distance to the skin along the path), deep in
+/// soft tissue, inside the brain, or not over the cranium (the path runs through more than 25 mm
+/// of face or neck from the skin to the intracranial cavity); a target inside a structure (with
+/// how deep). `brainMask` and `cavity` (the case's masks on the CT grid) may be null.
+std::vector<std::string> checkTrajectory(const glm::dvec3& entry, const glm::dvec3& target, const Image& ct, const Image* brainMask,
+                                         const std::vector<Structure>& structures, const Image* cavity = nullptr);
+
 } // namespace trephine::risk
