@@ -364,6 +364,12 @@ int runRender(const RenderArgs& a) {
     if (!a.renderPlan.empty()) {
         const plan::Plan p = plan::loadPlan(a.renderPlan, caseBounds(c));
         ro.trajectories = overlaysOf(p);
+        // Red where a path comes within 3 mm (a 2 mm tool) of a structure at risk of the case.
+        const std::vector<risk::Structure> s = brain::loadRiskStructures(c);
+        if (!s.empty())
+            for (viewer::TrajectoryOverlay& o : ro.trajectories)
+                if (o.entry && o.target && glm::length(*o.target - *o.entry) > 0)
+                    o.nearRuns = risk::clearanceProfile(*o.entry, *o.target, s, 1.0).within(3.0);
     }
     ro.alongMm = a.alongMm;
     if (!a.renderStyles.empty()) {

@@ -52,7 +52,22 @@ namespace {
 
 using Colour = std::array<double, 3>;
 constexpr Colour kEntryColour{0.2, 1.0, 0.3}, kTargetColour{1.0, 0.25, 0.2}, kTrajColour{0.3, 0.95, 1.0},
-    kCraniotomyColour{1.0, 0.65, 0.15};
+    kCraniotomyColour{1.0, 0.65, 0.15}, kRiskColour{1.0, 0.1, 0.1};
+
+/// The red runs of a trajectory (TrajectoryOverlay::nearRuns) as segments in the patient frame.
+std::vector<std::pair<glm::dvec3, glm::dvec3>> nearSegments(const TrajectoryOverlay& t) {
+    std::vector<std::pair<glm::dvec3, glm::dvec3>> out;
+    if (!t.entry || !t.target) return out;
+    const double len = glm::length(*t.target - *t.entry);
+    if (!(len > 0)) return out;
+    const glm::dvec3 dir = (*t.target - *t.entry) / len;
+    for (const auto& [a, b] : t.nearRuns) {
+        // A run of one sample still shows: at least 1 mm long.
+        const double lo = std::clamp(std::min(a, b - 1.0), 0.0, len), hi = std::clamp(std::max(b, a + 1.0), 0.0, len);
+        out.push_back({*t.entry + dir * lo, *t.entry + dir * hi});
+    }
+    return out;
+}
 
 /// Line cells with one RGB colour per cell.
 struct LineBuilder {
@@ -311,6 +326,7 @@ void VolumeScene::setTrajectories(const std::vector<TrajectoryOverlay>& ts) {
             }
         if (!t.entry || !t.target || glm::length(*t.target - *t.entry) <= 0.0) continue;
         lines.polyline({*t.entry, *t.target}, false, kTrajColour, dim);
+        for (const auto& [a, b] : nearSegments(t)) lines.polyline({a, b}, false, kRiskColour, 1.0);
         const glm::dvec3 dir = glm::normalize(*t.target - *t.entry);
         // The disc sits on the skull at the entry, lifted 1 mm outwards so it is not buried.
         const std::vector<glm::dvec3> ring = circle(*t.entry - dir, dir, t.craniotomyRadiusMm);
@@ -606,6 +622,7 @@ void SliceScene::update(int width, int height) {
                     const bool front = dist(0.5 * (a + b)) >= 0.0;
                     lb.polyline({toScene(a), toScene(b)}, false, kTrajColour, dim * (front ? 1.0 : 0.45));
                 }
+                for (const auto& [a, b] : nearSegments(t)) lb.polyline({toScene(a), toScene(b)}, false, kRiskColour, 1.0);
                 if (glm::length(*t.target - *t.entry) > 0.0) {
                     std::vector<glm::dvec3> ring;
                     for (const glm::dvec3& q : circle(*t.entry, *t.target - *t.entry, t.craniotomyRadiusMm)) ring.push_back(toScene(q));

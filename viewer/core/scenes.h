@@ -34,6 +34,9 @@ struct TrajectoryOverlay {
     std::optional<glm::dvec3> entry, target;
     double craniotomyRadiusMm = 15.0;
     bool selected = false;
+    /// Depth ranges (mm from the entry) where the path comes within the margin of a structure at
+    /// risk: drawn red over the trajectory in every view.
+    std::vector<std::pair<double, double>> nearRuns;
 };
 
 /// How the 3D view draws the CT: full volume rendering with the preset's transfer functions, or
