@@ -38,6 +38,7 @@
 #include <vtkInteractorStyleUser.h>
 #include <vtkRenderer.h>
 
+#include "planning/brain/risk_structures.h"
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
 #include "simulation/common/atomic_file.h"
@@ -271,8 +272,15 @@ bool MainWindow::openCase(const QString& folder) {
         Image ct = c.ct();
         std::optional<Image> mri;
         if (c.hasMri()) mri = c.mri();
+        std::vector<risk::Structure> structures;
+        try {
+            structures = brain::loadRiskStructures(c);
+        } catch (const std::exception& e) { // the case opens without them; the user is told
+            statusBar()->showMessage(QString::fromStdString(e.what()));
+        }
         m_ct = std::move(ct);
         m_mri = std::move(mri);
+        m_risk = std::move(structures);
         m_caseName = QString::fromStdString(c.name());
         if (m_brainLayer) showBrainVolume(false);
         m_caseFolder = c.folder();
@@ -534,7 +542,10 @@ void MainWindow::showPlan(const plan::Plan& p) {
     std::vector<viewer::TrajectoryOverlay> ov;
     for (std::size_t i = 0; i < p.trajectories.size(); ++i) {
         const plan::Trajectory& t = p.trajectories[i];
-        ov.push_back({t.entry, t.target, t.craniotomyRadiusMm, int(i) == p.selected});
+        ov.push_back({t.entry, t.target, t.craniotomyRadiusMm, int(i) == p.selected, {}});
+        // Red within 3 mm (a 2 mm tool) of a structure at risk.
+        if (!m_risk.empty() && t.complete() && t.lengthMm() > 0)
+            ov.back().nearRuns = risk::clearanceProfile(*t.entry, *t.target, m_risk, 1.0).within(3.0);
     }
     for (auto& sc : m_sliceScenes) sc->setTrajectories(ov);
     renderSlices();
@@ -920,6 +931,7 @@ bool MainWindow::openCt(const QString& file) {
         m_caseName = QFileInfo(file).fileName();
         if (m_brainLayer) showBrainVolume(false);
         m_caseFolder.clear();
+        m_risk.clear();
         showCt();
         return true;
     } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include <QMainWindow>
 #include <QString>
 
+#include "planning/risk/risk.h"
 #include "planning/plan/plan.h"
 #include "simulation/image/image.h"
 
@@ -134,6 +135,7 @@ class MainWindow : public QMainWindow {
     std::unique_ptr<viewer::VolumeScene> m_volumeScene;
     std::array<std::unique_ptr<viewer::SliceScene>, 3> m_sliceScenes;
     std::optional<Image> m_ct, m_mri;
+    std::vector<risk::Structure> m_risk; ///< the case's structures at risk (trajectories red within 3 mm)
     std::string m_caseFolder;
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     QAction* m_brainAction = nullptr;
