@@ -330,6 +330,7 @@ void MainWindow::buildPlanMenus() {
     m_placeEntry->setShortcut(QKeySequence("E"));
     pm->addAction("Delete target", this, [this] { deletePoint(Placing::Target); });
     pm->addAction("Delete entry", this, [this] { deletePoint(Placing::Entry); });
+    pm->addAction("S&uggest entry (greatest clearance within 15 mm)", this, [this] { suggestEntry(15.0); });
     pm->addSeparator();
     pm->addAction("&Open plan…", this, [this] {
         const QString f = QFileDialog::getOpenFileName(this, "Open plan", {}, "Plans (*.json);;All files (*)");
@@ -439,6 +440,33 @@ void MainWindow::deletePoint(Placing which) {
     if (!t) return;
     (which == Placing::Target ? t->target : t->entry).reset();
     m_plan.apply(p, which == Placing::Target ? "delete target" : "delete entry");
+}
+
+void MainWindow::suggestEntry(double withinMm) {
+    plan::Plan p = m_plan.plan();
+    plan::Trajectory* t = p.current();
+    if (!m_ct || !t || !t->complete()) return fail("Suggest entry: place a target and an entry first.");
+    if (m_risk.empty())
+        return fail("Suggest entry: the case has no structures at risk (run 'trephine case risk --case " + QString::fromStdString(m_caseFolder) +
+                    "').");
+    // On the surface the current entry sits on: the bone, or the skin.
+    const Image& ct = *m_ct;
+    const double level = ct.samplePatient(*t->entry, hu::kAir) >= hu::kBone - 100.0 ? hu::kBone : hu::kSkin;
+    const auto sug = risk::suggestEntry(*t->entry, *t->target, m_risk, 1.0, withinMm,
+                                        [&](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= level; });
+    if (!sug) return fail("Suggest entry: no candidate entry on the head within " + QString::number(withinMm) + " mm.");
+    char msg[240];
+    if (sug->movedMm < 0.05) {
+        std::snprintf(msg, sizeof msg, "The entry already has the greatest clearance within %.0f mm: %.1f mm (%s).", withinMm,
+                      sug->current.clearanceMm, sug->current.structure.c_str());
+        statusBar()->showMessage(msg);
+        return;
+    }
+    t->entry = sug->entry;
+    m_plan.apply(p, "suggest entry");
+    std::snprintf(msg, sizeof msg, "Suggested entry %.1f mm away: clearance %.1f mm (%s) instead of %.1f mm (%s).", sug->movedMm,
+                  sug->clearance.clearanceMm, sug->clearance.structure.c_str(), sug->current.clearanceMm, sug->current.structure.c_str());
+    statusBar()->showMessage(msg);
 }
 
 Placing MainWindow::markerAt(int pane, const QPointF& pos) const {

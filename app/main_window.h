@@ -117,6 +117,8 @@ class MainWindow : public QMainWindow {
     void showCt();
     void showSlices(const Image* image, bool ctWindow);
     void fail(const QString& message);
+    /// Plan ▸ Suggest entry: the entry of greatest clearance within `withinMm`, one undoable edit.
+    void suggestEntry(double withinMm);
     bool eventFilter(QObject* watched, QEvent* event) override;
     void buildPlanMenus();
     void planChanged();
