@@ -290,6 +290,7 @@ struct RenderArgs {
     std::vector<double> window;
     std::string renderPlan;
     double alongMm = -1.0;
+    double riskMapMm = 0.0; ///< 3D: the clearance map within this radius of the entry
     bool renderBrain = false, brainVolume = false, smoothGradients = false, smoothRay = false, noSkull = false;
     std::string brainMode = "fvr";
     double pushMm = 0.0;
@@ -370,6 +371,23 @@ int runRender(const RenderArgs& a) {
             for (viewer::TrajectoryOverlay& o : ro.trajectories)
                 if (o.entry && o.target && glm::length(*o.target - *o.entry) > 0)
                     o.nearRuns = risk::clearanceProfile(*o.entry, *o.target, s, 1.0).within(3.0);
+        const plan::Trajectory* cur = p.current();
+        if (a.riskMapMm > 0) {
+            if (s.empty()) throw Error(a.renderCase + ": no structures at risk for --risk-map (run 'trephine case risk --case " + a.renderCase + "')");
+            if (!cur || !cur->complete()) throw Error(a.renderPlan + ": --risk-map needs a selected trajectory with an entry and a target");
+            // On the bone's outer surface (what the 3D view shows), every 1 mm within the radius.
+            const Image& ct = c.ct();
+            const risk::RiskGrid g = risk::riskGridAround(*cur->entry, *cur->target, s, 1.0, a.riskMapMm, 1.0,
+                                                          [&](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= hu::kBone; });
+            std::size_t nValid = 0;
+            for (std::uint8_t v : g.valid) nValid += v;
+            std::fprintf(stderr, "risk map: %zu entries within %.0f mm scored in %.2f s\n", nValid, a.riskMapMm, g.seconds);
+            // Lifted 1.5 mm off the bone along each path so the volume's surface does not hide it.
+            std::vector<glm::dvec3> lifted = g.points;
+            for (std::size_t i = 0; i < lifted.size(); ++i)
+                if (g.valid[i]) lifted[i] += 1.5 * glm::normalize(lifted[i] - *cur->target);
+            ro.clearanceMap = {lifted, g.valid, 2 * g.n + 1, g.clearanceMm, 3.0};
+        }
     }
     ro.alongMm = a.alongMm;
     if (!a.renderStyles.empty()) {
@@ -396,6 +414,7 @@ void addRenderVerb(CLI::App& app, int& rc) {
         ->check(CLI::IsMember({"3d", "axial", "sagittal", "coronal", "trajectory"}));
     render->add_option("--plan", a->renderPlan, "Draw this plan's trajectories and craniotomies (slices centred on the target)");
     render->add_option("--along", a->alongMm, "Trajectory view: distance from the entry in mm (default: half way)");
+    render->add_option("--risk-map", a->riskMapMm, "3D with --plan: colour the head by the clearance of the path from each entry within this radius (mm)");
     render->add_option("--size", a->size, "WIDTHxHEIGHT in pixels (default 512x512)");
     render->add_option("--preset", a->preset, "3D transfer-function preset (CT-Bone, CT-Skin)");
     render->add_option("--window", a->window, "Slice window LEVEL WIDTH in HU")->expected(2);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <thread>
@@ -133,16 +134,22 @@ std::vector<float> riskMap(const std::vector<glm::dvec3>& entries, const glm::dv
     return out;
 }
 
-std::vector<glm::dvec3> candidateEntries(const glm::dvec3& entry, const glm::dvec3& target, double withinMm, double spacingMm,
-                                         const std::function<bool(const glm::dvec3&)>& onSurface) {
+namespace {
+/// The disc's grid about the entry, each cell's line from the target through it placed where it
+/// meets the surface from outside (invalid where it meets none).
+void discOnSurface(const glm::dvec3& entry, const glm::dvec3& target, double withinMm, double spacingMm,
+                   const std::function<bool(const glm::dvec3&)>& onSurface, int& n, std::vector<glm::dvec3>& pts,
+                   std::vector<std::uint8_t>& valid) {
     if (!(spacingMm > 0) || !(withinMm >= 0)) throw Error("suggest entry: the radius and the spacing must be positive");
     const glm::dvec3 axis = glm::normalize(entry - target); // outward
     const glm::dvec3 helper = std::abs(axis.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
     const glm::dvec3 u = glm::normalize(glm::cross(axis, helper)), v = glm::cross(axis, u);
-    std::vector<glm::dvec3> out;
-    const int n = int(std::floor(withinMm / spacingMm));
-    for (int a = -n; a <= n; ++a)
-        for (int b = -n; b <= n; ++b) {
+    n = int(std::floor(withinMm / spacingMm));
+    const std::size_t side = std::size_t(2 * n + 1);
+    pts.assign(side * side, glm::dvec3(0.0));
+    valid.assign(side * side, 0);
+    for (int b = -n; b <= n; ++b)
+        for (int a = -n; a <= n; ++a) {
             const double x = a * spacingMm, y = b * spacingMm;
             if (x * x + y * y > withinMm * withinMm + 1e-9) continue;
             const glm::dvec3 through = entry + u * x + v * y;
@@ -154,9 +161,44 @@ std::vector<glm::dvec3> candidateEntries(const glm::dvec3& entry, const glm::dve
             m.step = 0.25;
             m.bisections = 4;
             const glm::dvec3 origin = through - dir * 60.0;
-            if (const auto t = firstCrossing(origin, dir, m, onSurface)) out.push_back(origin + dir * *t);
+            if (const auto t = firstCrossing(origin, dir, m, onSurface)) {
+                const std::size_t i = std::size_t(b + n) * side + std::size_t(a + n);
+                pts[i] = origin + dir * *t;
+                valid[i] = 1;
+            }
         }
+}
+} // namespace
+
+std::vector<glm::dvec3> candidateEntries(const glm::dvec3& entry, const glm::dvec3& target, double withinMm, double spacingMm,
+                                         const std::function<bool(const glm::dvec3&)>& onSurface) {
+    int n = 0;
+    std::vector<glm::dvec3> pts;
+    std::vector<std::uint8_t> valid;
+    discOnSurface(entry, target, withinMm, spacingMm, onSurface, n, pts, valid);
+    std::vector<glm::dvec3> out;
+    for (std::size_t i = 0; i < pts.size(); ++i)
+        if (valid[i]) out.push_back(pts[i]);
     return out;
+}
+
+RiskGrid riskGridAround(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures, double toolRadiusMm,
+                        double withinMm, double spacingMm, const std::function<bool(const glm::dvec3&)>& onSurface,
+                        const std::function<void(double)>& progress) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RiskGrid g;
+    g.spacingMm = spacingMm;
+    g.withinMm = withinMm;
+    discOnSurface(entry, target, withinMm, spacingMm, onSurface, g.n, g.points, g.valid);
+    std::vector<glm::dvec3> live;
+    for (std::size_t i = 0; i < g.points.size(); ++i)
+        if (g.valid[i]) live.push_back(g.points[i]);
+    const std::vector<float> c = riskMap(live, target, structures, toolRadiusMm, progress);
+    g.clearanceMm.assign(g.points.size(), 1e9f);
+    for (std::size_t i = 0, k = 0; i < g.points.size(); ++i)
+        if (g.valid[i]) g.clearanceMm[i] = c[k++];
+    g.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return g;
 }
 
 std::optional<Suggestion> suggestEntry(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,

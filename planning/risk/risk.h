@@ -71,6 +71,21 @@ std::vector<float> riskMap(const std::vector<glm::dvec3>& entries, const glm::dv
 std::vector<glm::dvec3> candidateEntries(const glm::dvec3& entry, const glm::dvec3& target, double withinMm, double spacingMm,
                                          const std::function<bool(const glm::dvec3&)>& onSurface);
 
+/// A risk map about an entry: the candidate entries of candidateEntries() on their (2n+1)²
+/// grid (cells without a surface point invalid), each with its path's clearance: what the 3D
+/// view colours on the head.
+struct RiskGrid {
+    int n = 0;                       ///< grid from −n to n in both directions
+    double spacingMm = 1, withinMm = 0;
+    std::vector<glm::dvec3> points;  ///< (2n+1)² row-major
+    std::vector<std::uint8_t> valid;
+    std::vector<float> clearanceMm;  ///< of the straight path from each point to the target
+    double seconds = 0;
+};
+RiskGrid riskGridAround(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures, double toolRadiusMm,
+                        double withinMm, double spacingMm, const std::function<bool(const glm::dvec3&)>& onSurface,
+                        const std::function<void(double)>& progress = {});
+
 struct Suggestion {
     glm::dvec3 entry{0.0};
     ClosestApproach clearance; ///< of the suggested path

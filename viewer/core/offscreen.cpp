@@ -165,6 +165,8 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
             renderer->ResetCameraClippingRange();
         }
         volume->setTrajectories(opts.trajectories);
+        const auto& cm = opts.clearanceMap;
+        volume->setClearanceMap(cm.points, cm.valid, cm.side, cm.clearanceMm, cm.marginMm);
         volume->setMode(opts.volumeMode);
         volume->setSampleDistance(opts.sampleDistance.value_or(0.5));
         volume->mapper()->SetRefinement(opts.refine);

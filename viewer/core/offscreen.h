@@ -59,6 +59,14 @@ struct RenderOptions {
     /// camera then looks at it.
     std::optional<std::size_t> drill;
     int shadows = RigidVolumeMapper::ShadowsSoft; ///< shadow mode for the drill
+    /// 3D: a clearance map on the head (VolumeScene::setClearanceMap; empty points: none).
+    struct ClearanceMap {
+        std::vector<glm::dvec3> points;
+        std::vector<std::uint8_t> valid;
+        int side = 0;
+        std::vector<float> clearanceMm;
+        double marginMm = 3.0;
+    } clearanceMap;
 };
 
 /// The top of the head: the most superior voxel ≥ `boneHu` of the CT's central column (the

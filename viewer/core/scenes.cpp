@@ -127,7 +127,8 @@ vtkSmartPointer<vtkActor> lineActor(vtkPolyData* poly, double width) {
 } // namespace
 
 struct VolumeScene::Impl {
-    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs, planes, drill;
+    vtkSmartPointer<vtkActor> trajLines, trajPoints, trajDiscs, planes, drill, clearance;
+    vtkSmartPointer<vtkTextActor> clearanceLegend;
     std::string drillName;
     vtkSmartPointer<RigidVolumeMapper> mapper = vtkSmartPointer<RigidVolumeMapper>::New();
     vtkSmartPointer<vtkLight> light = vtkSmartPointer<vtkLight>::New();
@@ -304,6 +305,61 @@ void VolumeScene::showMesh(const TetMesh& mesh, const std::array<double, 3>& col
     m_impl->extra.push_back(actor);
     // Cut the skull away on the patient's right (LPS: −x) so the brain shows.
     cutAwayBelowX(cutX);
+}
+
+void VolumeScene::setClearanceMap(const std::vector<glm::dvec3>& points, const std::vector<std::uint8_t>& valid, int side,
+                                  const std::vector<float>& clearanceMm, double marginMm) {
+    if (m_impl->clearance) m_renderer->RemoveActor(m_impl->clearance);
+    if (m_impl->clearanceLegend) m_renderer->RemoveActor2D(m_impl->clearanceLegend);
+    m_impl->clearance = nullptr;
+    m_impl->clearanceLegend = nullptr;
+    if (points.empty() || side < 2 || points.size() != std::size_t(side) * std::size_t(side) || valid.size() != points.size() ||
+        clearanceMm.size() != points.size())
+        return;
+    auto colourOf = [marginMm](double c) -> std::array<double, 3> {
+        const std::array<double, 3> red{1.0, 0.1, 0.1}, yellow{1.0, 0.9, 0.1}, green{0.2, 0.8, 0.3};
+        auto mix = [](const std::array<double, 3>& a, const std::array<double, 3>& b, double t) {
+            t = std::clamp(t, 0.0, 1.0);
+            return std::array<double, 3>{a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
+        };
+        if (c < 0.0) return red;
+        if (c < marginMm) return mix(red, yellow, c / marginMm);
+        return mix(yellow, green, (c - marginMm) / marginMm);
+    };
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    auto cols = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    cols->SetNumberOfComponents(3);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        pts->InsertNextPoint(points[i].x, points[i].y, points[i].z);
+        const auto c = colourOf(double(clearanceMm[i]));
+        cols->InsertNextTuple3(255 * c[0], 255 * c[1], 255 * c[2]);
+    }
+    auto tris = vtkSmartPointer<vtkCellArray>::New();
+    for (int b = 0; b + 1 < side; ++b)
+        for (int a = 0; a + 1 < side; ++a) {
+            const vtkIdType q[4] = {vtkIdType(b * side + a), vtkIdType(b * side + a + 1), vtkIdType((b + 1) * side + a + 1),
+                                    vtkIdType((b + 1) * side + a)};
+            if (!valid[std::size_t(q[0])] || !valid[std::size_t(q[1])] || !valid[std::size_t(q[2])] || !valid[std::size_t(q[3])]) continue;
+            tris->InsertNextCell(4, q);
+        }
+    auto pd = vtkSmartPointer<vtkPolyData>::New();
+    pd->SetPoints(pts);
+    pd->SetPolys(tris);
+    pd->GetPointData()->SetScalars(cols);
+    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+    mapper->SetInputData(pd);
+    m_impl->clearance = vtkSmartPointer<vtkActor>::New();
+    m_impl->clearance->SetMapper(mapper);
+    m_impl->clearance->GetProperty()->SetAmbient(0.3);
+    m_renderer->AddActor(m_impl->clearance);
+    m_impl->clearanceLegend = vtkSmartPointer<vtkTextActor>::New();
+    char text[160];
+    std::snprintf(text, sizeof text, "clearance of the path to the target: red < 0 mm, yellow %.0f mm, green >= %.0f mm", marginMm, 2 * marginMm);
+    m_impl->clearanceLegend->SetInput(text);
+    m_impl->clearanceLegend->GetTextProperty()->SetFontSize(13);
+    m_impl->clearanceLegend->GetTextProperty()->SetColor(1.0, 1.0, 1.0);
+    m_impl->clearanceLegend->SetDisplayPosition(8, 8);
+    m_renderer->AddActor2D(m_impl->clearanceLegend);
 }
 
 void VolumeScene::setTrajectories(const std::vector<TrajectoryOverlay>& ts) {

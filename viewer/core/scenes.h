@@ -82,6 +82,11 @@ class VolumeScene {
     /// Draws trajectories (line entry→target, entry and target markers) and their craniotomy
     /// discs (centred on the entry, perpendicular to the trajectory) in 3D.
     void setTrajectories(const std::vector<TrajectoryOverlay>& t);
+    /// A surface patch coloured by clearance (mm): `points` on a side×side grid (row-major, a
+    /// cell drawn where its four corners are `valid`), red below 0, through yellow at `marginMm`,
+    /// green from 2·margin; with a legend. Empty points remove it.
+    void setClearanceMap(const std::vector<glm::dvec3>& points, const std::vector<std::uint8_t>& valid, int side,
+                         const std::vector<float>& clearanceMm, double marginMm);
     /// Outlines of the slice planes (clipped to the volume's box) in their pane colours; empty: none.
     void setSlicePlanes(const std::vector<std::pair<SlicePlane, std::array<double, 3>>>& planes);
 
