@@ -133,3 +133,23 @@ TEST(Risk, ATargetInsideAStructureAndDegenerateInputs) {
     const risk::ClosestApproach far = risk::pathClearance({500, 500, 500}, {510, 500, 500}, s, 1.0);
     EXPECT_GT(far.clearanceMm, 1e8);
 }
+
+TEST(Risk, RiskGridHoldsEachEntrysPathClearanceOnItsGrid) {
+    const std::vector<risk::Structure> s = {tube()};
+    const glm::dvec3 target(0.0, 0.0, -10.0), entry(0.0, 0.0, kHeadR);
+    const risk::RiskGrid g = risk::riskGridAround(entry, target, s, 1.0, 10.0, 2.0, inHead);
+    ASSERT_EQ(g.n, 5);
+    ASSERT_EQ(g.points.size(), 121u);
+    std::size_t valid = 0;
+    for (std::size_t i = 0; i < g.points.size(); ++i) {
+        const int a = int(i % 11) - 5, b = int(i / 11) - 5;
+        EXPECT_EQ(bool(g.valid[i]), a * a + b * b <= 25) << a << " " << b; // the disc, all of it on the sphere
+        if (!g.valid[i]) continue;
+        ++valid;
+        EXPECT_NEAR(glm::length(g.points[i]), kHeadR, 0.1);
+        EXPECT_FLOAT_EQ(g.clearanceMm[i], float(risk::pathClearance(g.points[i], target, s, 1.0).clearanceMm));
+        EXPECT_NEAR(g.clearanceMm[i], exactPath(g.points[i], target, 1.0), 1.5);
+    }
+    EXPECT_EQ(valid, 81u);
+    EXPECT_GE(g.seconds, 0.0);
+}
