@@ -5,6 +5,7 @@
 
 #include "app/simulation.h"
 #include "app/simulation_widget.h"
+#include "app/clearance_plot.h"
 
 #include <QAction>
 #include <QActionGroup>
@@ -408,6 +409,8 @@ void MainWindow::buildPlanMenus() {
     lay->addWidget(m_trajView, 1);
     lay->addWidget(new QLabel("Depth from entry to target:"));
     lay->addWidget(m_trajSlider);
+    m_clearancePlot = new ClearancePlot(box);
+    lay->addWidget(m_clearancePlot);
     lay->addWidget(m_planLabel);
     m_trajDock->setWidget(box);
     addDockWidget(Qt::RightDockWidgetArea, m_trajDock);
@@ -591,7 +594,14 @@ void MainWindow::showPlan(const plan::Plan& p) {
         m_trajView->requestRender();
         const QSignalBlocker b(m_trajSlider);
         m_trajSlider->setValue(int(std::lround(1000.0 * depth / cur->lengthMm())));
+        if (m_risk.empty())
+            m_clearancePlot->setProfile(std::nullopt, 3.0, depth,
+                                        m_caseFolder.empty() ? "Clearance: open a case with structures at risk"
+                                                             : "Clearance: no structures at risk in this case (trephine case risk --case " +
+                                                                   QString::fromStdString(m_caseFolder) + ")");
+        else m_clearancePlot->setProfile(risk::clearanceProfile(*cur->entry, *cur->target, m_risk, 1.0), 3.0, depth);
     } else {
+        m_clearancePlot->setProfile(std::nullopt, 3.0, -1.0, "Clearance: no complete trajectory");
         m_trajScene->setImage(nullptr); // nothing to look along
         const QSize s = m_trajView->deviceSize();
         m_trajScene->update(s.width(), s.height());

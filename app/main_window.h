@@ -37,6 +37,7 @@ class DesignerWidget;
 }
 
 namespace trephine::app {
+class ClearancePlot;
 
 class SimulationWidget;
 
@@ -110,6 +111,10 @@ class MainWindow : public QMainWindow {
     void showSlicePlanesIn3d(bool on);
     const std::optional<plan::Trajectory>& simulationTrajectory() const { return m_simTrajectory; }
     SimulationWidget* simulationWidget() const { return m_simWidget; }
+    /// Plan ▸ Suggest entry: the entry of greatest clearance within `withinMm`, one undoable edit.
+    void suggestEntry(double withinMm);
+    const ClearancePlot* clearancePlot() const { return m_clearancePlot; }
+    const std::vector<risk::Structure>& riskStructures() const { return m_risk; }
 
   private:
     void buildMenus();
@@ -117,8 +122,6 @@ class MainWindow : public QMainWindow {
     void showCt();
     void showSlices(const Image* image, bool ctWindow);
     void fail(const QString& message);
-    /// Plan ▸ Suggest entry: the entry of greatest clearance within `withinMm`, one undoable edit.
-    void suggestEntry(double withinMm);
     bool eventFilter(QObject* watched, QEvent* event) override;
     void buildPlanMenus();
     void planChanged();
@@ -138,6 +141,7 @@ class MainWindow : public QMainWindow {
     std::array<std::unique_ptr<viewer::SliceScene>, 3> m_sliceScenes;
     std::optional<Image> m_ct, m_mri;
     std::vector<risk::Structure> m_risk; ///< the case's structures at risk (trajectories red within 3 mm)
+    ClearancePlot* m_clearancePlot = nullptr;
     std::string m_caseFolder;
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     QAction* m_brainAction = nullptr;

@@ -46,7 +46,8 @@ set_target_properties(test_app_gui PROPERTIES AUTOMOC ON)
 target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt6::Test)
 add_test(NAME gui.MainWindow COMMAND test_app_gui startsWithThreeModes threeDViewRendersTheCase mouseDragRotatesAndWheelZooms
   badFileShowsADialogAndKeepsTheCase screenshotIsWritten brainVolumeIsDrawnByTheTetrahedralRayCaster
-  planningPlacesTargetAndEntryByClicksAndUndoes planningDragPickLayoutAndZoom styleDesignerLightDragUpdatesEveryStyleAndThePreview)
+  planningPlacesTargetAndEntryByClicksAndUndoes planningDragPickLayoutAndZoom planningShowsClearanceAndSuggestsAnEntry
+  styleDesignerLightDragUpdatesEveryStyleAndThePreview)
 # The session in the GUI, default tier: the craniotomy replayed at full speed as the session's
 # prelude, then live with the mouse into the brain (the session's behaviour itself is tested
 # without a display in test_session).

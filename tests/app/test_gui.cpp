@@ -17,6 +17,8 @@
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
 
+#include "planning/brain/risk_structures.h"
+#include "app/clearance_plot.h"
 #include "app/burr_menu.h"
 #include "app/main_window.h"
 #include "app/simulation.h"
@@ -364,6 +366,53 @@ class TestGui : public QObject {
         QVERIFY(m_window->openCase(folder));
         QVERIFY(m_window->planDocument().plan().trajectories.size() == 1);
         QVERIFY(m_window->planDocument().plan().trajectories[0] == t);
+        QVERIFY(m_window->openCase(m_case)); // leave the shared case open for the other tests
+    }
+
+    void planningShowsClearanceAndSuggestsAnEntry() {
+        // A copy of the default case with its structures at risk and the README's example plan.
+        QTemporaryDir dir;
+        const QString folder = dir.filePath("case");
+        std::filesystem::copy(m_case.toStdString(), folder.toStdString(), std::filesystem::copy_options::recursive);
+        trephine::brain::segmentRiskStructures(folder.toStdString());
+        plan::Plan p;
+        plan::Trajectory tr;
+        tr.name = "Right frontal";
+        tr.entry = glm::dvec3(-40, -45, 62);
+        tr.target = glm::dvec3(-18, 0, 12);
+        p.trajectories.push_back(tr);
+        p.selected = 0;
+        plan::savePlan(p, (std::filesystem::path(folder.toStdString()) / "plan.json").string());
+        QVERIFY(m_window->openCase(folder));
+        QCOMPARE(int(m_window->riskStructures().size()), 2);
+        // The dock's plot holds the selected path's profile: both structures, the sulcus grazed.
+        const auto* plot = m_window->clearancePlot();
+        QVERIFY(plot && plot->profile().has_value());
+        QCOMPARE(int(plot->profile()->names.size()), 2);
+        const double before = plot->profile()->worst().clearanceMm;
+        QVERIFY2(before < 3.0, qPrintable(QString("worst clearance %1 mm").arg(before)));
+        // Red where the path comes within 3 mm: red pixels in the coronal pane.
+        auto* coronal = m_window->sliceView(2);
+        QTRY_VERIFY_WITH_TIMEOUT(coronal->renderCount() > 0, 30000);
+        const QImage img = coronal->grabFramebuffer();
+        int red = 0;
+        for (int y = 0; y < img.height(); ++y)
+            for (int x = 0; x < img.width(); ++x) {
+                const QColor c = img.pixelColor(x, y);
+                red += c.red() > 200 && c.green() < 60 && c.blue() < 60;
+            }
+        QVERIFY2(red > 10, qPrintable(QString("red pixels %1").arg(red)));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-plan-risk.png"));
+        // Suggest entry: one undoable edit that does not lower the clearance.
+        m_window->suggestEntry(15.0);
+        const plan::Trajectory moved = m_window->planDocument().plan().trajectories[0];
+        QVERIFY(moved.entry != tr.entry);
+        QVERIFY(plot->profile().has_value());
+        const double after = plot->profile()->worst().clearanceMm;
+        QVERIFY2(after >= before, qPrintable(QString("clearance %1 -> %2 mm").arg(before).arg(after)));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-plan-risk-suggested.png"));
+        m_window->undo();
+        QVERIFY(m_window->planDocument().plan().trajectories[0].entry == tr.entry);
         QVERIFY(m_window->openCase(m_case)); // leave the shared case open for the other tests
     }
 
