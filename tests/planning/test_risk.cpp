@@ -153,3 +153,41 @@ TEST(Risk, RiskGridHoldsEachEntrysPathClearanceOnItsGrid) {
     EXPECT_EQ(valid, 81u);
     EXPECT_GE(g.seconds, 0.0);
 }
+
+TEST(Risk, TrajectoryChecksNameTheAirTheBrainAndATargetInsideAStructure) {
+    // A phantom head: soft tissue (40 HU) in a 60 mm ball, air outside; the tube inside it.
+    ImageGeometry g;
+    g.dims = {80, 80, 80};
+    g.spacing = {1.6, 1.6, 1.6};
+    g.origin = {-64.0, -64.0, -64.0};
+    std::vector<std::int16_t> hu(g.voxelCount());
+    std::vector<std::uint8_t> brain(g.voxelCount());
+    for (int k = 0; k < g.dims.z; ++k)
+        for (int j = 0; j < g.dims.y; ++j)
+            for (int i = 0; i < g.dims.x; ++i) {
+                const double r = glm::length(g.indexToPatient(glm::dvec3(i, j, k)));
+                hu[g.linearIndex(i, j, k)] = r <= kHeadR ? 40 : -1000;
+                brain[g.linearIndex(i, j, k)] = r <= 45.0;
+            }
+    const Image ct(g, std::move(hu), Modality::CT), brainMask(g, std::move(brain), Modality::Mask);
+    const std::vector<risk::Structure> s = {tube()};
+    // In the air 10 mm in front of the head, toward a target beside the tube: one warning, the distance.
+    const auto air = risk::checkTrajectory({0, -70, 0}, {0, 0, 0}, ct, &brainMask, s);
+    ASSERT_EQ(air.size(), 1u);
+    EXPECT_NE(air[0].find("in the air, 10."), std::string::npos) << air[0];
+    // Inside the brain, with the target inside the tube (2 mm from its axis: 1 mm deep).
+    const auto in = risk::checkTrajectory({0, 0, 20}, {kTubeX + 2.0, 0, 0}, ct, &brainMask, s);
+    ASSERT_EQ(in.size(), 2u);
+    EXPECT_NE(in[0].find("inside the brain"), std::string::npos) << in[0];
+    EXPECT_NE(in[1].find("target lies inside the vessel"), std::string::npos) << in[1];
+    // Deep in soft tissue, outside the brain: 10 mm under the skin.
+    const auto soft = risk::checkTrajectory({0, -50, 0}, {0, 0, 0}, ct, &brainMask, s);
+    ASSERT_EQ(soft.size(), 1u);
+    std::printf("%s\n", soft[0].c_str());
+    const std::size_t at = soft[0].find("soft tissue ");
+    ASSERT_NE(at, std::string::npos) << soft[0];
+    EXPECT_NEAR(std::stod(soft[0].substr(at + 12)), 10.0, 1.0) << soft[0]; // the skin at 60 mm, sampled on 1.6 mm voxels
+    // On the skin: nothing to say.
+    EXPECT_TRUE(risk::checkTrajectory({0, -59.5, 0}, {0, 0, 0}, ct, &brainMask, s).empty());
+    EXPECT_EQ(risk::checkTrajectory({1, 2, 3}, {1, 2, 3}, ct, nullptr, s).size(), 1u); // the same point
+}
