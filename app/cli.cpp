@@ -193,11 +193,12 @@ void addCaseVerbs(CLI::App& app, int& rc) {
     });
     CLI::App* addMask = caseCmd->add_subcommand("add-mask", "Add a label mask on the CT's grid as a structure at risk (NRRD, NIfTI, .seg.nrrd)");
     addMask->add_option("--case", r->caseDir, "Case folder")->required();
-    addMask->add_option("--name", r->name, "Structure name (e.g. vessels)")->required();
+    addMask->add_option("--name", r->name, "Structure name (e.g. vessels); a Slicer segmentation's segments keep their own");
     addMask->add_option("--mask", r->mask, "Mask file: non-zero voxels are inside")->required();
     addMask->callback([r, &rc] {
         brain::addRiskMask(r->caseDir, r->name, r->mask);
-        std::printf("%s: added '%s' as a structure at risk\n", r->caseDir.c_str(), r->name.c_str());
+        const std::string what = r->name.empty() ? std::string("the segmentation's segments") : "'" + r->name + "'";
+        std::printf("%s: added %s as structures at risk\n", r->caseDir.c_str(), what.c_str());
         rc = 0;
     });
 }

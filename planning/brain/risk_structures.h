@@ -5,7 +5,7 @@
 /// sulcal CSF as an approximation of where the cortical vessels run: a vessel map from an
 /// angiography would be the real thing), or added by the user as label masks; each saved in the
 /// case as a signed distance map on the CT grid (risk_<name>.nrrd, float mm, negative inside)
-/// and all together as one label map for 3D Slicer (risk_labels.nrrd), listed in case.json
+/// and all together as a 3D Slicer segmentation (risk_labels.seg.nrrd, the segments named), listed in case.json
 /// under "risk".
 #include <functional>
 #include <string>
@@ -29,9 +29,11 @@ struct RiskSegmentationReport {
 RiskSegmentationReport segmentRiskStructures(const std::string& caseFolder,
                                              const std::function<void(double, const std::string&)>& progress = {});
 
-/// Adds a user's label mask (any non-zero voxel inside) as the structure `name`. The mask must be
-/// on the CT's grid (same size, spacing, origin and directions), or Error names what differs;
-/// an empty mask is refused too. Replaces a structure of that name.
+/// Adds a user's label mask (any non-zero voxel inside) as the structure `name`, or each segment
+/// of a 3D Slicer segmentation (.seg.nrrd, one labelmap layer) by its own name (`name`, if
+/// given, renames a single segment). The mask must be on the CT's grid (same size, spacing,
+/// origin and directions), or Error names what differs; an empty mask or segment is refused too,
+/// and nothing reaches the case unless every segment passes. Replaces structures of those names.
 void addRiskMask(const std::string& caseFolder, const std::string& name, const std::string& maskPath);
 
 /// The case's structures (empty when it has none).

@@ -29,6 +29,8 @@ struct ImageMeta {
     /// Value range the file *states* (inv3 `scalar_range`); may differ from the voxels' range.
     std::optional<std::pair<double, double>> statedRange;
     std::string seriesUid; ///< DICOM only
+    /// NRRD key/value fields ("key:=value"), e.g. a 3D Slicer segmentation's Segment0_Name.
+    std::vector<std::pair<std::string, std::string>> keyValues;
 };
 
 struct LoadedImage {
@@ -60,7 +62,8 @@ LoadedImage readImage(const std::string& path, const ProgressFn& progress = {});
 
 /// Writes NRRD (`.nrrd`) or MetaImage (`.mha`) through ITK, atomically: a temporary name in the
 /// same folder, then rename. `compress` uses gzip (NRRD) / zlib (MHA).
-void writeImage(const Image& image, const std::string& path, bool compress = true);
+void writeImage(const Image& image, const std::string& path, bool compress = true,
+                const std::vector<std::pair<std::string, std::string>>& keyValues = {});
 
 /// Writes `image` as a DICOM series (one file per k slice) with the given series UID; for tests
 /// and export. Pixel types int16/uint16/uint8 only.

@@ -400,6 +400,12 @@ LoadedImage readImage(const std::string& path, const ProgressFn& progress) {
     } else if (endsWith(l, ".nrrd") || endsWith(l, ".nhdr")) {
         auto io = itk::NrrdImageIO::New();
         r = readWithIo(io, path, "nrrd");
+        const itk::MetaDataDictionary& d = io->GetMetaDataDictionary();
+        for (const std::string& key : d.GetKeys()) {
+            std::string v;
+            if (key.rfind("ITK_", 0) != 0 && key.rfind("NRRD_", 0) != 0 && itk::ExposeMetaData<std::string>(d, key, v))
+                r.meta.keyValues.push_back({key, v});
+        }
     } else if (endsWith(l, ".mha") || endsWith(l, ".mhd")) {
         checkMetaImageHeader(path);
         auto io = itk::MetaImageIO::New();
@@ -413,7 +419,7 @@ LoadedImage readImage(const std::string& path, const ProgressFn& progress) {
     return r;
 }
 
-void writeImage(const Image& image, const std::string& path, bool compress) {
+void writeImage(const Image& image, const std::string& path, bool compress, const std::vector<std::pair<std::string, std::string>>& keyValues) {
     const std::string l = lower(path);
     itk::ImageIOBase::Pointer io;
     if (endsWith(l, ".nrrd")) io = itk::NrrdImageIO::New();
@@ -439,6 +445,7 @@ void writeImage(const Image& image, const std::string& path, bool compress) {
             io->SetNumberOfComponents(1);
             io->SetComponentType(toItk(image.pixelType()));
             io->SetUseCompression(compress);
+            for (const auto& kv : keyValues) itk::EncapsulateMetaData<std::string>(io->GetMetaDataDictionary(), kv.first, kv.second);
             io->SetFileName(tmp);
             io->WriteImageInformation();
             io->Write(image.data());

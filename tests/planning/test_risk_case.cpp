@@ -65,10 +65,32 @@ TEST(RiskCase, VentriclesAndSulciFromTheMriThenTheExamplePlansClearanceAndASugge
     ASSERT_EQ(s.size(), 2u);
     EXPECT_EQ(s[0].name, "ventricles");
     EXPECT_EQ(s[1].name, "sulci");
-    // The label map for Slicer: both labels present, on the CT's grid.
-    const Image labels = readImage(dir + "/risk_labels.nrrd").image;
+    // The segmentation for Slicer: both labels present, on the CT's grid, the segments named.
+    const LoadedImage seg = readImage(dir + "/risk_labels.seg.nrrd");
+    const Image& labels = seg.image;
     EXPECT_TRUE(labels.geometry().sameGrid(c.ct().geometry()));
     EXPECT_EQ(labels.valueRange().second, 2.0);
+    auto field = [&](const std::string& k) {
+        for (const auto& kv : seg.meta.keyValues)
+            if (kv.first == k) return kv.second;
+        return std::string();
+    };
+    EXPECT_EQ(field("Segment0_Name"), "ventricles");
+    EXPECT_EQ(field("Segment1_Name"), "sulci");
+    EXPECT_EQ(field("Segment1_LabelValue"), "2");
+    EXPECT_EQ(field("Segmentation_MasterRepresentation"), "Binary labelmap");
+    // Round trip: the segmentation added to another copy of the case keeps the names and shapes.
+    {
+        const std::string other = caseCopy("seg2");
+        brain::addRiskMask(other, "", dir + "/risk_labels.seg.nrrd");
+        const std::vector<risk::Structure> back = brain::loadRiskStructures(PatientCase::open(other));
+        ASSERT_EQ(back.size(), 2u);
+        EXPECT_EQ(back[0].name, "ventricles");
+        EXPECT_EQ(back[1].name, "sulci");
+        const glm::dvec3 q = c.ct().geometry().centre();
+        EXPECT_NEAR(back[0].distanceAt(q), brain::loadRiskStructures(c)[0].distanceAt(q), 1e-3);
+        fs::remove_all(other);
+    }
 
     // The README's example plan: its path grazes a sulcus; the suggestion within 15 mm does not
     // do worse (and here better).
