@@ -264,8 +264,14 @@ LoadedImage readWithIo(itk::ImageIOBase* io, const std::string& path, const std:
         if (said.str().find("not read completely") != std::string::npos ||
             said.str().find("rror") != std::string::npos)
             throw Error(path + ": the voxel data is truncated or corrupt (" + said.str().substr(0, 200) + ")");
+    } catch (const Error&) {
+        throw;
     } catch (const itk::ExceptionObject& e) {
         throw Error(path + ": cannot read the voxel data (truncated or corrupt file?): " + e.GetDescription());
+    } catch (const std::exception& e) {
+        // The readers' own library code may throw the standard library's exceptions (MetaIO on
+        // a mangled data-file field, found by fuzz_itk_image): still a clear rejection.
+        throw Error(path + ": cannot read the voxel data (corrupt header or data-file field?): " + e.what());
     }
     return out;
 }
