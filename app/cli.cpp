@@ -371,14 +371,14 @@ int runRender(const RenderArgs& a) {
         if (!s.empty())
             for (viewer::TrajectoryOverlay& o : ro.trajectories)
                 if (o.entry && o.target && glm::length(*o.target - *o.entry) > 0)
-                    o.nearRuns = risk::clearanceProfile(*o.entry, *o.target, s, 1.0).within(3.0);
+                    o.nearRuns = risk::clearanceProfile(*o.entry, *o.target, s, risk::kToolRadiusMm).within(risk::kMarginMm);
         const plan::Trajectory* cur = p.current();
         if (a.riskMapMm > 0) {
             if (s.empty()) throw Error(a.renderCase + ": no structures at risk for --risk-map (run 'trephine case risk --case " + a.renderCase + "')");
             if (!cur || !cur->complete()) throw Error(a.renderPlan + ": --risk-map needs a selected trajectory with an entry and a target");
             // On the bone's outer surface (what the 3D view shows), every 1 mm within the radius.
             const Image& ct = c.ct();
-            const risk::RiskGrid g = risk::riskGridAround(*cur->entry, *cur->target, s, 1.0, a.riskMapMm, 1.0,
+            const risk::RiskGrid g = risk::riskGridAround(*cur->entry, *cur->target, s, risk::kToolRadiusMm, a.riskMapMm, 1.0,
                                                           [&](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= hu::kBone; });
             std::size_t nValid = 0;
             for (std::uint8_t v : g.valid) nValid += v;
@@ -387,7 +387,7 @@ int runRender(const RenderArgs& a) {
             std::vector<glm::dvec3> lifted = g.points;
             for (std::size_t i = 0; i < lifted.size(); ++i)
                 if (g.valid[i]) lifted[i] += 1.5 * glm::normalize(lifted[i] - *cur->target);
-            ro.clearanceMap = {lifted, g.valid, 2 * g.n + 1, g.clearanceMm, 3.0};
+            ro.clearanceMap = {lifted, g.valid, 2 * g.n + 1, g.clearanceMm, risk::kMarginMm};
         }
     }
     ro.alongMm = a.alongMm;
@@ -477,11 +477,10 @@ void addPlanVerbs(CLI::App& app, int& rc) {
         if (s.empty()) throw Error(a->planCase + ": no structures at risk (run 'trephine case risk --case " + a->planCase + "')");
         // The candidates sit on the surface the current entry sits on: the skin, or the bone.
         const Image& ct = c.ct();
-        const bool onBone = ct.samplePatient(*t->entry, hu::kAir) >= hu::kBone - 100.0;
-        const double level = onBone ? hu::kBone : hu::kSkin;
+        bool onBone = false;
+        const auto surface = risk::surfaceOfEntry(ct, *t->entry, &onBone);
         const auto t0 = std::chrono::steady_clock::now();
-        const auto sug = risk::suggestEntry(*t->entry, *t->target, s, 0.5 * a->toolMm, a->withinMm,
-                                            [&](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= level; });
+        const auto sug = risk::suggestEntry(*t->entry, *t->target, s, 0.5 * a->toolMm, a->withinMm, surface);
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (!sug) throw Error("suggest: no candidate entry found");
         std::printf("%s: current entry %.1f, %.1f, %.1f: clearance %.1f mm (%s at %.1f mm depth)\n", t->name.c_str(), t->entry->x,

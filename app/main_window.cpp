@@ -453,10 +453,7 @@ void MainWindow::suggestEntry(double withinMm) {
         return fail("Suggest entry: the case has no structures at risk (run 'trephine case risk --case " + QString::fromStdString(m_caseFolder) +
                     "').");
     // On the surface the current entry sits on: the bone, or the skin.
-    const Image& ct = *m_ct;
-    const double level = ct.samplePatient(*t->entry, hu::kAir) >= hu::kBone - 100.0 ? hu::kBone : hu::kSkin;
-    const auto sug = risk::suggestEntry(*t->entry, *t->target, m_risk, 1.0, withinMm,
-                                        [&](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= level; });
+    const auto sug = risk::suggestEntry(*t->entry, *t->target, m_risk, risk::kToolRadiusMm, withinMm, risk::surfaceOfEntry(*m_ct, *t->entry));
     if (!sug) return fail("Suggest entry: no candidate entry on the head within " + QString::number(withinMm) + " mm.");
     char msg[240];
     if (sug->movedMm < 0.05) {
@@ -571,12 +568,16 @@ void MainWindow::planChanged() {
 
 void MainWindow::showPlan(const plan::Plan& p) {
     std::vector<viewer::TrajectoryOverlay> ov;
+    std::optional<risk::ClearanceProfile> currentProfile;
     for (std::size_t i = 0; i < p.trajectories.size(); ++i) {
         const plan::Trajectory& t = p.trajectories[i];
         ov.push_back({t.entry, t.target, t.craniotomyRadiusMm, int(i) == p.selected, {}});
-        // Red within 3 mm (a 2 mm tool) of a structure at risk.
-        if (!m_risk.empty() && t.complete() && t.lengthMm() > 0)
-            ov.back().nearRuns = risk::clearanceProfile(*t.entry, *t.target, m_risk, 1.0).within(3.0);
+        // Red within the margin of a structure at risk; the selected one's profile is also plotted.
+        if (!m_risk.empty() && t.complete() && t.lengthMm() > 0) {
+            risk::ClearanceProfile prof = risk::clearanceProfile(*t.entry, *t.target, m_risk, risk::kToolRadiusMm);
+            ov.back().nearRuns = prof.within(risk::kMarginMm);
+            if (int(i) == p.selected) currentProfile = std::move(prof);
+        }
     }
     for (auto& sc : m_sliceScenes) sc->setTrajectories(ov);
     renderSlices();
@@ -594,14 +595,12 @@ void MainWindow::showPlan(const plan::Plan& p) {
         m_trajView->requestRender();
         const QSignalBlocker b(m_trajSlider);
         m_trajSlider->setValue(int(std::lround(1000.0 * depth / cur->lengthMm())));
-        if (m_risk.empty())
-            m_clearancePlot->setProfile(std::nullopt, 3.0, depth,
-                                        m_caseFolder.empty() ? "Clearance: open a case with structures at risk"
-                                                             : "Clearance: no structures at risk in this case (trephine case risk --case " +
-                                                                   QString::fromStdString(m_caseFolder) + ")");
-        else m_clearancePlot->setProfile(risk::clearanceProfile(*cur->entry, *cur->target, m_risk, 1.0), 3.0, depth);
+        m_clearancePlot->setProfile(std::move(currentProfile), risk::kMarginMm, depth,
+                                    m_caseFolder.empty() ? "Clearance: open a case with structures at risk"
+                                                         : "Clearance: no structures at risk in this case (trephine case risk --case " +
+                                                               QString::fromStdString(m_caseFolder) + ")");
     } else {
-        m_clearancePlot->setProfile(std::nullopt, 3.0, -1.0, "Clearance: no complete trajectory");
+        m_clearancePlot->setProfile(std::nullopt, risk::kMarginMm, -1.0, "Clearance: no complete trajectory");
         m_trajScene->setImage(nullptr); // nothing to look along
         const QSize s = m_trajView->deviceSize();
         m_trajScene->update(s.width(), s.height());

@@ -201,6 +201,13 @@ RiskGrid riskGridAround(const glm::dvec3& entry, const glm::dvec3& target, const
     return g;
 }
 
+std::function<bool(const glm::dvec3&)> surfaceOfEntry(const Image& ct, const glm::dvec3& entry, bool* onBone) {
+    const bool bone = ct.samplePatient(entry, hu::kAir) >= hu::kBone - 100.0;
+    if (onBone) *onBone = bone;
+    const double level = bone ? hu::kBone : hu::kSkin;
+    return [&ct, level](const glm::dvec3& q) { return ct.samplePatient(q, hu::kAir) >= level; };
+}
+
 std::optional<Suggestion> suggestEntry(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures,
                                        double toolRadiusMm, double withinMm, const std::function<bool(const glm::dvec3&)>& onSurface,
                                        double spacingMm) {

@@ -17,6 +17,9 @@
 
 namespace trephine::risk {
 
+/// The planning defaults: a 2 mm tool (radius 1 mm), flagged within 3 mm of a structure.
+inline constexpr double kToolRadiusMm = 1.0, kMarginMm = 3.0;
+
 /// One structure: its signed distance (mm, Float32, negative inside) on the CT's grid.
 struct Structure {
     std::string name;
@@ -85,6 +88,10 @@ struct RiskGrid {
 RiskGrid riskGridAround(const glm::dvec3& entry, const glm::dvec3& target, const std::vector<Structure>& structures, double toolRadiusMm,
                         double withinMm, double spacingMm, const std::function<bool(const glm::dvec3&)>& onSurface,
                         const std::function<void(double)>& progress = {});
+
+/// Inside the surface a CT entry sits on (for candidateEntries): the bone when the entry reads
+/// at least 300 HU (on or in the skull), else the skin. `onBone` (optional) says which.
+std::function<bool(const glm::dvec3&)> surfaceOfEntry(const Image& ct, const glm::dvec3& entry, bool* onBone = nullptr);
 
 struct Suggestion {
     glm::dvec3 entry{0.0};

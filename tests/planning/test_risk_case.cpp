@@ -40,6 +40,15 @@ std::string caseCopy(const char* tag) {
     std::ofstream(cj) << j.dump(2) << "\n";
     return dst.string();
 }
+/// addRiskMask refuses `mask`, saying `what`.
+void expectRefused(const std::string& dir, const std::string& mask, const std::string& what) {
+    try {
+        brain::addRiskMask(dir, "bad", mask);
+        ADD_FAILURE() << mask << " was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+}
 } // namespace
 
 TEST(RiskCase, VentriclesAndSulciFromTheMriThenTheExamplePlansClearanceAndASuggestion) {
@@ -164,30 +173,15 @@ TEST(RiskCase, AddedMasksMustBeOnTheCtsGridAndNotEmpty) {
     ImageGeometry small = g;
     small.dims = g.dims / 2;
     writeImage(Image(small, std::vector<std::uint8_t>(small.voxelCount(), 1), Modality::Mask), dir + "/small.nrrd");
-    try {
-        brain::addRiskMask(dir, "bad", dir + "/small.nrrd");
-        ADD_FAILURE() << "a mask of another size was accepted";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("voxels, the case's CT has"), std::string::npos) << e.what();
-    }
+    expectRefused(dir, dir + "/small.nrrd", "voxels, the case's CT has");
     // Another frame.
     ImageGeometry moved = g;
     moved.origin += glm::dvec3(5, 0, 0);
     writeImage(Image(moved, bits, Modality::Mask), dir + "/moved.nrrd");
-    try {
-        brain::addRiskMask(dir, "bad", dir + "/moved.nrrd");
-        ADD_FAILURE() << "a mask in another frame was accepted";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("not in the CT's frame"), std::string::npos) << e.what();
-    }
+    expectRefused(dir, dir + "/moved.nrrd", "not in the CT's frame");
     // Empty.
     writeImage(Image(g, std::vector<std::uint8_t>(g.voxelCount(), 0), Modality::Mask), dir + "/empty.nrrd");
-    try {
-        brain::addRiskMask(dir, "bad", dir + "/empty.nrrd");
-        ADD_FAILURE() << "an empty mask was accepted";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("empty"), std::string::npos) << e.what();
-    }
+    expectRefused(dir, dir + "/empty.nrrd", "empty");
     // Nothing of the refused masks reached the case.
     EXPECT_EQ(PatientCase::open(dir).riskFiles().size(), 1u);
     fs::remove_all(dir);
