@@ -7,6 +7,8 @@ the file, the line and the rule, when
   - a core (simulation/, viewer/tetray/, stylefx/core/, app/session/) includes Qt, VTK or ITK, or
     a project header outside the cores (a core builds with std, GLM and CUDA only, on the GPU
     machine too);
+  - app/training/ (metrics, scores, the HTML report, the history: Qt-free, VTK-free) includes Qt,
+    VTK or ITK, or a project header other than the cores' and its own;
   - a layer includes one above it, or a sibling (planning and stylefx know nothing of each other);
   - app/ includes bench/ (benchmarks register their verbs from bench/).
 Tests and fuzz targets sit above everything and are not checked.
@@ -21,6 +23,7 @@ import re
 import sys
 
 CORES = ("simulation/", "viewer/tetray/", "stylefx/core/", "app/session/")
+QT_FREE = CORES + ("app/training/",)  # no Qt, VTK or ITK (app/training/ may use other libraries)
 # folder prefix -> the project folders it may include (longest prefix wins)
 ALLOWED = {
     "simulation/": ("simulation/",),
@@ -31,6 +34,7 @@ ALLOWED = {
     "stylefx/core/": ("simulation/", "viewer/tetray/", "stylefx/core/"),
     "stylefx/": ("simulation/", "resources/", "viewer/", "stylefx/"),
     "app/session/": CORES,
+    "app/training/": CORES + ("app/training/",),
     "app/": ("simulation/", "resources/", "viewer/", "planning/", "stylefx/", "app/"),
     "bench/": ("simulation/", "resources/", "viewer/", "planning/", "stylefx/", "app/", "bench/"),
 }
@@ -67,8 +71,9 @@ def check_file(root, rel):
                         f"the core {layer} includes {header.split('/')[0]}/ (cores include only cores)" if core
                         else f"{layer} includes a layer above it or beside it")
                     problems.append(f"{rel}:{n}: {why}: {header}")
-            elif core and FORBIDDEN_IN_CORE.match(header):
-                problems.append(f"{rel}:{n}: the core {layer} includes a Qt, VTK or ITK header: {header}")
+            elif rel.startswith(QT_FREE) and FORBIDDEN_IN_CORE.match(header):
+                what = "the core" if core else "the Qt-free layer"
+                problems.append(f"{rel}:{n}: {what} {layer} includes a Qt, VTK or ITK header: {header}")
     return problems
 
 
@@ -102,6 +107,7 @@ def self_test():
         "app/session/planning.cpp": '#include "planning/case/patient_case.h"\n',  # a core includes a non-core
         "planning/side.cpp": '#include "stylefx/io/library_io.h"\n',        # a sibling
         "app/b.cpp": '#include "bench/integrated_core.h"\n',                 # app includes bench
+        "app/training/q.cpp": "#include <QWidget>\n",                        # Qt in the Qt-free training layer
     }
     ok = True
     with tempfile.TemporaryDirectory() as d:

@@ -83,3 +83,6 @@ trephine_gtest(test_simulation_brain_case SOURCES simulation/test_brain_touch_ca
   LIBS trephine_brain_sim trephine_case trephine_mesh_vtu trephine_tetray)
 trephine_gtest(test_session_case SOURCES session/test_session_case.cpp NEEDS_CASE LIBS trephine_app)
 trephine_gtest(test_stylefx_document SOURCES stylefx/test_library_document.cpp LIBS trephine_stylefx trephine_plan)
+# Training (app/training/): metrics of scripted sessions with known answers on the synthetic head,
+# scores, the history with unfinished and broken entries, the report page.
+trephine_gtest(test_training SOURCES session/test_training.cpp LIBS trephine_training)
