@@ -131,7 +131,7 @@ if(TREPHINE_CORE_ONLY AND TREPHINE_FUZZ)
   add_subdirectory(stylefx)
 endif()
 if(NOT TREPHINE_CORE_ONLY)
-  find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets Test)
+  find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets Svg Test)
   find_package(VTK 9.1 REQUIRED COMPONENTS
     CommonCore CommonDataModel CommonExecutionModel CommonMath CommonTransforms
     ImagingCore IOImage InteractionStyle

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/cli.h"
 #include "app/simulation.h"
+#include "app/training_report.h"
 
 #include <chrono>
 #include <cmath>
@@ -124,7 +125,7 @@ void addCaseVerbs(CLI::App& app, int& rc) {
     CLI::App* caseCmd = app.add_subcommand("case", "Patient cases");
     caseCmd->require_subcommand(1);
     struct Build {
-        bool useDefault = false, force = false, noBrain = false;
+        bool useDefault = false, force = false, noBrain = false, noReference = false;
         CaseBuildOptions opts;
         std::string out;
         int tets = 50000;
@@ -141,6 +142,7 @@ void addCaseVerbs(CLI::App& app, int& rc) {
     build->add_option("--out", b->out, "Case folder to write")->required();
     optDefault->excludes(optCt);
     build->add_flag("--no-brain", b->noBrain, "Skip the brain model (registration and mesh)");
+    build->add_flag("--no-reference", b->noReference, "With --default: skip the scripted reference session");
     build->add_option("--tets", b->tets, "Brain mesh size (tets)");
     build->callback([b, &rc] {
         CaseBuildOptions opts = b->opts;
@@ -161,6 +163,9 @@ void addCaseVerbs(CLI::App& app, int& rc) {
             const brain::BrainModelReport rep = brain::buildBrainModel(r.folder, bo, stderrProgress());
             std::printf("%s", rep.text().c_str());
         }
+        // The default case ships a reference performance: the scripted flap craniotomy.
+        if (b->useDefault && !b->noReference && (!r.reused || !training::readReference(r.folder)))
+            std::printf("%s", writeScriptedReference(r.folder).c_str());
         rc = 0;
     });
 
@@ -634,6 +639,41 @@ void addSimVerbs(CLI::App& app, int& rc) {
         if (demo->touch && !demo->flap) throw Error("--touch needs --flap (the brain is reached through the opening)");
         rc = runSimDemoTrajectory(*demo);
     });
+
+    // Training: reports, the history, the reference (app/training_report.h).
+    struct Report {
+        SimReportOptions o;
+        bool noSnapshots = false;
+    };
+    auto rep = std::make_shared<Report>();
+    CLI::App* simReport = simCmd->add_subcommand("report", "A session's training report (scores, the cut's map, the timeline, snapshots) as HTML");
+    simReport->add_option("--case", rep->o.caseDir, "Case folder")->required();
+    simReport->add_option("--session", rep->o.session, "A session of the case's history (default: the newest)");
+    simReport->add_option("--recording", rep->o.recording, "Or a recording (CSV) of this case");
+    simReport->add_option("--burr", rep->o.burr, "With --recording: the burr it started with (default 3 = Round 6 mm)");
+    simReport->add_option("--plan", rep->o.planPath, "Plan (default: the case's plan.json when there is one)");
+    simReport->add_option("--out", rep->o.out, "The page to write (.html)")->required();
+    simReport->add_flag("--no-snapshots", rep->noSnapshots, "No snapshots (they need an X display)");
+    simReport->callback([rep, &rc] {
+        SimReportOptions o = rep->o;
+        o.snapshots = !rep->noSnapshots;
+        if (!o.session.empty() && !o.recording.empty()) throw Error("sim report: give --session or --recording, not both");
+        rc = runSimReport(o);
+    });
+    auto hist = std::make_shared<SimHistoryOptions>();
+    CLI::App* simHistory = simCmd->add_subcommand("history", "A case's sessions with their scores (and as a page, or two compared)");
+    simHistory->add_option("--case", hist->caseDir, "Case folder")->required();
+    simHistory->add_option("--html", hist->html, "Write the history page here");
+    simHistory->add_option("--compare", hist->compareA, "Compare two sessions: --compare A --with B (compare.html beside --html)");
+    simHistory->add_option("--with", hist->compareB, "The second session of --compare");
+    simHistory->callback([hist, &rc] { rc = runSimHistory(*hist); });
+    auto refo = std::make_shared<SimReferenceOptions>();
+    CLI::App* simRef = simCmd->add_subcommand("reference", "Set the case's reference performance: a session of its history, or the scripted craniotomy");
+    simRef->add_option("--case", refo->caseDir, "Case folder")->required();
+    simRef->add_option("--session", refo->session, "The session to mark as the reference");
+    simRef->add_option("--label", refo->label, "Its label (default: session ID)");
+    simRef->add_flag("--scripted", refo->scripted, "The scripted flap craniotomy (labelled as scripted)");
+    simRef->callback([refo, &rc] { rc = runSimReference(*refo); });
 }
 
 } // namespace

@@ -7,11 +7,15 @@
 #include "app/simulation_widget.h"
 #include "app/clearance_plot.h"
 #include "app/unfinished_session.h"
+#include "app/report_view.h"
+#include "app/training_report.h"
 
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
 #include <QFileDialog>
+#include <QInputDialog>
+#include <QProgressDialog>
 #include <QFileInfo>
 #include <QGridLayout>
 #include <QLabel>
@@ -84,6 +88,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
         connect(m_simWidget, &SimulationWidget::finished, this, [this](const QString& text) {
             m_simLabel->setText("Session finished. " + text);
             statusBar()->showMessage("Session finished: the report is in the case folder (session_report.json)");
+            if (m_trainingReports) recordFinishedSession();
         });
         m_stack->addWidget(sim);
     }
@@ -173,6 +178,11 @@ void MainWindow::buildMenus() {
             m_volumeScene->setSampleDistance(mm);
             m_view3d->requestRender();
         });
+
+    // Training: each session's report and the trainee's history on the case.
+    QMenu* simMenu = menuBar()->addMenu("&Simulation");
+    simMenu->addAction("&Reports…", this, [this] { chooseReport(); });
+    simMenu->addAction("&History…", this, [this] { openHistory(); });
 
     QMenu* help = menuBar()->addMenu("&Help");
     help->addAction("&About Trephine", this, [this] {
@@ -1156,6 +1166,91 @@ bool MainWindow::saveScreenshot(const QString& file) {
         fail(QString::fromStdString(e.what()));
         return false;
     }
+}
+
+} // namespace trephine::app
+
+namespace trephine::app {
+
+bool MainWindow::recordFinishedSession() {
+    session::SimulationSession* ses = m_simWidget->session();
+    if (!ses || m_caseFolder.empty()) return false;
+    const drill::Trajectory& rec = ses->recording();
+    if (rec.samples.size() < 2) {
+        statusBar()->showMessage("Session finished: too short for a report (under two samples recorded)");
+        return false;
+    }
+    QProgressDialog progress("Building the session report: replaying the session…", QString(), 0, 100, this);
+    progress.setObjectName("reportProgress");
+    progress.setWindowTitle("Session report");
+    progress.setWindowModality(Qt::WindowModal);
+    progress.setMinimumDuration(0);
+    progress.setValue(0);
+    TrainingReportOptions o;
+    o.session = ses->options();
+    o.progress = [&progress](double f, const std::string& what) {
+        progress.setValue(int(f * 100));
+        progress.setLabelText(QString("Building the session report: %1…").arg(QString::fromStdString(what)));
+        QCoreApplication::processEvents(QEventLoop::ExcludeUserInputEvents);
+    };
+    try {
+        const RecordedSession r = recordSession(m_caseFolder, ses->setup(), rec, ses->report().toJson(), m_simWidget->startedAt(),
+                                                m_simTrajectory ? m_simTrajectory->name : std::string(), o);
+        progress.setValue(100);
+        m_lastReportPath = QString::fromStdString(r.htmlPath);
+        statusBar()->showMessage(QString("Session finished: %1; the report is %2")
+                                     .arg(r.report.card.overall ? QString("score %1 / 100").arg(*r.report.card.overall, 0, 'f', 0)
+                                                                : QString("not scored (the case has no reference)"),
+                                          m_lastReportPath));
+        openReport(m_lastReportPath);
+        return true;
+    } catch (const std::exception& e) {
+        fail(QString("The session's report could not be built: %1 (its recording and report are kept in the case folder)").arg(e.what()));
+        return false;
+    }
+}
+
+ReportDialog* MainWindow::openReport(const QString& htmlPath) {
+    auto* d = new ReportDialog(htmlPath, this);
+    d->setAttribute(Qt::WA_DeleteOnClose);
+    d->show();
+    d->raise();
+    return d;
+}
+
+ReportDialog* MainWindow::chooseReport() {
+    if (m_caseFolder.empty()) {
+        fail("Reports: open a case first (File ▸ Open case…)");
+        return nullptr;
+    }
+    QStringList items, paths;
+    const auto h = training::listHistory(m_caseFolder);
+    for (auto it = h.rbegin(); it != h.rend(); ++it) {
+        const std::string html = (std::filesystem::path(it->folder) / "report.html").string();
+        if (it->state != training::HistoryEntry::State::Complete || !std::filesystem::exists(html)) continue;
+        items << QString("%1 – %2").arg(QString::fromStdString(it->started), QString::fromStdString(it->trajectoryName));
+        paths << QString::fromStdString(html);
+    }
+    if (items.isEmpty()) {
+        fail("Reports: the case has no finished session yet (Plan ▸ Start simulation, then End)");
+        return nullptr;
+    }
+    bool ok = false;
+    const QString pick = QInputDialog::getItem(this, "Session reports", "Session (newest first):", items, 0, false, &ok);
+    if (!ok) return nullptr;
+    return openReport(paths[items.indexOf(pick)]);
+}
+
+HistoryDialog* MainWindow::openHistory() {
+    if (m_caseFolder.empty()) {
+        fail("History: open a case first (File ▸ Open case…)");
+        return nullptr;
+    }
+    auto* d = new HistoryDialog(m_caseFolder, this);
+    d->setAttribute(Qt::WA_DeleteOnClose);
+    d->show();
+    d->raise();
+    return d;
 }
 
 } // namespace trephine::app

@@ -41,6 +41,8 @@ namespace trephine::app {
 class ClearancePlot;
 
 class SimulationWidget;
+class ReportDialog;
+class HistoryDialog;
 
 enum class Mode { Planning = 0, Simulation = 1, StyleDesigner = 2 };
 /// What a left click in a slice pane does.
@@ -135,7 +137,25 @@ class MainWindow : public QMainWindow {
     /// The map on show (nullptr when off or not computed).
     const risk::RiskGrid* riskMapShown() const { return m_riskMapOn && m_riskGrid ? &*m_riskGrid : nullptr; }
 
+    // ---- Training ----------------------------------------------------------------------------
+    /// At the end of a session (on by default): its report built (a replay, with progress), the
+    /// session kept in the case's history and the report opened. Off: only session_report.json.
+    void setTrainingReports(bool on) { m_trainingReports = on; }
+    /// The session that just finished into the history, its report opened; false when there is
+    /// no case or no recording (or it failed: the reason in lastError()).
+    bool recordFinishedSession();
+    /// The report page of the last session recorded ("" before one).
+    const QString& lastReportPath() const { return m_lastReportPath; }
+    /// A report page in a dialog (non-modal; deleted on close).
+    ReportDialog* openReport(const QString& htmlPath);
+    /// Simulation ▸ Reports: pick one of the case's sessions.
+    ReportDialog* chooseReport();
+    /// Simulation ▸ History: the case's sessions, trends, comparison, reference.
+    HistoryDialog* openHistory();
+
   private:
+    bool m_trainingReports = true;
+    QString m_lastReportPath;
     void buildMenus();
     QWidget* buildPlanningPage();
     void showCt();

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/simulation.h"
+#include "app/skull_view.h"
 
 #include <algorithm>
 #include <chrono>
@@ -86,45 +87,6 @@ session::BrainLoader caseBrainLoader(const std::string& caseDir) {
 std::unique_ptr<session::SimulationSession> makeCaseSession(const CraniotomySetup& s, const session::SessionOptions& o) {
     return std::make_unique<session::SimulationSession>(s, o, o.brain ? caseBrainLoader(s.caseDir) : session::BrainLoader{});
 }
-
-namespace {
-
-/// An off-screen view of the drilled skull: refined bone isosurface, the drill with its shadow.
-struct SkullView {
-    vtkSmartPointer<vtkRenderWindow> window;
-    vtkSmartPointer<vtkRenderer> renderer = vtkSmartPointer<vtkRenderer>::New();
-    std::unique_ptr<viewer::VolumeScene> scene;
-    SkullView(const Image& ct, const CraniotomySetup& s, int size, const drill::BurrSpec& burr, double stepMm = 1.0)
-        : window(viewer::newOffscreenWindow(size, size * 3 / 4)) {
-        window->AddRenderer(renderer);
-        scene = std::make_unique<viewer::VolumeScene>(renderer);
-        scene->setImage(ct, viewer::builtinPreset("CT-Bone"));
-        scene->setMode(viewer::VolumeMode::Isosurface);
-        scene->setSampleDistance(stepMm);
-        if (s.craniotomy) {
-            viewer::TrajectoryOverlay o;
-            o.entry = s.craniotomy->centre;
-            o.target = s.craniotomy->centre - s.craniotomy->normal * 60.0;
-            o.craniotomyRadiusMm = s.craniotomy->radiusMm;
-            scene->setTrajectories({o});
-        }
-        vtkCamera* cam = renderer->GetActiveCamera();
-        const glm::dvec3 ref = std::abs(s.outward.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, -1, 0);
-        const glm::dvec3 eye = s.entry + glm::normalize(s.outward * 1.0 + glm::normalize(glm::cross(s.outward, glm::cross(ref, s.outward))) * 0.45) * 170.0;
-        cam->SetFocalPoint(s.entry.x, s.entry.y, s.entry.z);
-        cam->SetPosition(eye.x, eye.y, eye.z);
-        cam->SetViewUp(ref.x, ref.y, ref.z);
-        cam->SetViewAngle(30);
-        renderer->ResetCameraClippingRange();
-        scene->setDrill(burr, toolMatrix({s.entry + s.outward * 10.0, s.outward}));
-    }
-    void render() {
-        renderer->ResetCameraClippingRange();
-        window->Render();
-    }
-};
-
-} // namespace
 
 int runSimReplay(const ReplayOptions& o) {
     const drill::BurrSpec& burr = drill::standardBurr(o.burr);

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/simulation_widget.h"
+#include "app/training/history.h"
 
 #include <algorithm>
 #include <cmath>
@@ -117,6 +118,7 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_brainMessage.clear();
     m_setup = std::make_unique<CraniotomySetup>(setup);
     m_reportPath = reportPath;
+    m_startedAt = training::isoNow();
     session::SessionOptions so;
     so.burr = m_burr;
     so.brainParams.regionRadiusMm = m_brainRadius;

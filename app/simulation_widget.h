@@ -115,6 +115,8 @@ class SimulationWidget : public QWidget {
     /// model, once its FEM is built (a second or two in the background).
     bool brainActive() const { return m_session && m_session->brainActive(); }
     brainsim::BrainThread* brainThread() const { return m_session ? m_session->brainThread() : nullptr; }
+    /// When the last session started (ISO 8601 UTC; "" before any).
+    const std::string& startedAt() const { return m_startedAt; }
     /// The session this view drives (nullptr before start()).
     session::SimulationSession* session() const { return m_session.get(); }
     /// A recorded or scripted trajectory that drives the next session's tool first (a demo, a
@@ -173,6 +175,7 @@ class SimulationWidget : public QWidget {
     std::string m_journalFolder;
     bool m_printClock = false;
     std::string m_reportPath;
+    std::string m_startedAt; ///< ISO 8601 UTC
     std::size_t m_burr = 3;
     bool m_drillOn = false, m_drillRunning = false;
     double m_depthMm = 0.0;

@@ -173,7 +173,7 @@ SessionMetrics computeMetrics(session::SimulationSession& ses, const drill::Traj
     bool haveLast = false;
     double windowEnd = p.windowS, windowPath = 0, windowRemoved = 0, windowForce = 0, lastProgress = -1;
     std::uint32_t burrTag = (rec.samples.front().buttons & drill::kBurrBits) >> drill::kBurrShift;
-    double dtTick = 0.001, prevT = 0;
+    double dtTick = 0.001, prevT = 0, lastBrainContact = -1e9;
     std::vector<drill::FlapResult> flaps;
     auto closeWindow = [&](double end, double len) {
         m.seriesT.push_back(float(end));
@@ -226,10 +226,14 @@ SessionMetrics computeMetrics(session::SimulationSession& ses, const drill::Traj
             std::snprintf(b, sizeof b, "dura breach %.1f mm deep at %.0f°, %.1f mm from the centre", cur.depthMm, cur.angleDeg, cur.radiusMm);
             m.events.push_back({cur.startS, "breach", b});
         }
-        // The brain touched while drilling (the mask, before the flap came away).
-        if (drilling && r.brainContact && !brainWasTouched) {
-            ++m.brainContactsDrilling;
-            m.events.push_back({t, "brain_contact", "the burr touched the brain while drilling"});
+        // The brain touched while drilling (the mask, before the flap came away); a touch ends
+        // after 0.25 s without contact (the burr grazing the mask flickers in and out).
+        if (drilling && r.brainContact) {
+            if (!brainWasTouched && t - lastBrainContact > 0.25) {
+                ++m.brainContactsDrilling;
+                m.events.push_back({t, "brain_contact", "the burr touched the brain while drilling"});
+            }
+            lastBrainContact = t;
         }
         brainWasTouched = r.brainContact;
         // Burr changes (the recording's burr bits).

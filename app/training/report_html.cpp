@@ -135,10 +135,10 @@ std::string cutMapSvg(const SessionMetrics& m, int size) {
     const double pad = 28, s = (double(size) - 2 * pad) / extent;  // px per mm
     auto X = [&](double a) { return pad + (a + 0.5 * extent) * s; };
     auto Y = [&](double b) { return pad + (0.5 * extent - b) * s; }; // v up: seen from outside the head
-    o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << size << "\" height=\"" << size + 40 << "\" viewBox=\"0 0 " << size << ' '
-      << size + 40 << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n";
+    o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << size << "\" height=\"" << size + 60 << "\" viewBox=\"0 0 " << size << ' '
+      << size + 60 << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n";
     o << "<rect x=\"" << pad << "\" y=\"" << pad << "\" width=\"" << extent * s << "\" height=\"" << extent * s << "\" fill=\"#20262c\"/>\n";
-    // Cells, row by row, runs of one colour merged.
+    // Cells, row by row, runs of one colour merged (crisp edges: no seams between rows).
     auto colourOf = [&](int col, int row) -> const char* {
         const std::size_t i = std::size_t(row * c.n + col);
         if (i >= c.beforeMm.size() || c.beforeMm[i] < 1.0f) return nullptr; // no bone: background
@@ -147,9 +147,9 @@ std::string cutMapSvg(const SessionMetrics& m, int size) {
         if (f >= 0.5f) return "#7a1c12";  // cut through
         if (f >= 0.25f) return "#d0582b"; // deep groove
         if (f >= 0.05f) return "#f0a35e"; // scratched
-        const float t = c.beforeMm[i];
-        return t > 8 ? "#f2ede2" : t > 5 ? "#e3dccb" : "#cfc6b1"; // intact: thicker is lighter
+        return "#e3dccb"; // intact
     };
+    o << "<g shape-rendering=\"crispEdges\">\n";
     for (int row = 0; row < c.n; ++row) {
         int col = 0;
         while (col < c.n) {
@@ -165,6 +165,7 @@ std::string cutMapSvg(const SessionMetrics& m, int size) {
             col = end;
         }
     }
+    o << "</g>\n";
     // The planned disc.
     o << "<circle cx=\"" << num(X(0), 1) << "\" cy=\"" << num(Y(0), 1) << "\" r=\"" << num(c.radiusMm * s, 1)
       << "\" fill=\"none\" stroke=\"#19b5c8\" stroke-width=\"2\" stroke-dasharray=\"6 4\"/>\n";
@@ -197,19 +198,23 @@ std::string cutMapSvg(const SessionMetrics& m, int size) {
           << ' ' << num(y + 6, 1) << " L" << num(x + 6, 1) << ' ' << num(y - 6, 1) << "\" stroke=\"#ff2020\" stroke-width=\"3\"/>\n";
     }
     // Orientation and scale.
-    o << "<text x=\"" << size - pad + 3 << "\" y=\"" << num(Y(0) + 4, 1) << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\" "
-      << "transform=\"rotate(90 " << size - pad + 3 << ' ' << num(Y(0) + 4, 1) << ")\" text-anchor=\"middle\">" << directionName(c.u) << " →</text>\n";
+    const double right = pad + extent * s, bottom = pad + extent * s;
+    o << "<text x=\"" << num(right, 1) << "\" y=\"" << num(bottom + 14, 1) << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\" "
+      << "text-anchor=\"end\">" << directionName(c.u) << " →</text>\n";
     o << "<text x=\"" << num(X(0), 1) << "\" y=\"" << pad - 8 << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\" text-anchor=\"middle\">↑ "
       << directionName(c.v) << "</text>\n";
     const double bar = 10.0 * s;
-    o << "<path d=\"M" << pad << ' ' << size + 4 << " h" << num(bar, 1) << "\" stroke=\"#333\" stroke-width=\"3\"/>"
-      << "<text x=\"" << pad << "\" y=\"" << size + 18 << "\" font-size=\"11\" font-family=\"sans-serif\">10 mm</text>\n";
-    o << "<text x=\"" << pad + bar + 14 << "\" y=\"" << size + 8 << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\">"
-      << "<tspan fill=\"#19b5c8\">- - planned disc</tspan>  <tspan fill=\"#c9a000\">— cut outline</tspan>  "
-      << "<tspan fill=\"#ff3fb4\">○ largest deviation</tspan>  <tspan fill=\"#ff2020\">✕ dura breach</tspan></text>\n";
-    o << "<text x=\"" << pad + bar + 14 << "\" y=\"" << size + 24 << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\">"
+    o << "<path d=\"M" << pad << ' ' << num(bottom + 10, 1) << " h" << num(bar, 1) << "\" stroke=\"#333\" stroke-width=\"3\"/>"
+      << "<text x=\"" << pad + bar + 6 << "\" y=\"" << num(bottom + 14, 1) << "\" font-size=\"11\" font-family=\"sans-serif\">10 mm</text>\n";
+    const double ly = bottom + 30;
+    o << "<text x=\"" << pad << "\" y=\"" << num(ly, 1) << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\">"
+      << "<tspan fill=\"#19b5c8\">- - planned disc</tspan>   <tspan fill=\"#c9a000\">— cut outline</tspan>   "
+      << "<tspan fill=\"#ff3fb4\">○ largest deviation</tspan>   <tspan fill=\"#ff2020\">✕ dura breach</tspan></text>\n";
+    o << "<text x=\"" << pad << "\" y=\"" << num(ly + 15, 1) << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#333\">"
       << "bone: <tspan fill=\"#b8ae95\">■ intact</tspan> <tspan fill=\"#f0a35e\">■ scratched</tspan> <tspan fill=\"#d0582b\">■ grooved</tspan> "
-      << "<tspan fill=\"#7a1c12\">■ cut through</tspan> <tspan fill=\"#0d0f12\">■ opened</tspan>  (seen from outside the head)</text>\n";
+      << "<tspan fill=\"#7a1c12\">■ cut through</tspan> <tspan fill=\"#0d0f12\">■ opened</tspan></text>\n";
+    o << "<text x=\"" << pad << "\" y=\"" << num(ly + 30, 1) << "\" font-size=\"11\" font-family=\"sans-serif\" fill=\"#68717a\">"
+      << "seen from outside the head, along the disc's axis</text>\n";
     o << "</svg>\n";
     return o.str();
 }
@@ -291,7 +296,7 @@ std::string reportHtml(const ReportPage& p) {
     o << "<p class=\"muted\">Score per metric x against the reference r: lower is better: 100·clamp(1 − max(0, x − r) / max(|r|, floor), 0, 1) "
          "(100 at the reference or better, 0 at twice it); higher is better: 100·clamp(x / r, 0, 1). A metric this session lacks "
          "scores 0; overall: the weighted mean (breaches, cavity depth, brain contacts and bone outside the disc weigh 2).</p>\n";
-    o << "<h2>The cut, seen from outside</h2>\n<table><tr><td>" << img(svgUri(cutMapSvg(m)), 440, 480, "map of the cut") << "</td><td>";
+    o << "<h2>The cut, seen from outside</h2>\n<table><tr><td>" << img(svgUri(cutMapSvg(m)), 440, 500, "map of the cut") << "</td><td>";
     o << "<p>Planned disc: radius " << num(m.map.radiusMm, 1) << " mm.</p>";
     if (m.outlineMaxDevMm)
         o << "<p>Outline: cut through over " << num(m.outlineCutDeg, 0) << "° of the circle; off the planned circle by " << num(*m.outlineMeanDevMm, 2)
@@ -445,8 +450,8 @@ std::string compareHtml(const std::string& caseName, const HistoryEntry& a, cons
         o << "<tr><td>" << htmlEscape(x.def.label) << "</td><td class=\"num\">" << htmlEscape(formatValue(x.def, x.value)) << "</td><td class=\"num\">"
           << htmlEscape(formatValue(y.def, y.value)) << "</td><td class=\"num\">" << change << "</td></tr>\n";
     }
-    o << "</table>\n<table><tr><td>" << img(svgUri(cutMapSvg(*a.metrics, 400)), 400, 440, "map A") << "<br>" << htmlEscape(a.started) << "</td><td>"
-      << img(svgUri(cutMapSvg(*b.metrics, 400)), 400, 440, "map B") << "<br>" << htmlEscape(b.started) << "</td></tr></table>\n";
+    o << "</table>\n<table><tr><td>" << img(svgUri(cutMapSvg(*a.metrics, 400)), 400, 460, "map A") << "<br>" << htmlEscape(a.started) << "</td><td>"
+      << img(svgUri(cutMapSvg(*b.metrics, 400)), 400, 460, "map B") << "<br>" << htmlEscape(b.started) << "</td></tr></table>\n";
     return page("Compare " + a.id + " and " + b.id, o.str());
 }
 

@@ -6,7 +6,11 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "tests/support/test_data.h"
 #include "viewer/core/offscreen.h"
@@ -110,4 +114,77 @@ TEST(Cli, RendersTheDeformedBrainWithTheTetrahedralRayCaster) {
     const CliRun bad = run("render --case " + test::defaultCaseDir() + " --view 3d --brain-volume --mode mip --out " + dir + "/x.png");
     EXPECT_NE(bad.code, 0);
     EXPECT_TRUE(has(bad.out, "mip")) << bad.out;
+}
+
+// The training report as a trainee opens it: `sim report` on a recording of the default case,
+// opened by a real browser (Debian's chromium, headless): no console message (the page has no
+// script, so any would be an error), nothing loaded but the page itself (self-contained), and its
+// screenshot shows the score table's coloured cells and the map of the cut.
+TEST(Cli, TheSessionReportOpensInABrowserWithTheScoreTableAndTheMap) {
+    const std::string c = test::defaultCaseDir();
+    ASSERT_FALSE(c.empty());
+    if (std::system("command -v chromium >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "chromium is not installed here (scripts/setup installs it): the page cannot be opened in a browser";
+    const auto dir = std::filesystem::temp_directory_path() / ("trephine_report_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string rec = (dir / "groove.csv").string(), html = (dir / "report.html").string(), png = (dir / "report.png").string();
+    ASSERT_EQ(run("sim demo-trajectory --case " + c + " --out " + rec + " --seconds 8").code, 0);
+    const CliRun r = run("sim report --case " + c + " --recording " + rec + " --out " + html);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(has(r.out, "against the reference")) << "the default case ships a reference: " << r.out;
+    // The browser (its own background requests off: what is left is what the page asks for).
+    const std::string cmd = "timeout 120 chromium --headless=new --no-sandbox --disable-gpu --hide-scrollbars --window-size=1100,1400 "
+                            "--disable-background-networking --disable-component-update --disable-sync --no-first-run "
+                            "--screenshot=" + png + " --enable-logging=stderr --v=1 file://" + html + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string log;
+    std::array<char, 4096> buf{};
+    while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) log.append(buf.data(), n);
+    pclose(p);
+    ASSERT_TRUE(std::filesystem::exists(png)) << log.substr(0, 2000);
+    std::size_t at = 0;
+    int loads = 0;
+    while ((at = log.find('\n', at)) != std::string::npos) {
+        const std::size_t end = log.find('\n', at + 1);
+        const std::string line = log.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
+        EXPECT_FALSE(has(line, ":CONSOLE")) << "the browser's console: " << line;
+        if (has(line, "FileURLLoader::Start:")) {
+            ++loads;
+            EXPECT_TRUE(has(line, "file://" + html)) << "the page loads only itself: " << line;
+        }
+        at = end == std::string::npos ? end : at + 1;
+        if (end == std::string::npos) break;
+    }
+    EXPECT_GE(loads, 1) << "the browser's log shows the page's load (--v=1)";
+    // Self-contained: every picture the page names is inline (the browser's own requests to its
+    // vendor's services make its network log useless for this).
+    const std::string page = [&] {
+        std::ifstream f(html);
+        return std::string(std::istreambuf_iterator<char>(f), {});
+    }();
+    int inlined = 0;
+    for (const char* attr : {"src=\"", "href=\""})
+        for (std::size_t k = page.find(attr); k != std::string::npos; k = page.find(attr, k + 1)) {
+            const std::string v = page.substr(k + std::strlen(attr), 5);
+            EXPECT_EQ(v, "data:") << "a reference that is not inline at " << k << ": " << page.substr(k, 80);
+            inlined += v == "data:";
+        }
+    EXPECT_GE(inlined, 5) << "the map, the timeline and three snapshots";
+    const viewer::RgbImage im = viewer::readPng(png);
+    int scoreCells = 0, mapBone = 0, cut = 0;
+    for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) {
+            const std::uint8_t* q = im.px(x, y);
+            if (q[1] > 170 && q[0] < 150 && q[2] < 150) ++scoreCells;                            // a good score's green
+            if (std::abs(q[0] - 0xe3) < 4 && std::abs(q[1] - 0xdc) < 4 && std::abs(q[2] - 0xcb) < 4) ++mapBone; // intact bone
+            if ((std::abs(q[0] - 0xd0) < 10 && std::abs(q[1] - 0x58) < 10 && std::abs(q[2] - 0x2b) < 10) ||
+                (std::abs(q[0] - 0xf0) < 10 && std::abs(q[1] - 0xa3) < 10 && std::abs(q[2] - 0x5e) < 10))
+                ++cut; // grooved or scratched bone
+        }
+    EXPECT_GT(scoreCells, 2000) << "the score table's green cells";
+    EXPECT_GT(mapBone, 20000) << "the map's intact bone";
+    EXPECT_GT(cut, 300) << "the groove on the map";
+    std::filesystem::copy_file(png, std::filesystem::temp_directory_path() / "trephine-test-cli-report.png",
+                               std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::remove_all(dir);
 }
