@@ -60,6 +60,10 @@ add_test(NAME gui.Session COMMAND test_app_gui sessionGoesOnFromAReplayedCraniot
 # flap, the brain touched): 4-5 min alone on 2 cores, so it is in the full tier (label full,
 # scripts/test --full).
 add_test(NAME gui.WholeSession COMMAND test_app_gui wholeSessionPlanDrillOpenAndTouchTheBrain)
+# Training: two sessions, their reports at the end, the history comparing them.
+add_test(NAME gui.Training COMMAND test_app_gui trainingTwoSessionsEachWithItsReportThenTheHistory)
+set_tests_properties(gui.Training PROPERTIES ENVIRONMENT "${TREPHINE_TEST_ENV};QTEST_FUNCTION_TIMEOUT=1140000"
+  FIXTURES_REQUIRED default_case LABELS "desktop;display" TIMEOUT 1200)
 # Random input in every mode (seeded): a minute in the default tier, five in the full one.
 add_test(NAME gui.Monkey COMMAND test_app_gui monkeyRandomInputInEveryMode)
 add_test(NAME gui.MonkeyLong COMMAND test_app_gui monkeyRandomInputInEveryMode)

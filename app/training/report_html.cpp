@@ -159,7 +159,7 @@ std::string cutMapSvg(const SessionMetrics& m, int size) {
             if (k) {
                 const glm::dvec2 p = c.cellCentre(col, row);
                 o << "<rect x=\"" << num(X(p.x - 0.5 * c.cellMm), 1) << "\" y=\"" << num(Y(p.y + 0.5 * c.cellMm), 1) << "\" width=\""
-                  << num(double(end - col) * c.cellMm * s + 0.3, 1) << "\" height=\"" << num(c.cellMm * s + 0.3, 1) << "\" fill=\"" << k
+                  << num(double(end - col) * c.cellMm * s + 0.3, 1) << "\" height=\"" << num(c.cellMm * s + 1.0, 1) << "\" fill=\"" << k
                   << "\"/>\n";
             }
             col = end;
@@ -361,7 +361,7 @@ std::string trendSvg(const std::vector<HistoryEntry>& sessions, const std::strin
     double lo = 0, hi = key == "overall" ? 100 : 1e-6;
     for (const auto& p : pts) hi = std::max(hi, p.second);
     if (refValue) hi = std::max(hi, *refValue);
-    if (key != "overall") hi *= 1.1;
+    if (key != "overall") hi = std::max(hi * 1.1, d && d->decimals == 0 ? 1.0 : 0.1); // an axis even when every value is 0
     const double l = 46, r = 10, t = 22, b = 24, pw = w - l - r, ph = h - t - b;
     const int n = std::max(2, idx);
     auto X = [&](double i) { return l + (i - 1) / double(n - 1) * pw; };
@@ -441,7 +441,8 @@ std::string compareHtml(const std::string& caseName, const HistoryEntry& a, cons
         const MetricScore &x = ca.rows[i], &y = cb.rows[i];
         std::string change = "–";
         if (x.value && y.value) {
-            const double dv = *y.value - *x.value;
+            double dv = *y.value - *x.value;
+            if (std::abs(dv) < 0.5 * std::pow(10.0, -x.def.decimals)) dv = 0; // no change at the shown precision
             const bool better = x.def.better == Better::Lower ? dv < 0 : x.def.better == Better::Higher ? dv > 0 : false;
             const bool worse = x.def.better == Better::Lower ? dv > 0 : x.def.better == Better::Higher ? dv < 0 : false;
             change = std::string("<span style=\"color:") + (better ? "#2e9e44" : worse ? "#d62828" : "#333") + "\">" + (dv >= 0 ? "+" : "") +

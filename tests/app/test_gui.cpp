@@ -22,6 +22,7 @@
 #include <QTest>
 #include <QWheelEvent>
 #include <QDialog>
+#include <QComboBox>
 #include <QMenu>
 #include <QMenuBar>
 #include <QTimer>
@@ -33,6 +34,8 @@
 #include "app/clearance_plot.h"
 #include "app/burr_menu.h"
 #include "app/main_window.h"
+#include "app/report_view.h"
+#include "app/training/history.h"
 #include "app/simulation.h"
 #include "app/simulation_widget.h"
 #include "app/unfinished_session.h"
@@ -731,6 +734,89 @@ class TestGui : public QObject {
         wheelAt(sim->view(), at, 1);
         QCOMPARE(sim->pressMm(), 0.5);
         touchTheBrainThroughTheOpening(sim, setup, folder, "prelude");
+        m_window->setMode(Mode::Planning);
+        QVERIFY(m_window->openCase(m_case));
+    }
+
+    /// Training as a new user meets it: two sessions on a case, each ending with its report (a
+    /// replay into the case's history, the page with the scores, the map of the cut, the
+    /// timeline and three snapshots), then the history comparing them.
+    void trainingTwoSessionsEachWithItsReportThenTheHistory() {
+        QTemporaryDir dir;
+        const QString folder = dir.filePath("case");
+        trephine::app::CraniotomySetup setup;
+        trephine::app::SimulationWidget* sim = startAtTheTopOfTheHead(folder, setup);
+        QVERIFY(sim);
+        QVERIFY2(std::filesystem::exists(trephine::training::referenceFolder(folder.toStdString())), "the default case ships its reference");
+        // Session 1: the mouse presses the burr into the skull beside the entry for a moment.
+        QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
+        const glm::dvec3 u = glm::normalize(glm::cross(setup.outward, glm::dvec3(1, 0, 0)));
+        const QPointF at = screenPoint(sim, setup.entry + u * (setup.flap.radiusMm - 3.0));
+        moveTo(sim->view(), at);
+        wheelAt(sim->view(), at, 3);
+        sim->setDrillOn(true);
+        QTRY_VERIFY_WITH_TIMEOUT(sim->boneRemovedMm3() > 2.0, 30000);
+        sim->finish();
+        const QString first = m_window->lastReportPath();
+        QVERIFY2(!first.isEmpty() && QFile::exists(first), qPrintable("no report after the first session: " + m_window->lastError()));
+        auto reportShown = [&](const QString& path) -> trephine::app::ReportDialog* {
+            for (auto* d : m_window->findChildren<trephine::app::ReportDialog*>())
+                if (d->isVisible() && d->view()->path() == path) return d;
+            return nullptr;
+        };
+        trephine::app::ReportDialog* d1 = reportShown(first);
+        QVERIFY2(d1, "the report opens at the end of the session");
+        {
+            // Three snapshots in the page (two may be the same picture, which the view decodes once).
+            QFile f(first);
+            QVERIFY(f.open(QIODevice::ReadOnly));
+            QCOMPARE(int(f.readAll().count("data:image/png;base64,")), 3);
+        }
+        QVERIFY2(d1->view()->imagesDecoded() >= 4, qPrintable(QString("%1 pictures drawn").arg(d1->view()->imagesDecoded())));
+        QVERIFY(d1->view()->toPlainText().contains("Outline deviation, mean"));
+        QVERIFY(d1->view()->toPlainText().contains("/ 100 overall"));
+        QTest::qWait(200);
+        const QImage shot1 = d1->grab().toImage();
+        shot1.save(QDir::temp().filePath("trephine-test-gui-report.png"));
+        int green = 0, red = 0;
+        for (int y = 0; y < shot1.height(); ++y)
+            for (int x = 0; x < shot1.width(); ++x) {
+                const QColor c = shot1.pixelColor(x, y);
+                green += c.green() > 170 && c.red() < 150 && c.blue() < 150;
+                red += c.red() > 200 && c.green() < 140 && c.blue() < 120;
+            }
+        QVERIFY2(green > 500 && red > 500, qPrintable(QString("score cells: %1 green, %2 red pixels").arg(green).arg(red)));
+        d1->close();
+        // Session 2: a scripted groove on the outline (a teacher's demonstration), then the End.
+        sim->setScript(trephine::drill::makeCraniotomyTrajectory(setup.entry, setup.outward, setup.flap.radiusMm - 3.0, 2.0, 4.0));
+        QVERIFY(m_window->startSimulation());
+        QTRY_VERIFY_WITH_TIMEOUT(!sim->scriptRunning(), 60000);
+        sim->finish();
+        sim->setScript(std::nullopt);
+        const QString second = m_window->lastReportPath();
+        QVERIFY(second != first && QFile::exists(second));
+        QVERIFY(reportShown(second));
+        reportShown(second)->close();
+        // The history: both sessions, their trend, and the two side by side.
+        const auto h = trephine::training::listHistory(folder.toStdString());
+        int complete = 0;
+        for (const auto& e : h) complete += e.state == trephine::training::HistoryEntry::State::Complete;
+        QCOMPARE(complete, 2);
+        trephine::app::HistoryDialog* hd = m_window->openHistory();
+        QVERIFY(hd && hd->isVisible());
+        QVERIFY(hd->view()->toPlainText().contains("Training history"));
+        QVERIFY(hd->view()->imagesDecoded() >= 8);
+        QVERIFY(hd->first()->currentIndex() != hd->second()->currentIndex());
+        QTest::qWait(200);
+        hd->grab().save(QDir::temp().filePath("trephine-test-gui-history.png"));
+        QVERIFY(hd->compare());
+        QVERIFY(hd->view()->toPlainText().contains("Two sessions side by side"));
+        QTest::qWait(200);
+        hd->grab().save(QDir::temp().filePath("trephine-test-gui-compare.png"));
+        // Simulation ▸ Reports finds them too; the first session made the reference.
+        QVERIFY(hd->markFirstAsReference());
+        QVERIFY(trephine::training::readReference(folder.toStdString())->source == hd->first()->currentData().toString().toStdString());
+        hd->close();
         m_window->setMode(Mode::Planning);
         QVERIFY(m_window->openCase(m_case));
     }

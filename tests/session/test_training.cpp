@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -90,6 +91,9 @@ TEST(TrainingMetrics, ACircleCutAtAKnownOffsetFromThePlanGivesThatDeviation) {
         EXPECT_GE(m->outlineCutDeg, 355) << "cut through all round";
         ASSERT_TRUE(m->outlineMeanDevMm);
     }
+    std::printf("outline deviation: on the plan %.2f mm mean, %.2f max; cut 2 mm outside %.2f mean, %.2f max; outside the disc "
+                "%.0f vs %.0f mm³\n", *onPlan.outlineMeanDevMm, *onPlan.outlineMaxDevMm, *outside.outlineMeanDevMm, *outside.outlineMaxDevMm,
+                onPlan.removedOutsideMm3, outside.removedOutsideMm3);
     // The outline (where half the plate's column is gone) lies on the burr's outer edge, within
     // the ball's rounding and half a voxel.
     EXPECT_LT(*onPlan.outlineMeanDevMm, 0.6);
@@ -128,6 +132,8 @@ TEST(TrainingMetrics, APlungeOfKnownDepthPastTheInnerTableIsOneBreachOfThatDepth
     key(6.5, kPlateTop + 5.0, 0);
     const SessionMetrics m = measure(setup, t);
     ASSERT_EQ(m.breaches.size(), 1u) << m.report.text();
+    std::printf("plunge %.1f mm past the inner table: breach %.2f mm deep, %.1f mm from the centre\n", depth, m.breaches[0].depthMm,
+                m.breaches[0].radiusMm);
     EXPECT_NEAR(m.breaches[0].depthMm, depth, 0.5);
     EXPECT_NEAR(m.deepestMm, depth, 0.5);
     EXPECT_NEAR(m.breaches[0].radiusMm, 4.0, 1.0) << "where the plunge went in";
