@@ -1188,6 +1188,7 @@ bool MainWindow::recordFinishedSession() {
     progress.setValue(0);
     TrainingReportOptions o;
     o.session = ses->options();
+    o.live = ses->report(); // the brain touch as the session measured it (no FEM in the replay)
     o.progress = [&progress](double f, const std::string& what) {
         progress.setValue(int(f * 100));
         progress.setLabelText(QString("Building the session report: %1…").arg(QString::fromStdString(what)));

@@ -14,6 +14,8 @@
 #include "simulation/common/error.h"
 #include "viewer/core/offscreen.h"
 
+#include <nlohmann/json.hpp>
+
 namespace trephine::app {
 namespace fs = std::filesystem;
 using namespace trephine::training;
@@ -48,6 +50,7 @@ TrainingReport buildTrainingReport(const CraniotomySetup& setup, const drill::Tr
     so.journalPath.clear();
     so.durationS = 0;
     so.log = {};
+    if (o.live) so.brain = false; // the brain's numbers are the live session's
     say(0.0, "preparing the replay");
     const auto ses = makeCaseSession(setup, so);
     // Snapshots, drawn by the trainer's scene as the replay passes the start, half-way and the flap.
@@ -93,6 +96,13 @@ TrainingReport buildTrainingReport(const CraniotomySetup& setup, const drill::Tr
     if (!flapTaken) shoot(fmt1("End, the flap not lifted (%.1f s)", recording.duration()), last);
     view.reset();
     out.metrics.caseName = caseName;
+    if (o.live) {
+        out.metrics.brainTouched = o.live->brainSimulated && o.live->brainTouches > 0;
+        out.metrics.brainPeakForceN = o.live->brainPeakForceN;
+        out.metrics.brainMaxDisplacementMm = o.live->brainMaxDisplacementMm;
+        out.metrics.brainTouchS = o.live->brainTouchS;
+        out.metrics.brainSource = "live";
+    }
     say(0.92, "scoring against the case's reference");
     std::vector<std::string> notes;
     if (!setup.note.empty()) notes.push_back(setup.note);
@@ -179,6 +189,7 @@ int runSimReport(const SimReportOptions& o) {
     const std::string caseName = PatientCase::open(o.caseDir).name();
     drill::Trajectory rec;
     std::string id, started, trajectory;
+    std::optional<HistoryEntry> entry; ///< the session of the history reported on (none for --recording)
     TrainingReportOptions tro;
     tro.snapshots = o.snapshots;
     tro.session.burr = o.burr;
@@ -189,12 +200,35 @@ int runSimReport(const SimReportOptions& o) {
         id = fs::path(o.recording).stem().string();
         started = id;
     } else {
-        std::optional<HistoryEntry> e;
+        std::optional<HistoryEntry>& e = entry;
         if (!o.session.empty()) e = findSession(o.caseDir, o.session);
         else e = latestSession(o.caseDir);
         if (!e) throw Error(o.caseDir + ": no complete session in its history (give --recording F.csv)");
         if (e->state != HistoryEntry::State::Complete) throw Error("session " + e->id + " is " + e->stateText() + ": " + e->problem);
-        rec = drill::readTrajectoryCsv((fs::path(e->folder) / "recording.csv").string());
+        // A session of another case (its CT) or recorded with another burr catalogue replays wrong: refused by name.
+        if (e->metrics && !e->metrics->burrSet.empty() && e->metrics->burrSet != burrSetFingerprint())
+            throw Error("session " + e->id + " was recorded with another burr catalogue (" + e->metrics->burrSet + ", this Trephine's is " +
+                        burrSetFingerprint() + "): its burr changes would replay with the wrong burrs");
+        drill::RecordingEnd end;
+        rec = drill::readRecordingCsv((fs::path(e->folder) / "recording.csv").string(), end);
+        if (end.truncated) std::printf("sim report: the session's recording was cut short: it ends at %.3f s\n", end.endsAtS);
+        // The session's own brain numbers (its report.json), as at its end: no FEM in the replay.
+        const fs::path rj = fs::path(e->folder) / "report.json";
+        if (fs::exists(rj)) {
+            try {
+                const nlohmann::json j = nlohmann::json::parse(readTextFile(rj.string()));
+                drill::SessionReport live;
+                const nlohmann::json& b = j.at("brain");
+                live.brainSimulated = b.at("simulated").get<bool>();
+                live.brainTouches = b.at("touches").get<int>();
+                live.brainTouchS = b.at("touch_s").get<double>();
+                live.brainPeakForceN = b.at("peak_force_n").get<double>();
+                live.brainMaxDisplacementMm = b.at("max_displacement_mm").get<double>();
+                tro.live = live;
+            } catch (const std::exception& x) {
+                std::printf("sim report: %s unreadable (%s): the brain's FEM runs in the replay instead\n", rj.string().c_str(), x.what());
+            }
+        }
         id = e->id;
         started = e->started;
         trajectory = e->trajectoryName;
@@ -202,6 +236,8 @@ int runSimReport(const SimReportOptions& o) {
             if (drill::standardBurrs()[i].name == e->burr) tro.session.burr = i;
     }
     const CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
+    if (entry && entry->metrics && !entry->metrics->caseFingerprint.empty() && entry->metrics->caseFingerprint != caseFingerprint(s.ct.geometry()))
+        throw Error("session " + entry->id + " belongs to another CT than " + o.caseDir + "'s (its grid differs): it cannot be replayed here");
     tro.progress = [last = -1](double f, const std::string& what) mutable {
         const int pc = int(f * 100);
         if (pc / 10 != last / 10) std::fprintf(stderr, "sim report: %3d %% %s\n", pc, what.c_str());

@@ -22,6 +22,10 @@ using session::CraniotomySetup;
 
 struct TrainingReportOptions {
     session::SessionOptions session; ///< as the session ran (burr, FEM region); journal and duration are ignored
+    /// A live session's own report: the replay then runs without the brain's FEM (the costly part:
+    /// a replay's FEM runs every step inside the ticks) and the brain touch's numbers are the live
+    /// session's. nullopt: the replay runs the FEM (recordings, the reference).
+    std::optional<drill::SessionReport> live;
     bool snapshots = true;           ///< needs an X display; without one the page says so
     int snapshotSize = 480;
     /// Progress for people (fraction 0..1 and what is being done); optional.

@@ -391,7 +391,7 @@ std::string metricsToJson(const SessionMetrics& m) {
                      {"radius_mm", x.radiusMm}});
     j["breaches"] = b;
     j["brain"] = {{"touched", m.brainTouched}, {"peak_force_n", m.brainPeakForceN}, {"max_displacement_mm", m.brainMaxDisplacementMm},
-                  {"touch_s", m.brainTouchS}};
+                  {"touch_s", m.brainTouchS}, {"source", m.brainSource}};
     json e = json::array();
     for (const Event& x : m.events) e.push_back({{"t", x.t}, {"kind", x.kind}, {"text", x.text}});
     j["events"] = e;
@@ -465,6 +465,7 @@ SessionMetrics metricsFromJson(const std::string& text, const std::string& what)
         m.brainPeakForceN = br.at("peak_force_n").get<double>();
         m.brainMaxDisplacementMm = br.at("max_displacement_mm").get<double>();
         m.brainTouchS = br.at("touch_s").get<double>();
+        m.brainSource = br.value("source", std::string("replay"));
         for (const json& e : j.at("events")) m.events.push_back({e.at("t").get<double>(), e.at("kind").get<std::string>(), e.at("text").get<std::string>()});
         m.seriesT = floats(j.at("series").at("t"));
         m.seriesForceN = floats(j.at("series").at("force_n"));

@@ -98,6 +98,9 @@ struct SessionMetrics {
     int burrChanges = 0;
     bool brainTouched = false;
     double brainPeakForceN = 0, brainMaxDisplacementMm = 0, brainTouchS = 0;
+    /// Where the brain touch's numbers come from: "replay" (the FEM ran in the replay) or "live"
+    /// (the session's own FEM: a live session's report is measured without re-running its FEM).
+    std::string brainSource = "replay";
     // The timeline: a value per window.
     std::vector<float> seriesT, seriesForceN, seriesRemovedMm3;
     std::vector<Event> events;

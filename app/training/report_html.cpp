@@ -324,6 +324,9 @@ std::string reportHtml(const ReportPage& p) {
             o << "<td>" << img("data:image/png;base64," + base64(s.png), 320, 240, s.label) << "<br>" << htmlEscape(s.label) << "</td>";
         o << "</tr></table>\n";
     }
+    if (m.brainTouched && m.brainSource == "live")
+        o << "<p class=\"muted\">The brain touch's numbers are the session's own (its FEM as it ran live); the rest is recomputed by "
+             "replaying the recording.</p>\n";
     o << "<p class=\"muted\">Breach: the burr more than " << num(m.params.breachMm, 1) << " mm past the inner table; force threshold "
       << num(m.params.forceThresholdN, 1) << " N; idle: 0.1 s windows slower than " << num(m.params.idleSpeedMmS, 1)
       << " mm/s removing no bone. Metrics are recomputed from the recording by a deterministic replay.</p>\n";

@@ -188,3 +188,28 @@ TEST(Cli, TheSessionReportOpensInABrowserWithTheScoreTableAndTheMap) {
                                std::filesystem::copy_options::overwrite_existing);
     std::filesystem::remove_all(dir);
 }
+
+// A recording of another case (its tool 500 mm away from this CT) is refused by name, and a
+// corrupt one names its line.
+TEST(Cli, SimReportRefusesARecordingOfAnotherCaseOrACorruptOne) {
+    const std::string c = test::defaultCaseDir();
+    ASSERT_FALSE(c.empty());
+    const auto dir = std::filesystem::temp_directory_path() / ("trephine_badrec_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string far = (dir / "far.csv").string(), bad = (dir / "bad.csv").string();
+    {
+        std::ofstream f(far);
+        f << "t,x,y,z,qw,qx,qy,qz,buttons\n";
+        for (int i = 0; i < 50; ++i) f << i * 0.01 << ",500,500,500,1,0,0,0,0\n";
+        std::ofstream g(bad);
+        g << "t,x,y,z,qw,qx,qy,qz,buttons\n0,1,2,3,1,0,0,0,0\n0.01,1,2,banana,1,0,0,0,0\n";
+    }
+    const CliRun a = run("sim report --case " + c + " --recording " + far + " --out " + (dir / "a.html").string() + " --no-snapshots");
+    EXPECT_NE(a.code, 0);
+    EXPECT_TRUE(has(a.out, "another case")) << a.out;
+    EXPECT_FALSE(std::filesystem::exists(dir / "a.html")) << "no page for a recording that is not this case's";
+    const CliRun b = run("sim report --case " + c + " --recording " + bad + " --out " + (dir / "b.html").string() + " --no-snapshots");
+    EXPECT_NE(b.code, 0);
+    EXPECT_TRUE(has(b.out, "bad.csv")) << b.out;
+    std::filesystem::remove_all(dir);
+}
