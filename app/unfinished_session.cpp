@@ -1,29 +1,17 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/unfinished_session.h"
 
-#include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
 
+#include "app/training/history.h"
 #include "simulation/common/atomic_file.h"
 #include "simulation/common/error.h"
 
 namespace trephine::app {
 namespace fs = std::filesystem;
-
-namespace {
-std::string nowIso() {
-    const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    char b[32];
-    std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return b;
-}
-} // namespace
 
 std::string UnfinishedSession::describe() const {
     char b[400];
@@ -45,7 +33,7 @@ std::string beginSessionRecord(const std::string& caseFolder, const plan::Trajec
     plan::savePlan(p, (dir / "plan.json").string());
     nlohmann::json j;
     j["format"] = "trephine-unfinished-session";
-    j["started"] = nowIso();
+    j["started"] = training::isoNow();
     j["burr"] = burr;
     j["recording"] = "recording.csv";
     writeTextAtomically((dir / "session.json").string(), j.dump(2) + "\n");
@@ -81,7 +69,7 @@ void endSessionRecord(const std::string& caseFolder) {
 std::string setAsideUnfinishedSession(const std::string& caseFolder) {
     const auto u = findUnfinishedSession(caseFolder);
     if (!u) return {};
-    std::string stamp = u->started.empty() ? nowIso() : u->started;
+    std::string stamp = u->started.empty() ? training::isoNow() : u->started;
     for (char& c : stamp)
         if (c == ':') c = '-';
     const fs::path kept = fs::path(caseFolder) / ("session_" + stamp + "_unfinished_trajectory.csv");
