@@ -129,6 +129,7 @@ if(TREPHINE_CORE_ONLY AND TREPHINE_FUZZ)
   find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
   add_subdirectory(planning)
   add_subdirectory(stylefx)
+  add_subdirectory(app/training) # metrics.json, the history's files
 endif()
 if(NOT TREPHINE_CORE_ONLY)
   find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets OpenGLWidgets Svg Test)

@@ -50,6 +50,14 @@ add_executable(test_session session/test_session.cpp)
 target_link_libraries(test_session PRIVATE trephine_session trephine_devices GTest::gtest_main)
 gtest_discover_tests(test_session DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 
+# Training (app/training/) in the sanitizer build too (its JSON readers face files from disk); the
+# desktop build has it in desktop_tests.cmake.
+if(TREPHINE_CORE_ONLY AND TARGET trephine_training)
+  add_executable(test_training session/test_training.cpp)
+  target_link_libraries(test_training PRIVATE trephine_training GTest::gtest_main)
+  gtest_discover_tests(test_training DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
+endif()
+
 # The layering check (scripts/check_layers.py): cores free of Qt/VTK/ITK, layers pointing one way,
 # app/ never including bench/; and its self-test (each kind of violation planted and caught).
 find_package(Python3 COMPONENTS Interpreter)

@@ -39,9 +39,9 @@ void readFolder(const fs::path& dir, HistoryEntry& e) {
         }
         if (j.value("format", std::string()) != "trephine-session") throw Error(sj.string() + ": not a Trephine session (format)");
         e.started = j.value("started", std::string());
-        const int version = j.value("version", 0);
+        const double version = j.contains("version") && j.at("version").is_number() ? j.at("version").get<double>() : 0.0;
         if (version > kSessionFolderFormat)
-            throw Error(sj.string() + ": written by a newer Trephine (session version " + std::to_string(version) + "; this one reads up to " +
+            throw Error(sj.string() + ": written by a newer Trephine (session version " + j.at("version").dump() + "; this one reads up to " +
                         std::to_string(kSessionFolderFormat) + ")");
         e.started = j.value("started", std::string());
         e.burr = j.value("burr", std::string());
@@ -204,9 +204,13 @@ std::optional<Reference> readReference(const std::string& caseDir) {
     } catch (const json::exception& x) {
         throw Error(rj.string() + ": not valid JSON (" + x.what() + ")");
     }
-    r.label = j.value("label", std::string("reference"));
-    r.scripted = j.value("scripted", false);
-    r.source = j.value("source", std::string());
+    try {
+        r.label = j.value("label", std::string("reference"));
+        r.scripted = j.value("scripted", false);
+        r.source = j.value("source", std::string());
+    } catch (const json::exception& x) {
+        throw Error(rj.string() + ": a field is of the wrong kind (" + x.what() + ")");
+    }
     r.metrics = metricsFromJson(readTextFile((dir / "metrics.json").string()), (dir / "metrics.json").string());
     return r;
 }

@@ -364,10 +364,21 @@ json floats(const std::vector<float>& v, double scale = 100.0) {
     return a;
 }
 std::vector<float> floats(const json& j) {
+    if (!j.is_array()) throw Error("an array of numbers is not an array");
     std::vector<float> v;
     v.reserve(j.size());
-    for (const json& x : j) v.push_back(x.is_null() ? kNaN : x.get<float>());
+    for (const json& x : j) {
+        const double d = x.is_null() ? double(kNaN) : x.get<double>();
+        v.push_back(std::isfinite(d) && std::abs(d) < 1e30 ? float(d) : kNaN); // no float overflow
+    }
     return v;
+}
+/// A whole number within [lo, hi] (a count, a size): Error otherwise, never an overflowing cast.
+int whole(const json& j, const char* what, int lo, int hi) {
+    const double d = j.get<double>();
+    if (!(d >= lo && d <= hi) || d != std::floor(d))
+        throw Error(std::string(what) + " is " + j.dump() + ": not a whole number in " + std::to_string(lo) + ".." + std::to_string(hi));
+    return int(d);
 }
 
 } // namespace
@@ -416,7 +427,7 @@ SessionMetrics metricsFromJson(const std::string& text, const std::string& what)
     }
     if (!j.is_object() || j.value("format", std::string()) != "trephine-session-metrics")
         throw Error(what + ": not a Trephine session metrics file (no \"format\": \"trephine-session-metrics\")");
-    const int version = j.value("version", 0);
+    const int version = j.contains("version") && j.at("version").is_number() ? whole(j.at("version"), "version", 0, 1 << 30) : 0;
     if (version > kMetricsFormat)
         throw Error(what + ": written by a newer Trephine (metrics version " + std::to_string(version) + "; this one reads up to " +
                     std::to_string(kMetricsFormat) + ")");
@@ -436,16 +447,16 @@ SessionMetrics metricsFromJson(const std::string& text, const std::string& what)
         m.outlineMaxDevMm = opt(v.at("outline_max_dev_mm"));
         m.outlineCutDeg = v.at("outline_cut_deg").get<double>();
         m.deepestMm = v.at("deepest_mm").get<double>();
-        m.brainContactsDrilling = int(v.at("brain_contacts_drilling").get<double>());
+        m.brainContactsDrilling = whole(v.at("brain_contacts_drilling"), "brain_contacts_drilling", 0, 1 << 30);
         m.meanForceN = v.at("mean_force_n").get<double>();
         m.p95ForceN = v.at("p95_force_n").get<double>();
         m.maxForceN = v.at("max_force_n").get<double>();
         m.timeAboveForceS = v.at("time_above_force_s").get<double>();
         m.pathLengthMm = v.at("path_length_mm").get<double>();
         m.idleS = v.at("idle_s").get<double>();
-        m.burrChanges = int(v.at("burr_changes").get<double>());
+        m.burrChanges = whole(v.at("burr_changes"), "burr_changes", 0, 1 << 30);
         m.flapLifted = j.at("flap").at("lifted").get<bool>();
-        m.flapAttempts = j.at("flap").at("attempts").get<int>();
+        m.flapAttempts = whole(j.at("flap").at("attempts"), "flap attempts", 0, 1 << 30);
         m.flapMm3 = j.at("flap").at("mm3").get<double>();
         m.removedTotalMm3 = j.at("removed_total_mm3").get<double>();
         m.outlineMaxDevDeg = j.at("outline").at("max_dev_deg").get<double>();
@@ -477,7 +488,7 @@ SessionMetrics metricsFromJson(const std::string& text, const std::string& what)
         m.map.v = vec(c.at("v"));
         m.map.radiusMm = c.at("radius_mm").get<double>();
         m.map.cellMm = c.at("cell_mm").get<double>();
-        m.map.n = c.at("n").get<int>();
+        m.map.n = whole(c.at("n"), "the map's size", 0, 4096);
         m.map.beforeMm = floats(c.at("before_mm"));
         m.map.afterMm = floats(c.at("after_mm"));
         m.map.outlineMm = floats(c.at("outline_mm"));
