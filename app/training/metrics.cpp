@@ -425,7 +425,7 @@ SessionMetrics metricsFromJson(const std::string& text, const std::string& what)
     } catch (const std::exception& e) {
         throw Error(what + ": not valid JSON (" + e.what() + ")");
     }
-    if (!j.is_object() || j.value("format", std::string()) != "trephine-session-metrics")
+    if (!j.is_object() || !j.contains("format") || !j.at("format").is_string() || j.at("format").get<std::string>() != "trephine-session-metrics")
         throw Error(what + ": not a Trephine session metrics file (no \"format\": \"trephine-session-metrics\")");
     const int version = j.contains("version") && j.at("version").is_number() ? whole(j.at("version"), "version", 0, 1 << 30) : 0;
     if (version > kMetricsFormat)
