@@ -86,7 +86,49 @@ const char* eventColour(const std::string& kind) {
     return "#7f8c8d";
 }
 
+/// What to do about a metric that scored low (for the report's "What to work on").
+const char* adviceFor(const std::string& key) {
+    static const std::pair<const char*, const char*> advice[] = {
+        {"time_to_flap_s", "Cut the outline through all round, then lift the flap (F); a groove that is not through holds the flap."},
+        {"removed_inside_mm3", "Cut the whole outline through both tables before lifting."},
+        {"removed_outside_mm3", "Keep the burr's outer edge on the planned circle: bone outside the disc is lost for closure."},
+        {"outline_mean_dev_mm", "Follow the planned circle (the dashed line on the map) more closely."},
+        {"outline_max_dev_mm", "One stretch of the cut strays from the plan: see the ○ on the map."},
+        {"outline_cut_deg", "Part of the circle is not cut through yet: go round again where the map shows bone."},
+        {"breaches", "The burr went through the inner table into the cavity: lighter pressure and shallower passes as the inner table thins."},
+        {"deepest_mm", "Stop deepening once the inner table gives way; finish the last layer with light passes."},
+        {"brain_contacts_drilling", "The burr reached the brain while drilling: hold back at the inner table."},
+        {"mean_force_n", "Press less: let the spinning burr cut; more force buys little speed and risks plunging."},
+        {"p95_force_n", "Avoid force peaks: approach the bone gently and keep the pressure even."},
+        {"time_above_force_s", "Too long above the force threshold: ease off and let the burr cut."},
+        {"path_length_mm", "Economy of motion: fewer, deliberate passes."},
+        {"idle_s", "Long pauses with the tool still: plan the next pass while drilling."},
+        {"brain_peak_force_n", "Touch the brain more gently through the opening."},
+        {"brain_max_displacement_mm", "Less indentation of the brain: a light touch is enough."},
+    };
+    for (const auto& [k, a] : advice)
+        if (key == k) return a;
+    return nullptr;
+}
+
 } // namespace
+
+std::vector<std::pair<std::string, std::string>> feedback(const ScoreCard& card, int most) {
+    std::vector<const MetricScore*> low;
+    for (const MetricScore& m : card.rows)
+        if (m.score && *m.score < 80.0 && adviceFor(m.def.key)) low.push_back(&m);
+    // Lowest first; safety metrics (weight 2) before others at equal score.
+    std::stable_sort(low.begin(), low.end(), [](const MetricScore* a, const MetricScore* b) {
+        return *a->score != *b->score ? *a->score < *b->score : a->def.weight > b->def.weight;
+    });
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const MetricScore* m : low) {
+        if (int(out.size()) >= most) break;
+        out.push_back({m->def.label + " (" + formatValue(m->def, m->value) + ", reference " + formatValue(m->def, m->reference) + ")",
+                       adviceFor(m->def.key)});
+    }
+    return out;
+}
 
 std::string base64(const std::string& in) {
     static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -292,6 +334,14 @@ std::string reportHtml(const ReportPage& p) {
       << (m.brainContactsDrilling ? " The burr touched the brain " + std::to_string(m.brainContactsDrilling) + " time(s) while drilling." : "")
       << "</p>\n";
     for (const std::string& n : p.notes) o << "<p class=\"muted\">" << htmlEscape(n) << "</p>\n";
+    const auto work = feedback(p.card, 3);
+    if (!work.empty()) {
+        o << "<h2>What to work on</h2>\n<ul>\n";
+        for (const auto& [what, advice] : work) o << "<li><b>" << htmlEscape(what) << "</b>: " << htmlEscape(advice) << "</li>\n";
+        o << "</ul>\n";
+    } else if (p.card.overall) {
+        o << "<p>Every scored metric at 80 or better against the reference.</p>\n";
+    }
     o << "<h2>Scores</h2>\n" << scoreTable(p.card);
     o << "<p class=\"muted\">Score per metric x against the reference r: lower is better: 100·clamp(1 − max(0, x − r) / max(|r|, floor), 0, 1) "
          "(100 at the reference or better, 0 at twice it); higher is better: 100·clamp(x / r, 0, 1). A metric this session lacks "

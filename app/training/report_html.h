@@ -9,6 +9,7 @@
 /// The history page lists a case's sessions with the trend of each metric, and a comparison of
 /// two sessions side by side. No Qt, VTK or ITK.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/training/history.h"
@@ -44,6 +45,10 @@ std::string trendSvg(const std::vector<HistoryEntry>& sessions, const std::strin
                      int heightPx = 170);
 /// Two sessions side by side: every metric, the difference, both maps.
 std::string compareHtml(const std::string& caseName, const HistoryEntry& a, const HistoryEntry& b, const Reference* reference);
+
+/// The report's "What to work on": up to `most` metrics that scored under 80, lowest first
+/// (safety first at equal scores), each as (metric with value and reference, advice).
+std::vector<std::pair<std::string, std::string>> feedback(const ScoreCard& card, int most = 3);
 
 std::string base64(const std::string& bytes);
 std::string htmlEscape(const std::string& s);

@@ -183,6 +183,17 @@ TEST(TrainingMetrics, ASessionThatOnlyIdlesRemovesNothingAndIsIdleThroughout) {
     }
     ASSERT_TRUE(c.overall);
     EXPECT_LT(*c.overall, 75.0);
+    // The report's advice: the metrics that scored 0 come first, with what to do.
+    const auto work = feedback(c, 3);
+    ASSERT_EQ(work.size(), 3u);
+    bool flapAdvice = false;
+    for (const auto& [what, advice] : work) {
+        EXPECT_FALSE(advice.empty());
+        flapAdvice |= what.find("Time to flap") != std::string::npos || what.find("Circle cut through") != std::string::npos ||
+                      what.find("inside the disc") != std::string::npos;
+    }
+    EXPECT_TRUE(flapAdvice) << work[0].first;
+    EXPECT_TRUE(feedback(scoreSession(onPlanCut(), &onPlanCut(), "itself")).empty()) << "nothing to work on against itself";
 }
 
 TEST(TrainingMetrics, AReplayOfTheRecordingRecomputesTheSameMetricsAndScore) {
@@ -333,6 +344,7 @@ TEST(TrainingReport, ThePageHasTheTableTheMapAndTheTimelineAndNeedsNoNetwork) {
     const std::string html = reportHtml(p);
     EXPECT_NE(html.find("Outline deviation, mean"), std::string::npos);
     EXPECT_NE(html.find("/ 100 overall"), std::string::npos);
+    EXPECT_NE(html.find("What to work on"), std::string::npos) << "cut 1 mm outside: the outline and the bone outside score low";
     EXPECT_EQ(html.find("http://"), std::string::npos) << "nothing fetched (the SVGs' namespace is inside their base64)";
     EXPECT_EQ(html.find("https://"), std::string::npos);
     EXPECT_EQ(html.find("<script"), std::string::npos);
