@@ -317,6 +317,20 @@ CaseBuildResult buildCase(const CaseBuildOptions& opts, const std::string& outFo
         // (renameat2 RENAME_EXCHANGE), so a kill at any moment leaves one whole case at `out`.
         const bool hadOld = fs::exists(out, ec);
         if (hadOld) {
+            // What people made in the old case goes on with the new one: the plan (and its
+            // unsaved autosave), the training history and reference, sessions that did not end,
+            // session reports and recordings. Copied, not moved: until the swap the old case keeps
+            // them whole. (Derived files — the brain model, the risk maps — are rebuilt.)
+            report(0.95, "keeping the plan and the sessions of the old case");
+            for (const fs::directory_entry& e : fs::directory_iterator(out, ec)) {
+                const std::string name = e.path().filename().string();
+                const bool keep = name == PatientCase::kPlanFile || name == "plan.unsaved.json" || name == "sessions" || name == "reference" ||
+                                  name.rfind("session_", 0) == 0;
+                if (!keep || fs::exists(tmp / name)) continue;
+                std::error_code cec;
+                fs::copy(e.path(), tmp / name, fs::copy_options::recursive | fs::copy_options::copy_symlinks, cec);
+                if (cec) throw Error(e.path().string() + ": cannot keep it for the rebuilt case (" + cec.message() + "); the old case is unchanged");
+            }
             if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, out.c_str(), RENAME_EXCHANGE) != 0)
                 throw Error(out.string() + ": cannot replace the existing case: " + std::strerror(errno));
             fs::remove_all(tmp, ec); // now the old case

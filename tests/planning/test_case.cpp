@@ -105,6 +105,26 @@ TEST(PatientCase, FailedBuildLeavesTheOldCaseIntactAndNoHalfCase) {
     }
     EXPECT_EQ(readFile(dir + "/case/case.json"), before);
     EXPECT_NO_THROW(PatientCase::open(dir + "/case").ct());
+
+    // A rebuild keeps what people made in the case: the plan, the training history and
+    // reference, an unfinished session; derived files are not carried over.
+    {
+        std::ofstream(dir + "/case/plan.json") << "{\"plan\": 1}";
+        fs::create_directories(dir + "/case/sessions/20261218T100000Z");
+        std::ofstream(dir + "/case/sessions/20261218T100000Z/metrics.json") << "{}";
+        fs::create_directories(dir + "/case/reference");
+        std::ofstream(dir + "/case/reference/reference.json") << "{}";
+        std::ofstream(dir + "/case/session_2026-12-18T09:00:00Z_unfinished_trajectory.csv") << "t,x\n";
+        std::ofstream(dir + "/case/stale_derived.nrrd") << "x";
+        CaseBuildOptions again = o;
+        again.force = true;
+        buildCase(again, dir + "/case");
+        EXPECT_EQ(readFile(dir + "/case/plan.json"), "{\"plan\": 1}");
+        EXPECT_TRUE(fs::exists(dir + "/case/sessions/20261218T100000Z/metrics.json"));
+        EXPECT_TRUE(fs::exists(dir + "/case/reference/reference.json"));
+        EXPECT_TRUE(fs::exists(dir + "/case/session_2026-12-18T09:00:00Z_unfinished_trajectory.csv"));
+        EXPECT_FALSE(fs::exists(dir + "/case/stale_derived.nrrd"));
+    }
     for (const auto& e : fs::directory_iterator(dir))
         EXPECT_EQ(e.path().filename().string().find(".building-"), std::string::npos) << e.path();
 
