@@ -123,8 +123,8 @@ TEST(Cli, RendersTheDeformedBrainWithTheTetrahedralRayCaster) {
 TEST(Cli, TheSessionReportOpensInABrowserWithTheScoreTableAndTheMap) {
     const std::string c = test::defaultCaseDir();
     ASSERT_FALSE(c.empty());
-    if (std::system("command -v chromium >/dev/null 2>&1") != 0)
-        GTEST_SKIP() << "chromium is not installed here (scripts/setup installs it): the page cannot be opened in a browser";
+    // scripts/setup installs chromium: without it this machine is not set up, which is a failure, not a skip.
+    ASSERT_EQ(std::system("command -v chromium >/dev/null 2>&1"), 0) << "chromium is missing: run scripts/setup (it installs the browser this test opens the report in)";
     const auto dir = std::filesystem::temp_directory_path() / ("trephine_report_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     const std::string rec = (dir / "groove.csv").string(), html = (dir / "report.html").string(), png = (dir / "report.png").string();
