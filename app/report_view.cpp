@@ -127,70 +127,79 @@ HistoryDialog::HistoryDialog(const std::string& caseDir, QWidget* parent) : QDia
     connect(all, &QPushButton::clicked, this, [this] { showHistory(); });
     connect(open, &QPushButton::clicked, this, [this] { openFirstReport(); });
     connect(ref, &QPushButton::clicked, this, [this] { markFirstAsReference(); });
+    reload();
     fill();
     showHistory();
+}
+
+void HistoryDialog::reload() {
+    // The case's history, reference and name, read once (each session's metrics.json is read by
+    // listHistory); the buttons below work on this.
+    m_history = listHistory(m_caseDir);
+    m_reference.reset();
+    m_referenceNote.clear();
+    try {
+        m_reference = readReference(m_caseDir);
+    } catch (const std::exception& e) {
+        m_referenceNote = QString("The reference cannot be read: %1").arg(e.what());
+    }
+    m_caseName = m_caseDir;
+    try {
+        m_caseName = PatientCase::open(m_caseDir).name();
+    } catch (const std::exception&) {
+    }
 }
 
 void HistoryDialog::fill() {
     m_a->clear();
     m_b->clear();
-    for (const HistoryEntry& e : listHistory(m_caseDir)) {
+    int last = -1, before = -1;
+    for (int i = 0; i < int(m_history.size()); ++i) {
+        const HistoryEntry& e = m_history[std::size_t(i)];
         const QString text = QString("%1 (%2)").arg(QString::fromStdString(e.started.empty() ? e.id : e.started), QString::fromStdString(e.stateText()));
         m_a->addItem(text, QString::fromStdString(e.id));
         m_b->addItem(text, QString::fromStdString(e.id));
+        if (e.state == HistoryEntry::State::Complete) before = last, last = i;
     }
     // The two newest complete sessions, oldest first.
-    int last = -1, before = -1;
-    const auto h = listHistory(m_caseDir);
-    for (int i = 0; i < int(h.size()); ++i)
-        if (h[std::size_t(i)].state == HistoryEntry::State::Complete) before = last, last = i;
     if (before >= 0) m_a->setCurrentIndex(before);
     if (last >= 0) m_b->setCurrentIndex(last);
 }
 
+const HistoryEntry* HistoryDialog::chosen(const QComboBox* box) const {
+    const int i = box->currentIndex();
+    return i >= 0 && i < int(m_history.size()) ? &m_history[std::size_t(i)] : nullptr;
+}
+
 void HistoryDialog::showHistory() {
-    std::optional<Reference> ref;
-    QString note;
-    try {
-        ref = readReference(m_caseDir);
-    } catch (const std::exception& e) {
-        note = QString("The reference cannot be read: %1").arg(e.what());
-    }
-    std::string name = m_caseDir;
-    try {
-        name = PatientCase::open(m_caseDir).name();
-    } catch (const std::exception&) {
-    }
-    const auto h = listHistory(m_caseDir);
-    m_view->showHtml(QString::fromStdString(historyHtml(name, h, ref ? &*ref : nullptr)));
-    m_status->setText(note.isEmpty() ? QString("%1 session(s)").arg(h.size()) : note);
+    m_view->showHtml(QString::fromStdString(historyHtml(m_caseName, m_history, m_reference ? &*m_reference : nullptr)));
+    m_status->setText(m_referenceNote.isEmpty() ? QString("%1 session(s)").arg(m_history.size()) : m_referenceNote);
 }
 
 bool HistoryDialog::compare() {
-    try {
-        const HistoryEntry a = findSession(m_caseDir, m_a->currentData().toString().toStdString());
-        const HistoryEntry b = findSession(m_caseDir, m_b->currentData().toString().toStdString());
-        std::optional<Reference> ref;
-        try {
-            ref = readReference(m_caseDir);
-        } catch (const std::exception&) {
-        }
-        m_view->showHtml(QString::fromStdString(compareHtml(PatientCase::open(m_caseDir).name(), a, b, ref ? &*ref : nullptr)));
-        const bool ok = a.metrics && b.metrics;
-        m_status->setText(ok ? "Two sessions side by side" : "One of the two cannot be compared (see above)");
-        return ok;
-    } catch (const std::exception& e) {
-        m_status->setText(QString("Compare: %1").arg(e.what()));
+    const HistoryEntry *a = chosen(m_a), *b = chosen(m_b);
+    if (!a || !b) {
+        m_status->setText("Compare: the case has no sessions yet");
         return false;
     }
+    m_view->showHtml(QString::fromStdString(compareHtml(m_caseName, *a, *b, m_reference ? &*m_reference : nullptr)));
+    const bool ok = a->metrics && b->metrics;
+    m_status->setText(ok ? "Two sessions side by side" : "One of the two cannot be compared (see above)");
+    return ok;
 }
 
 bool HistoryDialog::markFirstAsReference() {
+    const HistoryEntry* a = chosen(m_a);
     try {
-        const HistoryEntry a = findSession(m_caseDir, m_a->currentData().toString().toStdString());
-        markReference(m_caseDir, a, "session " + a.started);
+        if (!a) throw std::runtime_error("the case has no sessions yet");
+        const std::string id = a->id;
+        markReference(m_caseDir, *a, "session " + a->started);
+        const int ia = m_a->currentIndex(), ib = m_b->currentIndex();
+        reload(); // the new reference rescores the page
+        m_a->setCurrentIndex(ia);
+        m_b->setCurrentIndex(ib);
         showHistory();
-        m_status->setText(QString("Session %1 is now the case's reference").arg(QString::fromStdString(a.id)));
+        m_status->setText(QString("Session %1 is now the case's reference").arg(QString::fromStdString(id)));
         return true;
     } catch (const std::exception& e) {
         m_status->setText(QString("Reference: %1").arg(e.what()));
@@ -199,19 +208,17 @@ bool HistoryDialog::markFirstAsReference() {
 }
 
 bool HistoryDialog::openFirstReport() {
-    try {
-        const HistoryEntry a = findSession(m_caseDir, m_a->currentData().toString().toStdString());
-        const std::string html = (std::filesystem::path(a.folder) / "report.html").string();
-        if (a.state != HistoryEntry::State::Complete || !std::filesystem::exists(html))
-            throw std::runtime_error("session " + a.id + " has no report (" + a.stateText() + ")");
-        auto* d = new ReportDialog(QString::fromStdString(html), this);
-        d->setAttribute(Qt::WA_DeleteOnClose);
-        d->show();
-        return true;
-    } catch (const std::exception& e) {
-        m_status->setText(QString("Open report: %1").arg(e.what()));
+    const HistoryEntry* a = chosen(m_a);
+    const std::string html = a ? (std::filesystem::path(a->folder) / "report.html").string() : std::string();
+    if (!a || a->state != HistoryEntry::State::Complete || !std::filesystem::exists(html)) {
+        m_status->setText(a ? QString("Open report: session %1 has no report (%2)").arg(QString::fromStdString(a->id), QString::fromStdString(a->stateText()))
+                            : QString("Open report: the case has no sessions yet"));
         return false;
     }
+    auto* d = new ReportDialog(QString::fromStdString(html), this);
+    d->setAttribute(Qt::WA_DeleteOnClose);
+    d->show();
+    return true;
 }
 
 } // namespace trephine::app

@@ -8,6 +8,11 @@
 #include <QDialog>
 #include <QTextBrowser>
 
+#include <optional>
+#include <vector>
+
+#include "app/training/history.h"
+
 class QComboBox;
 class QLabel;
 class QPushButton;
@@ -60,8 +65,13 @@ class HistoryDialog : public QDialog {
     bool openFirstReport();       ///< its report in a ReportDialog
 
   private:
+    void reload();
     void fill();
-    std::string m_caseDir;
+    const training::HistoryEntry* chosen(const QComboBox* box) const;
+    std::string m_caseDir, m_caseName;
+    std::vector<training::HistoryEntry> m_history; ///< in the combo boxes' order
+    std::optional<training::Reference> m_reference;
+    QString m_referenceNote; ///< why the reference cannot be read ("" when fine or none)
     ReportView* m_view = nullptr;
     QComboBox *m_a = nullptr, *m_b = nullptr;
     QLabel* m_status = nullptr;
