@@ -117,9 +117,12 @@ std::vector<std::pair<std::string, std::string>> feedback(const ScoreCard& card,
     std::vector<const MetricScore*> low;
     for (const MetricScore& m : card.rows)
         if (m.score && *m.score < 80.0 && adviceFor(m.def.key)) low.push_back(&m);
-    // Lowest first; safety metrics (weight 2) before others at equal score.
+    // Lowest first; at equal scores safety metrics (weight 2) first, then measured problems before
+    // metrics the session lacks (no outline at all is told by "Circle cut through: 0°").
     std::stable_sort(low.begin(), low.end(), [](const MetricScore* a, const MetricScore* b) {
-        return *a->score != *b->score ? *a->score < *b->score : a->def.weight > b->def.weight;
+        if (*a->score != *b->score) return *a->score < *b->score;
+        if (a->def.weight != b->def.weight) return a->def.weight > b->def.weight;
+        return bool(a->value) > bool(b->value);
     });
     std::vector<std::pair<std::string, std::string>> out;
     for (const MetricScore* m : low) {

@@ -47,7 +47,8 @@ std::string trendSvg(const std::vector<HistoryEntry>& sessions, const std::strin
 std::string compareHtml(const std::string& caseName, const HistoryEntry& a, const HistoryEntry& b, const Reference* reference);
 
 /// The report's "What to work on": up to `most` metrics that scored under 80, lowest first
-/// (safety first at equal scores), each as (metric with value and reference, advice).
+/// (at equal scores safety first, then measured values before missing ones), each as (metric
+/// with value and reference, advice).
 std::vector<std::pair<std::string, std::string>> feedback(const ScoreCard& card, int most = 3);
 
 std::string base64(const std::string& bytes);
