@@ -2,7 +2,8 @@
 include(GoogleTest)
 
 # Pure cores (no display, no Qt/VTK/ITK): these run everywhere, also on the GPU machine.
-add_executable(test_simulation_image simulation/test_image.cpp simulation/test_distance_map.cpp simulation/test_cell_crossing.cpp)
+add_executable(test_simulation_image simulation/test_image.cpp simulation/test_distance_map.cpp simulation/test_cell_crossing.cpp
+  simulation/test_slice_filter.cpp)
 target_link_libraries(test_simulation_image PRIVATE trephine_image GTest::gtest_main)
 gtest_discover_tests(test_simulation_image DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 
