@@ -24,6 +24,7 @@
 
 #include "planning/case/patient_case.h"
 #include "simulation/common/error.h"
+#include "simulation/image/slice_filter.h"
 #include "viewer/core/rigid_study.h"
 #include "viewer/core/tool_model.h"
 #include "viewer/core/vtk_image.h"
@@ -50,7 +51,7 @@ struct Measure {
 
 struct Row {
     double step = 0;
-    Measure stock, plain, ours, fvr, fvrJitter; ///< plain: refined without sub-steps
+    Measure stock, plain, sub, ours, fvr, fvrJitter; ///< plain: refined without sub-steps; sub: half-voxel sub-steps; ours: exact crossings
 };
 
 std::array<double, 3> centreOf(vtkImageData* im) {
@@ -82,7 +83,7 @@ Measure measure(Scene& s, const Frame& ref, int frames, Frame* keep = nullptr, c
     return m;
 }
 
-void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps = true) {
+void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps = true, bool exact = true) {
     s.setIsosurfaces(d.iso, boneColours(d.iso.size()));
     s.useStockMapper(stock);
     s.setSampleDistance(step);
@@ -91,6 +92,7 @@ void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps =
     s.mapper()->SetRefinementIterations(4);
     s.mapper()->SetSubStepping(subSteps);
     s.mapper()->SetSubStepVoxels(0.5);
+    s.mapper()->SetExactCrossings(exact);
 }
 
 void setFvr(Scene& s, const Dataset& d, bool stock, double step, double jitter) {
@@ -125,15 +127,15 @@ void writeSvg(const std::string& path, const std::vector<std::pair<std::string, 
     s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
       << "' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n";
     s << "<text x='10' y='18' font-size='14'>Rigid rendering: PSNR vs sample distance (" << device << ")</text>\n";
-    const char* colours[5] = {"#c0392b", "#e59866", "#2471a3", "#7d3c98", "#229954"};
-    const char* labels[5] = {"stock VTK isosurface", "refined, no sub-steps", "refined + sub-steps (ours)", "FVR",
-                             "FVR + jitter"};
+    const char* colours[6] = {"#c0392b", "#e59866", "#85c1e9", "#2471a3", "#7d3c98", "#229954"};
+    const char* labels[6] = {"stock VTK isosurface", "refined, no sub-steps", "refined + half-voxel sub-steps",
+                             "refined, exact crossings (ours)", "FVR", "FVR + jitter"};
     for (std::size_t p = 0; p < all.size(); ++p) {
         const int x0 = 10 + int(p) * panelW + left, y0 = top;
         const auto& rows = all[p].second;
         double lo = 1e9, hi = -1e9;
         for (const Row& r : rows)
-            for (const Measure* m : {&r.stock, &r.plain, &r.ours, &r.fvr, &r.fvrJitter})
+            for (const Measure* m : {&r.stock, &r.plain, &r.sub, &r.ours, &r.fvr, &r.fvrJitter})
                 if (std::isfinite(m->db)) lo = std::min(lo, m->db), hi = std::max(hi, m->db);
         lo = std::floor(lo / 5) * 5, hi = std::ceil(hi / 5) * 5 + 1e-9;
         const double smin = rows.front().step, smax = rows.back().step;
@@ -146,10 +148,10 @@ void writeSvg(const std::string& path, const std::vector<std::pair<std::string, 
         for (const Row& r : rows)
             s << "<text x='" << X(r.step) - 10 << "' y='" << y0 + plotH + 16 << "'>" << r.step << "</text>\n";
         s << "<text x='" << x0 + plotW / 2 - 60 << "' y='" << y0 + plotH + 32 << "'>sample distance (mm)</text>\n";
-        for (int k = 0; k < 5; ++k) {
+        for (int k = 0; k < 6; ++k) {
             s << "<polyline fill='none' stroke-width='2' stroke='" << colours[k] << "' points='";
             for (const Row& r : rows) {
-                const Measure& m = k == 0 ? r.stock : k == 1 ? r.plain : k == 2 ? r.ours : k == 3 ? r.fvr : r.fvrJitter;
+                const Measure& m = k == 0 ? r.stock : k == 1 ? r.plain : k == 2 ? r.sub : k == 3 ? r.ours : k == 4 ? r.fvr : r.fvrJitter;
                 s << X(r.step) << "," << Y(m.db) << " ";
             }
             s << "'/>\n";
@@ -180,7 +182,8 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
     std::string device = "VTK GPU ray caster";
     std::ostringstream csv;
     csv << "dataset,step_mm,stock_db,stock_db_vs_stock_ref,stock_ms,refined_db,refined_db_vs_stock_ref,refined_ms,"
-           "refined_sub_db,refined_sub_db_vs_stock_ref,refined_sub_ms,fvr_db,fvr_ms,fvr_jitter_db,fvr_jitter_ms\n";
+           "refined_sub_db,refined_sub_db_vs_stock_ref,refined_sub_ms,exact_db,exact_db_vs_stock_ref,exact_ms,fvr_db,fvr_ms,"
+           "fvr_jitter_db,fvr_jitter_ms\n";
     std::vector<std::pair<std::string, std::vector<Row>>> all;
     std::vector<std::string> summaries;
 
@@ -198,13 +201,15 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             }
             out << "Rigid rendering study, " << opt.size << "x" << opt.size << ", renderer: " << device << "\n"
                 << "PSNR (dB) against references rendered at a " << opt.referenceStep
-                << " mm step: isosurfaces against the converged surface (dB: our refined surface with sub-steps at that"
-                << " step, i.e. the exact trilinear isosurface shaded on it) and against VTK's stock isosurface (dB*); FVR"
+                << " mm step: isosurfaces against the converged surface (dB: a march in 0.05-voxel sub-steps at that step,"
+                << " each crossing refined, no exact crossings: converged on the trilinear isosurface, shaded on it) and"
+                << " against VTK's stock isosurface (dB*); FVR"
                 << " against stock FVR without jitter. ms/frame: median of " << opt.frames << ".\n";
         }
         // Isosurface references at the reference step: converged (our refined surface with
         // sub-steps: the exact trilinear isosurface, shaded on it) and VTK's own.
-        setIso(s, d, false, opt.referenceStep);
+        setIso(s, d, false, opt.referenceStep, true, false);
+        s.mapper()->SetSubStepVoxels(0.05); // a 0.05-voxel march: independent of the exact crossings
         const Frame refIso = s.render(1);
         setIso(s, d, true, opt.referenceStep);
         const Frame refStock = s.render(1);
@@ -215,8 +220,8 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             << d.image->GetDimensions()[2] << " voxels; references " << refIso.ms << " / " << refStock.ms << " / "
             << refFvr.ms << " ms; the two isosurface references agree to " << agreement << " dB) ==\n";
         char line[512];
-        std::snprintf(line, sizeof line, "%7s | %-22s | %-22s | %-22s | %-14s | %-14s\n", "step mm",
-                      "stock iso dB/dB* ms", "refined dB/dB* ms", "refined+sub dB/dB* ms", "FVR dB ms",
+        std::snprintf(line, sizeof line, "%7s | %-22s | %-22s | %-22s | %-22s | %-14s | %-14s\n", "step mm",
+                      "stock iso dB/dB* ms", "refined dB/dB* ms", "refined+sub dB/dB* ms", "exact dB/dB* ms", "FVR dB ms",
                       "FVR+jit dB ms");
         out << line;
         std::vector<Row> rows;
@@ -230,6 +235,8 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             r.stock = measure(s, refIso, opt.frames, &keepStock, &refStock);
             setIso(s, d, false, step, false);
             r.plain = measure(s, refIso, opt.frames, nullptr, &refStock);
+            setIso(s, d, false, step, true, false);
+            r.sub = measure(s, refIso, opt.frames, nullptr, &refStock);
             setIso(s, d, false, step);
             r.ours = measure(s, refIso, opt.frames, &keepOurs, &refStock);
             setFvr(s, d, false, step, 0.0);
@@ -237,12 +244,12 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             setFvr(s, d, false, step, 1.0);
             r.fvrJitter = measure(s, refFvr, opt.frames);
             std::snprintf(line, sizeof line,
-                          "%7.2f | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f %7.0f  | %5.1f %7.0f\n",
-                          step, r.stock.db, r.stock.db2, r.stock.ms, r.plain.db, r.plain.db2, r.plain.ms, r.ours.db,
-                          r.ours.db2, r.ours.ms, r.fvr.db, r.fvr.ms, r.fvrJitter.db, r.fvrJitter.ms);
+                          "%7.2f | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f %7.0f  | %5.1f %7.0f\n",
+                          step, r.stock.db, r.stock.db2, r.stock.ms, r.plain.db, r.plain.db2, r.plain.ms, r.sub.db, r.sub.db2,
+                          r.sub.ms, r.ours.db, r.ours.db2, r.ours.ms, r.fvr.db, r.fvr.ms, r.fvrJitter.db, r.fvrJitter.ms);
             out << line << std::flush;
             csv << '"' << d.name << "\"," << step;
-            for (const Measure* m : {&r.stock, &r.plain, &r.ours}) csv << ',' << m->db << ',' << m->db2 << ',' << m->ms;
+            for (const Measure* m : {&r.stock, &r.plain, &r.sub, &r.ours}) csv << ',' << m->db << ',' << m->db2 << ',' << m->ms;
             csv << ',' << r.fvr.db << ',' << r.fvr.ms << ',' << r.fvrJitter.db << ',' << r.fvrJitter.ms << "\n";
             if (!opt.images.empty() && std::abs(step - 2.0) < 1e-9) {
                 const std::string base = opt.images + "/" + std::string(1, char('a' + all.size()));
@@ -254,7 +261,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
         // Refinement iterations at 2 mm.
         out << "refinement iterations at 2 mm (dB / ms):";
         for (int it : {-1, 0, 1, 2, 4, 8}) {
-            setIso(s, d, false, 2.0);
+            setIso(s, d, false, 2.0, true, false); // iterations refine the sub-steps' crossings
             s.mapper()->SetRefinementIterations(it);
             const Measure m = measure(s, refIso, opt.frames);
             std::snprintf(line, sizeof line, "  %s %.1f / %.0f", it < 0 ? "none" : std::to_string(it).c_str(), m.db, m.ms);
@@ -262,7 +269,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
         }
         out << "\n" << "sub-step length at 2 mm (voxels: dB / ms):";
         for (double sub : {0.0, 2.0, 1.0, 0.5, 0.25}) {
-            setIso(s, d, false, 2.0, sub > 0);
+            setIso(s, d, false, 2.0, sub > 0, false);
             if (sub > 0) s.mapper()->SetSubStepVoxels(sub);
             const Measure m = measure(s, refIso, opt.frames);
             std::snprintf(line, sizeof line, "  %s %.1f / %.0f", sub > 0 ? std::to_string(sub).substr(0, 4).c_str() : "off", m.db, m.ms);
@@ -366,6 +373,55 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             }
         }
         all.emplace_back(d.name, std::move(rows));
+    }
+
+    // The slice staircase: the default CT from above the vertex (the trainer's view of the
+    // calvarium, whose surface lies nearly along the 1.5 mm slices), as scanned and refined
+    // across slices; the staircase measure is the woodgrain energy (luminance less its 5×5 box
+    // blur, over the surface): the rings' edges are the high frequencies a smooth skull lacks.
+    if (!opt.caseDir.empty()) {
+        const PatientCase pc = PatientCase::open(opt.caseDir);
+        const Image& ct = pc.ct();
+        const int factor = sliceRefinementFactor(ct.geometry());
+        struct Variant {
+            std::string name;
+            vtkSmartPointer<vtkImageData> image;
+        };
+        const std::string fx = std::to_string(factor);
+        std::vector<Variant> variants = {{"as scanned (trilinear)", viewer::toVtkImage(ct)},
+                                         {"Catmull-Rom x" + fx, viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::CatmullRom))},
+                                         {"B-spline x" + fx + " (default)", viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::BSpline))}};
+        out << "\n== slice staircase: default CT from above the vertex (" << ct.geometry().spacing.z << " mm slices, "
+            << ct.geometry().spacing.x << " mm pixels; refined " << factor << "x across slices) ==\n"
+            << "filter | staircase (woodgrain) at 1 mm / 2 mm | ms/frame at 1 mm / 2 mm | dB at 2 mm vs its own converged reference\n";
+        double base1 = 0, baseMs1 = 0;
+        char line[512];
+        for (std::size_t v = 0; v < variants.size(); ++v) {
+            Dataset d{variants[v].name, variants[v].image, {400}, {0.0, -0.45, 1.0}};
+            s.setInput(d.image);
+            aim(s, d);
+            s.renderer()->GetActiveCamera()->Zoom(1.8); // the calvarium fills the view
+            s.renderer()->ResetCameraClippingRange();
+            setIso(s, d, false, opt.referenceStep, true, false);
+            s.mapper()->SetSubStepVoxels(0.05);
+            const Frame ref = s.render(1);
+            setIso(s, d, false, 1.0);
+            const Frame f1 = s.render(opt.frames);
+            setIso(s, d, false, 2.0);
+            const Frame f2 = s.render(opt.frames);
+            const double w1 = viewer::rigid::woodgrain(f1), w2 = viewer::rigid::woodgrain(f2);
+            if (v == 0) base1 = w1, baseMs1 = f1.ms;
+            std::snprintf(line, sizeof line, "%-26s | %7.3f / %7.3f (%.1fx less) | %6.0f / %6.0f (%+.0f %%) | %.1f\n", d.name.c_str(), w1, w2,
+                          base1 / std::max(1e-12, w1), f1.ms, f2.ms, 100.0 * (f1.ms - baseMs1) / baseMs1, viewer::rigid::psnr(f2, ref));
+            out << line << std::flush;
+            if (!opt.images.empty())
+                viewer::rigid::writePng(f1, opt.images + "/staircase_" + std::to_string(v) + "_1mm.png");
+            if (v + 1 == variants.size()) {
+                std::snprintf(line, sizeof line, "slice staircase (default CT, top view, 1 mm step): %.1fx less with the B-spline x%d, %+.0f %% frame time",
+                              base1 / std::max(1e-12, w1), factor, 100.0 * (f1.ms - baseMs1) / baseMs1);
+                summaries.push_back(line);
+            }
+        }
     }
 
     // Sub-box update against a full upload, on the first (largest) volume.

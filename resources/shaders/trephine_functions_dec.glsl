@@ -109,3 +109,106 @@ bool trephine_mayCross(vec3 texPos, float below, float above)
   mm = (mm - vec2(r.x)) / (r.y - r.x);
   return mm.y >= above || mm.x <= below;
 }
+
+// ---- Exact crossings inside a cell (Marmitt et al. 2004; the CPU twin is
+// simulation/image/cell_crossing.h): along a ray the trilinear field of one cell is a cubic in
+// the ray parameter, so a crossing is found from the cubic's extrema as well as its end values —
+// a lens of bone thinner than any sub-step (a grazing ray on a thin table) is found however thin,
+// and a field that only touches the isovalue gives no hit. No texture fetch after the corners:
+// the root is polished on the cubic itself.
+
+// A voxel's scalar, normalised like trephine_scalar (texel centres are the voxels).
+float trephine_voxel(ivec3 i)
+{
+  return texelFetch(in_volume[0], i, 0).r * in_volume_scale[0].r + in_volume_bias[0].r;
+}
+
+// f(s) = c.x + c.y s + c.z s^2 + c.w s^3
+float trephine_cubicAt(vec4 c, float s) { return ((c.w * s + c.z) * s + c.y) * s + c.x; }
+
+// The cubic of the trilinear field of the cell whose corner 0 is `cell`, along p(u) = p0 + u d
+// (index space, p0 relative to `cell`). The caller takes p0 where the ray enters the cell and d
+// to where it leaves (u in [0, 1]), so the coefficients stay of the order of the values.
+vec4 trephine_cellCubic(ivec3 cell, vec3 p0, vec3 d)
+{
+  vec4 r = vec4(0.0);
+  for (int c = 0; c < 8; ++c)
+  {
+    ivec3 o = ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+    float v = trephine_voxel(cell + o);
+    // Per axis the weight is (bit ? x : 1 - x), linear in s: a + b s.
+    vec3 a = mix(vec3(1.0) - p0, p0, vec3(o));
+    vec3 b = mix(-d, d, vec3(o));
+    float k0 = a.x * a.y * a.z;
+    float k1 = b.x * a.y * a.z + a.x * b.y * a.z + a.x * a.y * b.z;
+    float k2 = a.x * b.y * b.z + b.x * a.y * b.z + b.x * b.y * a.z;
+    float k3 = b.x * b.y * b.z;
+    r += v * vec4(k0, k1, k2, k3);
+  }
+  return r;
+}
+
+// The first s in [s0, s1] where f crosses 0 going away from the side `side` (-1: f is below 0
+// where the search starts, +1: above; the caller knows which isovalue it looks for). The interval
+// is cut at the cubic's extrema; the first monotonic piece whose ends straddle 0 is polished by
+// regula falsi with the Illinois fix.
+bool trephine_cubicRoot(vec4 c, float side, float s0, float s1, out float sHit)
+{
+  sHit = s1;
+  float cuts[4];
+  cuts[0] = s0; cuts[1] = s1; cuts[2] = s1; cuts[3] = s1;
+  int n = 1;
+  float A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
+  float scale = abs(c.x) + abs(c.y) + abs(c.z) + abs(c.w) + 1e-20;
+  if (abs(A) > 1e-7 * scale)
+  {
+    float disc = B * B - 4.0 * A * C;
+    if (disc >= 0.0)
+    {
+      float q = -0.5 * (B + (B >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+      float r1 = q / A;
+      float r2 = abs(q) > 1e-30 ? C / q : r1;
+      float e1 = min(r1, r2), e2 = max(r1, r2);
+      if (e1 > s0 && e1 < s1) cuts[n++] = e1;
+      if (e2 > s0 && e2 < s1 && e2 > cuts[n - 1]) cuts[n++] = e2;
+    }
+  }
+  else if (abs(B) > 1e-7 * scale)
+  {
+    float e1 = -C / B;
+    if (e1 > s0 && e1 < s1) cuts[n++] = e1;
+  }
+  cuts[n] = s1;
+  float a = s0;
+  // Where the search starts the field is on the caller's side (a value a rounding error past
+  // the isovalue counts as on it).
+  float fa = side < 0.0 ? min(trephine_cubicAt(c, s0), -1e-7) : max(trephine_cubicAt(c, s0), 1e-7);
+  for (int i = 1; i <= 3; ++i)
+  {
+    if (i > n) break;
+    float b = cuts[i];
+    float fb = trephine_cubicAt(c, b);
+    // Within 1e-4 of the normalised range (0.4 HU on the default CT) of the isovalue counts as on
+    // the starting side: a field that only touches the isovalue is not crossed whatever the
+    // rounding (the texture's values and the isovalue are normalised apart: measured 1e-5..3e-5).
+    if (fa * fb < 0.0 && abs(fb) > 1e-4)
+    {
+      float lo = a, flo = fa, hi = b, fhi = fb;
+      int kept = 0;
+      for (int k = 0; k < 12; ++k)
+      {
+        float m = (lo * fhi - hi * flo) / (fhi - flo);
+        if (!(m > lo && m < hi)) m = 0.5 * (lo + hi);
+        float fm = trephine_cubicAt(c, m);
+        if (fm == 0.0) { sHit = m; return true; }
+        if ((fm < 0.0) == (fhi < 0.0)) { hi = m; fhi = fm; if (kept == -1) flo *= 0.5; kept = -1; }
+        else { lo = m; flo = fm; if (kept == 1) fhi *= 0.5; kept = 1; }
+      }
+      sHit = clamp((lo * fhi - hi * flo) / (fhi - flo), lo, hi);
+      return true;
+    }
+    a = b;
+    fa = abs(fb) > 1e-4 ? fb : (fa < 0.0 ? -1e-7 : 1e-7); // a touch keeps the side
+  }
+  return false;
+}

@@ -16,3 +16,5 @@ uniform int trephine_useBricks;          // 1: skip steps whose brick neighbourh
 uniform sampler3D trephine_bricks;       // per brick (dilated by one): min, max raw scalar
 uniform vec3 trephine_brickScale;        // texture coordinate -> brick texture coordinate
 uniform vec3 trephine_brickOffset;
+uniform int trephine_exactCells;         // 1: flagged steps solved exactly cell by cell (no sub-steps)
+uniform vec3 trephine_volumeDims;        // voxels per axis of the (single-block) volume texture

@@ -90,6 +90,13 @@ TEST(RigidMapper, RefinedIsosurfaceDepthMatchesTheSphere) {
     const DepthError er = sphereDepthError(s, refined, c, r);
     ASSERT_GT(er.pixels, 500);
     EXPECT_LT(er.worst, 0.05) << "mean " << er.mean;
+    // Half-voxel sub-steps refined by secant/bisection (no exact crossings): as close.
+    s.mapper()->ExactCrossingsOff();
+    const DepthError es = sphereDepthError(s, s.render(), c, r);
+    s.mapper()->ExactCrossingsOn();
+    EXPECT_LT(es.worst, 0.05) << "mean " << es.mean;
+    std::printf("sphere depth error (voxels): exact crossings worst %.4f mean %.4f; sub-steps worst %.4f mean %.4f\n", er.worst,
+                er.mean, es.worst, es.mean);
 
     s.mapper()->SetRefinementIterations(-1); // no refinement: the first sample past the surface
     s.mapper()->SubSteppingOff();
@@ -135,6 +142,78 @@ TEST(RigidMapper, SubSteppingKeepsBoneThinnerThanTheStep) {
     std::printf("thin plate coverage at a 5-voxel step: sub-stepping %.3f, plain %.3f\n", coverage(safe), coverage(plain));
     EXPECT_GT(coverage(safe), 0.999);
     EXPECT_LT(coverage(plain), 0.6) << "without sub-steps the coarse step misses most of the plate";
+}
+
+namespace {
+// A lens of "bone": background 200, the voxel plane y = 32 at `peak`. Along y the trilinear
+// field is a tent, above 400 for |y - 32| < (peak - 400) / (peak - 200) voxel.
+vtkSmartPointer<vtkImageData> lensVolume(short peak) {
+    auto im = vtkSmartPointer<vtkImageData>::New();
+    im->SetDimensions(64, 64, 64);
+    im->AllocateScalars(VTK_SHORT, 1);
+    auto* p = static_cast<short*>(im->GetScalarPointer());
+    for (int z = 0; z < 64; ++z)
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) *p++ = y == 32 ? peak : short(200);
+    // One bright voxel in a corner, out of view: the isovalue is not the end of the scalar range.
+    *static_cast<short*>(im->GetScalarPointer(63, 63, 63)) = 1000;
+    return im;
+}
+double centreCoverage(const Frame& f) {
+    int hit = 0, all = 0;
+    for (int y = 50; y < 110; ++y)
+        for (int x = 50; x < 110; ++x, ++all) hit += f.depth[std::size_t(y) * std::size_t(f.width) + std::size_t(x)] < 1.0f;
+    return double(hit) / all;
+}
+} // namespace
+
+TEST(RigidMapper, ExactCrossingsFindALensThinnerThanAFiftiethOfAVoxelAtAnyStep) {
+    // Peak 404: the lens is 2 * 4 / 204 = 0.039 voxel thick. Rays cross it obliquely.
+    Scene s(160, 160);
+    s.setInput(lensVolume(404));
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.lookAt({10, -100, 45}, {32, 32, 32}, {0, 0, 1});
+    for (double step : {0.7, 2.3, 5.0}) {
+        s.setSampleDistance(step);
+        s.mapper()->ExactCrossingsOn();
+        const Frame exact = s.render();
+        s.mapper()->ExactCrossingsOff();
+        const Frame sub = s.render();
+        if (step == 2.3) {
+            keep(exact, "rigid_lens_exact");
+            keep(sub, "rigid_lens_substeps");
+        }
+        // The hits lie on the lens: unproject the centre window's depths.
+        double worst = 0;
+        for (int y = 50; y < 110; y += 5)
+            for (int x = 50; x < 110; x += 5) {
+                const float z = exact.depth[std::size_t(y) * 160 + std::size_t(x)];
+                if (z >= 1.0f) continue;
+                worst = std::max(worst, std::abs(unproject(s.renderer(), x + 0.5, y + 0.5, z)[1] - 32.0));
+            }
+        std::printf("lens 0.039 voxel thick, step %.1f voxels: coverage exact %.4f, sub-steps %.4f; exact depth off the plane by <= %.4f voxel\n",
+                    step, centreCoverage(exact), centreCoverage(sub), worst);
+        EXPECT_GT(centreCoverage(exact), 0.999) << "step " << step;
+        EXPECT_LT(worst, 0.05) << "step " << step;
+        EXPECT_LT(centreCoverage(sub), 0.5) << "half-voxel sub-steps should miss most of so thin a lens (step " << step << ")";
+    }
+}
+
+TEST(RigidMapper, ExactCrossingsFindNothingOnAFieldThatOnlyTouchesTheIsovalue) {
+    // Peak exactly 400: the field reaches the isovalue on the plane and turns back.
+    Scene s(160, 160);
+    s.setInput(lensVolume(400));
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.lookAt({10, -100, 45}, {32, 32, 32}, {0, 0, 1});
+    for (double step : {0.7, 2.3}) {
+        s.setSampleDistance(step);
+        const Frame f = s.render();
+        EXPECT_LT(centreCoverage(f), 0.001) << "step " << step;
+    }
+    // A peak one unit above is crossed (the test can fail the other way).
+    s.setInput(lensVolume(401));
+    const Frame g = s.render();
+    EXPECT_GT(centreCoverage(g), 0.999);
 }
 
 TEST(RigidMapper, WoodgrainIsLowForTheRefinedSurfaceAndHighForStockVtk) {

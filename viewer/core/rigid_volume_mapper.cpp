@@ -130,6 +130,7 @@ RigidVolumeMapper::~RigidVolumeMapper() = default;
 void RigidVolumeMapper::PrintSelf(ostream& os, vtkIndent indent) {
     Superclass::PrintSelf(os, indent);
     os << indent << "Refinement: " << Refinement << " (" << RefinementIterations << " iterations)\n"
+       << indent << "ExactCrossings: " << ExactCrossings << "\n"
        << indent << "Jitter: " << Jitter << "\n"
        << indent << "WriteDepth: " << WriteDepth << "\n"
        << indent << "ShadowMode: " << ShadowMode << " (soft offset " << SoftShadowOffset << " texels, strength "
@@ -452,6 +453,17 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
             brickOffset[k] = float(-0.5 / span);
         }
 
+    // Exact crossings read voxels by texelFetch: only where the volume is one texture block.
+    bool exact = iso && SubStepping && ExactCrossings && dims && dims[0] > 1 && dims[1] > 1 && dims[2] > 1;
+    if (exact && !AssembledInputs.empty()) {
+        vtkVolumeTexture* vt = AssembledInputs.begin()->second.Texture;
+        if (vt) {
+            const auto& parts = vt->GetPartitions();
+            exact = parts[0] * parts[1] * parts[2] <= 1;
+        }
+    }
+    const float volumeDims[3] = {dims ? float(dims[0]) : 1.0f, dims ? float(dims[1]) : 1.0f, dims ? float(dims[2]) : 1.0f};
+
     const bool writeDepth = iso && WriteDepth;
     vtkUniforms* fu = vol->GetShaderProperty()->GetFragmentCustomUniforms();
     fu->SetUniformf("trephine_jitter", float(Jitter));
@@ -467,6 +479,8 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     fu->SetUniformi("trephine_useBricks", useBricks ? 1 : 0);
     fu->SetUniform3f("trephine_brickScale", brickScale);
     fu->SetUniform3f("trephine_brickOffset", brickOffset);
+    fu->SetUniformi("trephine_exactCells", exact ? 1 : 0);
+    fu->SetUniform3f("trephine_volumeDims", volumeDims);
     ShadowDepth->Activate();
     fu->SetUniformi("trephine_shadowMap", ShadowDepth->GetTextureUnit());
     BrickTexture->Activate();

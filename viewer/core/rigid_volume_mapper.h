@@ -78,6 +78,18 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     vtkGetMacro(SubStepVoxels, double);
     ///@}
     ///@{
+    /// Exact crossings (default on): the steps the bricks flag (as for sub-stepping) are solved
+    /// cell by cell — along the ray the trilinear field of a cell is a cubic, split at its
+    /// extrema (Marmitt et al. 2004), so a lens of bone thinner than any sub-step is found and a
+    /// field that only touches the isovalue is not; the root is polished on the cubic (no
+    /// fetches). Replaces the sub-steps where on; needs a volume in one texture block (else the
+    /// sub-steps are used) and SubStepping on (it is the exact form of thin-surface-safe
+    /// stepping). The CPU twin is simulation/image/cell_crossing.h.
+    vtkSetMacro(ExactCrossings, bool);
+    vtkGetMacro(ExactCrossings, bool);
+    vtkBooleanMacro(ExactCrossings, bool);
+    ///@}
+    ///@{
     /// Jitter of the ray start in sample steps (0 = off, default; 1 = up to a whole step).
     vtkSetClampMacro(Jitter, double, 0.0, 1.0);
     vtkGetMacro(Jitter, double);
@@ -148,6 +160,7 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
 
     bool Refinement = true;
     bool SubStepping = true;
+    bool ExactCrossings = true;
     double SubStepVoxels = 0.5;
     static constexpr int BrickSize = 4;
     int BrickDilation = 1; // in bricks: covers one step
