@@ -183,6 +183,17 @@ void MainWindow::buildMenus() {
     QMenu* simMenu = menuBar()->addMenu("&Simulation");
     simMenu->addAction("&Reports…", this, [this] { chooseReport(); });
     simMenu->addAction("&History…", this, [this] { openHistory(); });
+    simMenu->addSeparator();
+    // The CT across thick slices for the next session (drill and picture alike).
+    QAction* smooth = simMenu->addAction("Smooth &thick slices (B-spline; next session)");
+    smooth->setObjectName("smoothSlicesAction");
+    smooth->setCheckable(true);
+    smooth->setChecked(true);
+    smooth->setToolTip("Refine the CT across its slices with the cubic B-spline before a session: the skull without the slice "
+                       "staircase; the drill cuts the same refined bone that is drawn. Off: the scan's own slices.");
+    connect(smooth, &QAction::toggled, this, [this](bool on) {
+        m_sliceReconstruction = on ? session::SliceReconstruction::BSpline : session::SliceReconstruction::AsScanned;
+    });
 
     QMenu* help = menuBar()->addMenu("&Help");
     help->addAction("&About Trephine", this, [this] {
@@ -982,7 +993,9 @@ bool MainWindow::startSimulation() {
                             .arg(t->lengthMm(), 0, 'f', 1));
     setMode(Mode::Simulation);
     try {
-        const CraniotomySetup setup = makeCraniotomySetup(*m_ct, m_caseFolder, &*m_simTrajectory, true);
+        const CraniotomySetup setup = makeCraniotomySetup(*m_ct, m_caseFolder, &*m_simTrajectory, true, m_sliceReconstruction);
+        if (const std::string n = setup.reconstructionNote(); !n.empty())
+            m_simLabel->setText(m_simLabel->text() + QString("  CT: %1.").arg(QString::fromStdString(n)));
         const std::string report = m_caseFolder.empty() ? std::string()
                                                         : (std::filesystem::path(m_caseFolder) / "session_report.json").string();
         // The recording goes to the case as it happens: a crash loses at most a second of it.

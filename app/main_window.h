@@ -12,6 +12,7 @@
 #include <QString>
 
 #include "planning/risk/risk.h"
+#include "app/session/craniotomy_setup.h"
 #include "app/unfinished_session.h"
 #include "planning/plan/plan.h"
 #include "simulation/image/image.h"
@@ -190,6 +191,7 @@ class MainWindow : public QMainWindow {
     std::optional<UnfinishedSession> m_unfinished;
     UnfinishedAnswer m_unfinishedAnswer = UnfinishedAnswer::Ask;
     bool m_resuming = false;
+    session::SliceReconstruction m_sliceReconstruction = session::SliceReconstruction::BSpline; ///< for the next session
     double m_resumedAt = -1.0;
     std::optional<drill::Trajectory> m_pendingPrelude;
     void offerUnfinishedSession();

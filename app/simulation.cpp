@@ -39,7 +39,8 @@ plan::Bounds caseBounds(const PatientCase& c) {
     return b;
 }
 
-CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir, const plan::Trajectory* t, bool hadPlan) {
+CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir, const plan::Trajectory* t, bool hadPlan,
+                                    session::SliceReconstruction slices) {
     std::optional<Image> brainMask, cavity;
     if (!caseDir.empty()) {
         const PatientCase c = PatientCase::open(caseDir);
@@ -51,13 +52,18 @@ CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir,
     std::optional<session::PlannedTrajectory> planned;
     if (t && t->complete() && t->lengthMm() > 0) planned = session::PlannedTrajectory{*t->entry, *t->target, t->craniotomyRadiusMm};
     try {
-        return session::makeCraniotomySetup(ct, std::move(brainMask), std::move(cavity), planned, hadPlan, caseDir);
+        session::RefinedImages r = session::refineCaseImages(ct, std::move(brainMask), std::move(cavity), slices);
+        CraniotomySetup s = session::makeCraniotomySetup(std::move(r.ct), std::move(r.brainMask), std::move(r.cavity), planned, hadPlan, caseDir);
+        s.scanned = ct.geometry();
+        s.sliceFactor = r.factor;
+        s.reconstruction = r.factor > 1 ? slices : session::SliceReconstruction::AsScanned;
+        return s;
     } catch (const Error& e) {
         throw Error(caseDir + ": " + e.what());
     }
 }
 
-CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::string& planPath) {
+CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::string& planPath, session::SliceReconstruction slices) {
     const PatientCase c = PatientCase::open(caseDir);
     std::string path = planPath;
     if (path.empty() && fs::exists(c.planPath())) path = c.planPath();
@@ -70,7 +76,7 @@ CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::strin
             for (const plan::Trajectory& x : p.trajectories)
                 if (x.complete()) t = &x;
     }
-    return makeCraniotomySetup(c.ct(), caseDir, t, !path.empty());
+    return makeCraniotomySetup(c.ct(), caseDir, t, !path.empty(), slices);
 }
 
 session::BrainLoader caseBrainLoader(const std::string& caseDir) {
@@ -90,8 +96,9 @@ std::unique_ptr<session::SimulationSession> makeCaseSession(const CraniotomySetu
 
 int runSimReplay(const ReplayOptions& o) {
     const drill::BurrSpec& burr = drill::standardBurr(o.burr);
-    CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
+    CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath, o.slices);
     if (!s.note.empty()) std::fprintf(stderr, "sim replay: %s\n", s.note.c_str());
+    if (const std::string n = s.reconstructionNote(); !n.empty()) std::printf("sim replay: the CT's %s\n", n.c_str());
     // A recording cut short (a session killed mid-write, its journal) replays to its last whole line.
     drill::RecordingEnd end;
     const drill::Trajectory traj = drill::readRecordingCsv(o.trajectory, end);

@@ -106,6 +106,7 @@ TrainingReport buildTrainingReport(const CraniotomySetup& setup, const drill::Tr
     say(0.92, "scoring against the case's reference");
     std::vector<std::string> notes;
     if (!setup.note.empty()) notes.push_back(setup.note);
+    if (const std::string n = setup.reconstructionNote(); !n.empty()) notes.push_back("the CT's " + n);
     if (!setup.caseDir.empty()) {
         try {
             out.reference = readReference(setup.caseDir);
@@ -236,7 +237,7 @@ int runSimReport(const SimReportOptions& o) {
             if (drill::standardBurrs()[i].name == e->burr) tro.session.burr = i;
     }
     const CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
-    if (entry && entry->metrics && !entry->metrics->caseFingerprint.empty() && entry->metrics->caseFingerprint != caseFingerprint(s.ct.geometry()))
+    if (entry && entry->metrics && !entry->metrics->caseFingerprint.empty() && entry->metrics->caseFingerprint != caseFingerprint(s.scanned))
         throw Error("session " + entry->id + " belongs to another CT than " + o.caseDir + "'s (its grid differs): it cannot be replayed here");
     tro.progress = [last = -1](double f, const std::string& what) mutable {
         const int pc = int(f * 100);

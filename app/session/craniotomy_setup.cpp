@@ -12,9 +12,54 @@
 
 namespace trephine::session {
 
+const char* toString(SliceReconstruction r) {
+    switch (r) {
+    case SliceReconstruction::AsScanned: return "as-scanned";
+    case SliceReconstruction::BSpline: return "bspline";
+    case SliceReconstruction::CatmullRom: return "catmull-rom";
+    }
+    return "?";
+}
+
+SliceReconstruction sliceReconstructionFromString(const std::string& s) {
+    for (const auto r : {SliceReconstruction::AsScanned, SliceReconstruction::BSpline, SliceReconstruction::CatmullRom})
+        if (s == toString(r)) return r;
+    throw Error("'" + s + "' is not a slice reconstruction (as-scanned, bspline or catmull-rom)");
+}
+
+std::string CraniotomySetup::reconstructionNote() const {
+    if (sliceFactor <= 1) return {};
+    char b[160];
+    std::snprintf(b, sizeof b, "%.2g mm slices refined %dx (%s) to %.2g mm", scanned.spacing.z, sliceFactor,
+                  reconstruction == SliceReconstruction::CatmullRom ? "Catmull-Rom" : "B-spline", ct.geometry().spacing.z);
+    return b;
+}
+
+RefinedImages refineCaseImages(const Image& ct, std::optional<Image> brainMask, std::optional<Image> cavity, SliceReconstruction r) {
+    RefinedImages out;
+    out.factor = r == SliceReconstruction::AsScanned ? 1 : sliceRefinementFactor(ct.geometry());
+    if (out.factor <= 1) {
+        out.factor = 1;
+        out.ct = ct;
+        out.brainMask = std::move(brainMask);
+        out.cavity = std::move(cavity);
+        return out;
+    }
+    const SliceKernel k = r == SliceReconstruction::CatmullRom ? SliceKernel::CatmullRom : SliceKernel::BSpline;
+    out.ct = refineSlices(ct, out.factor, k);
+    for (auto [in, o] : {std::pair{&brainMask, &out.brainMask}, std::pair{&cavity, &out.cavity}})
+        if (*in) {
+            Image m = std::move(**in);
+            m.setModality(Modality::Mask); // nearest slice: a mask gains no new labels
+            *o = refineSlices(m, out.factor);
+        }
+    return out;
+}
+
 CraniotomySetup makeCraniotomySetup(Image ct, std::optional<Image> brainMask, std::optional<Image> cavity,
                                     const std::optional<PlannedTrajectory>& plan, bool hadPlan, std::string caseDir) {
     CraniotomySetup s;
+    s.scanned = ct.geometry();
     s.ct = std::move(ct);
     s.brainMask = std::move(brainMask);
     s.cavity = std::move(cavity);

@@ -15,17 +15,33 @@
 #include "simulation/drill/drill_sim.h"
 #include "simulation/drill/trajectory.h"
 #include "simulation/image/image.h"
+#include "simulation/image/slice_filter.h"
 
 namespace trephine::session {
 
+/// How the session reconstructs the CT across thick slices (simulation/image/slice_filter.h).
+enum class SliceReconstruction {
+    AsScanned,  ///< trilinear on the scan's own slices (the staircase shows)
+    BSpline,    ///< refined with the cubic B-spline (the default)
+    CatmullRom, ///< refined with the Catmull–Rom cubic (every scanned slice kept)
+};
+const char* toString(SliceReconstruction r);
+/// "as-scanned", "bspline", "catmull-rom"; throws Error naming the value otherwise.
+SliceReconstruction sliceReconstructionFromString(const std::string& s);
+
 struct CraniotomySetup {
-    Image ct;                                  ///< the case's CT (original)
+    Image ct;                                  ///< the CT the session drills and draws (refined across slices, see below)
     std::optional<Image> brainMask, cavity;    ///< on the CT grid, when the case has them
     std::optional<drill::Craniotomy> craniotomy;   ///< the plan's (none: drilling outside is not assessed)
     drill::Craniotomy flap;                       ///< where the bone flap is lifted: the plan's, else 15 mm at the entry
     glm::dvec3 entry{0.0}, outward{0, 0, 1};   ///< where drilling starts (on the bone), and out of the head
     std::string note;                          ///< e.g. "no plan: starting at the top of the head"
     std::string caseDir;                       ///< the case folder (its brain model), when known
+    ImageGeometry scanned;                     ///< the CT's geometry as scanned (what identifies the case)
+    int sliceFactor = 1;                       ///< how many times finer `ct`'s slices are than the scan's
+    SliceReconstruction reconstruction = SliceReconstruction::AsScanned;
+    /// For people: e.g. "1.5 mm slices refined 2x (B-spline) to 0.75 mm"; empty when as scanned.
+    std::string reconstructionNote() const;
 };
 
 /// A planned trajectory as the session needs it (planning's plan::Trajectory, reduced).
@@ -39,6 +55,17 @@ struct PlannedTrajectory {
 /// head, and the note says why (`hadPlan`: a plan was read but has no complete trajectory).
 CraniotomySetup makeCraniotomySetup(Image ct, std::optional<Image> brainMask, std::optional<Image> cavity,
                                     const std::optional<PlannedTrajectory>& plan, bool hadPlan, std::string caseDir = {});
+
+/// The CT and masks refined across slices by `r` where the slices are coarser than the pixels
+/// (sliceRefinementFactor); masks take the nearest slice. Unchanged (factor 1) for AsScanned or
+/// fine slices. The loader refines before makeCraniotomySetup, then records in the setup the
+/// scan's geometry, the factor and `r`.
+struct RefinedImages {
+    Image ct;
+    std::optional<Image> brainMask, cavity;
+    int factor = 1;
+};
+RefinedImages refineCaseImages(const Image& ct, std::optional<Image> brainMask, std::optional<Image> cavity, SliceReconstruction r);
 
 /// The skull's thickness (mm) under the entry along the inward normal: bone from the entry until
 /// 2 mm of soft tissue follow; 0 when the entry is not on bone.

@@ -149,7 +149,7 @@ SessionMetrics computeMetrics(session::SimulationSession& ses, const drill::Traj
     SessionMetrics m;
     m.params = p;
     m.burr = ses.burr().name;
-    m.caseFingerprint = caseFingerprint(setup.ct.geometry());
+    m.caseFingerprint = caseFingerprint(setup.scanned); // the case as scanned, however it is reconstructed
     m.burrSet = burrSetFingerprint();
     m.durationS = rec.duration();
 

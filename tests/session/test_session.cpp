@@ -15,6 +15,8 @@
 #include "app/session/simulation_session.h"
 #include "simulation/common/error.h"
 #include "simulation/devices/input_device.h"
+#include "simulation/drill/bone_field.h"
+#include "simulation/image/cell_crossing.h"
 #include "simulation/image/ray_march.h"
 #include "simulation/mesh/tet_mesh.h"
 #include "tests/session/synthetic_head.h"
@@ -108,6 +110,85 @@ TEST(SessionSetup, ThePlanStartsOnTheBoneAndTheQuestionsOfTheHeadAreAnswered) {
         return std::string();
     }();
     EXPECT_NE(e.find("not on the CT's grid"), std::string::npos) << e;
+}
+
+namespace {
+
+// A skull cap scanned with thick slices: a shell between radii 60 and 67 mm about (0, 0, −40),
+// 0.5 mm pixels, 1.5 mm slices, bone 1200 HU inside soft tissue (40 HU) below and air above,
+// across edges 0.7 mm wide (the scanner's blur).
+Image scannedCap(double slice) {
+    ImageGeometry g;
+    g.spacing = {0.5, 0.5, slice};
+    g.dims = {80, 80, int(std::ceil(24.0 / slice)) + 1};
+    g.origin = {-20, -20, 8};
+    std::vector<std::int16_t> hu(g.voxelCount());
+    for (int k = 0; k < g.dims.z; ++k)
+        for (int j = 0; j < g.dims.y; ++j)
+            for (int i = 0; i < g.dims.x; ++i) {
+                const double r = glm::length(g.indexToPatient({i, j, k}) - glm::dvec3(0, 0, -40));
+                const double bone = 0.5 * (std::tanh((r - 60.0) / 0.7) - std::tanh((r - 67.0) / 0.7));
+                const double below = 0.5 * (1 - std::tanh((r - 60.0) / 0.7)); // soft tissue inside the cap
+                hu[g.linearIndex(i, j, k)] = std::int16_t(std::lround(-1000 + 2200 * bone + 1040 * below));
+            }
+    return Image(g, std::move(hu), Modality::CT);
+}
+
+// Where a ray from above first meets the drawn skull (400 HU, exactly on the trilinear field,
+// as the renderer's exact crossings find it) and the drill's bone (occupancy 0.5), in mm along it.
+std::pair<double, double> drawnAndDrilled(const Image& ct, const drill::BoneField& bone, glm::dvec3 from, glm::dvec3 dir) {
+    const ImageGeometry& g = ct.geometry();
+    const glm::dvec3 o = g.patientToIndex(from), d = g.patientToIndex(from + dir) - o;
+    const auto px = ct.pixels<std::int16_t>();
+    double t = -1;
+    if (!cellx::firstGridCrossing(g.dims, o, d, 0.0, 100.0, 400.0, [&](int i, int j, int k) { return double(px[g.linearIndex(i, j, k)]); }, t))
+        t = -1;
+    double a = 0, b = -1;
+    for (double s = 0; s < 100.0; s += 0.01)
+        if (bone.sample(from + dir * s) >= 0.5f) {
+            b = s, a = s - 0.01;
+            break;
+        }
+    for (int it = 0; it < 30 && b > 0; ++it) {
+        const double m = 0.5 * (a + b);
+        (bone.sample(from + dir * m) >= 0.5f ? b : a) = m;
+    }
+    return {t, b};
+}
+
+} // namespace
+
+TEST(SessionSetup, TheDrillTouchesTheBoneThatIsDrawnWithTheSlicesRefined) {
+    // The session drills and draws one CT: refined across slices, both the drill's bone and the
+    // rendered surface come from it. Along rays onto the cap, the drawn surface (400 HU) and the
+    // drill's (occupancy 0.5) agree; had only the picture been refined (the drill on the scan),
+    // they would not.
+    const Image scan = scannedCap(1.5);
+    const RefinedImages r = refineCaseImages(scan, std::nullopt, std::nullopt, SliceReconstruction::BSpline);
+    ASSERT_EQ(r.factor, 3);
+    const CraniotomySetup s = makeCraniotomySetup(r.ct, std::nullopt, std::nullopt, std::nullopt, false);
+    SimulationSession ses(s, options(), {});
+    EXPECT_EQ(ses.drilledCt().geometry().dims, r.ct.geometry().dims) << "the session draws the refined CT";
+    const drill::BoneField drilled(s.ct), scannedBone(scan);
+    double worst = 0, worstMixed = 0;
+    int rays = 0;
+    for (double x = -12; x <= 12; x += 0.9)
+        for (double y = -12; y <= 12; y += 1.1) {
+            const glm::dvec3 from(x, y, 31.0), dir = glm::normalize(glm::dvec3(0.3, 0.1, -1.0));
+            const auto [drawn, drill] = drawnAndDrilled(s.ct, drilled, from, dir);
+            const auto [drawn2, drillScan] = drawnAndDrilled(s.ct, scannedBone, from, dir);
+            if (drawn < 0 || drill < 0 || drillScan < 0) continue;
+            worst = std::max(worst, std::abs(drawn - drill));
+            worstMixed = std::max(worstMixed, std::abs(drawn - drillScan));
+            ++rays;
+        }
+    std::printf("drawn vs drilled skull surface along %d rays: worst %.3f mm (the drill on the unrefined scan: %.3f mm)\n", rays, worst,
+                worstMixed);
+    ASSERT_GT(rays, 400);
+    // Measured 0.12 mm (the drill's ramp is applied per voxel, then interpolated) vs 0.79 mm.
+    EXPECT_LT(worst, 0.15) << "under a third of a pixel";
+    EXPECT_GT(worstMixed, 3.0 * worst);
+    EXPECT_STREQ(s.reconstructionNote().c_str(), ""); // the session layer's own setup records nothing; the loader does
 }
 
 TEST(Session, DrillLiftTheFlapTouchTheBrainAndReportInAReplay) {
