@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-// bench_rigid [--quick] [--size N] [--case DIR] [--no-analytic] [--frames N] [--steps a,b,...]
+// bench_rigid [--quick] [--size N] [--case DIR] [--no-analytic] [--staircase-only] [--frames N] [--steps a,b,...]
 //             [--reference MM] [--csv FILE] [--svg FILE] [--images DIR]
 // Needs an OpenGL context (an X display; Xvfb with Mesa llvmpipe here).
 #include <cstdlib>
@@ -24,13 +24,14 @@ int main(int argc, char** argv) {
         else if (a == "--csv") o.csv = next();
         else if (a == "--svg") o.svg = next();
         else if (a == "--images") o.images = next();
+        else if (a == "--staircase-only") o.staircaseOnly = true;
         else if (a == "--steps") {
             o.steps.clear();
             std::stringstream s(next());
             for (std::string t; std::getline(s, t, ',');) o.steps.push_back(std::atof(t.c_str()));
         } else {
             std::cerr << "usage: bench_rigid [--quick] [--size N] [--case DIR] [--no-analytic] [--frames N] "
-                         "[--steps a,b,...] [--reference MM] [--csv FILE] [--svg FILE] [--images DIR]\n";
+                         "[--steps a,b,...] [--reference MM] [--csv FILE] [--svg FILE] [--images DIR] [--staircase-only]\n";
             return 2;
         }
     }

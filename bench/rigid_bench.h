@@ -21,6 +21,7 @@ struct RigidStudyOptions {
     double referenceStep = 0.05;                        ///< mm
     int frames = 3;                                     ///< timed frames per configuration (median)
     bool analytic = true;                               ///< also the sphere and the Menger sponge
+    bool staircaseOnly = false;                         ///< only the slice-staircase section (needs caseDir)
     std::string csv, svg, images;                       ///< optional outputs (images: a folder of PNGs)
 };
 

@@ -31,7 +31,29 @@ int sliceRefinementFactor(const ImageGeometry& g);
 enum class SliceKernel {
     CatmullRom, ///< interpolating (original slices kept), C¹
     BSpline,    ///< the uniform cubic B-spline on the slices (approximating: smooths across slices), C²
+    ShapeBased, ///< the isosurface itself interpolated between slices (see below); other values Catmull–Rom
 };
-Image refineSlices(const Image& image, int factor, SliceKernel kernel = SliceKernel::BSpline);
+/// `iso`: the surface ShapeBased keeps smooth (the bone's 400 HU; ignored by the others).
+Image refineSlices(const Image& image, int factor, SliceKernel kernel = SliceKernel::BSpline, double iso = 400.0);
+
+/// Shape-based interpolation (Raya & Udupa 1990) of the `iso` surface: why a cubic across slices
+/// is not enough. Where the skull lies nearly along the slices, each slice cuts it in a contour
+/// several mm from the next one's; between them one slice holds bone and the next air, so any
+/// interpolant across slices alone puts the surface at one height over the whole band and then
+/// jumps at the contour: terraces 1.5 mm high, whatever the kernel. ShapeBased instead takes in
+/// each slice the signed in-plane distance to the iso contour (exact 2D distance transform; at
+/// the contour, the subpixel linear estimate (v − iso) / |∇v|), interpolates those distances
+/// across slices (Catmull–Rom), and writes between slices a value whose iso surface is that
+/// interpolated contour: the surface slides from one slice's contour to the next, no terraces.
+/// Within `bandMm` of the surface the value ramps from iso to the Catmull–Rom value (at least
+/// `bandHu` away); beyond, the Catmull–Rom value is kept, on the side the distances give.
+/// The ramp is of the distance in 3D (the in-plane distance over |∇d|, d's slope across slices
+/// from the same cubic), so shallow and steep surfaces get the same profile. Where a bracketing
+/// slice has no contour within 40 mm (past the skull's top), the column keeps the Catmull–Rom
+/// value (the cap closes as the intensities say).
+struct ShapeBasedOptions {
+    double bandMm = 1.0;   ///< within this of the surface the value is a ramp of the distance
+    double bandHu = 600.0; ///< the ramp's value at ± bandMm from iso
+};
 
 } // namespace trephine

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // Reconstruction across thick slices (simulation/image/slice_filter.h): the refined image keeps
-// every original slice and the bounds; the staircase of a scanned sphere (1.5 mm slices, 0.5 mm
-// pixels, a 0.7 mm edge) is smoothed, against the analytic surface; a thin plate keeps its
-// thickness; masks take the nearest slice.
+// every original slice (Catmull-Rom) and the bounds; a scanned sphere (1.5 mm slices, 0.5 mm
+// pixels, a 0.7 mm edge) against the analytic surface; a thin plate keeps its thickness; a
+// shallow surface's terraces, which no kernel across slices removes, are slid away by the
+// shape-based kernel; masks take the nearest slice.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -188,6 +189,12 @@ TEST(SliceFilter, TheStaircaseOfAScannedSphereIsSmoothed) {
     const auto ncr = capNormalError(cr, c);
     std::printf("  Catmull-Rom: surface rms %.4f / worst %.4f mm, staircase %.5f, normal rms %.3f° / worst %.3f°\n", ecr.rms, ecr.worst,
                 capKinks(cr, c, r), ncr.first, ncr.second);
+    const Image sbi = refineSlices(scan, 3, SliceKernel::ShapeBased, 0.0);
+    const SurfaceError esb = capError(sbi, c, r);
+    const auto nsb = capNormalError(sbi, c);
+    std::printf("  shape-based: surface rms %.4f / worst %.4f mm, staircase %.5f, normal rms %.3f° / worst %.3f°\n", esb.rms, esb.worst,
+                capKinks(sbi, c, r), nsb.first, nsb.second);
+    EXPECT_LT(esb.rms, before.rms); // the cap (no contour above) closes as the intensities say
     const Image thin = sphereScan(0.5, r, c);
     const auto nt = capNormalError(thin, c);
     std::printf("  scanned at 0.5 mm slices (the floor): surface rms %.4f, staircase %.5f, normal rms %.3f° / worst %.3f°\n",
@@ -238,10 +245,55 @@ TEST(SliceFilter, AThinPlateKeepsItsThickness) {
     double devScan = 0, devFine = 0, devCr = 0;
     const double tScan = thickness(scan, devScan), tFine = thickness(fine, devFine);
     const double tCr = thickness(refineSlices(scan, 3, SliceKernel::CatmullRom), devCr);
+    double devSb = 0;
+    const double tSb = thickness(refineSlices(scan, 3, SliceKernel::ShapeBased, 0.0), devSb);
+    std::printf("  shape-based: %.3f mm (worst off %.3f)\n", tSb, devSb);
+    EXPECT_NEAR(tSb, 2 * half, 0.15);
+    EXPECT_LT(devSb, 0.35);
     std::printf("plate 2.2 mm thick, 20° to 1.5 mm slices: mean thickness %.3f mm (worst off %.3f) trilinear, %.3f mm (worst off %.3f) "
                 "B-spline x3, %.3f (worst off %.3f) Catmull-Rom x3\n",
                 tScan, devScan, tFine, devFine, tCr, devCr);
     EXPECT_NEAR(tFine, 2 * half, 0.1);
     EXPECT_LT(devFine, 0.2);
     EXPECT_LE(devFine, devScan + 1e-9);
+}
+
+TEST(SliceFilter, ATerracedShallowSurfaceIsSlidBetweenSlicesByTheShapeBasedKernel) {
+    // The case that makes the rings: a bone surface 10° to 1.5 mm slices with a sharp edge (0.3 mm):
+    // slice by slice its contour moves 8.5 mm, and between slices one holds bone, the next air.
+    ImageGeometry g;
+    g.spacing = {0.5, 0.5, 1.5};
+    g.dims = {120, 20, 16};
+    const double slope = std::tan(10.0 * 3.14159265358979 / 180.0);
+    std::vector<std::int16_t> v(g.voxelCount());
+    auto height = [&](double x) { return 8.0 + slope * x; }; // the true surface z(x)
+    for (int k = 0; k < g.dims.z; ++k)
+        for (int j = 0; j < g.dims.y; ++j)
+            for (int i = 0; i < g.dims.x; ++i) {
+                const glm::dvec3 p = g.indexToPatient({i, j, k});
+                v[g.linearIndex(i, j, k)] = scanned((height(p.x) - p.z) * std::cos(std::atan(slope)), 0.3);
+            }
+    const Image scan(g, std::move(v), Modality::CT);
+    auto deviation = [&](const Image& im) {
+        double sum = 0, worst = 0;
+        int n = 0;
+        for (double x = 8; x < 52; x += 0.1) {
+            const auto p = hit(im, glm::dvec3(x, 5.0, 30.0), {0, 0, -1});
+            if (!p) continue;
+            const double e = p->z - height(x);
+            sum += e * e, worst = std::max(worst, std::abs(e)), ++n;
+        }
+        return std::pair{n ? std::sqrt(sum / n) : 1e9, worst};
+    };
+    const auto tri = deviation(scan), bs = deviation(refineSlices(scan, 3, SliceKernel::BSpline)),
+               cr = deviation(refineSlices(scan, 3, SliceKernel::CatmullRom)), sb = deviation(refineSlices(scan, 3, SliceKernel::ShapeBased, 0.0));
+    std::printf("surface 10° to 1.5 mm slices, 0.3 mm edge: height off the plane rms / worst: trilinear %.3f / %.3f mm, B-spline %.3f / %.3f, "
+                "Catmull-Rom %.3f / %.3f, shape-based %.3f / %.3f\n",
+                tri.first, tri.second, bs.first, bs.second, cr.first, cr.second, sb.first, sb.second);
+    // Measured: trilinear 0.247 / 0.355 mm, the cubics 0.22-0.25 (no kernel across slices alone
+    // helps), shape-based 0.016 / 0.042.
+    EXPECT_GT(tri.second, 0.3) << "the terraces the scan makes";
+    EXPECT_GT(bs.first, 0.7 * tri.first) << "a cubic across slices cannot slide the contour";
+    EXPECT_LT(sb.first, 0.15 * tri.first);
+    EXPECT_LT(sb.second, 0.1);
 }
