@@ -602,7 +602,7 @@ void addSimVerbs(CLI::App& app, int& rc) {
     struct Replay {
         ReplayOptions o;
         bool noBrain = false, cpu = false;
-        std::string slices = "bspline";
+        std::string slices = "as-scanned";
     };
     auto r = std::make_shared<Replay>();
     CLI::App* simReplay = simCmd->add_subcommand("replay", "Run a recorded drilling trajectory headless and write the session report");
@@ -620,7 +620,7 @@ void addSimVerbs(CLI::App& app, int& rc) {
     simReplay->add_option("--fem-radius", r->o.femRadiusMm, "The brain's dynamic region: elements within this of the opening (mm, default 35; 0: all)");
     simReplay->add_flag("--cpu", r->cpu, "The brain's FEM on the CPU even where there is a GPU");
     simReplay->add_option("--slices", r->slices,
-                          "The CT across thick slices: bspline (default: refined, no staircase), catmull-rom, as-scanned");
+                          "The CT across thick slices: as-scanned (default), bspline, catmull-rom, shape-based (experimental)");
     simReplay->callback([r, &rc] {
         ReplayOptions o = r->o;
         o.slices = session::sliceReconstructionFromString(r->slices);

@@ -184,16 +184,24 @@ void MainWindow::buildMenus() {
     simMenu->addAction("&Reports…", this, [this] { chooseReport(); });
     simMenu->addAction("&History…", this, [this] { openHistory(); });
     simMenu->addSeparator();
-    // The CT across thick slices for the next session (drill and picture alike).
-    QAction* smooth = simMenu->addAction("Smooth &thick slices (B-spline; next session)");
-    smooth->setObjectName("smoothSlicesAction");
-    smooth->setCheckable(true);
-    smooth->setChecked(true);
-    smooth->setToolTip("Refine the CT across its slices with the cubic B-spline before a session: the skull without the slice "
-                       "staircase; the drill cuts the same refined bone that is drawn. Off: the scan's own slices.");
-    connect(smooth, &QAction::toggled, this, [this](bool on) {
-        m_sliceReconstruction = on ? session::SliceReconstruction::BSpline : session::SliceReconstruction::AsScanned;
-    });
+    // The CT across thick slices for the next session (drill and picture alike); measured in
+    // README "The skull on screen".
+    QMenu* slices = simMenu->addMenu("CT across thick &slices (next session)");
+    slices->setObjectName("sliceReconstructionMenu");
+    auto* group = new QActionGroup(slices);
+    const std::pair<const char*, session::SliceReconstruction> choices[] = {
+        {"&As scanned (trilinear)", session::SliceReconstruction::AsScanned},
+        {"&B-spline across slices", session::SliceReconstruction::BSpline},
+        {"&Catmull-Rom across slices", session::SliceReconstruction::CatmullRom},
+        {"&Shape-based (experimental: fewer rings, specks on thin bone)", session::SliceReconstruction::ShapeBased}};
+    for (const auto& [label, r] : choices) {
+        QAction* a = slices->addAction(label);
+        a->setCheckable(true);
+        a->setChecked(r == m_sliceReconstruction);
+        a->setData(QString::fromStdString(session::toString(r)));
+        group->addAction(a);
+        connect(a, &QAction::triggered, this, [this, r = r] { m_sliceReconstruction = r; });
+    }
 
     QMenu* help = menuBar()->addMenu("&Help");
     help->addAction("&About Trephine", this, [this] {

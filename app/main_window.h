@@ -191,7 +191,7 @@ class MainWindow : public QMainWindow {
     std::optional<UnfinishedSession> m_unfinished;
     UnfinishedAnswer m_unfinishedAnswer = UnfinishedAnswer::Ask;
     bool m_resuming = false;
-    session::SliceReconstruction m_sliceReconstruction = session::SliceReconstruction::BSpline; ///< for the next session
+    session::SliceReconstruction m_sliceReconstruction = session::SliceReconstruction::AsScanned; ///< for the next session
     double m_resumedAt = -1.0;
     std::optional<drill::Trajectory> m_pendingPrelude;
     void offerUnfinishedSession();

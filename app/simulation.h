@@ -24,14 +24,14 @@ using session::toolMatrix;
 
 /// Loads what a session needs from a case folder; the plan is `planPath`, else the case's
 /// plan.json when there is one, else none (the note says so; entry at the top of the head).
-/// The CT (and masks) are refined across slices by `slices` (the default B-spline: the skull
-/// without the slice staircase, the drill on the same bone that is drawn).
+/// With `slices` other than AsScanned the CT (and masks) are refined across slices first: the
+/// drill cuts the same refined bone that is drawn.
 CraniotomySetup loadCraniotomySetup(const std::string& caseDir, const std::string& planPath,
-                                    session::SliceReconstruction slices = session::SliceReconstruction::BSpline);
+                                    session::SliceReconstruction slices = session::SliceReconstruction::AsScanned);
 /// The same from what the GUI holds: the CT, the case folder (for the brain mask and cavity;
 /// may be empty) and the trajectory (nullptr or incomplete: no plan).
 CraniotomySetup makeCraniotomySetup(const Image& ct, const std::string& caseDir, const plan::Trajectory* trajectory,
-                                    bool hadPlan, session::SliceReconstruction slices = session::SliceReconstruction::BSpline);
+                                    bool hadPlan, session::SliceReconstruction slices = session::SliceReconstruction::AsScanned);
 /// The case's brain model for a session (its brain mesh and MRI, read when the flap comes away);
 /// an empty loader when the case has none.
 session::BrainLoader caseBrainLoader(const std::string& caseDir);
@@ -48,7 +48,7 @@ struct ReplayOptions {
     bool brain = true;         ///< once the flap is lifted, the brain deforms under the tool (cases with a brain model)
     double femRadiusMm = 35.0; ///< the brain's dynamic region (≤ 0: the whole brain)
     bool gpu = true;           ///< the brain's FEM on the GPU when there is one
-    session::SliceReconstruction slices = session::SliceReconstruction::BSpline; ///< the CT across thick slices
+    session::SliceReconstruction slices = session::SliceReconstruction::AsScanned; ///< the CT across thick slices
 };
 int runSimReplay(const ReplayOptions& o);
 

@@ -17,21 +17,26 @@ const char* toString(SliceReconstruction r) {
     case SliceReconstruction::AsScanned: return "as-scanned";
     case SliceReconstruction::BSpline: return "bspline";
     case SliceReconstruction::CatmullRom: return "catmull-rom";
+    case SliceReconstruction::ShapeBased: return "shape-based";
     }
     return "?";
 }
 
 SliceReconstruction sliceReconstructionFromString(const std::string& s) {
-    for (const auto r : {SliceReconstruction::AsScanned, SliceReconstruction::BSpline, SliceReconstruction::CatmullRom})
+    for (const auto r : {SliceReconstruction::AsScanned, SliceReconstruction::BSpline, SliceReconstruction::CatmullRom,
+                         SliceReconstruction::ShapeBased})
         if (s == toString(r)) return r;
-    throw Error("'" + s + "' is not a slice reconstruction (as-scanned, bspline or catmull-rom)");
+    throw Error("'" + s + "' is not a slice reconstruction (as-scanned, bspline, catmull-rom or shape-based)");
 }
 
 std::string CraniotomySetup::reconstructionNote() const {
     if (sliceFactor <= 1) return {};
     char b[160];
     std::snprintf(b, sizeof b, "%.2g mm slices refined %dx (%s) to %.2g mm", scanned.spacing.z, sliceFactor,
-                  reconstruction == SliceReconstruction::CatmullRom ? "Catmull-Rom" : "B-spline", ct.geometry().spacing.z);
+                  reconstruction == SliceReconstruction::CatmullRom   ? "Catmull-Rom"
+                  : reconstruction == SliceReconstruction::ShapeBased ? "shape-based"
+                                                                      : "B-spline",
+                  ct.geometry().spacing.z);
     return b;
 }
 
@@ -45,8 +50,10 @@ RefinedImages refineCaseImages(const Image& ct, std::optional<Image> brainMask, 
         out.cavity = std::move(cavity);
         return out;
     }
-    const SliceKernel k = r == SliceReconstruction::CatmullRom ? SliceKernel::CatmullRom : SliceKernel::BSpline;
-    out.ct = refineSlices(ct, out.factor, k);
+    const SliceKernel k = r == SliceReconstruction::CatmullRom   ? SliceKernel::CatmullRom
+                          : r == SliceReconstruction::ShapeBased ? SliceKernel::ShapeBased
+                                                                 : SliceKernel::BSpline;
+    out.ct = refineSlices(ct, out.factor, k, 400.0); // the bone's surface (CT-Bone, the drill's ramp centre)
     for (auto [in, o] : {std::pair{&brainMask, &out.brainMask}, std::pair{&cavity, &out.cavity}})
         if (*in) {
             Image m = std::move(**in);

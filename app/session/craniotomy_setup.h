@@ -21,12 +21,13 @@ namespace trephine::session {
 
 /// How the session reconstructs the CT across thick slices (simulation/image/slice_filter.h).
 enum class SliceReconstruction {
-    AsScanned,  ///< trilinear on the scan's own slices (the staircase shows)
-    BSpline,    ///< refined with the cubic B-spline (the default)
+    AsScanned,  ///< trilinear on the scan's own slices (the default; the staircase shows)
+    BSpline,    ///< refined with the cubic B-spline
     CatmullRom, ///< refined with the Catmull–Rom cubic (every scanned slice kept)
+    ShapeBased, ///< the bone's 400 HU surface interpolated between the slices' contours (experimental)
 };
 const char* toString(SliceReconstruction r);
-/// "as-scanned", "bspline", "catmull-rom"; throws Error naming the value otherwise.
+/// "as-scanned", "bspline", "catmull-rom", "shape-based"; throws Error naming the value otherwise.
 SliceReconstruction sliceReconstructionFromString(const std::string& s);
 
 struct CraniotomySetup {

@@ -121,9 +121,11 @@ std::vector<float> signedDistances(const T* src, const ImageGeometry& g, double 
                 o[n] = std::abs(d) < dMax ? float(d) : (d > 0 ? kNoContour : -kNoContour);
             }
         // The distance transform's ripples (distances to pixel centres, ± a quarter pixel) would
-        // ripple the surface between slices: a binomial blur (σ ≈ 1 pixel) in the slice; it keeps
-        // a distance that is linear across the contour, so the contour stays put.
+        // ripple the surface between slices: a binomial blur (σ ≈ 1 pixel) in the slice, away
+        // from the contour only (there the subpixel estimate is kept: blurring a thin plate's
+        // tent of distances would erase the plate).
         std::vector<float> tmp(plane);
+        const float nearContour = float(2.0 * std::min(sx, sy));
         static constexpr float b5[5] = {1.f / 16, 4.f / 16, 6.f / 16, 4.f / 16, 1.f / 16};
         for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
@@ -134,7 +136,8 @@ std::vector<float> signedDistances(const T* src, const ImageGeometry& g, double 
                     valid = valid && std::abs(x) < kNoContour;
                     acc += b5[q + 2] * x;
                 }
-                tmp[std::size_t(j) * nx + i] = valid ? acc : o[std::size_t(j) * nx + i];
+                const float here = o[std::size_t(j) * nx + i];
+                tmp[std::size_t(j) * nx + i] = valid && std::abs(here) > nearContour ? acc : here;
             }
         for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
@@ -145,7 +148,8 @@ std::vector<float> signedDistances(const T* src, const ImageGeometry& g, double 
                     valid = valid && std::abs(x) < kNoContour;
                     acc += b5[q + 2] * x;
                 }
-                o[std::size_t(j) * nx + i] = valid ? acc : tmp[std::size_t(j) * nx + i];
+                const float here = tmp[std::size_t(j) * nx + i];
+                o[std::size_t(j) * nx + i] = valid && std::abs(here) > nearContour ? acc : here;
             }
     }
     return out;

@@ -11,9 +11,10 @@
 /// 1.5 mm) or the Catmull–Rom cubic (C¹, interpolating: every original slice kept exactly).
 /// Measured on a scanned sphere (tests/simulation/test_slice_filter.cpp): the B-spline halves the
 /// shading normals' error and the surface's kinks where Catmull–Rom gains ~10 %, and keeps a thin
-/// plate's thickness. Masks take the nearest original slice (no new labels). The drill's bone and
-/// the rendered skull are both made from the refined CT (the session's setup), so the tool
-/// touches the bone that is drawn.
+/// plate's thickness — but on a skull lying nearly along the slices no kernel across slices
+/// removes the terraces (see ShapeBased). Masks take the nearest original slice (no new labels).
+/// A session that refines makes the drill's bone and the rendered skull from the same refined CT
+/// (session::refineCaseImages), so the tool touches the bone that is drawn.
 #include "simulation/image/image.h"
 
 namespace trephine {
