@@ -78,6 +78,21 @@ vec4 trephine_shade(vec4 scalar, float opacity, vec3 texPos)
   return c;
 }
 
+// A crossing of `iso` at a texture position: shaded there, composited under what the ray has
+// gathered; the first hit that makes the pixel opaque gives the depth.
+void trephine_compositeCrossing(vec3 p, float iso)
+{
+  vec4 vs = vec4(iso);
+  vec4 c = trephine_shade(vs, computeOpacity(vs), p);
+  c.rgb *= c.a;
+  g_fragColor = (1.0 - g_fragColor.a) * c + g_fragColor;
+  if (!trephine_hit && g_fragColor.a >= 0.5)
+  {
+    trephine_hit = true;
+    trephine_depth = trephine_windowDepth(p);
+  }
+}
+
 // Reference Eq. 3.6-3.7: the crossing of `iso` between a (value va) and b (value vb), which lie
 // on either side of it. Secant step, then keep the half that still brackets the crossing; the
 // division is guarded where the two values are equal. A last secant step without a fetch.

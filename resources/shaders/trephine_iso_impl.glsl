@@ -61,16 +61,7 @@
             int next;
             if (hu && (!hl || sUp <= sLo)) { s = sCell + sUp * len; iso = up; next = idx + 1; }
             else { s = sCell + sLo * len; iso = lo; next = idx - 1; }
-            vec3 p = mix(trephine_prevPos, g_dataPos, s);
-            vec4 vs = vec4(iso);
-            vec4 c = trephine_shade(vs, computeOpacity(vs), p);
-            c.rgb *= c.a;
-            g_fragColor = (1.0 - g_fragColor.a) * c + g_fragColor;
-            if (!trephine_hit && g_fragColor.a >= 0.5)
-            {
-              trephine_hit = true;
-              trephine_depth = trephine_windowDepth(p);
-            }
+            trephine_compositeCrossing(mix(trephine_prevPos, g_dataPos, s), iso);
             l_initialIndex = next;
             if (g_fragColor.a > g_opacityThreshold) break;
           }
@@ -100,16 +91,7 @@
             if (vb > l_normValues[idx + 1]) { iso = l_normValues[idx + 1]; next = idx + 1; }
             else if (vb < l_normValues[idx]) { iso = l_normValues[idx]; next = idx - 1; }
             else break;
-            vec3 p = trephine_refine(a, va, b, vb, iso);
-            vec4 vs = vec4(iso);
-            vec4 c = trephine_shade(vs, computeOpacity(vs), p);
-            c.rgb *= c.a;
-            g_fragColor = (1.0 - g_fragColor.a) * c + g_fragColor;
-            if (!trephine_hit && g_fragColor.a >= 0.5)
-            {
-              trephine_hit = true;
-              trephine_depth = trephine_windowDepth(p);
-            }
+            trephine_compositeCrossing(trephine_refine(a, va, b, vb, iso), iso);
             l_initialIndex = next;
             if (g_fragColor.a > g_opacityThreshold) break;
           }

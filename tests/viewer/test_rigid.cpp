@@ -110,30 +110,48 @@ TEST(RigidMapper, RefinedIsosurfaceDepthMatchesTheSphere) {
                 er.worst, er.mean, eu.worst, eu.mean);
 }
 
-TEST(RigidMapper, SubSteppingKeepsBoneThinnerThanTheStep) {
-    // A plate: values peak at 600 in its middle plane and fall by 200 a voxel, so the 400
-    // isosurface bounds a slab two voxels thick; tilted so rays cross it obliquely; step 5 voxels.
+namespace {
+// A 64³ short volume from a function of the voxel.
+template <class F> vtkSmartPointer<vtkImageData> volume64(F&& value) {
     auto im = vtkSmartPointer<vtkImageData>::New();
     im->SetDimensions(64, 64, 64);
     im->AllocateScalars(VTK_SHORT, 1);
     auto* p = static_cast<short*>(im->GetScalarPointer());
     for (int z = 0; z < 64; ++z)
         for (int y = 0; y < 64; ++y)
-            for (int x = 0; x < 64; ++x) {
-                const double d = std::abs((y - 32.0) + 0.3 * (x - 32.0) + 0.2 * (z - 32.0)) / std::sqrt(1.13);
-                *p++ = short(std::lround(std::max(-1000.0, 600.0 - 200.0 * d)));
-            }
+            for (int x = 0; x < 64; ++x) *p++ = value(x, y, z);
+    return im;
+}
+// A lens of "bone": background 200, the voxel plane y = 32 at `peak`. Along y the trilinear
+// field is a tent, above 400 for |y - 32| < (peak - 400) / (peak - 200) voxel.
+vtkSmartPointer<vtkImageData> lensVolume(short peak) {
+    auto im = volume64([peak](int, int y, int) { return y == 32 ? peak : short(200); });
+    // One bright voxel in a corner, out of view: the isovalue is not the end of the scalar range.
+    *static_cast<short*>(im->GetScalarPointer(63, 63, 63)) = 1000;
+    return im;
+}
+// The share of the 60×60 centre window of a 160-pixel frame that hit a surface.
+double centreCoverage(const Frame& f) {
+    int hit = 0, all = 0;
+    for (int y = 50; y < 110; ++y)
+        for (int x = 50; x < 110; ++x, ++all) hit += f.depth[std::size_t(y) * std::size_t(f.width) + std::size_t(x)] < 1.0f;
+    return double(hit) / all;
+}
+} // namespace
+
+TEST(RigidMapper, SubSteppingKeepsBoneThinnerThanTheStep) {
+    // A plate: values peak at 600 in its middle plane and fall by 200 a voxel, so the 400
+    // isosurface bounds a slab two voxels thick; tilted so rays cross it obliquely; step 5 voxels.
+    auto im = volume64([](int x, int y, int z) {
+        const double d = std::abs((y - 32.0) + 0.3 * (x - 32.0) + 0.2 * (z - 32.0)) / std::sqrt(1.13);
+        return short(std::lround(std::max(-1000.0, 600.0 - 200.0 * d)));
+    });
     Scene s(160, 160);
     s.setInput(im);
     s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
     s.setSampleDistance(5.0);
     s.lookAt({10, -100, 45}, {32, 32, 32}, {0, 0, 1});
-    auto coverage = [](const Frame& f) {
-        int hit = 0, all = 0;
-        for (int y = 50; y < 110; ++y)
-            for (int x = 50; x < 110; ++x, ++all) hit += f.depth[std::size_t(y) * 160 + std::size_t(x)] < 1.0f;
-        return double(hit) / all;
-    };
+    const auto coverage = centreCoverage;
     const Frame safe = s.render();
     s.mapper()->SubSteppingOff();
     const Frame plain = s.render();
@@ -144,28 +162,6 @@ TEST(RigidMapper, SubSteppingKeepsBoneThinnerThanTheStep) {
     EXPECT_LT(coverage(plain), 0.6) << "without sub-steps the coarse step misses most of the plate";
 }
 
-namespace {
-// A lens of "bone": background 200, the voxel plane y = 32 at `peak`. Along y the trilinear
-// field is a tent, above 400 for |y - 32| < (peak - 400) / (peak - 200) voxel.
-vtkSmartPointer<vtkImageData> lensVolume(short peak) {
-    auto im = vtkSmartPointer<vtkImageData>::New();
-    im->SetDimensions(64, 64, 64);
-    im->AllocateScalars(VTK_SHORT, 1);
-    auto* p = static_cast<short*>(im->GetScalarPointer());
-    for (int z = 0; z < 64; ++z)
-        for (int y = 0; y < 64; ++y)
-            for (int x = 0; x < 64; ++x) *p++ = y == 32 ? peak : short(200);
-    // One bright voxel in a corner, out of view: the isovalue is not the end of the scalar range.
-    *static_cast<short*>(im->GetScalarPointer(63, 63, 63)) = 1000;
-    return im;
-}
-double centreCoverage(const Frame& f) {
-    int hit = 0, all = 0;
-    for (int y = 50; y < 110; ++y)
-        for (int x = 50; x < 110; ++x, ++all) hit += f.depth[std::size_t(y) * std::size_t(f.width) + std::size_t(x)] < 1.0f;
-    return double(hit) / all;
-}
-} // namespace
 
 TEST(RigidMapper, ExactCrossingsFindALensThinnerThanAFiftiethOfAVoxelAtAnyStep) {
     // Peak 404: the lens is 2 * 4 / 204 = 0.039 voxel thick. Rays cross it obliquely.
