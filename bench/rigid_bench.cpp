@@ -394,7 +394,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
         const std::string fx = std::to_string(factor);
         std::vector<Variant> variants = {{"as scanned (trilinear)", viewer::toVtkImage(ct)},
                                          {"Catmull-Rom x" + fx, viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::CatmullRom))},
-                                         {"B-spline x" + fx + " (default)", viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::BSpline))},
+                                         {"B-spline x" + fx, viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::BSpline))},
                                          {"shape-based x" + fx, viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::ShapeBased, 400.0))}};
         out << "\n== slice staircase: default CT from above the vertex (" << ct.geometry().spacing.z << " mm slices, "
             << ct.geometry().spacing.x << " mm pixels; refined " << factor << "x across slices) ==\n"
@@ -420,7 +420,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             out << line << std::flush;
             if (!opt.images.empty())
                 viewer::rigid::writePng(f1, opt.images + "/staircase_" + std::to_string(v) + "_1mm.png");
-            if (v == 2) {
+            if (variants[v].name.rfind("B-spline", 0) == 0) {
                 std::snprintf(line, sizeof line, "slice staircase (default CT, top view, 1 mm step): %.1fx less with the B-spline x%d, %+.0f %% frame time",
                               base1 / std::max(1e-12, w1), factor, 100.0 * (f1.ms - baseMs1) / baseMs1);
                 summaries.push_back(line);

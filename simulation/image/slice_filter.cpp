@@ -186,11 +186,7 @@ Image refineSlices(const Image& image, int factor, SliceKernel kernel, double is
                     std::copy_n(src.data() + std::size_t(k) * plane, plane, o);
                     continue;
                 }
-                if (mask) {
-                    if (t == 0.0) {
-                        std::copy_n(src.data() + std::size_t(k) * plane, plane, o);
-                        continue;
-                    }
+                if (mask) { // the nearest slice (t = 0: slice k itself)
                     std::copy_n(src.data() + std::size_t(t < 0.5 ? k : k + 1) * plane, plane, o);
                     continue;
                 }
