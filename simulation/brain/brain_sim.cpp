@@ -137,40 +137,49 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     m_isFixed.assign(N, 0);
     for (int v : m_region.fixed) m_isFixed[std::size_t(v)] = 1;
     m_held.assign(N, 0);
-    m_disp.assign(N, glm::vec3(0.0f));
-    m_vertexTris.assign(N, {});
-    for (std::size_t t = 0; t < m_region.surface.size(); ++t)
-        for (int k = 0; k < 3; ++k) m_vertexTris[std::size_t(m_region.surface[t][k])].push_back(int(t));
+    // Contact reads only the outer surface's nodes: numbered 0..S-1 here, gathered once a batch.
+    std::vector<int> slot(N, -1);
+    for (const glm::ivec3& f : m_region.surface)
+        for (int k = 0; k < 3; ++k)
+            if (slot[std::size_t(f[k])] < 0) {
+                slot[std::size_t(f[k])] = int(m_surfaceNodes.size());
+                m_surfaceNodes.push_back(f[k]);
+            }
+    m_surfaceTris.reserve(m_region.surface.size());
+    for (const glm::ivec3& f : m_region.surface)
+        m_surfaceTris.push_back({slot[std::size_t(f.x)], slot[std::size_t(f.y)], slot[std::size_t(f.z)]});
+    m_surfaceDisp.assign(m_surfaceNodes.size(), glm::dvec3(0.0));
 }
 
 BrainSimulator::~BrainSimulator() = default;
 
 void BrainSimulator::updateContact() {
-    const std::size_t N = m_region.mesh.vertexCount();
-    // m_disp: the state after the last batch (read once per batch, in advance()).
-    std::vector<glm::dvec3> p(N);
-    for (std::size_t i = 0; i < N; ++i) p[i] = glm::dvec3(m_region.mesh.positions[i]) + glm::dvec3(m_disp[i]);
+    // The surface nodes' positions after the last batch (gathered once per batch, in advance()).
+    const std::size_t S = m_surfaceNodes.size();
+    std::vector<glm::dvec3> p(S);
+    for (std::size_t i = 0; i < S; ++i) p[i] = glm::dvec3(m_region.mesh.positions[std::size_t(m_surfaceNodes[i])]) + m_surfaceDisp[i];
     std::vector<int> newHeld;
     if (m_tool.present && m_tool.radius > 0) {
         const glm::dvec3 c = m_tool.centre;
         const double r = m_tool.radius, keep = r + m_p.releaseMm;
         // Triangles near the tool (a bound that covers the pushes below).
         std::vector<int> near;
-        for (std::size_t t = 0; t < m_region.surface.size(); ++t) {
-            const glm::ivec3 f = m_region.surface[t];
+        for (std::size_t t = 0; t < m_surfaceTris.size(); ++t) {
+            const glm::ivec3 f = m_surfaceTris[t];
             const glm::dvec3 lo = glm::min(glm::min(p[std::size_t(f.x)], p[std::size_t(f.y)]), p[std::size_t(f.z)]);
             const glm::dvec3 hi = glm::max(glm::max(p[std::size_t(f.x)], p[std::size_t(f.y)]), p[std::size_t(f.z)]);
             const glm::dvec3 d = glm::max(glm::max(lo - c, c - hi), glm::dvec3(0.0));
             if (glm::length(d) <= keep + 1.0) near.push_back(int(t));
         }
-        std::vector<char> pushed(N, 0), close(N, 0);
+        std::vector<char> pushed(S, 0), close(S, 0);
+        std::vector<glm::dvec3> from(p);
         // Push the penetrating triangles' free nodes out to the sphere; a few rounds settle
         // nodes shared by several triangles (each round moves a node by its largest request).
         for (int round = 0; round < 4; ++round) {
-            std::vector<glm::dvec3> req(N, glm::dvec3(0.0));
+            std::vector<glm::dvec3> req(S, glm::dvec3(0.0));
             bool any = false;
             for (int t : near) {
-                const glm::ivec3 f = m_region.surface[std::size_t(t)];
+                const glm::ivec3 f = m_surfaceTris[std::size_t(t)];
                 const glm::dvec3 a = p[std::size_t(f.x)], b = p[std::size_t(f.y)], cc = p[std::size_t(f.z)];
                 const glm::dvec3 q = closestPointOnTriangle(c, a, b, cc);
                 const double d = glm::length(q - c);
@@ -186,13 +195,13 @@ void BrainSimulator::updateContact() {
                 const glm::dvec3 push = h > 1e-6 ? (q - c) / d * (r - d) : -nOut * (r - h);
                 for (int k = 0; k < 3; ++k) {
                     const auto v = std::size_t(f[k]);
-                    if (m_isFixed[v]) continue;
+                    if (m_isFixed[std::size_t(m_surfaceNodes[v])]) continue;
                     if (glm::dot(push, push) > glm::dot(req[v], req[v])) req[v] = push;
                     any = true;
                 }
             }
             if (!any) break;
-            for (std::size_t v = 0; v < N; ++v)
+            for (std::size_t v = 0; v < S; ++v)
                 if (req[v] != glm::dvec3(0.0)) {
                     p[v] += req[v];
                     pushed[v] = 1;
@@ -202,19 +211,19 @@ void BrainSimulator::updateContact() {
         // it over a few batches instead of in one explicit step (which would need a far smaller
         // time step); the tool is ahead of the surface meanwhile.
         const double maxMove = m_p.maxNodeSpeedMmPerS * m_p.batchS;
-        for (std::size_t v = 0; v < N; ++v) {
-            if (m_isFixed[v]) continue;
-            if (pushed[v] || (m_held[v] && close[v])) {
-                const glm::dvec3 from = glm::dvec3(m_region.mesh.positions[v]) + glm::dvec3(m_disp[v]);
-                glm::dvec3 move = p[v] - from;
+        for (std::size_t v = 0; v < S; ++v) {
+            const int node = m_surfaceNodes[v];
+            if (m_isFixed[std::size_t(node)]) continue;
+            if (pushed[v] || (m_held[std::size_t(node)] && close[v])) {
+                glm::dvec3 move = p[v] - from[v];
                 const double len = glm::length(move);
                 if (len > maxMove) move *= maxMove / len;
-                m_solver->prescribe(int(v), glm::vec3(from + move));
-                newHeld.push_back(int(v));
+                m_solver->prescribe(node, glm::vec3(from[v] + move));
+                newHeld.push_back(node);
             }
         }
     }
-    std::vector<char> nowHeld(N, 0);
+    std::vector<char> nowHeld(m_held.size(), 0);
     for (int v : newHeld) nowHeld[std::size_t(v)] = 1;
     for (int v : m_heldList)
         if (!nowHeld[std::size_t(v)]) m_solver->release(v);
@@ -234,11 +243,12 @@ bool BrainSimulator::advance(double seconds) {
     m_status.simTime = m_solver->simulatedTime();
     m_status.tool = m_tool;
     m_status.heldNodes = int(m_heldList.size());
-    m_disp = m_solver->displacementsMm(); // the one read-back of a batch: for the force, the next contact and the renderer
-    m_status.force = m_heldList.empty() ? glm::dvec3(0.0) : glm::dvec3(m_solver->reactionForce(m_heldList, m_disp));
-    double maxd = 0;
-    for (const glm::vec3& d : m_disp) maxd = std::max(maxd, double(glm::length(d)));
-    m_status.maxDisplacementMm = maxd;
+    // A batch's read-back, computed where the state lives: the force on the held nodes and the
+    // largest displacement (sums), and the surface nodes that the next contact looks at.
+    double maxMm = 0;
+    m_status.force = m_solver->batchReaction(m_heldList, maxMm);
+    m_solver->displacementsMm(m_surfaceNodes, m_surfaceDisp);
+    m_status.maxDisplacementMm = maxMm;
     m_status.steps = std::llround(m_solver->simulatedTime() / std::max(1e-12, double(m_solver->timeStep())));
     ++m_status.batches;
     return true;
@@ -246,9 +256,12 @@ bool BrainSimulator::advance(double seconds) {
 
 void BrainSimulator::positions(std::vector<glm::vec3>& out) const {
     out = m_rest;
+    const std::vector<glm::vec3> disp = m_solver->displacementsMm(); // the whole region: a renderer's read-back
     for (std::size_t i = 0; i < m_region.toFull.size(); ++i)
-        out[std::size_t(m_region.toFull[i])] = m_region.mesh.positions[i] + m_disp[i];
+        out[std::size_t(m_region.toFull[i])] = m_region.mesh.positions[i] + disp[i];
 }
+
+std::vector<glm::vec3> BrainSimulator::regionDisplacements() const { return m_solver->displacementsMm(); }
 
 void LocalContactModel::update(const BrainStatus& s) {
     const double f1 = glm::length(s.force);

@@ -106,8 +106,8 @@ class BrainSimulator {
     const std::string& failure() const { return m_failure; }
     /// The whole brain's vertex positions (mm): rest positions, moved where the region moved.
     void positions(std::vector<glm::vec3>& out) const;
-    /// The region's nodal displacements (mm), as of the last batch.
-    const std::vector<glm::vec3>& regionDisplacements() const { return m_disp; }
+    /// The region's nodal displacements (mm), as of the last batch (a read-back of the whole region).
+    std::vector<glm::vec3> regionDisplacements() const;
     const Region& region() const { return m_region; }
     fem::TledSolver& solver() { return *m_solver; }
     int dynamicElements() const { return int(m_region.mesh.tetCount()); }
@@ -124,8 +124,9 @@ class BrainSimulator {
     std::unique_ptr<fem::TledSolver> m_solver;
     std::vector<char> m_isFixed, m_held;
     std::vector<int> m_heldList;
-    std::vector<glm::vec3> m_disp;
-    std::vector<std::vector<int>> m_vertexTris; ///< surface triangles per region vertex
+    std::vector<int> m_surfaceNodes;        ///< region vertices on the outer surface
+    std::vector<glm::ivec3> m_surfaceTris;  ///< the outer surface over m_surfaceNodes' numbering
+    std::vector<glm::dvec3> m_surfaceDisp;  ///< their displacements (mm) after the last batch
     ToolSphere m_tool;
     BrainStatus m_status;
     std::string m_failure;

@@ -188,13 +188,97 @@ class CpuBackend final : public FemBackend {
         flags.assign(N, kNodeFree);
         targets.assign(N, glm::dvec3(0));
         ext.assign(N, glm::vec3(0));
+        mass = model.mass;
+        stepScale.assign(E, 1.0f);
+        elementSteps.clear();
 #ifdef _OPENMP
         if (opt.threads > 0) omp_set_num_threads(opt.threads);
 #endif
     }
     void setState(const FemState& st) override { s = st; }
-    void setMasses(const std::vector<float>&) override {} // reads the model's masses, which the solver updated
+    void setMasses(const std::vector<float>& m2) override { mass = m2; }
+    void getMasses(std::vector<float>& out) override { out = mass; }
     void getState(FemState& st) override { st = s; }
+    void saveSnapshot(Snapshot slot) override { snap[int(slot)] = s; }
+    void restoreSnapshot(Snapshot slot) override { s = snap[int(slot)]; }
+    GuardSums guard(const GuardQuery& q) override {
+        const FemState& st = q.source < 0 ? s : snap[q.source];
+        const bool probe = q.probeTargets;
+        auto disp = [&](std::size_t n) { return probe ? probedDisplacement(st.u[n], flags[n], targets[n]) : st.u[n]; };
+        const auto N = std::int64_t(st.u.size()), E = std::int64_t(m->tets.size());
+        double kinetic = 0, strain = 0;
+        int nonFinite = 0, inverted = 0;
+        float crit = 3.0e38f, scaled = 3.0e38f;
+        if (q.keepElementSteps) elementSteps.assign(std::size_t(E), 3.0e38f);
+#pragma omp parallel for reduction(+ : kinetic, nonFinite) schedule(static)
+        for (std::int64_t ii = 0; ii < N; ++ii) {
+            const auto n = std::size_t(ii);
+            const glm::dvec3 u = disp(n);
+            nonFinite += finiteDisplacement(u) ? 0 : 1;
+            kinetic += nodeKinetic(u, st.aux[n], mass[n], q.dt, o.integrator);
+        }
+#pragma omp parallel for reduction(+ : strain, inverted) reduction(min : crit, scaled) schedule(static)
+        for (std::int64_t ee = 0; ee < E; ++ee) {
+            const auto e = std::size_t(ee);
+            const glm::ivec4 t = m->tets[e];
+            const auto a = std::size_t(t.x), b = std::size_t(t.y), c = std::size_t(t.z), d = std::size_t(t.w);
+            const bool all = flags[a] == kNodeConstrained && flags[b] == kNodeConstrained && flags[c] == kNodeConstrained &&
+                             flags[d] == kNodeConstrained;
+            const ElementGuard g = elementGuard(disp(a), disp(b), disp(c), disp(d), m->DmInv[e], m->volume[e], m->lame[e], o.stress,
+                                                m->elementCriticalStep[e], all);
+            strain += g.strain;
+            inverted += g.inverted;
+            crit = std::min(crit, g.step);
+            scaled = std::min(scaled, g.step * stepScale[e]);
+            if (q.keepElementSteps) elementSteps[e] = g.step;
+        }
+        GuardSums r;
+        r.kinetic = kinetic;
+        r.strain = strain;
+        r.nonFinite = nonFinite;
+        r.inverted = inverted;
+        r.criticalStep = crit;
+        r.scaledStep = scaled;
+        return r;
+    }
+    MassScaling rescaleMasses(float target, bool wasScaled) override {
+        MassScaling r;
+        if (elementSteps.size() != m->tets.size()) return r;
+        std::vector<float> next = m->baseMass;
+        for (std::size_t e = 0; e < m->tets.size(); ++e) {
+            const double extra = dynamicExtraMass(elementSteps[e], target, m->elementMass[e], stepScale[e]);
+            if (!(elementSteps[e] < target)) continue; // needs none
+            for (int a = 0; a < 4; ++a) next[std::size_t(m->tets[e][a])] += float(extra / 4.0);
+            r.addedKg += extra;
+            ++r.scaledElements;
+        }
+        if (r.scaledElements > 0 || wasScaled) mass = std::move(next);
+        return r;
+    }
+    void updateBoundary(const std::vector<BoundaryEntry>& entries) override {
+        for (const BoundaryEntry& b : entries) {
+            flags[std::size_t(b.node)] = b.flags;
+            targets[std::size_t(b.node)] = b.target;
+        }
+    }
+    void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) override {
+        out.resize(nodes.size());
+        for (std::size_t k = 0; k < nodes.size(); ++k) out[k] = s.u[std::size_t(nodes[k])];
+    }
+    glm::dvec3 reactionForce(const std::vector<int>& nodes, double* maxDisplacement) override {
+        glm::dvec3 sum(0.0);
+        for (int n : nodes)
+            for (int k = m->incidenceOffset[std::size_t(n)]; k < m->incidenceOffset[std::size_t(n) + 1]; ++k) {
+                const int c = m->incidence[std::size_t(k)];
+                sum += glm::dvec3(forcesOf(std::size_t(c / 4)).f[c % 4]);
+            }
+        if (maxDisplacement) {
+            double mx = 0;
+            for (const glm::dvec3& u : s.u) mx = std::max(mx, glm::dot(u, u));
+            *maxDisplacement = std::sqrt(mx);
+        }
+        return sum;
+    }
     const glm::dvec3* displacementBuffer() const override { return s.u.data(); }
     void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t,
                      const std::vector<glm::vec3>& e) override {
@@ -251,7 +335,7 @@ class CpuBackend final : public FemBackend {
 #pragma omp parallel for schedule(static)
         for (std::int64_t ni = 0; ni < N; ++ni) {
             const auto n = std::size_t(ni);
-            nodeUpdate(s.u[n], s.aux[n], gatherNodeForce<A>(v, int(ni)) + ext[n], m->mass[n], flags[n], targets[n], c, o.integrator);
+            nodeUpdate(s.u[n], s.aux[n], gatherNodeForce<A>(v, int(ni)) + ext[n], mass[n], flags[n], targets[n], c, o.integrator);
         }
     }
     void elementPhase(Assembly a) {
@@ -274,9 +358,13 @@ class CpuBackend final : public FemBackend {
     const TledModel* m = nullptr;
     FemOptions o;
     FemState s;
+    FemState snap[2]; ///< Snapshot::Before, Snapshot::Checkpoint
     std::vector<glm::vec3> nodeForce, elemForce, slots, ext;
     std::vector<glm::dvec3> targets;
     std::vector<unsigned> flags;
+    std::vector<float> mass;         ///< in use (dynamic mass scaling changes it)
+    std::vector<float> elementSteps; ///< the last guard's, when kept
+    std::vector<float> stepScale;    ///< each element's step factor from its dynamic mass
 };
 
 } // namespace
@@ -293,6 +381,7 @@ TledSolver::TledSolver(const TetMesh& mesh, std::vector<Tissue> tissues, FemOpti
     m_flags.assign(N, kNodeFree);
     m_targets.assign(N, glm::dvec3(0)); // displacement targets
     m_external.assign(N, glm::vec3(0));
+    m_nodeDirty.assign(N, 0);
     m_backend->upload(m_model, m_opt);
     FemState s;
     s.u.assign(N, glm::dvec3(0));
@@ -324,95 +413,70 @@ void TledSolver::fixNodes(const std::vector<int>& nodes) {
     m_boundaryDirty = true;
 }
 
+void TledSolver::markDirty(int node) {
+    if (m_nodeDirty[std::size_t(node)]) return;
+    m_nodeDirty[std::size_t(node)] = 1;
+    m_dirtyNodes.push_back(node);
+}
+
 void TledSolver::prescribe(int node, const glm::vec3& posMm, unsigned mask) {
     if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
     m_flags[std::size_t(node)] = mask & kNodeConstrained;
     for (int k = 0; k < 3; ++k)
         if (mask & (1u << k)) m_targets[std::size_t(node)][k] = double(posMm[k]) * 1e-3 - double(m_model.restPositions[std::size_t(node)][k]);
-    m_boundaryDirty = true;
+    markDirty(node);
 }
 
 void TledSolver::release(int node) {
     if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
     m_flags[std::size_t(node)] = kNodeFree;
-    m_boundaryDirty = true;
+    markDirty(node);
 }
 
 void TledSolver::setExternalForce(int node, const glm::vec3& f) {
     if (node < 0 || std::size_t(node) >= m_flags.size()) throw Error("FEM: node index out of range");
     m_external[std::size_t(node)] = f;
-    m_boundaryDirty = true;
+    m_boundaryDirty = m_externalDirty = true;
 }
 
 void TledSolver::clearExternalForces() {
     std::fill(m_external.begin(), m_external.end(), glm::vec3(0));
-    m_boundaryDirty = true;
+    m_boundaryDirty = m_externalDirty = true;
 }
 
 void TledSolver::pushBoundary() {
-    if (!m_boundaryDirty) return;
-    m_backend->setBoundary(m_flags, m_targets, m_external);
+    // A tool's contact changes a few nodes a batch: those go as a sparse update; a quarter of the
+    // body or the external forces as the whole arrays.
+    if (m_boundaryDirty || m_dirtyNodes.size() > m_flags.size() / 4) {
+        m_backend->setBoundary(m_flags, m_targets, m_external);
+    } else if (!m_dirtyNodes.empty()) {
+        std::vector<BoundaryEntry> entries;
+        entries.reserve(m_dirtyNodes.size());
+        for (int n : m_dirtyNodes) entries.push_back({n, m_flags[std::size_t(n)], m_targets[std::size_t(n)]});
+        m_backend->updateBoundary(entries);
+    }
+    for (int n : m_dirtyNodes) m_nodeDirty[std::size_t(n)] = 0;
+    m_dirtyNodes.clear();
     m_boundaryDirty = false;
 }
 
-TledSolver::Scan TledSolver::scan(const FemState& st) const {
-    // Energy, and the stable step of the *current* configuration: an element compressed to a
-    // smallest stretch σ is σ times shorter and, for neo-Hookean tissue, its tangent stiffness
-    // along that axis grows like 1/σ², so its critical step shrinks roughly like σ².
-    Scan out;
-    if (m_opt.dynamicMassScaling && m_opt.massScaledStep > 0) out.elementSteps.assign(m_model.tets.size(), 3.0e38f);
-    float crit = std::numeric_limits<float>::max();
-    const auto E = std::int64_t(m_model.tets.size());
-#pragma omp parallel for reduction(min : crit) schedule(static)
-    for (std::int64_t ee = 0; ee < E; ++ee) {
-        const auto e = std::size_t(ee);
-        const glm::ivec4 t = m_model.tets[e];
-        // An element whose corners are all prescribed moves as told: it sets no stable step.
-        if (m_flags[std::size_t(t.x)] == kNodeConstrained && m_flags[std::size_t(t.y)] == kNodeConstrained &&
-            m_flags[std::size_t(t.z)] == kNodeConstrained && m_flags[std::size_t(t.w)] == kNodeConstrained)
-            continue;
-        const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
-                                                                   st.u[std::size_t(t.w)], m_model.DmInv[e]);
-        const float J = glm::determinant(F);
-        float factor = 1.0f;
-        if (J < 0.95f || J > 1.05f || glm::length(F[0]) < 0.95f || glm::length(F[1]) < 0.95f || glm::length(F[2]) < 0.95f) {
-            glm::mat3 V;
-            glm::vec3 w;
-            symmetricEigen(glm::transpose(F) * F, V, w);
-            const float smin = std::max(std::sqrt(std::max(std::min({w.x, w.y, w.z}), 0.0f)), m_opt.stress.clampSigma);
-            const float Jc = std::max(J, smin * smin * smin);
-            const Lame& l = m_model.lame[e];
-            const float tangent = l.mu * (1 + 1 / (smin * smin)) + l.lambda * (1 - std::log(Jc)) / (smin * smin);
-            factor = std::min(1.0f, smin / std::sqrt(std::max(tangent / (l.lambda + 2 * l.mu), 1e-6f)));
-        }
-        crit = std::min(crit, m_model.elementCriticalStep[e] * factor);
-        if (!out.elementSteps.empty()) out.elementSteps[e] = m_model.elementCriticalStep[e] * factor;
-    }
-    out.criticalStep = crit;
-    return out;
+bool TledSolver::dynamicScaling() const { return m_opt.dynamicMassScaling && m_opt.massScaledStep > 0; }
+
+GuardSums TledSolver::guardOf(int source, bool probeTargets, bool keepElementSteps) {
+    pushBoundary(); // the guard reads the backend's flags and targets
+    GuardQuery q;
+    q.source = source;
+    q.probeTargets = probeTargets;
+    q.keepElementSteps = keepElementSteps;
+    q.dt = double(m_dt);
+    return m_backend->guard(q);
 }
 
-void TledSolver::rescaleMasses(const Scan& sc) {
-    const float target = m_opt.massScaledStep;
-    std::vector<float> mass = m_model.baseMass;
-    double added = 0;
-    int scaled = 0;
-    m_elementScaleInUse.assign(m_model.tets.size(), 1.0f);
-    for (std::size_t e = 0; e < m_model.tets.size(); ++e) {
-        const float st = sc.elementSteps[e];
-        if (!(st < target)) continue;
-        const double k = double(target) / std::max(double(st), 1e-9);
-        const double extra = double(m_model.elementMass[e]) * std::min(k * k - 1.0, 1e4);
-        m_elementScaleInUse[e] = float(std::sqrt(1.0 + std::min(k * k - 1.0, 1e4))); // its step grows by √(mass ratio)
-        for (int a = 0; a < 4; ++a) mass[std::size_t(m_model.tets[e][a])] += float(extra / 4.0);
-        added += extra;
-        ++scaled;
-    }
-    if (scaled == 0 && m_dynScaled == 0) return; // nothing was or is scaled: the masses stand
-    m_model.mass = std::move(mass);
-    m_backend->setMasses(m_model.mass);
-    m_dynAdded = m_bodyMass > 0 ? added / m_bodyMass : 0.0;
-    m_dynScaled = scaled;
+void TledSolver::rescaleMasses() {
+    const MassScaling r = m_backend->rescaleMasses(m_opt.massScaledStep, m_dynScaled > 0);
+    if (r.scaledElements == 0 && m_dynScaled == 0) return; // nothing was or is scaled: the masses stand
+    m_dynAdded = m_bodyMass > 0 ? r.addedKg / m_bodyMass : 0.0;
+    m_dynScaled = r.scaledElements;
 }
 
 bool TledSolver::step(int steps) {
@@ -438,34 +502,27 @@ bool TledSolver::advance(double seconds) {
     const std::string rollback = rolledBack ? m_status : std::string();
     double remaining = seconds;
     while (remaining > 1e-12) {
-        // The guard's read-back and scan of this very state serve its first batch.
-        FemState before;
-        std::optional<Scan> guarded;
-        if (m_guardState) {
-            before = std::move(*m_guardState);
-            guarded = std::move(m_guardScan);
-            m_guardState.reset();
-            m_guardScan.reset();
-        } else {
-            m_backend->getState(before);
-        }
-        const Scan sc = guarded ? std::move(*guarded) : scan(before);
+        // The state a refused batch returns to stays where the state lives (a GPU: on the device).
+        m_backend->saveSnapshot(Snapshot::Before);
+        // A sound guard's pass over this very state serves its first batch.
+        const GuardSums sc = m_guardScan ? *m_guardScan : guardOf(-1, false, dynamicScaling());
+        m_guardScan.reset();
         // Keep the chosen step while it stays below 90 % of the current critical step; else
         // sub-step at `safety` × the current one (and grow back as the tissue relaxes).
         m_dt = m_dtBase <= 0.9f * sc.criticalStep ? m_dtBase : m_opt.safety * sc.criticalStep;
         if (!m_opt.adaptiveStep) m_dt = m_dtBase;
-        if (!sc.elementSteps.empty()) {
-            rescaleMasses(sc);
+        if (dynamicScaling()) {
+            rescaleMasses();
             m_dt = m_dtBase;
         }
         const int n = std::max(1, std::min(m_rescanEvery, int(std::ceil(remaining / m_dt - 1e-6))));
-        bool ok = tryStep(n, before);
+        bool ok = tryStep(n);
         if (!ok && (m_opt.adaptiveStep || m_opt.halveOnBlowUp)) {
             const std::string first = m_status;
             const float dt0 = m_dt;
             for (int h = 1; h <= m_opt.maxHalvings && !ok; ++h) {
                 m_dt = dt0 / float(1 << h);
-                ok = tryStep(n << h, before);
+                ok = tryStep(n << h);
             }
             if (!ok) {
                 m_dt = dt0;
@@ -483,64 +540,32 @@ bool TledSolver::advance(double seconds) {
     return true;
 }
 
-double TledSolver::allowedEnergy(const FemState& from) const {
-    // What the boundary conditions may legitimately put in: the strain of `from` with the
+double TledSolver::allowedEnergy(Snapshot from) {
+    // What the boundary conditions may legitimately put in: the energy of `from` with the
     // constrained nodes moved to their targets, plus a bound on the external forces' work (each
     // force pushing its node across the whole body).
-    FemState probe = from;
-    double extWork = 0;
-    for (std::size_t n = 0; n < probe.u.size(); ++n) {
-        for (int k = 0; k < 3; ++k)
-            if (m_flags[n] & (1u << k)) probe.u[n][k] = m_targets[n][k];
-        extWork += double(glm::length(m_external[n]));
+    if (m_externalDirty) {
+        m_externalSum = 0;
+        for (const glm::vec3& f : m_external) m_externalSum += double(glm::length(f));
+        m_externalDirty = false;
     }
-    extWork *= m_bodyDiagonal;
-    return std::max(m_energyScale, energyOf(probe).total() + extWork);
-}
-
-namespace {
-bool allFinite(const FemState& s) {
-    for (const glm::dvec3& u : s.u)
-        if (!std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z)) return false;
-    return true;
-}
-} // namespace
-
-int TledSolver::invertedElements(const FemState& st) const {
-    int inverted = 0;
-    const auto E = std::int64_t(m_model.tets.size());
-#pragma omp parallel for reduction(+ : inverted) schedule(static)
-    for (std::int64_t ee = 0; ee < E; ++ee) {
-        const auto e = std::size_t(ee);
-        const glm::ivec4 t = m_model.tets[e];
-        const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(st.u[std::size_t(t.x)], st.u[std::size_t(t.y)], st.u[std::size_t(t.z)],
-                                                                   st.u[std::size_t(t.w)], m_model.DmInv[e]);
-        inverted += glm::determinant(F) <= 0 ? 1 : 0;
-    }
-    return inverted;
+    const GuardSums g = guardOf(int(from), true, false);
+    return std::max(m_energyScale, g.kinetic + g.strain + m_externalSum * m_bodyDiagonal);
 }
 
 bool TledSolver::checkSinceGuard() {
     if (m_sinceGuard <= 0) return true;
     ++m_guards;
-    FemState now;
-    m_backend->getState(now);
-    std::optional<Scan> sc;
-    const bool finite = allFinite(now);
-    const double allowed = allowedEnergy(m_checkpoint);
-    const double e = finite ? energyOf(now).total() : std::numeric_limits<double>::infinity();
+    const GuardSums now = guardOf(-1, false, dynamicScaling());
+    const bool finite = now.nonFinite == 0;
+    const double allowed = allowedEnergy(Snapshot::Checkpoint);
+    const double e = finite ? now.kinetic + now.strain : std::numeric_limits<double>::infinity();
     // Between guards nothing re-estimated the step: elements that inverted since are a sign of
     // a step too large for the tissue as it is now, before the energy shows it.
-    const int inverted = finite ? invertedElements(now) : 0;
+    const int inverted = finite ? now.inverted : 0;
     // And the step the batches took must still be stable for the tissue as it is now (with the
     // masses they ran with): compressed further since the guard, it may no longer be.
-    float stable = std::numeric_limits<float>::max();
-    if (finite && (m_opt.adaptiveStep || !m_elementScaleInUse.empty())) {
-        sc = scan(now);
-        if (sc->elementSteps.empty() || m_elementScaleInUse.size() != sc->elementSteps.size()) stable = sc->criticalStep;
-        else
-            for (std::size_t k = 0; k < sc->elementSteps.size(); ++k) stable = std::min(stable, sc->elementSteps[k] * m_elementScaleInUse[k]);
-    }
+    const float stable = finite ? now.scaledStep : std::numeric_limits<float>::max();
     if (finite && std::isfinite(e) && e <= m_opt.energyGrowthLimit * allowed && inverted <= m_checkpointInverted) {
         // Sound, but with less than a quarter of the step's margin left: guard every batch for a
         // while (each re-estimates the step) instead of rolling the tissue back.
@@ -548,8 +573,7 @@ bool TledSolver::checkSinceGuard() {
             m_guardEveryCall = std::max(m_guardEveryCall, 10);
             ++m_guardTightenings;
         }
-        m_guardState = std::move(now); // the batch that follows starts from it
-        m_guardScan = std::move(sc);
+        m_guardScan = now; // the batch that follows starts from this state
         return true;
     }
     std::ostringstream s;
@@ -557,7 +581,7 @@ bool TledSolver::checkSinceGuard() {
     if (!finite) s << "non-finite positions";
     else if (inverted > m_checkpointInverted) s << inverted << " elements inverted (" << m_checkpointInverted << " before)";
     else s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
-    m_backend->setState(m_checkpoint);
+    m_backend->restoreSnapshot(Snapshot::Checkpoint);
     m_status = s.str();
     m_sinceGuard = 0;
     ++m_guardRollbacks;
@@ -565,16 +589,15 @@ bool TledSolver::checkSinceGuard() {
     return false;
 }
 
-bool TledSolver::tryStep(int steps, const FemState& before) {
+bool TledSolver::tryStep(int steps) {
     pushBoundary();
-    const double allowed = allowedEnergy(before);
+    const double allowed = allowedEnergy(Snapshot::Before);
     m_backend->step(steps, stepCoefficients(m_dt, m_opt.dampingAlpha));
-    FemState after;
-    m_backend->getState(after);
-    const bool finite = allFinite(after);
-    const double e = finite ? energyOf(after).total() : std::numeric_limits<double>::infinity();
+    const GuardSums after = guardOf(-1, false, false);
+    const bool finite = after.nonFinite == 0;
+    const double e = finite ? after.kinetic + after.strain : std::numeric_limits<double>::infinity();
     if (!finite || !std::isfinite(e) || e > m_opt.energyGrowthLimit * allowed) {
-        m_backend->setState(before);
+        m_backend->restoreSnapshot(Snapshot::Before);
         std::ostringstream s;
         s << "FEM step refused: ";
         if (finite) s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
@@ -587,8 +610,8 @@ bool TledSolver::tryStep(int steps, const FemState& before) {
     m_time += double(steps) * m_dt;
     m_status = "ok";
     if (m_opt.guardIntervalS > 0) {
-        m_checkpointInverted = invertedElements(after);
-        m_checkpoint = std::move(after);
+        m_checkpointInverted = after.inverted;
+        m_backend->saveSnapshot(Snapshot::Checkpoint);
         m_haveCheckpoint = true;
         m_sinceGuard = 0;
     }
@@ -671,37 +694,34 @@ glm::vec3 TledSolver::reactionForce(const std::vector<int>& nodes, const std::ve
     return glm::vec3(reactionOf(nodes, [&](std::size_t i) { return glm::dvec3(displacementsMm[i]) * 1e-3; }));
 }
 
-EnergyReport TledSolver::energyOf(const FemState& s) const {
-    EnergyReport r;
-    double kinetic = 0, strain = 0;
-    const auto N = std::int64_t(s.u.size()), E = std::int64_t(m_model.tets.size());
-#pragma omp parallel for reduction(+ : kinetic) schedule(static)
-    for (std::int64_t ii = 0; ii < N; ++ii) {
-        const auto i = std::size_t(ii);
-        const glm::dvec3 v = m_opt.integrator == Integrator::SemiImplicitEuler ? s.aux[i] : (s.u[i] - s.aux[i]) / double(m_dt);
-        kinetic += 0.5 * m_model.mass[i] * double(glm::dot(v, v));
-    }
-#pragma omp parallel for reduction(+ : strain) schedule(static)
-    for (std::int64_t ee = 0; ee < E; ++ee) {
-        const auto e = std::size_t(ee);
-        const glm::ivec4 t = m_model.tets[e];
-        // An element whose corners are all prescribed moves as told: it sets no stable step.
-        if (m_flags[std::size_t(t.x)] == kNodeConstrained && m_flags[std::size_t(t.y)] == kNodeConstrained &&
-            m_flags[std::size_t(t.z)] == kNodeConstrained && m_flags[std::size_t(t.w)] == kNodeConstrained)
-            continue;
-        const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(s.u[std::size_t(t.x)], s.u[std::size_t(t.y)], s.u[std::size_t(t.z)],
-                                                                   s.u[std::size_t(t.w)], m_model.DmInv[e]);
-        strain += double(strainEnergyDensity(F, m_model.lame[e], m_opt.stress)) * m_model.volume[e];
-    }
-    r.kinetic = kinetic;
-    r.strain = strain;
-    return r;
+glm::dvec3 TledSolver::batchReaction(const std::vector<int>& nodes, double& maxDisplacementMm) {
+    const std::size_t N = m_model.restPositions.size();
+    for (int n : nodes)
+        if (n < 0 || std::size_t(n) >= N)
+            throw Error("FEM reaction force: node " + std::to_string(n) + " is not in the mesh (" + std::to_string(N) + " nodes)");
+    double maxM = 0;
+    const glm::dvec3 f = m_backend->reactionForce(nodes, &maxM);
+    maxDisplacementMm = maxM * 1e3;
+    return f;
+}
+
+void TledSolver::displacementsMm(const std::vector<int>& nodes, std::vector<glm::dvec3>& outMm) {
+    m_backend->gatherDisplacements(nodes, outMm);
+    for (glm::dvec3& d : outMm) d *= 1e3;
+}
+
+std::vector<float> TledSolver::massesInUse() {
+    std::vector<float> m;
+    m_backend->getMasses(m);
+    return m;
 }
 
 EnergyReport TledSolver::energy() {
-    FemState s;
-    m_backend->getState(s);
-    return energyOf(s);
+    const GuardSums g = guardOf(-1, false, false);
+    EnergyReport r;
+    r.kinetic = g.kinetic;
+    r.strain = g.strain;
+    return r;
 }
 
 std::pair<float, int> TledSolver::inversionReport() {

@@ -107,6 +107,26 @@ struct FemState {
     std::vector<glm::dvec3> u, aux;
 };
 
+/// A backend's saved copies of the state (a GPU keeps them on the device): the state before the
+/// batch in flight, and the last state a guard found sound.
+enum class Snapshot : int { Before = 0, Checkpoint = 1 };
+
+/// What a guard pass looks at: the current state or a snapshot, optionally with the prescribed
+/// components moved to their targets (the energy a batch may legitimately put in).
+struct GuardQuery {
+    int source = -1; ///< -1: the current state; else a Snapshot
+    bool probeTargets = false;
+    /// Keep each element's current stable step on the backend for rescaleMasses().
+    bool keepElementSteps = false;
+    double dt = 0; ///< the step the state's aux belongs to (central difference: its velocity)
+};
+
+/// Dynamic mass scaling's result (FemOptions::dynamicMassScaling).
+struct MassScaling {
+    double addedKg = 0;
+    int scaledElements = 0;
+};
+
 /// Where the work runs.
 class FemBackend {
   public:
@@ -131,6 +151,24 @@ class FemBackend {
     virtual const glm::dvec3* displacementBuffer() const = 0;
     /// Whether displacementBuffer() points to device memory.
     virtual bool displacementBufferOnDevice() const { return false; }
+
+    // The guards, where the state lives (tled_kernels.h: elementGuard, nodeKinetic, ...).
+    virtual void saveSnapshot(Snapshot slot) = 0;
+    virtual void restoreSnapshot(Snapshot slot) = 0;
+    virtual GuardSums guard(const GuardQuery& q) = 0;
+    /// Dynamic mass scaling to the stable step `target` from the element steps the last guard
+    /// kept: node masses = the model's base masses plus each short element's extra mass. When no
+    /// element needs any and `wasScaled` is false the masses stand (nothing is uploaded).
+    virtual MassScaling rescaleMasses(float target, bool wasScaled) = 0;
+    /// The node masses in use (kg): the model's, or dynamic mass scaling's.
+    virtual void getMasses(std::vector<float>& out) = 0;
+    /// A sparse boundary update: these nodes' flags and displacement targets (m); the rest stand.
+    virtual void updateBoundary(const std::vector<BoundaryEntry>& entries) = 0;
+    /// The displacements (m) of `nodes` only (a few surface nodes instead of the whole state).
+    virtual void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) = 0;
+    /// The elastic force (N) that the elements exert on `nodes` together, and the largest nodal
+    /// displacement (m), from the current state: what a batch of tool contact reads back.
+    virtual glm::dvec3 reactionForce(const std::vector<int>& nodes, double* maxDisplacement) = 0;
 };
 
 std::unique_ptr<FemBackend> makeCpuBackend();
@@ -184,6 +222,14 @@ class TledSolver {
     glm::vec3 reactionForce(const std::vector<int>& nodes);
     /// The same for displacements the caller already read (displacementsMm()), without a read-back.
     glm::vec3 reactionForce(const std::vector<int>& nodes, const std::vector<glm::vec3>& displacementsMm) const;
+    /// What a batch of tool contact reads back, computed by the backend where the state lives
+    /// (a GPU: two reductions and one small copy): the elastic force on `nodes` (N, as
+    /// reactionForce) and, in `maxDisplacementMm`, the largest nodal displacement (mm).
+    glm::dvec3 batchReaction(const std::vector<int>& nodes, double& maxDisplacementMm);
+    /// The displacements (mm) of `nodes` only (a gather on the backend, then a small copy).
+    void displacementsMm(const std::vector<int>& nodes, std::vector<glm::dvec3>& outMm);
+    /// The node masses in use (kg): the model's, raised by dynamic mass scaling where it acts.
+    std::vector<float> massesInUse();
     EnergyReport energy();
     /// Smallest det F over the elements, and the number of inverted elements.
     std::pair<float, int> inversionReport();
@@ -203,21 +249,18 @@ class TledSolver {
     int dynamicScaledElements() const { return m_dynScaled; }
 
   private:
-    struct Scan {
-        float criticalStep; ///< of the current configuration
-        std::vector<float> elementSteps; ///< per element (dynamic mass scaling only)
-    };
-    void rescaleMasses(const Scan& sc);
-    Scan scan(const FemState& s) const;
-    bool tryStep(int steps, const FemState& before);
+    bool dynamicScaling() const;
+    /// One guard pass on the backend (the current state, -1, or a Snapshot), after the boundary.
+    GuardSums guardOf(int source, bool probeTargets, bool keepElementSteps);
+    void rescaleMasses();
+    bool tryStep(int steps);
     /// The guard between unguarded batches: false when the state had to be rolled back.
     bool checkSinceGuard();
     /// The energy a batch from `from` may reach (see FemOptions::energyGrowthLimit).
-    double allowedEnergy(const FemState& from) const;
-    int invertedElements(const FemState& s) const;
+    double allowedEnergy(Snapshot from);
     template <class Disp> glm::dvec3 reactionOf(const std::vector<int>& nodes, const Disp& u) const;
+    void markDirty(int node);
     void pushBoundary();
-    EnergyReport energyOf(const FemState& s) const;
     TledModel m_model;
     FemOptions m_opt;
     std::unique_ptr<FemBackend> m_backend;
@@ -226,20 +269,21 @@ class TledSolver {
     std::vector<unsigned> m_flags;
     std::vector<glm::dvec3> m_targets; ///< displacement targets (m)
     std::vector<glm::vec3> m_external; ///< forces (N)
-    bool m_boundaryDirty = true;
+    bool m_boundaryDirty = true;       ///< the whole boundary (fixNodes, external forces)
+    std::vector<int> m_dirtyNodes;     ///< else these nodes' flags and targets (contact)
+    std::vector<char> m_nodeDirty;
+    bool m_externalDirty = true;
+    double m_externalSum = 0; ///< Σ |external force| (N)
     double m_time = 0, m_energyScale = 0, m_bodyDiagonal = 0;
     std::string m_status = "ok";
     double m_dynAdded = 0, m_bodyMass = 0;
     int m_dynScaled = 0;
-    // FemOptions::guardIntervalS: the last guarded state, time since, and calls left that guard
-    // every batch after a roll-back.
-    FemState m_checkpoint;
+    // FemOptions::guardIntervalS: whether the backend holds a guarded state (Snapshot::Checkpoint),
+    // its inverted elements, time since, and calls left that guard every batch after a roll-back.
     bool m_haveCheckpoint = false;
     int m_checkpointInverted = 0;
-    // A sound guard's read-back and scan, for the batch right after it (same state).
-    std::optional<FemState> m_guardState;
-    std::optional<Scan> m_guardScan;
-    std::vector<float> m_elementScaleInUse; ///< dynamic mass scaling: each element's step factor from its added mass
+    // A sound guard's pass over the current state, for the batch right after it (same state).
+    std::optional<GuardSums> m_guardScan;
     double m_sinceGuard = 0;
     int m_guardEveryCall = 0;
     long long m_guards = 0;

@@ -4,6 +4,8 @@
 // are batched into CUDA graphs so that small meshes are not dominated by launch overhead.
 #include <cuda_runtime.h>
 
+#include <cmath>
+#include <cstring>
 #include <map>
 #include <string>
 #include <tuple>
@@ -49,6 +51,151 @@ template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, In
     d.aux[n] = aux;
 }
 
+// ---- Guards, contact read-back and sparse boundary: reductions on the device ------------------
+
+/// The sums of one guard pass (and of a contact read-back), reduced on the device.
+struct DeviceSums {
+    double kinetic, strain;
+    int inverted, nonFinite;
+    unsigned criticalBits, scaledBits; ///< non-negative floats order as their bits
+    double addedKg;
+    int scaled;
+    double force[3];
+    unsigned long long maxU2Bits; ///< non-negative doubles order as their bits
+};
+
+__global__ void initSums(DeviceSums* s) {
+    *s = DeviceSums{};
+    s->criticalBits = s->scaledBits = __float_as_uint(3.0e38f);
+}
+
+__device__ inline double warpSum(double v) {
+    for (int o = 16; o > 0; o >>= 1) v += __shfl_down_sync(0xffffffffu, v, o);
+    return v;
+}
+__device__ inline int warpSum(int v) {
+    for (int o = 16; o > 0; o >>= 1) v += __shfl_down_sync(0xffffffffu, v, o);
+    return v;
+}
+__device__ inline float warpMin(float v) {
+    for (int o = 16; o > 0; o >>= 1) v = fminf(v, __shfl_down_sync(0xffffffffu, v, o));
+    return v;
+}
+__device__ inline bool warpLeader() { return (threadIdx.x & 31) == 0; }
+
+__device__ inline glm::dvec3 guardDisp(const DeviceView& d, const glm::dvec3* u, int n, bool probe) {
+    return probe ? probedDisplacement(u[n], d.flags[n], d.targets[n]) : u[n];
+}
+
+// Blocks are whole warps and every lane takes part in the shuffles (out-of-range lanes add 0).
+__global__ void guardNodeKernel(DeviceView d, const glm::dvec3* u, const glm::dvec3* aux, bool probe, double dt, Integrator integ,
+                                DeviceSums* out) {
+    const int n = blockIdx.x * blockDim.x + threadIdx.x;
+    double k = 0;
+    int bad = 0;
+    if (n < d.N) {
+        const glm::dvec3 un = guardDisp(d, u, n, probe);
+        bad = finiteDisplacement(un) ? 0 : 1;
+        k = nodeKinetic(un, aux[n], d.mass[n], dt, integ);
+    }
+    k = warpSum(k);
+    bad = warpSum(bad);
+    if (warpLeader()) {
+        if (k != 0) atomicAdd(&out->kinetic, k);
+        if (bad) atomicAdd(&out->nonFinite, bad);
+    }
+}
+
+__global__ void guardElementKernel(DeviceView d, const glm::dvec3* u, bool probe, StressSettings st, const float* restStep,
+                                   const float* stepScale, float* keptSteps, DeviceSums* out) {
+    const int e = blockIdx.x * blockDim.x + threadIdx.x;
+    double strain = 0;
+    int inv = 0;
+    float step = 3.0e38f, scaled = 3.0e38f;
+    if (e < d.E) {
+        const glm::ivec4 t = d.tets[e];
+        const bool all = d.flags[t.x] == kNodeConstrained && d.flags[t.y] == kNodeConstrained && d.flags[t.z] == kNodeConstrained &&
+                         d.flags[t.w] == kNodeConstrained;
+        const ElementGuard g = elementGuard(guardDisp(d, u, t.x, probe), guardDisp(d, u, t.y, probe), guardDisp(d, u, t.z, probe),
+                                            guardDisp(d, u, t.w, probe), d.DmInv[e], d.volume[e], d.lame[e], st, restStep[e], all);
+        strain = g.strain;
+        inv = g.inverted;
+        step = g.step;
+        scaled = g.step * stepScale[e];
+        if (keptSteps) keptSteps[e] = g.step;
+    }
+    strain = warpSum(strain);
+    inv = warpSum(inv);
+    step = warpMin(step);
+    scaled = warpMin(scaled);
+    if (warpLeader()) {
+        if (strain != 0) atomicAdd(&out->strain, strain);
+        if (inv) atomicAdd(&out->inverted, inv);
+        if (step < 3.0e38f) atomicMin(&out->criticalBits, __float_as_uint(step));
+        if (scaled < 3.0e38f) atomicMin(&out->scaledBits, __float_as_uint(scaled));
+    }
+}
+
+__global__ void rescaleKernel(const glm::ivec4* tets, int E, const float* steps, float target, const float* elementMass, float* stepScale,
+                              float* mass, DeviceSums* out) {
+    const int e = blockIdx.x * blockDim.x + threadIdx.x;
+    double extra = 0;
+    int scaled = 0;
+    if (e < E) {
+        float sc = 1.0f;
+        extra = dynamicExtraMass(steps[e], target, elementMass[e], sc);
+        stepScale[e] = sc;
+        if (steps[e] < target) {
+            scaled = 1;
+            const glm::ivec4 t = tets[e];
+            for (int a = 0; a < 4; ++a) atomicAdd(&mass[t[a]], float(extra / 4.0));
+        }
+    }
+    extra = warpSum(extra);
+    scaled = warpSum(scaled);
+    if (warpLeader() && scaled) {
+        atomicAdd(&out->addedKg, extra);
+        atomicAdd(&out->scaled, scaled);
+    }
+}
+
+__global__ void boundaryKernel(const BoundaryEntry* entries, int n, unsigned* flags, glm::dvec3* targets) {
+    const int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    flags[entries[k].node] = entries[k].flags;
+    targets[entries[k].node] = entries[k].target;
+}
+
+__global__ void gatherKernel(const glm::dvec3* u, const int* nodes, int n, glm::dvec3* out) {
+    const int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n) out[k] = u[nodes[k]];
+}
+
+/// The elastic force on the held nodes: each node sums its corner of every incident element.
+__global__ void reactionKernel(DeviceView d, StressSettings st, const int* nodes, int n, DeviceSums* out) {
+    const int k = blockIdx.x * blockDim.x + threadIdx.x;
+    glm::dvec3 f(0.0);
+    if (k < n) {
+        const int node = nodes[k];
+        for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) {
+            const int c = d.assembly.incidence[i], e = c >> 2;
+            const glm::ivec4 t = d.tets[e];
+            f += glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st).f[c & 3]);
+        }
+    }
+    for (int a = 0; a < 3; ++a) {
+        const double v = warpSum(f[a]);
+        if (warpLeader() && v != 0) atomicAdd(&out->force[a], v);
+    }
+}
+
+__global__ void maxDisplacementKernel(const glm::dvec3* u, int N, DeviceSums* out) {
+    const int n = blockIdx.x * blockDim.x + threadIdx.x;
+    double m = n < N ? glm::dot(u[n], u[n]) : 0.0;
+    for (int o = 16; o > 0; o >>= 1) m = fmax(m, __shfl_down_sync(0xffffffffu, m, o));
+    if (warpLeader() && m > 0) atomicMax(&out->maxU2Bits, static_cast<unsigned long long>(__double_as_longlong(m)));
+}
+
 class CudaBackend final : public FemBackend {
   public:
     const glm::dvec3* displacementBuffer() const override { return m_u.ptr; }
@@ -63,6 +210,8 @@ class CudaBackend final : public FemBackend {
     }
     ~CudaBackend() override {
         for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);
+        cudaFree(m_sums);
+        cudaFreeHost(m_hostSums);
         cudaStreamDestroy(m_stream);
     }
     const char* name() const override { return "cuda"; }
@@ -92,7 +241,95 @@ class CudaBackend final : public FemBackend {
         m_flags.upload(std::vector<unsigned>(N, kNodeFree));
         m_targets.upload(std::vector<glm::dvec3>(N, glm::dvec3(0)));
         m_ext.upload(std::vector<glm::vec3>(N, glm::vec3(0)));
+        m_baseMass.upload(m.baseMass.empty() ? m.mass : m.baseMass);
+        m_elementMass.upload(m.elementMass.empty() ? std::vector<float>(E, 0.0f) : m.elementMass);
+        m_restStep.upload(m.elementCriticalStep);
+        m_stepScale.upload(std::vector<float>(E, 1.0f));
+        m_keptSteps.allocate(E);
+        m_haveKeptSteps = false;
+        m_massNext.allocate(N);
+        for (int k = 0; k < 2; ++k) {
+            m_snapU[k].allocate(N);
+            m_snapAux[k].allocate(N);
+        }
+        if (!m_sums) TREPHINE_CUDA(cudaMalloc(&m_sums, sizeof(DeviceSums)));
+        if (!m_hostSums) TREPHINE_CUDA(cudaMallocHost(&m_hostSums, sizeof(DeviceSums)));
         clearGraphs();
+    }
+    void getMasses(std::vector<float>& out) override { m_mass.download(out, m_stream); }
+    void saveSnapshot(Snapshot slot) override { copyState(m_u.ptr, m_aux.ptr, m_snapU[int(slot)].ptr, m_snapAux[int(slot)].ptr); }
+    void restoreSnapshot(Snapshot slot) override { copyState(m_snapU[int(slot)].ptr, m_snapAux[int(slot)].ptr, m_u.ptr, m_aux.ptr); }
+    GuardSums guard(const GuardQuery& q) override {
+        const DeviceView d = view();
+        const glm::dvec3* u = q.source < 0 ? m_u.ptr : m_snapU[q.source].ptr;
+        const glm::dvec3* aux = q.source < 0 ? m_aux.ptr : m_snapAux[q.source].ptr;
+        constexpr int B = 256;
+        initSums<<<1, 1, 0, m_stream>>>(m_sums);
+        guardNodeKernel<<<(d.N + B - 1) / B, B, 0, m_stream>>>(d, u, aux, q.probeTargets, q.dt, m_opt.integrator, m_sums);
+        guardElementKernel<<<(d.E + B - 1) / B, B, 0, m_stream>>>(d, u, q.probeTargets, m_opt.stress, m_restStep.ptr, m_stepScale.ptr,
+                                                                   q.keepElementSteps ? m_keptSteps.ptr : nullptr, m_sums);
+        if (q.keepElementSteps) m_haveKeptSteps = true;
+        const DeviceSums& h = readSums();
+        GuardSums r;
+        r.kinetic = h.kinetic;
+        r.strain = h.strain;
+        r.inverted = h.inverted;
+        r.nonFinite = h.nonFinite;
+        r.criticalStep = floatFromBits(h.criticalBits);
+        r.scaledStep = floatFromBits(h.scaledBits);
+        return r;
+    }
+    MassScaling rescaleMasses(float target, bool wasScaled) override {
+        MassScaling r;
+        if (!m_haveKeptSteps) return r;
+        const int E = int(m_model->tets.size()), N = int(m_model->restPositions.size());
+        constexpr int B = 256;
+        initSums<<<1, 1, 0, m_stream>>>(m_sums);
+        TREPHINE_CUDA(cudaMemcpyAsync(m_massNext.ptr, m_baseMass.ptr, std::size_t(N) * sizeof(float), cudaMemcpyDeviceToDevice, m_stream));
+        rescaleKernel<<<(E + B - 1) / B, B, 0, m_stream>>>(m_tets.ptr, E, m_keptSteps.ptr, target, m_elementMass.ptr, m_stepScale.ptr,
+                                                           m_massNext.ptr, m_sums);
+        const DeviceSums& h = readSums();
+        r.addedKg = h.addedKg;
+        r.scaledElements = h.scaled;
+        // Into the masses the step graphs read (their pointer stays).
+        if (r.scaledElements > 0 || wasScaled)
+            TREPHINE_CUDA(cudaMemcpyAsync(m_mass.ptr, m_massNext.ptr, std::size_t(N) * sizeof(float), cudaMemcpyDeviceToDevice, m_stream));
+        return r;
+    }
+    void updateBoundary(const std::vector<BoundaryEntry>& entries) override {
+        if (entries.empty()) return;
+        m_entries.upload(entries, m_stream);
+        constexpr int B = 128;
+        const int n = int(entries.size());
+        boundaryKernel<<<(n + B - 1) / B, B, 0, m_stream>>>(m_entries.ptr, n, m_flags.ptr, m_targets.ptr);
+    }
+    void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) override {
+        out.resize(nodes.size());
+        if (nodes.empty()) return;
+        m_gatherNodes.upload(nodes, m_stream);
+        m_gathered.allocate(nodes.size());
+        constexpr int B = 128;
+        const int n = int(nodes.size());
+        gatherKernel<<<(n + B - 1) / B, B, 0, m_stream>>>(m_u.ptr, m_gatherNodes.ptr, n, m_gathered.ptr);
+        m_gathered.download(out, m_stream);
+    }
+    glm::dvec3 reactionForce(const std::vector<int>& nodes, double* maxDisplacement) override {
+        const DeviceView d = view();
+        constexpr int B = 128;
+        initSums<<<1, 1, 0, m_stream>>>(m_sums);
+        if (!nodes.empty()) {
+            m_heldNodes.upload(nodes, m_stream);
+            const int n = int(nodes.size());
+            reactionKernel<<<(n + B - 1) / B, B, 0, m_stream>>>(d, m_opt.stress, m_heldNodes.ptr, n, m_sums);
+        }
+        if (maxDisplacement) maxDisplacementKernel<<<(d.N + 255) / 256, 256, 0, m_stream>>>(m_u.ptr, d.N, m_sums);
+        const DeviceSums& h = readSums();
+        if (maxDisplacement) {
+            double m2 = 0;
+            std::memcpy(&m2, &h.maxU2Bits, sizeof m2);
+            *maxDisplacement = std::sqrt(m2);
+        }
+        return {h.force[0], h.force[1], h.force[2]};
     }
     // The per-batch traffic on the FEM's own stream: a plain cudaMemcpy would queue behind the
     // ray caster's frame on the default stream.
@@ -133,6 +370,23 @@ class CudaBackend final : public FemBackend {
     }
 
   private:
+    static float floatFromBits(unsigned b) {
+        float f;
+        std::memcpy(&f, &b, sizeof f);
+        return f;
+    }
+    /// The sums of the kernels queued since initSums: one small copy into pinned memory.
+    const DeviceSums& readSums() {
+        TREPHINE_CUDA(cudaGetLastError());
+        TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
+        TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
+        return *m_hostSums;
+    }
+    void copyState(const glm::dvec3* u, const glm::dvec3* aux, glm::dvec3* toU, glm::dvec3* toAux) {
+        const std::size_t bytes = m_model->restPositions.size() * sizeof(glm::dvec3);
+        TREPHINE_CUDA(cudaMemcpyAsync(toU, u, bytes, cudaMemcpyDeviceToDevice, m_stream));
+        TREPHINE_CUDA(cudaMemcpyAsync(toAux, aux, bytes, cudaMemcpyDeviceToDevice, m_stream));
+    }
     DeviceView view() {
         DeviceView d;
         d.tets = m_tets.ptr;
@@ -206,6 +460,14 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<unsigned> m_flags;
     DeviceBuffer<glm::dvec3> m_targets, m_u, m_aux;
     DeviceBuffer<glm::vec3> m_ext, m_nodeForce, m_elemForce, m_slots;
+    // Guards: the element steps at rest, dynamic mass scaling's state, the snapshots, the sums.
+    DeviceBuffer<float> m_baseMass, m_elementMass, m_restStep, m_stepScale, m_keptSteps, m_massNext;
+    bool m_haveKeptSteps = false;
+    DeviceBuffer<glm::dvec3> m_snapU[2], m_snapAux[2], m_gathered;
+    DeviceBuffer<BoundaryEntry> m_entries;
+    DeviceBuffer<int> m_gatherNodes, m_heldNodes;
+    DeviceSums* m_sums = nullptr;
+    DeviceSums* m_hostSums = nullptr;
 };
 
 } // namespace

@@ -17,6 +17,8 @@
 ///   H = −V0 · P · Dm⁻ᵀ,   f1, f2, f3 = columns of H,   f0 = −(f1 + f2 + f3),
 /// which is reference Eq. 5.2 (−⅓ P Σ A_i N_i over the faces at node a) written with Dm⁻¹.
 /// These are the *elastic* forces on the nodes (minus the internal forces).
+#include <cmath>
+
 #include "simulation/core/hd.h"
 
 namespace trephine::fem {
@@ -368,5 +370,94 @@ TREPHINE_HD void nodeUpdate(glm::dvec3& x, glm::dvec3& aux, const glm::vec3& for
             }
     }
 }
+
+// ---- Guards -----------------------------------------------------------------------------------
+// The solver's checks between batches (finite state, energy, inverted elements, the current
+// stable step, dynamic mass scaling) as one pass over the elements and one over the nodes, so a
+// backend runs them where the state lives (a GPU: reductions, nothing read back but the sums).
+
+/// Sums of one guard pass. `criticalStep` is the stable step of the current configuration (the
+/// smallest over the elements not wholly prescribed); `scaledStep` the same with each element's
+/// step lengthened by its dynamic mass scaling.
+struct GuardSums {
+    double kinetic = 0, strain = 0;
+    int inverted = 0;  ///< elements with det F ≤ 0
+    int nonFinite = 0; ///< nodes whose displacement is not finite
+    float criticalStep = 3.0e38f, scaledStep = 3.0e38f;
+};
+
+/// No NaN or infinity in u (x − x is 0 only for finite x), the same test on host and device.
+TREPHINE_HD bool finiteDisplacement(const glm::dvec3& u) { return u.x - u.x == 0.0 && u.y - u.y == 0.0 && u.z - u.z == 0.0; }
+
+/// u with its prescribed components at their targets (what a batch may legitimately move a node to).
+TREPHINE_HD glm::dvec3 probedDisplacement(const glm::dvec3& u, unsigned flags, const glm::dvec3& target) {
+    glm::dvec3 p = u;
+    for (int k = 0; k < 3; ++k)
+        if (flags & (1u << k)) p[k] = target[k];
+    return p;
+}
+
+/// How much shorter an element's stable step is in configuration F than at rest (≤ 1): compressed
+/// to a smallest stretch σ it is σ times shorter and, for neo-Hookean tissue, its tangent
+/// stiffness along that axis grows like 1/σ², so the step shrinks roughly like σ².
+TREPHINE_HD float stableStepFactor(const glm::mat3& F, const Lame& l, float clampSigma) {
+    const float J = glm::determinant(F);
+    if (!(J < 0.95f || J > 1.05f || glm::length(F[0]) < 0.95f || glm::length(F[1]) < 0.95f || glm::length(F[2]) < 0.95f))
+        return 1.0f;
+    glm::mat3 V;
+    glm::vec3 w;
+    symmetricEigen(glm::transpose(F) * F, V, w);
+    const float smin = fmaxf(sqrtf(fmaxf(fminf(fminf(w.x, w.y), w.z), 0.0f)), clampSigma);
+    const float Jc = fmaxf(J, smin * smin * smin);
+    const float tangent = l.mu * (1 + 1 / (smin * smin)) + l.lambda * (1 - logf(Jc)) / (smin * smin);
+    return fminf(1.0f, smin / sqrtf(fmaxf(tangent / (l.lambda + 2 * l.mu), 1e-6f)));
+}
+
+/// One element's part of a guard: strain energy (J), current stable step (s; 3e38 when all four
+/// corners are prescribed: such an element moves as told and sets no step), and inversion.
+struct ElementGuard {
+    double strain;
+    float step;
+    int inverted;
+};
+TREPHINE_HD ElementGuard elementGuard(const glm::dvec3& u0, const glm::dvec3& u1, const glm::dvec3& u2, const glm::dvec3& u3,
+                                      const glm::mat3& DmInv, float V0, const Lame& l, const StressSettings& st,
+                                      float restStep, bool allPrescribed) {
+    const glm::mat3 F = glm::mat3(1.0f) + displacementGradient(u0, u1, u2, u3, DmInv);
+    ElementGuard g;
+    g.inverted = glm::determinant(F) <= 0 ? 1 : 0;
+    g.strain = 0;
+    g.step = 3.0e38f;
+    if (!allPrescribed) {
+        g.strain = double(strainEnergyDensity(F, l, st)) * double(V0);
+        g.step = restStep * stableStepFactor(F, l, st.clampSigma);
+    }
+    return g;
+}
+
+/// One node's kinetic energy (J); `aux` as in nodeUpdate.
+TREPHINE_HD double nodeKinetic(const glm::dvec3& u, const glm::dvec3& aux, float mass, double dt, Integrator integ) {
+    const glm::dvec3 v = integ == Integrator::SemiImplicitEuler ? aux : (u - aux) / dt;
+    return 0.5 * double(mass) * glm::dot(v, v);
+}
+
+/// Dynamic mass scaling of one element whose current stable step is `step`: the mass (kg) it
+/// gains so that its step reaches `target` (capped at 10⁴ × its own), and in `scale` the factor
+/// by which its step grows (√ of the mass ratio; 1 when it needs none).
+TREPHINE_HD double dynamicExtraMass(float step, float target, float elementMass, float& scale) {
+    scale = 1.0f;
+    if (!(step < target)) return 0.0;
+    const double k = double(target) / fmax(double(step), 1e-9);
+    const double grow = fmin(k * k - 1.0, 1e4);
+    scale = float(sqrt(1.0 + grow));
+    return double(elementMass) * grow;
+}
+
+/// A prescribed node's new boundary entry (a sparse boundary update).
+struct BoundaryEntry {
+    int node;
+    unsigned flags;
+    glm::dvec3 target;
+};
 
 } // namespace trephine::fem

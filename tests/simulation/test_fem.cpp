@@ -618,3 +618,166 @@ TEST(TledGuards, ABrokenStateIsRolledBackAtTheNextGuard) {
     for (int i = 0; i < 100; ++i) ASSERT_TRUE(s.advance(1e-3)) << s.status();
     EXPECT_EQ(s.guardRollbacks(), 1);
 }
+
+// ---- The guards and the contact read-back on the backend (one pass where the state lives) ------
+
+namespace {
+/// u = (s − 1)·X: every element at F = s·I (a uniform stretch or compression about the origin).
+FemState uniformStretch(const TledModel& m, double s, const glm::dvec3& velocity, double dt) {
+    FemState st;
+    for (const glm::vec3& X : m.restPositions) {
+        const glm::dvec3 u = (s - 1.0) * glm::dvec3(X);
+        st.u.push_back(u);
+        st.aux.push_back(u - velocity * dt); // central difference: the previous displacement
+    }
+    return st;
+}
+} // namespace
+
+TEST(TledGuards, TheBackendsGuardPassIsTheAnalyticStateOfAUniformCompression) {
+    // Pass: at F = 0.8·I everywhere, moving at 2 mm/s, the backend's one guard pass gives the
+    // neo-Hookean energy W(0.8 I)·V (analytic), the kinetic energy ½·M·v², no inverted element,
+    // the stable step of the compressed state (σ = 0.8: tangent stiffness from the formula), and
+    // the same pass on a snapshot; mirrored (F = diag(−1, 1, 1)) every element counts as inverted;
+    // a NaN is one non-finite node; with the bottom prescribed at rest, the probe is the energy
+    // of the state with the bottom moved there.
+    const TetMesh mesh = makeBoxMesh(4, 3, 3, glm::vec3(12, 9, 9));
+    FemOptions o = damped(MaterialModel::NeoHookean, 0.0f);
+    TledSolver solver(mesh, {Tissue{}}, o);
+    FemBackend& b = solver.backend();
+    const TledModel& m = solver.model();
+    const double dt = 1e-4, s = 0.8;
+    const glm::dvec3 v(0.002, 0, 0);
+    b.setState(uniformStretch(m, s, v, dt));
+    GuardQuery q;
+    q.dt = dt;
+    const GuardSums g = b.guard(q);
+    const Lame l = m.lame[0];
+    const double J = s * s * s, lnJ = std::log(J);
+    const double W = 0.5 * l.mu * (3 * s * s - 3) - l.mu * lnJ + 0.5 * l.lambda * lnJ * lnJ;
+    double V = 0, M = 0, restMin = 1e30;
+    for (float x : m.volume) V += x;
+    for (float x : m.mass) M += x;
+    for (float x : m.elementCriticalStep) restMin = std::min(restMin, double(x));
+    EXPECT_NEAR(g.strain, W * V, 1e-4 * W * V);
+    EXPECT_NEAR(g.kinetic, 0.5 * M * glm::dot(v, v), 1e-6 * 0.5 * M * glm::dot(v, v));
+    EXPECT_EQ(g.inverted, 0);
+    EXPECT_EQ(g.nonFinite, 0);
+    const double tangent = l.mu * (1 + 1 / (s * s)) + l.lambda * (1 - lnJ) / (s * s);
+    const double factor = std::min(1.0, s / std::sqrt(tangent / (l.lambda + 2 * l.mu)));
+    EXPECT_LT(factor, 0.9);
+    EXPECT_NEAR(g.criticalStep, restMin * factor, 1e-4 * restMin);
+    EXPECT_FLOAT_EQ(g.scaledStep, g.criticalStep) << "no dynamic mass scaling yet";
+    b.saveSnapshot(Snapshot::Checkpoint);
+    FemState mirrored = uniformStretch(m, 1.0, glm::dvec3(0), dt);
+    for (std::size_t n = 0; n < mirrored.u.size(); ++n) mirrored.u[n].x = mirrored.aux[n].x = -2.0 * double(m.restPositions[n].x);
+    b.setState(mirrored);
+    EXPECT_EQ(b.guard(q).inverted, int(m.tets.size()));
+    q.source = int(Snapshot::Checkpoint);
+    EXPECT_DOUBLE_EQ(b.guard(q).strain, g.strain) << "the snapshot kept the compressed state";
+    q.source = -1;
+    mirrored.u[3].y = std::nan("");
+    b.setState(mirrored);
+    EXPECT_EQ(b.guard(q).nonFinite, 1);
+    // The probe: the bottom prescribed at rest.
+    FemState st = uniformStretch(m, s, glm::dvec3(0), dt);
+    b.setState(st);
+    const std::vector<int> bottom = nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; });
+    std::vector<unsigned> flags(m.restPositions.size(), kNodeFree);
+    for (int n : bottom) flags[std::size_t(n)] = kNodeConstrained;
+    b.setBoundary(flags, std::vector<glm::dvec3>(flags.size(), glm::dvec3(0)), std::vector<glm::vec3>(flags.size(), glm::vec3(0)));
+    q.probeTargets = true;
+    const GuardSums probed = b.guard(q);
+    for (int n : bottom) st.u[std::size_t(n)] = st.aux[std::size_t(n)] = glm::dvec3(0);
+    b.setState(st);
+    q.probeTargets = false;
+    const GuardSums moved = b.guard(q);
+    EXPECT_GT(std::abs(probed.strain - g.strain), 1e-3 * g.strain) << "the probe moved the bottom";
+    EXPECT_NEAR(probed.strain, moved.strain, 1e-9 * moved.strain);
+}
+
+TEST(TledGuards, ASparseBoundaryUpdateStepsAsTheWholeArraysDo) {
+    // Pass: the same nodes prescribed through the whole arrays and through a sparse update give
+    // bit-identical states after 200 steps.
+    const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
+    const TledModel m = buildTledModel(mesh, {Tissue{}});
+    const FemOptions o = damped(MaterialModel::NeoHookean, 50.0f);
+    const std::size_t N = m.restPositions.size();
+    std::vector<unsigned> flags(N, kNodeFree);
+    std::vector<glm::dvec3> targets(N, glm::dvec3(0));
+    std::vector<BoundaryEntry> entries;
+    for (int n : nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; })) {
+        flags[std::size_t(n)] = kNodeConstrained;
+        targets[std::size_t(n)] = glm::dvec3(0, 1e-4, -5e-4);
+        entries.push_back({n, kNodeConstrained, targets[std::size_t(n)]});
+    }
+    for (int n : nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; })) {
+        flags[std::size_t(n)] = kNodeConstrained;
+        entries.push_back({n, kNodeConstrained, glm::dvec3(0)});
+    }
+    auto whole = makeCpuBackend(), sparse = makeCpuBackend();
+    FemState rest;
+    rest.u.assign(N, glm::dvec3(0));
+    rest.aux = rest.u;
+    const std::vector<glm::vec3> noForce(N, glm::vec3(0));
+    for (FemBackend* b : {whole.get(), sparse.get()}) {
+        b->upload(m, o);
+        b->setState(rest);
+        b->setBoundary(std::vector<unsigned>(N, kNodeFree), std::vector<glm::dvec3>(N, glm::dvec3(0)), noForce);
+    }
+    whole->setBoundary(flags, targets, noForce);
+    sparse->updateBoundary(entries);
+    const StepCoefficients c = stepCoefficients(0.5f * m.criticalTimeStep, o.dampingAlpha);
+    whole->step(200, c);
+    sparse->step(200, c);
+    FemState a, b;
+    whole->getState(a);
+    sparse->getState(b);
+    double moved = 0;
+    for (std::size_t n = 0; n < N; ++n) {
+        ASSERT_EQ(a.u[n], b.u[n]) << "node " << n;
+        moved = std::max(moved, glm::length(a.u[n]));
+    }
+    EXPECT_GT(moved, 4e-4) << "the top moved";
+}
+
+TEST(TledGuards, TheBatchReadBackIsTheReactionForceTheLargestDisplacementAndTheSurface) {
+    // Pass: on a compressed block (dynamic mass scaling on), the backend's batch read-back gives
+    // the host reaction force of the held top within 1e-5, the largest displacement of the whole
+    // read-back, the gathered nodes' displacements exactly, and masses in use whose extra over the
+    // model's is the dynamic scaling's reported fraction of the body.
+    const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
+    FemOptions o = damped(MaterialModel::NeoHookean, 150.0f);
+    o.massScaledStep = 4e-4f;
+    o.dynamicMassScaling = true;
+    o.guardIntervalS = 0.01;
+    TledSolver s(mesh, {Tissue{}}, o);
+    s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    const std::vector<int> top = nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; });
+    for (int i = 1; i <= 60; ++i) { // 0.1 mm a batch (the brain's tool moves its nodes at most this fast)
+        for (int n : top) s.prescribe(n, mesh.positions[std::size_t(n)] - glm::vec3(0, 0, 0.1f * float(i)));
+        ASSERT_TRUE(s.advance(1e-3)) << s.status();
+    }
+    double maxMm = 0;
+    const glm::dvec3 f = s.batchReaction(top, maxMm);
+    const glm::dvec3 host(s.reactionForce(top));
+    EXPECT_GT(glm::length(host), 1e-4);
+    EXPECT_LT(glm::length(f - host), 1e-5 * glm::length(host));
+    const std::vector<glm::vec3> all = s.displacementsMm();
+    double hostMax = 0;
+    for (const glm::vec3& d : all) hostMax = std::max(hostMax, double(glm::length(d)));
+    EXPECT_NEAR(maxMm, hostMax, 1e-5);
+    EXPECT_GT(maxMm, 5.9);
+    EXPECT_LT(maxMm, 6.1);
+    std::vector<glm::dvec3> gathered;
+    const std::vector<int> some = {top[0], 0, int(all.size()) - 1, top[0]};
+    s.displacementsMm(some, gathered);
+    ASSERT_EQ(gathered.size(), some.size());
+    for (std::size_t k = 0; k < some.size(); ++k) EXPECT_EQ(glm::vec3(gathered[k]), all[std::size_t(some[k])]);
+    ASSERT_GT(s.dynamicScaledElements(), 0) << "the compression needs dynamic mass scaling";
+    double added = 0, body = 0;
+    const std::vector<float> inUse = s.massesInUse();
+    for (std::size_t n = 0; n < inUse.size(); ++n) added += double(inUse[n]) - double(s.model().baseMass[n]);
+    for (float em : s.model().elementMass) body += double(em);
+    EXPECT_NEAR(added / body, s.dynamicAddedMassFraction(), 1e-4 * s.dynamicAddedMassFraction());
+}

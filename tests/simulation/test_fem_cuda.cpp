@@ -95,3 +95,89 @@ TEST(TledCuda, GuardedBatchesAgreeWithTheCpuBackendAndRollBack) {
     EXPECT_EQ(gpu.guardRollbacks(), 1);
     for (const auto& p : gpu.positionsMm()) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
 }
+
+TEST(TledCuda, DeviceGuardsReadBackAndSparseBoundaryAreTheCpuBackends) {
+    // Pass: on one compressed, moving state given to both backends, the CUDA guard pass (device
+    // reductions) gives the CPU pass's energies and inverted count within 1e-6, the same stable
+    // steps, the same probe; dynamic mass scaling gives the same added mass and masses; the batch
+    // read-back (reaction force on the held nodes, largest displacement) and the gather agree;
+    // the same sparse boundary update then 100 steps agree within 1e-9 m.
+    if (!cudaBackendAvailable())
+        GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none (CI machines have none): it compares the CUDA "
+                        "backend's device reductions with the CPU backend's passes; run it on the GPU machine (ctest -L gpu)";
+    const TetMesh mesh = makeBoxMesh(12, 10, 8, glm::vec3(60, 50, 40));
+    FemOptions o;
+    o.stress.model = MaterialModel::NeoHookean;
+    o.dampingAlpha = 150;
+    o.assembly = Assembly::Gather;
+    const TledModel m = buildTledModel(mesh, {Tissue{}});
+    auto cpu = makeCpuBackend(), gpu = makeCudaBackend();
+    const std::size_t N = m.restPositions.size();
+    FemState st;
+    for (std::size_t n = 0; n < N; ++n) { // a dent: the top squeezed towards the middle, moving
+        const glm::dvec3 X(m.restPositions[n]);
+        const double w = std::exp(-glm::dot(glm::dvec2(X.x - 0.03, X.y - 0.025), glm::dvec2(X.x - 0.03, X.y - 0.025)) / 2e-4);
+        const glm::dvec3 u(0, 0, -0.015 * w * X.z / 0.04);
+        st.u.push_back(u);
+        st.aux.push_back(u * 0.99);
+    }
+    std::vector<unsigned> flags(N, kNodeFree);
+    std::vector<BoundaryEntry> entries;
+    std::vector<int> held;
+    for (std::size_t n = 0; n < N; ++n) {
+        if (m.restPositions[n].z < 1e-6f) flags[n] = kNodeConstrained;
+        if (m.restPositions[n].z > 0.04f - 1e-6f && std::abs(m.restPositions[n].x - 0.03f) < 0.008f) {
+            held.push_back(int(n));
+            entries.push_back({int(n), kNodeConstrained, st.u[n] + glm::dvec3(0, 0, -1e-4)});
+        }
+    }
+    for (FemBackend* b : {cpu.get(), gpu.get()}) {
+        b->upload(m, o);
+        b->setState(st);
+        b->setBoundary(flags, std::vector<glm::dvec3>(N, glm::dvec3(0)), std::vector<glm::vec3>(N, glm::vec3(0)));
+        b->updateBoundary(entries);
+    }
+    GuardQuery q;
+    q.dt = 2e-4;
+    q.keepElementSteps = true;
+    const GuardSums a = cpu->guard(q), g = gpu->guard(q);
+    std::printf("device %s: strain %.9e / %.9e J, kinetic %.9e / %.9e J, inverted %d / %d, step %.6e / %.6e s\n",
+                cudaDeviceName().c_str(), a.strain, g.strain, a.kinetic, g.kinetic, a.inverted, g.inverted, a.criticalStep, g.criticalStep);
+    EXPECT_GT(a.strain, 0);
+    EXPECT_NEAR(g.strain, a.strain, 1e-6 * a.strain);
+    EXPECT_NEAR(g.kinetic, a.kinetic, 1e-6 * a.kinetic);
+    EXPECT_EQ(g.inverted, a.inverted);
+    EXPECT_EQ(g.nonFinite, 0);
+    EXPECT_FLOAT_EQ(g.criticalStep, a.criticalStep);
+    const MassScaling ma = cpu->rescaleMasses(1e-3f, false), mg = gpu->rescaleMasses(1e-3f, false);
+    EXPECT_GT(ma.scaledElements, 0);
+    EXPECT_EQ(mg.scaledElements, ma.scaledElements);
+    EXPECT_NEAR(mg.addedKg, ma.addedKg, 1e-6 * ma.addedKg);
+    std::vector<float> massC, massG;
+    cpu->getMasses(massC);
+    gpu->getMasses(massG);
+    for (std::size_t n = 0; n < N; ++n) ASSERT_NEAR(massG[n], massC[n], 1e-5f * massC[n]) << "node " << n;
+    EXPECT_FLOAT_EQ(gpu->guard(q).scaledStep, cpu->guard(q).scaledStep);
+    q.probeTargets = true;
+    q.keepElementSteps = false;
+    EXPECT_NEAR(gpu->guard(q).strain, cpu->guard(q).strain, 1e-6 * a.strain);
+    double maxC = 0, maxG = 0;
+    const glm::dvec3 fc = cpu->reactionForce(held, &maxC), fg = gpu->reactionForce(held, &maxG);
+    EXPECT_GT(glm::length(fc), 0);
+    EXPECT_LT(glm::length(fg - fc), 1e-5 * glm::length(fc));
+    EXPECT_DOUBLE_EQ(maxG, maxC);
+    std::vector<glm::dvec3> gc, gg;
+    cpu->gatherDisplacements(held, gc);
+    gpu->gatherDisplacements(held, gg);
+    ASSERT_EQ(gc.size(), gg.size());
+    for (std::size_t k = 0; k < gc.size(); ++k) EXPECT_EQ(gc[k], gg[k]);
+    const StepCoefficients c = stepCoefficients(0.5f * m.criticalTimeStep, o.dampingAlpha);
+    cpu->step(100, c);
+    gpu->step(100, c);
+    FemState sc, sg;
+    cpu->getState(sc);
+    gpu->getState(sg);
+    double diff = 0;
+    for (std::size_t n = 0; n < N; ++n) diff = std::max(diff, glm::length(sc.u[n] - sg.u[n]));
+    EXPECT_LT(diff, 1e-9) << "m";
+}
