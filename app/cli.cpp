@@ -694,6 +694,10 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     app.add_flag("--simulate", gui.simulate, "GUI: start the simulation on the case plan's selected trajectory");
     app.add_option("--script", gui.script, "GUI with --simulate: a recording (CSV) that drives the tool first");
     app.add_flag("--print-session-clock", gui.printSessionClock, "GUI: print the session time on stdout each frame");
+    app.add_option("--fem-radius", gui.femRadiusMm,
+                   "GUI: the brain's FEM region (mm; 0: the whole brain); default: measured when the brain opens "
+                   "(the whole brain where this machine steps it at twice real time, else the largest region that does)")
+        ->check(CLI::Range(0.0, 1000.0));
     app.add_option("--unfinished", gui.unfinished, "GUI: a session on the case that did not end: ask (default), resume, set-aside")
         ->check(CLI::IsMember({"ask", "resume", "set-aside"}));
     int rc = -1; // no verb: the GUI

@@ -21,6 +21,7 @@ struct GuiRequest {
     std::string script;      ///< with simulate: a recording that drives the tool first
     bool printSessionClock = false; ///< print "session T" each frame (tests that kill the app)
     std::string unfinished = "ask"; ///< an unfinished session: ask | resume | set-aside
+    double femRadiusMm = -1;        ///< the brain's FEM region (mm; 0: whole brain); < 0: measured at the start
 };
 
 /// Runs a verb (`case build`, `info`, `render`) and returns its exit code, or returns -1 and

@@ -121,7 +121,11 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_startedAt = training::isoNow();
     session::SessionOptions so;
     so.burr = m_burr;
-    so.brainParams.regionRadiusMm = m_brainRadius;
+    // A live session measures its FEM region when the brain opens; a resumed session's replayed
+    // prelude (deterministic) runs on the default region and goes on with it.
+    so.brainParams.regionRadiusMm = m_brainRadius >= 0 ? m_brainRadius : 35.0;
+    so.chooseBrainRegion = true;
+    so.regionChoice.forcedRadiusMm = m_brainRadius;
     if (!m_journalFolder.empty()) so.journalPath = (std::filesystem::path(m_journalFolder) / "recording.csv").string();
     m_session = makeCaseSession(*m_setup, so);
     if (m_prelude && m_prelude->samples.size() >= 2) {

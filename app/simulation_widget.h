@@ -139,6 +139,8 @@ class SimulationWidget : public QWidget {
     /// Whether the script still drives the tool.
     bool scriptRunning() const;
     /// The brain's FEM region radius (mm; ≤ 0: the whole brain); takes effect at the next flap.
+    /// The brain's FEM region (mm; 0: the whole brain); negative: measured when the brain opens
+    /// (session::SessionOptions::chooseBrainRegion), the choice shown in the overlay and the report.
     void setBrainRegionRadius(double mm) { m_brainRadius = mm; }
 
   signals:
@@ -191,7 +193,7 @@ class SimulationWidget : public QWidget {
     std::optional<drill::Trajectory> m_script, m_prelude;
     // The brain, once the session opened it: the tetrahedral ray caster's layer.
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
-    double m_brainRadius = 35.0;
+    double m_brainRadius = -1.0;
     QString m_brainMessage;
     glm::dvec3 m_brainForce{0.0};
 };

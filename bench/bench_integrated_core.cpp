@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The integrated simulator's core benchmark on a machine without VTK (the GPU machine):
-//   bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS]
+//   bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS] [--auto-region]
 // SCENE_DIR comes from 'trephine bench integrated --export SCENE_DIR'.
 #include <cstdio>
 #include <cstdlib>
@@ -15,13 +15,14 @@
 int main(int argc, char** argv) {
     try {
         if (argc < 2) {
-            std::fprintf(stderr, "usage: bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS]\n");
+            std::fprintf(stderr, "usage: bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS] [--auto-region]\n");
             return 2;
         }
         trephine::bench::IntegratedCoreOptions o;
         for (int i = 2; i < argc; ++i) {
             const std::string a = argv[i];
             if (a == "--cpu") o.gpu = false;
+            else if (a == "--auto-region") o.autoRegion = true;
             else if (a == "--seconds" && i + 1 < argc) o.seconds = std::atof(argv[++i]);
             else if (a == "--radius" && i + 1 < argc) o.femRadius = std::atof(argv[++i]);
             else if (a == "--batch-ms" && i + 1 < argc) o.batchS = 1e-3 * std::atof(argv[++i]);

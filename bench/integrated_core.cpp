@@ -13,6 +13,7 @@
 
 #include "app/session/simulation_session.h"
 #include "simulation/brain/brain_sim.h"
+#include "simulation/brain/region_choice.h"
 #include "simulation/common/error.h"
 #include "simulation/devices/input_device.h"
 #include "simulation/drill/bone_field.h"
@@ -156,6 +157,7 @@ BrainBenchScene loadBrainBenchScene(const std::string& dir) {
 
 int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions& o, std::ostream& out) {
     out << std::fixed;
+    double autoRadius = o.femRadius;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
     out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
         << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | near-tool error mm | force N |\n"
@@ -207,6 +209,24 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
             out << "|  | (guards every " << o.guardS * 1e3 << " ms: " << std::setprecision(2) << msPerBatch / guardedMs << "x faster than every batch) |||||||\n" << std::setprecision(3);
         if (r > 0 && std::abs(r - o.femRadius) < 1e-9 && guard == o.guardS) guardedMs = msPerBatch;
         if (r > 0 && fullMsPerBatch > 0 && guard == o.guardS) out << "|  | (" << std::setprecision(1) << fullMsPerBatch / msPerBatch << "x faster than the whole brain) |||||||\n" << std::setprecision(3);
+    }
+
+    // ---- The region a live session chooses: the same code as SimulationSession's start.
+    {
+        brainsim::RegionChoiceOptions co;
+        std::unique_ptr<brainsim::BrainSimulator> chosen;
+        const brainsim::RegionChoice c = brainsim::chooseRegion(scene.brain, scene.surface, params(o, o.femRadius), co, chosen);
+        out << "\n## The region a live session chooses at start (" << co.batches << " batches of " << o.batchS * 1e3
+            << " ms timed per candidate, tool away; chosen at >= " << co.margin << "x real time)\n"
+            << "| candidate | dynamic tets | ms per batch | x real time |\n|---|---|---|---|\n";
+        for (const brainsim::RegionMeasurement& m : c.measured) {
+            char row[200];
+            std::snprintf(row, sizeof row, "| %s | %d | %.3f | %.2f |\n", m.radiusMm <= 0 ? "whole brain" : (std::to_string(int(m.radiusMm)) + " mm").c_str(),
+                          m.elements, m.msPerBatch, m.realTimeFactor);
+            out << row;
+        }
+        out << "chosen: " << c.summary() << "\n";
+        if (o.autoRegion) autoRadius = c.radiusMm;
     }
 
     // ---- The ray caster alone: the brain through the opening (opaque depth) vs the whole brain.
@@ -299,7 +319,9 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         g.origin = scene.surface - glm::dvec3(150.0);
         air = Image(g, std::vector<std::int16_t>(64, -1000));
     }
-    out << "\n## Touching the brain: haptic loop at 1 kHz + FEM thread (" << o.femRadius << " mm region)"
+    const double sessionRadius = o.autoRegion ? autoRadius : o.femRadius;
+    out << "\n## Touching the brain: haptic loop at 1 kHz + FEM thread ("
+        << (sessionRadius <= 0 ? std::string("whole brain") : std::to_string(int(sessionRadius)) + " mm region") << (o.autoRegion ? ", the session's choice" : "") << ")"
         << (o.gpu ? "" : ", CPU only") << ", FEM batch " << o.batchS * 1e3 << " ms, " << o.seconds << " s of scripted pushes\n"
         << "| rendering meanwhile | FPS | FEM steps/s | FEM x real time | haptic rate Hz | period p50/p99/max us | tick p99 us | peak brain force N |\n"
         << "|---|---|---|---|---|---|---|---|\n";
@@ -315,7 +337,8 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         setup.flap = drill::Craniotomy{scene.surface, scene.outward, 15.0};
         session::SessionOptions so;
         so.burr = drill::kDefaultBurr; // Round 6 mm: the 3 mm tool sphere of the FEM rows
-        so.brainParams = params(o, o.femRadius);
+        so.brainParams = params(o, sessionRadius);
+        so.chooseBrainRegion = o.autoRegion; // the session measures and chooses, as a live GUI session does
         so.brainCentre = scene.surface;
         so.openBrainAtStart = true;
         so.record = false;
@@ -360,6 +383,7 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
                       withRender == 2 ? "the brain, ray cast, paced to 60 Hz" : withRender ? "the brain, ray cast flat out" : "none", withRender ? std::to_string(frames / wall).substr(0, 5).c_str() : "-",
                       double(steps) / wall, rtf, tm.rate, tm.p50, tm.p99, tm.max, tm.costP99, st.peakForceN);
         out << row;
+        if (ses.regionChoice()) out << "|  | (" << ses.regionChoice()->summary() << ") |||||||\n";
     }
     out << "\nsummary: brain frame " << std::setprecision(2) << brainFrameMs << " ms (" << 1e3 / std::max(brainFrameMs, 1e-9)
         << " FPS) at " << scene.width << "x" << scene.height << " on " << ren->name() << "\n";

@@ -45,6 +45,9 @@ struct IntegratedCoreOptions {
     bool gpu = true;          ///< CUDA for the FEM and the ray caster when present
     int cpuThreads = 0;       ///< CPU FEM threads (0: one on ≤ 4 cores, else all but two)
     double batchS = 1e-3;     ///< the FEM thread's batch (contact update period) in the session rows
+    /// The session rows on the region a live session measures and chooses (brainsim::chooseRegion)
+    /// instead of femRadius; the choice's table is printed either way.
+    bool autoRegion = false;
     double guardS = brainsim::BrainParams{}.guardIntervalS; ///< the solver's guards (fem::FemOptions::guardIntervalS); the FEM table adds a row guarded every batch
 };
 

@@ -194,7 +194,8 @@ drill::VoxelBox SimulationSession::takeBoneChanges() {
 
 // ---- The brain ------------------------------------------------------------------------------
 
-std::unique_ptr<brainsim::BrainSimulator> SimulationSession::makeBrainSimulator(const TetMesh& mesh) const {
+std::unique_ptr<brainsim::BrainSimulator> SimulationSession::makeBrainSimulator(const TetMesh& mesh, bool live,
+                                                                                 std::optional<brainsim::RegionChoice>* choice) const {
     brainsim::BrainParams p = m_options.brainParams;
     if (p.threads <= 0) {
         // Leave a core to the haptic loop and one to rendering where there are few.
@@ -211,6 +212,12 @@ std::unique_ptr<brainsim::BrainSimulator> SimulationSession::makeBrainSimulator(
         for (const glm::vec3& v : mesh.positions)
             if (const double d = glm::length(glm::dvec3(v) - m_setup.flap.centre); d < best) best = d, c = glm::dvec3(v);
     }
+    if (live && m_options.chooseBrainRegion) {
+        std::unique_ptr<brainsim::BrainSimulator> sim;
+        const brainsim::RegionChoice rc = brainsim::chooseRegion(mesh, c, p, m_options.regionChoice, sim);
+        if (choice) *choice = rc;
+        return sim;
+    }
     return std::make_unique<brainsim::BrainSimulator>(mesh, c, p);
 }
 
@@ -218,7 +225,7 @@ void SimulationSession::openBrainNow(bool threaded) {
     if (m_coupling) return;
     if (!m_loader) throw Error("the session has no brain model");
     auto model = std::make_unique<BrainModel>(m_loader());
-    auto sim = makeBrainSimulator(model->mesh);
+    auto sim = makeBrainSimulator(model->mesh, threaded, &m_regionChoice);
     m_brainModel = std::move(model);
     attachBrain(std::move(sim), threaded);
 }
@@ -226,9 +233,13 @@ void SimulationSession::openBrainNow(bool threaded) {
 void SimulationSession::attachBrain(std::unique_ptr<brainsim::BrainSimulator> sim, bool threaded) {
     const int dyn = sim->dynamicElements(), all = sim->brainElements();
     const std::string backend = sim->solver().backendName();
-    char line[300];
-    std::snprintf(line, sizeof line, "the brain is open to touch: its FEM runs on %d of %d elements near the opening (%s, time step %.3g ms)",
-                  dyn, all, backend.c_str(), sim->timeStep() * 1e3);
+    char line[1000];
+    if (m_regionChoice)
+        std::snprintf(line, sizeof line, "the brain is open to touch: %s; time step %.3g ms", m_regionChoice->summary().c_str(),
+                      sim->timeStep() * 1e3);
+    else
+        std::snprintf(line, sizeof line, "the brain is open to touch: its FEM runs on %d of %d elements near the opening (%s, time step %.3g ms)",
+                      dyn, all, backend.c_str(), sim->timeStep() * 1e3);
     if (threaded) {
         m_brainThread = std::make_unique<brainsim::BrainThread>(std::move(sim));
         m_brainThread->start();
@@ -255,7 +266,7 @@ void SimulationSession::startBrainBuild() {
         auto b = std::make_shared<BrainBuild>();
         try {
             b->model = std::make_unique<BrainModel>(m_loader());
-            b->sim = makeBrainSimulator(b->model->mesh);
+            b->sim = makeBrainSimulator(b->model->mesh, true, &b->choice);
         } catch (const std::exception& e) {
             b->error = e.what();
         }
@@ -271,6 +282,7 @@ void SimulationSession::pollBrainBuild() {
         return;
     }
     m_brainModel = std::move(b->model);
+    m_regionChoice = b->choice;
     attachBrain(std::move(b->sim), true);
 }
 
@@ -311,6 +323,7 @@ drill::SessionReport SimulationSession::report() {
     r.costP50Us = drill::percentile(tm.costUs, 50);
     r.costP99Us = drill::percentile(tm.costUs, 99);
     if (!m_setup.note.empty()) r.warnings = m_setup.note + "; " + r.warnings;
+    if (m_regionChoice) r.femChoice = m_regionChoice->summary();
     return r;
 }
 

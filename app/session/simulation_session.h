@@ -19,6 +19,7 @@
 
 #include "app/session/craniotomy_setup.h"
 #include "simulation/brain/brain_sim.h"
+#include "simulation/brain/region_choice.h"
 #include "simulation/drill/bone_field.h"
 #include "simulation/drill/session.h"
 #include "simulation/haptics/haptic_loop.h"
@@ -52,6 +53,13 @@ struct SessionOptions {
     /// The FEM region's centre; nullopt: the brain's surface under the flap (else the mesh
     /// vertex nearest the flap's centre).
     std::optional<glm::dvec3> brainCentre;
+    /// Live sessions: the FEM region measured at the start (brainsim::chooseRegion: the whole
+    /// brain where this machine steps it fast enough, else the largest region radius that fits),
+    /// instead of brainParams.regionRadiusMm; regionChoice.forcedRadiusMm ≥ 0 forces one (still
+    /// measured and said). Replays stay on brainParams.regionRadiusMm: a replay must not depend
+    /// on how fast the machine is.
+    bool chooseBrainRegion = false;
+    brainsim::RegionChoiceOptions regionChoice;
     bool openBrainAtStart = false; ///< the brain open from the first tick (benchmarks of the touch alone)
     bool record = true;            ///< live sessions record the device for a replay
     /// Live sessions with `record`: the recording goes to this file as it happens (appended every
@@ -148,6 +156,9 @@ class SimulationSession {
     const std::vector<glm::vec3>& brainPositionsNow();
     /// For people: "opening the brain…", "the brain is open to touch: …", why it cannot be.
     const std::string& brainMessage() const { return m_brainMessage; }
+    /// The FEM region the session measured and chose (SessionOptions::chooseBrainRegion), once the
+    /// brain is open; nullopt otherwise.
+    const std::optional<brainsim::RegionChoice>& regionChoice() const { return m_regionChoice; }
 
     // ---- The end -----------------------------------------------------------------------------
     /// The report: live sessions after stop() (with the loop's timing), replays as replay()
@@ -167,7 +178,8 @@ class SimulationSession {
     void configureSimulatorFor(const drill::BurrSpec& b);
     void openBrainNow(bool threaded);
     void attachBrain(std::unique_ptr<brainsim::BrainSimulator> sim, bool threaded);
-    std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const TetMesh& mesh) const;
+    std::unique_ptr<brainsim::BrainSimulator> makeBrainSimulator(const TetMesh& mesh, bool live,
+                                                                 std::optional<brainsim::RegionChoice>* choice) const;
     void startBrainBuild();
     void pollBrainBuild();
     void detachBrain();
@@ -189,6 +201,7 @@ class SimulationSession {
     struct BrainBuild {
         std::unique_ptr<BrainModel> model;
         std::unique_ptr<brainsim::BrainSimulator> sim;
+        std::optional<brainsim::RegionChoice> choice;
         std::string error;
     };
     std::future<std::shared_ptr<BrainBuild>> m_brainBuild;
@@ -198,6 +211,7 @@ class SimulationSession {
     drill::BrainCoupling* m_coupling = nullptr;
     std::vector<glm::vec3> m_brainPositions;
     std::string m_brainMessage;
+    std::optional<brainsim::RegionChoice> m_regionChoice;
     bool m_brainPending = false; ///< opened, not yet announced by update()
 };
 

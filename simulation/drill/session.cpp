@@ -89,20 +89,20 @@ std::string SessionReport::toJson() const {
                   "  \"brain\": {\"simulated\": %s, \"touch_s\": %.3f, \"touches\": %d, \"peak_force_n\": %.4f, "
                   "\"max_displacement_mm\": %.3f, \"fem_steps\": %lld, \"dynamic_elements\": %d, \"brain_elements\": %d},\n"
                   "  \"haptics\": {\"rate_hz\": %.1f, \"period_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, "
-                  "\"tick_cost_us\": {\"p50\": %.1f, \"p99\": %.1f}},\n  \"warnings\": %s\n}\n",
+                  "\"tick_cost_us\": {\"p50\": %.1f, \"p99\": %.1f}},\n  \"fem_choice\": %s,\n  \"warnings\": %s\n}\n",
                   durationS, jsonString(burr).c_str(), boneRemovedMm3, hasPlan ? "true" : "false", removedOutsidePlanMm3,
                   outsidePlanAreaMm2, deepestCavityPenetrationMm, brainContacts, brainContactS, meanForceN, p95ForceN,
                   maxForceN, ticks, contactTicks, faults, flapLifted ? "true" : "false", flapMm3, brainSimulated ? "true" : "false",
                   brainTouchS, brainTouches, brainPeakForceN, brainMaxDisplacementMm, femSteps, femDynamicElements, femBrainElements, rateHz, periodP50Us, periodP99Us, periodMaxUs, costP50Us,
-                  costP99Us, jsonString(warnings).c_str());
+                  costP99Us, jsonString(femChoice).c_str(), jsonString(warnings).c_str());
     return b;
 }
 
 std::string SessionReport::text() const {
-    char b[1400];
+    char b[2400];
     std::snprintf(b, sizeof b,
                   "session %.1f s with %s: %.0f mm³ of bone removed%s; deepest past the inner table %.1f mm; "
-                  "%d brain contact(s) (%.2f s); force mean %.2f N, p95 %.2f N, max %.2f N; %s%s%s%s\n",
+                  "%d brain contact(s) (%.2f s); force mean %.2f N, p95 %.2f N, max %.2f N; %s%s%s%s%s\n",
                   durationS, burr.c_str(), boneRemovedMm3,
                   hasPlan ? (" (" + std::to_string(int(std::lround(removedOutsidePlanMm3))) + " mm³ outside the plan, " +
                              std::to_string(int(std::lround(outsidePlanAreaMm2))) + " mm²)").c_str()
@@ -116,7 +116,7 @@ std::string SessionReport::text() const {
                                     std::to_string(femBrainElements) + " elements dynamic, " + std::to_string(femSteps) + " steps)")
                                        .c_str()
                                  : "",
-                  warnings.empty() ? "" : "\nwarnings: ", warnings.c_str());
+                  femChoice.empty() ? "" : ("\n" + femChoice).c_str(), warnings.empty() ? "" : "\nwarnings: ", warnings.c_str());
     return b;
 }
 

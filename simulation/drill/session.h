@@ -28,6 +28,8 @@ struct SessionReport {
     int brainTouches = 0, femDynamicElements = 0, femBrainElements = 0;
     long long femSteps = 0;
     std::string burr, warnings;
+    /// How the brain's FEM was set up when the session measured it (region, speed, accuracy); empty otherwise.
+    std::string femChoice;
     // Timing of a live session (zero for replays).
     double rateHz = 0, periodP50Us = 0, periodP99Us = 0, periodMaxUs = 0, costP50Us = 0, costP99Us = 0;
     std::string toJson() const;

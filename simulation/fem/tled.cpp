@@ -206,15 +206,17 @@ class CpuBackend final : public FemBackend {
         const bool probe = q.probeTargets;
         auto disp = [&](std::size_t n) { return probe ? probedDisplacement(st.u[n], flags[n], targets[n]) : st.u[n]; };
         const auto N = std::int64_t(st.u.size()), E = std::int64_t(m->tets.size());
-        double kinetic = 0, strain = 0;
+        double kinetic = 0, strain = 0, maxU2 = 0;
         int nonFinite = 0, inverted = 0;
         float crit = 3.0e38f, scaled = 3.0e38f;
         if (q.keepElementSteps) elementSteps.assign(std::size_t(E), 3.0e38f);
-#pragma omp parallel for reduction(+ : kinetic, nonFinite) schedule(static)
+#pragma omp parallel for reduction(+ : kinetic, nonFinite) reduction(max : maxU2) schedule(static)
         for (std::int64_t ii = 0; ii < N; ++ii) {
             const auto n = std::size_t(ii);
             const glm::dvec3 u = disp(n);
-            nonFinite += finiteDisplacement(u) ? 0 : 1;
+            const bool finite = finiteDisplacement(u);
+            nonFinite += finite ? 0 : 1;
+            if (finite) maxU2 = std::max(maxU2, glm::dot(u, u));
             kinetic += nodeKinetic(u, st.aux[n], mass[n], q.dt, o.integrator);
         }
 #pragma omp parallel for reduction(+ : strain, inverted) reduction(min : crit, scaled) schedule(static)
@@ -239,6 +241,7 @@ class CpuBackend final : public FemBackend {
         r.inverted = inverted;
         r.criticalStep = crit;
         r.scaledStep = scaled;
+        r.maxDisplacement2 = maxU2;
         return r;
     }
     MassScaling rescaleMasses(float target, bool wasScaled) override {
@@ -460,6 +463,15 @@ void TledSolver::pushBoundary() {
     m_boundaryDirty = false;
 }
 
+bool TledSolver::flungApart(const GuardSums& g) const {
+    // The energy check compares with what the boundary may put in, which a sudden large prescribed
+    // move makes huge. Tissue pressed flat spreads sideways (a nearly incompressible cube at 10 %
+    // of its height moves its corners 1.3 diagonals), but no tissue moves a node five times
+    // farther than the body is long.
+    const double bound = kFlungDiagonals * m_bodyDiagonal;
+    return g.maxDisplacement2 > bound * bound;
+}
+
 bool TledSolver::dynamicScaling() const { return m_opt.dynamicMassScaling && m_opt.massScaledStep > 0; }
 
 GuardSums TledSolver::guardOf(int source, bool probeTargets, bool keepElementSteps) {
@@ -566,7 +578,8 @@ bool TledSolver::checkSinceGuard() {
     // And the step the batches took must still be stable for the tissue as it is now (with the
     // masses they ran with): compressed further since the guard, it may no longer be.
     const float stable = finite ? now.scaledStep : std::numeric_limits<float>::max();
-    if (finite && std::isfinite(e) && e <= m_opt.energyGrowthLimit * allowed && inverted <= m_checkpointInverted) {
+    const bool flung = finite && flungApart(now);
+    if (finite && std::isfinite(e) && e <= m_opt.energyGrowthLimit * allowed && inverted <= m_checkpointInverted && !flung) {
         // Sound, but with less than a quarter of the step's margin left: guard every batch for a
         // while (each re-estimates the step) instead of rolling the tissue back.
         if (stable < 1.25f * m_dt) {
@@ -579,6 +592,7 @@ bool TledSolver::checkSinceGuard() {
     std::ostringstream s;
     s << "rolled back " << m_sinceGuard * 1e3 << " ms to the last guarded state: ";
     if (!finite) s << "non-finite positions";
+    else if (flung) s << "a node moved " << std::sqrt(now.maxDisplacement2) * 1e3 << " mm, more than " << kFlungDiagonals << " times as far as the body is long";
     else if (inverted > m_checkpointInverted) s << inverted << " elements inverted (" << m_checkpointInverted << " before)";
     else s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
     m_backend->restoreSnapshot(Snapshot::Checkpoint);
@@ -596,12 +610,14 @@ bool TledSolver::tryStep(int steps) {
     const GuardSums after = guardOf(-1, false, false);
     const bool finite = after.nonFinite == 0;
     const double e = finite ? after.kinetic + after.strain : std::numeric_limits<double>::infinity();
-    if (!finite || !std::isfinite(e) || e > m_opt.energyGrowthLimit * allowed) {
+    const bool flung = flungApart(after);
+    if (!finite || !std::isfinite(e) || e > m_opt.energyGrowthLimit * allowed || flung) {
         m_backend->restoreSnapshot(Snapshot::Before);
         std::ostringstream s;
         s << "FEM step refused: ";
-        if (finite) s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
-        else s << "non-finite positions after " << steps << " steps";
+        if (!finite) s << "non-finite positions after " << steps << " steps";
+        else if (flung) s << "a node moved " << std::sqrt(after.maxDisplacement2) * 1e3 << " mm, more than " << kFlungDiagonals << " times as far as the body is long (" << m_bodyDiagonal * 1e3 << " mm)";
+        else s << "energy grew to " << e << " J, more than " << m_opt.energyGrowthLimit << " x " << allowed << " J";
         s << " (time step " << m_dt << " s, critical at rest " << m_model.criticalTimeStep << " s); state rolled back";
         m_status = s.str();
         return false;

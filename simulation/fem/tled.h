@@ -182,6 +182,9 @@ struct EnergyReport {
     double total() const { return kinetic + strain; }
 };
 
+/// A guard refuses a state with a node farther from rest than this many body diagonals.
+inline constexpr double kFlungDiagonals = 5.0;
+
 /// The solver a scene uses.
 class TledSolver {
   public:
@@ -250,6 +253,7 @@ class TledSolver {
 
   private:
     bool dynamicScaling() const;
+    bool flungApart(const GuardSums& g) const;
     /// One guard pass on the backend (the current state, -1, or a Snapshot), after the boundary.
     GuardSums guardOf(int source, bool probeTargets, bool keepElementSteps);
     void rescaleMasses();

@@ -91,18 +91,21 @@ __device__ inline glm::dvec3 guardDisp(const DeviceView& d, const glm::dvec3* u,
 __global__ void guardNodeKernel(DeviceView d, const glm::dvec3* u, const glm::dvec3* aux, bool probe, double dt, Integrator integ,
                                 DeviceSums* out) {
     const int n = blockIdx.x * blockDim.x + threadIdx.x;
-    double k = 0;
+    double k = 0, u2 = 0;
     int bad = 0;
     if (n < d.N) {
         const glm::dvec3 un = guardDisp(d, u, n, probe);
         bad = finiteDisplacement(un) ? 0 : 1;
+        if (!bad) u2 = glm::dot(un, un);
         k = nodeKinetic(un, aux[n], d.mass[n], dt, integ);
     }
     k = warpSum(k);
     bad = warpSum(bad);
+    for (int o = 16; o > 0; o >>= 1) u2 = fmax(u2, __shfl_down_sync(0xffffffffu, u2, o));
     if (warpLeader()) {
         if (k != 0) atomicAdd(&out->kinetic, k);
         if (bad) atomicAdd(&out->nonFinite, bad);
+        if (u2 > 0) atomicMax(&out->maxU2Bits, static_cast<unsigned long long>(__double_as_longlong(u2)));
     }
 }
 
@@ -277,6 +280,7 @@ class CudaBackend final : public FemBackend {
         r.nonFinite = h.nonFinite;
         r.criticalStep = floatFromBits(h.criticalBits);
         r.scaledStep = floatFromBits(h.scaledBits);
+        std::memcpy(&r.maxDisplacement2, &h.maxU2Bits, sizeof r.maxDisplacement2);
         return r;
     }
     MassScaling rescaleMasses(float target, bool wasScaled) override {

@@ -384,6 +384,7 @@ struct GuardSums {
     int inverted = 0;  ///< elements with det F ≤ 0
     int nonFinite = 0; ///< nodes whose displacement is not finite
     float criticalStep = 3.0e38f, scaledStep = 3.0e38f;
+    double maxDisplacement2 = 0; ///< the largest |u|² (m²): a node flung farther than the body is long is a blow-up
 };
 
 /// No NaN or infinity in u (x − x is 0 only for finite x), the same test on host and device.

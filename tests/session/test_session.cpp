@@ -458,3 +458,43 @@ TEST(Session, TheBurrChosenMidSessionIsRecordedAndTheReplayChangesBurrsThere) {
     EXPECT_NEAR(rr.boneRemovedMm3, r.boneRemovedMm3, 0.02 * r.boneRemovedMm3);
     EXPECT_EQ(replay.drill().burr().radius, drill::standardBurr(0).geometry().radius) << "the replay ends with the burr the session ended with";
 }
+
+TEST(Session, ALiveSessionMeasuresItsBrainRegionAndReportsTheChoiceAReplayDoesNot) {
+    // Pass: a live session with the brain open from the start and the region to be chosen
+    // measures the candidates (here one, forced: the whole brain) and says which it runs, with
+    // its speed, in its brain message and its report; a replay of the same options keeps the
+    // fixed region (no clock in a replay) and reports no choice.
+    const CraniotomySetup setup = syntheticSetup();
+    SessionOptions o = options();
+    o.durationS = 0.3;
+    o.openBrainAtStart = true;
+    o.chooseBrainRegion = true;
+    o.regionChoice.forcedRadiusMm = 0.0;
+    o.regionChoice.batches = 3;
+    o.regionChoice.warmupBatches = 1;
+    const drill::Trajectory press = pressInto(setup);
+    SimulationSession live(setup, o, [] { return brainBlock(); });
+    devices::ScriptedDevice dev(press);
+    live.start(dev, std::nullopt, press.samples.front().pose());
+    while (live.running()) {
+        live.update();
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    live.stop();
+    ASSERT_TRUE(live.regionChoice().has_value());
+    const brainsim::RegionChoice& c = *live.regionChoice();
+    EXPECT_TRUE(c.forced);
+    EXPECT_EQ(c.radiusMm, 0.0);
+    ASSERT_EQ(c.measured.size(), 1u);
+    EXPECT_GT(c.measured[0].realTimeFactor, 0.0);
+    EXPECT_EQ(c.elements, c.brainElements);
+    EXPECT_NE(live.brainMessage().find("brain FEM: the whole brain"), std::string::npos) << live.brainMessage();
+    const drill::SessionReport r = live.report();
+    EXPECT_NE(r.femChoice.find("real time measured at start (forced)"), std::string::npos) << r.femChoice;
+    EXPECT_NE(r.toJson().find("\"fem_choice\": \"brain FEM: the whole brain"), std::string::npos) << r.toJson();
+    EXPECT_NE(r.text().find("brain FEM: the whole brain"), std::string::npos) << r.text();
+    SimulationSession replay(setup, o, [] { return brainBlock(); });
+    const drill::SessionReport rr = replay.replay(press);
+    EXPECT_FALSE(replay.regionChoice().has_value());
+    EXPECT_TRUE(rr.femChoice.empty()) << rr.femChoice;
+}

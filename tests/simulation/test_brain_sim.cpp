@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "simulation/brain/brain_sim.h"
+#include "simulation/brain/region_choice.h"
 #include "simulation/drill/bone_field.h"
 #include "simulation/drill/drill_sim.h"
 #include "simulation/drill/session.h"
@@ -331,4 +332,67 @@ TEST(TledMassScaling, MeetsTheTargetStepAndLeavesTheQuasiStaticAnswer) {
     // Compressed, the scaled solver kept its step (it made elements heavier instead).
     EXPECT_EQ(b.timeStep(), 0.5f * 4e-3f);
     EXPECT_EQ(glm::length(a.reactionForce(top) - b.reactionForce(top)) < 0.05f * glm::length(a.reactionForce(top)), true);
+}
+
+TEST(BrainRegionChoice, TheWholeBrainWhereItFitsElseTheLargestRegionThatDoesAndItSaysWhich) {
+    // Pass: with a cost model of 1 µs per dynamic element per batch of 1 ms (a fixed machine, no
+    // clock), the whole slab (5,184 elements: 0.19x real time) is measured first and refused;
+    // of 25, 15 and 8 mm the largest that runs at twice real time is chosen, its simulator is the
+    // one handed back, and the summary names the region, its speed, the whole brain's and the
+    // accuracy it costs. A faster machine (10 ns) gets the whole brain; a forced radius is taken
+    // even below the margin, said so; on a machine where nothing fits, the cheapest candidate.
+    const TetMesh m = slab();
+    auto costModel = [](double perElementS) {
+        return [perElementS](BrainSimulator& s, int batches) { return batches * perElementS * s.dynamicElements(); };
+    };
+    RegionChoiceOptions o;
+    o.radii = {8.0, 25.0, 15.0};
+    o.warmupBatches = 0;
+    o.batches = 2;
+    std::unique_ptr<BrainSimulator> sim;
+    RegionChoice c = chooseRegion(m, glm::dvec3(30, 30, 30), cpuParams(), o, sim, costModel(1e-6));
+    for (const RegionMeasurement& r : c.measured) std::printf("measured %.0f mm: %d elements, %.3fx real time\n", r.radiusMm, r.elements, r.realTimeFactor);
+    ASSERT_EQ(c.measured.size(), 3u) << "the whole slab, 25 mm (too slow), 15 mm";
+    EXPECT_EQ(c.measured[0].radiusMm, 0.0);
+    EXPECT_EQ(c.measured[0].elements, int(m.tetCount()));
+    EXPECT_EQ(c.measured[1].radiusMm, 25.0);
+    EXPECT_LT(c.measured[1].realTimeFactor, 2.0);
+    EXPECT_EQ(c.radiusMm, 15.0);
+    EXPECT_TRUE(c.fits);
+    EXPECT_GE(c.realTimeFactor, 2.0);
+    EXPECT_NEAR(c.realTimeFactor, 1e-3 / (1e-6 * c.elements), 1e-9);
+    ASSERT_TRUE(sim);
+    EXPECT_EQ(sim->dynamicElements(), c.elements);
+    EXPECT_LT(c.elements, c.measured[1].elements);
+    const std::string s = c.summary();
+    EXPECT_NE(s.find("a 15 mm region"), std::string::npos) << s;
+    EXPECT_NE(s.find("the whole brain ran 0.2x (needs 2.0x)"), std::string::npos) << s;
+    EXPECT_NE(s.find("more than 2.8 mm off near the tool"), std::string::npos) << "15 mm is below every measured radius: " << s;
+    // The held-still slab at rest after the measured batches (no tool touched it).
+    double maxMm = 0;
+    sim->solver().batchReaction({}, maxMm);
+    EXPECT_LT(maxMm, 1e-6);
+
+    c = chooseRegion(m, glm::dvec3(30, 30, 30), cpuParams(), o, sim, costModel(10e-9));
+    EXPECT_EQ(c.radiusMm, 0.0);
+    EXPECT_EQ(c.measured.size(), 1u);
+    EXPECT_EQ(sim->dynamicElements(), int(m.tetCount()));
+    EXPECT_NE(c.summary().find("the whole brain (5184 of 5184 elements, cpu)"), std::string::npos) << c.summary();
+
+    o.forcedRadiusMm = 25.0;
+    c = chooseRegion(m, glm::dvec3(30, 30, 30), cpuParams(), o, sim, costModel(1e-6));
+    EXPECT_TRUE(c.forced);
+    EXPECT_FALSE(c.fits);
+    EXPECT_EQ(c.radiusMm, 25.0);
+    EXPECT_NE(c.summary().find("(forced)"), std::string::npos);
+
+    o.forcedRadiusMm = -1;
+    c = chooseRegion(m, glm::dvec3(30, 30, 30), cpuParams(), o, sim, costModel(1.0));
+    EXPECT_EQ(c.radiusMm, 8.0) << "nothing fits: the cheapest";
+    EXPECT_FALSE(c.fits);
+    EXPECT_NE(c.summary().find("below the margin"), std::string::npos);
+    RegionAccuracy a;
+    ASSERT_TRUE(regionAccuracy(40.0, a));
+    EXPECT_EQ(a.radiusMm, 35.0) << "at least as far off as the nearest smaller radius measured";
+    EXPECT_FALSE(regionAccuracy(10.0, a));
 }

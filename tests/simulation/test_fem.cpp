@@ -781,3 +781,29 @@ TEST(TledGuards, TheBatchReadBackIsTheReactionForceTheLargestDisplacementAndTheS
     for (float em : s.model().elementMass) body += double(em);
     EXPECT_NEAR(added / body, s.dynamicAddedMassFraction(), 1e-4 * s.dynamicAddedMassFraction());
 }
+
+TEST(TledExtremes, AnInstantPushThatFlingsANodeAwayIsRefusedNotAccepted) {
+    // Pass: the top of a 10 mm block prescribed 6.5 mm down in one batch (no tool moves so; the
+    // brain's contact limits its nodes' speed) with the brain's guards: the solver gives up and
+    // says why (a node flung more than five block diagonals) instead of going on; no state it
+    // keeps has a node that far. Before the check it said "ok" with a node 1,216 mm away (the
+    // energy limit grows with the huge energy the sudden move itself puts in, so the energy check
+    // could not see it). What it does keep is still no physical answer to such a push.
+    const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
+    FemOptions o = damped(MaterialModel::NeoHookean, 150.0f);
+    o.massScaledStep = 4e-4f;
+    o.dynamicMassScaling = true;
+    o.guardIntervalS = 0.01;
+    TledSolver s(mesh, {Tissue{}}, o);
+    s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    for (int n : nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; }))
+        s.prescribe(n, mesh.positions[std::size_t(n)] - glm::vec3(0, 0, 6.5f));
+    bool refused = false;
+    for (int i = 0; i < 60 && !refused; ++i) refused = !s.advance(1e-3);
+    double maxMm = 0;
+    for (const glm::vec3& d : s.displacementsMm()) maxMm = std::max(maxMm, double(glm::length(d)));
+    std::printf("instant push: %s; largest displacement %.2f mm; %s\n", refused ? "refused" : "accepted", maxMm, s.status().c_str());
+    EXPECT_LE(maxMm, kFlungDiagonals * std::sqrt(3.0) * 10.0);
+    EXPECT_TRUE(refused);
+    if (refused) EXPECT_NE(s.status().find("times as far as the body is long"), std::string::npos) << s.status();
+}
