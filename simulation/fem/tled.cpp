@@ -264,6 +264,7 @@ class CpuBackend final : public FemBackend {
             targets[std::size_t(b.node)] = b.target;
         }
     }
+    void getDisplacements(std::vector<glm::dvec3>& out) override { out = s.u; }
     void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) override {
         out.resize(nodes.size());
         for (std::size_t k = 0; k < nodes.size(); ++k) out[k] = s.u[std::size_t(nodes[k])];
@@ -643,10 +644,10 @@ std::vector<glm::vec3> TledSolver::positionsMm() {
 }
 
 std::vector<glm::vec3> TledSolver::displacementsMm() {
-    FemState s;
-    m_backend->getState(s);
-    std::vector<glm::vec3> d(s.u.size());
-    for (std::size_t i = 0; i < s.u.size(); ++i) d[i] = glm::vec3(s.u[i] * 1e3);
+    std::vector<glm::dvec3> u;
+    m_backend->getDisplacements(u);
+    std::vector<glm::vec3> d(u.size());
+    for (std::size_t i = 0; i < u.size(); ++i) d[i] = glm::vec3(u[i] * 1e3);
     return d;
 }
 

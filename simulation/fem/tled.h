@@ -166,6 +166,8 @@ class FemBackend {
     virtual void updateBoundary(const std::vector<BoundaryEntry>& entries) = 0;
     /// The displacements (m) of `nodes` only (a few surface nodes instead of the whole state).
     virtual void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) = 0;
+    /// All displacements u (m), without aux (a renderer's or a test's read-back).
+    virtual void getDisplacements(std::vector<glm::dvec3>& out) = 0;
     /// The elastic force (N) that the elements exert on `nodes` together, and the largest nodal
     /// displacement (m), from the current state: what a batch of tool contact reads back.
     virtual glm::dvec3 reactionForce(const std::vector<int>& nodes, double* maxDisplacement) = 0;

@@ -307,6 +307,7 @@ class CudaBackend final : public FemBackend {
         const int n = int(entries.size());
         boundaryKernel<<<(n + B - 1) / B, B, 0, m_stream>>>(m_entries.ptr, n, m_flags.ptr, m_targets.ptr);
     }
+    void getDisplacements(std::vector<glm::dvec3>& out) override { m_u.download(out, m_stream); }
     void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) override {
         out.resize(nodes.size());
         if (nodes.empty()) return;
