@@ -346,12 +346,16 @@ void SimulationWidget::frame() {
             auto layer = std::make_unique<viewer::BrainLayer>();
             layer->setBrain(b->mesh, *b->mri);
             layer->attach(m_view->renderer());
+            // On a GPU with the whole brain stepped, the ray caster reads the FEM's device buffer
+            // (no positions through the host each frame); else the positions the FEM publishes.
+            const auto buffer = m_session->brainDisplacementBuffer(false);
+            if (layer->readDisplacementBuffer(buffer.u, buffer.onDevice)) m_session->brainDisplacementBuffer(true);
             m_brainLayer = std::move(layer);
         } catch (const std::exception& e) {
             m_brainMessage = QString("The brain cannot be drawn: %1").arg(e.what());
         }
     }
-    if (u.brainMoved && m_brainLayer) m_brainLayer->setPositions(m_session->brainPositions());
+    if (u.brainMoved && m_brainLayer && !m_brainLayer->readsDisplacementBuffer()) m_brainLayer->setPositions(m_session->brainPositions());
     if (!m_session->brainMessage().empty() && !m_brainMessage.startsWith("The brain cannot be drawn")) {
         QString msg = QString::fromStdString(m_session->brainMessage());
         msg[0] = msg[0].toUpper();

@@ -348,6 +348,17 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         devices::ScriptedDevice dev(traj);
         ses.start(dev, std::nullopt, traj.samples.front().pose());
         brainsim::BrainThread& brain = *ses.brainThread();
+        // As the GUI does: the ray caster reads the FEM's device buffer where it can (the whole
+        // brain on a GPU), else the positions the FEM thread publishes.
+        bool zeroCopy = false;
+        if (withRender) {
+            const auto buf = ses.brainDisplacementBuffer(false);
+            if (buf.u && buf.onDevice && std::string(ren->name()) == "cuda") {
+                ren->setDisplacementBuffer(buf.u, 1000.0);
+                ses.brainDisplacementBuffer(true);
+                zeroCopy = true;
+            }
+        }
         int frames = 0;
         const auto t0 = clock_t_::now();
         const long long s0 = brain.steps();
@@ -355,7 +366,7 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         while (ses.running()) {
             const session::SessionUpdate u = ses.update();
             if (withRender) {
-                if (u.brainMoved) ren->setPositions(ses.brainPositions());
+                if (u.brainMoved && !zeroCopy) ren->setPositions(ses.brainPositions());
                 tetray::Image img;
                 ++rp.frame;
                 ren->render(cam, rp, img, &scene.opaqueDepth);
@@ -380,7 +391,8 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         const Timing tm = timingOf(loop.timing());
         char row[400];
         std::snprintf(row, sizeof row, "| %s | %s | %.0f | %.2f | %.1f | %.0f / %.0f / %.0f | %.1f | %.3f |\n",
-                      withRender == 2 ? "the brain, ray cast, paced to 60 Hz" : withRender ? "the brain, ray cast flat out" : "none", withRender ? std::to_string(frames / wall).substr(0, 5).c_str() : "-",
+                      (std::string(withRender == 2 ? "the brain, ray cast, paced to 60 Hz" : withRender ? "the brain, ray cast flat out" : "none") +
+                       (zeroCopy ? " (reads the FEM's device buffer)" : "")).c_str(), withRender ? std::to_string(frames / wall).substr(0, 5).c_str() : "-",
                       double(steps) / wall, rtf, tm.rate, tm.p50, tm.p99, tm.max, tm.costP99, st.peakForceN);
         out << row;
         if (ses.regionChoice()) out << "|  | (" << ses.regionChoice()->summary() << ") |||||||\n";

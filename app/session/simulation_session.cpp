@@ -296,6 +296,13 @@ void SimulationSession::detachBrain() {
     m_brainSync.reset();
 }
 
+brainsim::BrainSimulator::DisplacementView SimulationSession::brainDisplacementBuffer(bool readByRenderer) {
+    if (!m_brainThread) return {};
+    const brainsim::BrainSimulator::DisplacementView v = m_brainThread->simulator().displacementBuffer();
+    if (v.u && readByRenderer) m_brainThread->setPublishPositions(false);
+    return v;
+}
+
 brainsim::BrainSimulator* SimulationSession::brainSimulator() {
     if (m_brainSync) return &m_brainSync->simulator();
     if (m_brainThread) return &m_brainThread->simulator();

@@ -49,23 +49,20 @@ Region makeRegion(const TetMesh& brain, const glm::dvec3& centre, double radiusM
                              4.0;
         in[t] = radiusMm <= 0 || glm::length(c - centre) <= radiusMm;
     }
+    // Region vertices numbered in the brain's vertex order: the whole brain keeps its numbering,
+    // so a renderer can read the FEM's displacements as the mesh's (zero-copy on a GPU).
     std::vector<int> toSub(V, -1);
-    std::vector<char> touchesStill(V, 0);
+    std::vector<char> touchesStill(V, 0), used(V, 0);
     for (std::size_t t = 0; t < T; ++t) {
         const glm::ivec4 q = brain.tets[t];
-        for (int k = 0; k < 4; ++k) {
-            const auto v = std::size_t(q[k]);
-            if (in[t]) {
-                if (toSub[v] < 0) {
-                    toSub[v] = int(r.toFull.size());
-                    r.toFull.push_back(int(v));
-                }
-            } else {
-                touchesStill[v] = 1;
-            }
-        }
+        for (int k = 0; k < 4; ++k) (in[t] ? used : touchesStill)[std::size_t(q[k])] = 1;
         if (in[t]) r.elements.push_back(int(t));
     }
+    for (std::size_t v = 0; v < V; ++v)
+        if (used[v]) {
+            toSub[v] = int(r.toFull.size());
+            r.toFull.push_back(int(v));
+        }
     if (r.elements.empty())
         throw Error("brain region: no element of the brain lies within " + std::to_string(radiusMm) + " mm of the opening");
     r.mesh.positions.reserve(r.toFull.size());
@@ -119,6 +116,7 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     TetMesh scratch; // the brain's topology, built once for both uses
     const TetMesh& b = withTopology(brain, scratch);
     m_region = makeRegion(b, openingCentre, params.regionRadiusMm, skullBaseVertices(b, params.baseFraction));
+    m_wholeNumbering = m_region.sharesBrainNumbering(brain.vertexCount());
     fem::FemOptions o;
     o.stress.model = fem::MaterialModel::NeoHookean;
     o.dampingAlpha = params.dampingAlpha;
@@ -263,6 +261,18 @@ void BrainSimulator::positions(std::vector<glm::vec3>& out) const {
 
 std::vector<glm::vec3> BrainSimulator::regionDisplacements() const { return m_solver->displacementsMm(); }
 
+bool Region::sharesBrainNumbering(std::size_t brainVertices) const {
+    if (toFull.size() != brainVertices) return false;
+    for (std::size_t i = 0; i < toFull.size(); ++i)
+        if (toFull[i] != int(i)) return false;
+    return true;
+}
+
+BrainSimulator::DisplacementView BrainSimulator::displacementBuffer() const {
+    if (!m_wholeNumbering) return {};
+    return {m_solver->displacementBuffer(), m_solver->backend().displacementBufferOnDevice()};
+}
+
 void LocalContactModel::update(const BrainStatus& s) {
     const double f1 = glm::length(s.force);
     if (m_have && f1 > 1e-6 && glm::length(m_last.force) > 1e-6) {
@@ -368,7 +378,7 @@ void BrainThread::run() {
         m_rollbacks.store(m_sim->solver().guardRollbacks());
         m_tightenings.store(m_sim->solver().guardTightenings());
         const auto after = clock::now();
-        if (after - lastPositions > std::chrono::milliseconds(15)) {
+        if (m_publishPositions.load(std::memory_order_relaxed) && after - lastPositions > std::chrono::milliseconds(15)) {
             std::vector<glm::vec3> pos;
             m_sim->positions(pos);
             std::lock_guard<std::mutex> lock(m_posMutex);

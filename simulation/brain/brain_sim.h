@@ -70,6 +70,8 @@ struct Region {
     std::vector<int> fixed;          ///< region vertices held (shared with the still brain, or skull base)
     std::vector<glm::ivec3> surface; ///< the brain's outer-surface triangles in the region (region vertices, outward)
     std::vector<int> elements;       ///< brain tets in the region
+    /// Whether region vertex i is brain vertex i for every vertex (the whole brain).
+    bool sharesBrainNumbering(std::size_t brainVertices) const;
 };
 
 /// Outer-surface vertices of `brain` in the lowest `fraction` of its height (patient z).
@@ -114,9 +116,19 @@ class BrainSimulator {
     int brainElements() const { return int(m_brainTets); }
     double timeStep() const { return double(m_solver->timeStep()); }
     const BrainParams& params() const { return m_p; }
+    /// The FEM's own displacement buffer (m, one dvec3 per brain vertex) where the region is the
+    /// whole brain in its own numbering, for a renderer to read without a copy (a device pointer
+    /// on the CUDA backend); null otherwise. Valid while the simulator lives; written by whoever
+    /// steps it (a reader may see a batch half done: drawing, not physics).
+    struct DisplacementView {
+        const glm::dvec3* u = nullptr;
+        bool onDevice = false;
+    };
+    DisplacementView displacementBuffer() const;
 
   private:
     void updateContact();
+    bool m_wholeNumbering = false;
     BrainParams m_p;
     Region m_region;
     std::vector<glm::vec3> m_rest; ///< the brain's rest positions
@@ -184,6 +196,9 @@ class BrainThread : public drill::BrainCoupling {
     std::string failure() const override;
     /// UI thread: the newest positions of the whole brain (false when nothing new).
     bool latestPositions(std::vector<glm::vec3>& out);
+    /// Whether the FEM thread copies the positions out every 15 ms for latestPositions() (off
+    /// when a renderer reads the FEM's buffer itself).
+    void setPublishPositions(bool on) { m_publishPositions.store(on); }
     /// FEM progress: simulated seconds per wall second over the last second (1 = real time).
     double realTimeFactor() const { return m_rtf.load(); }
     long long steps() const { return m_steps.load(); }
@@ -200,7 +215,7 @@ class BrainThread : public drill::BrainCoupling {
     void run();
     std::unique_ptr<BrainSimulator> m_sim;
     std::thread m_thread;
-    std::atomic<bool> m_stop{false}, m_running{false}, m_failed{false};
+    std::atomic<bool> m_stop{false}, m_running{false}, m_failed{false}, m_publishPositions{true};
     haptics::TripleBuffer<ToolSphere> m_toolIn;
     haptics::TripleBuffer<BrainStatus> m_statusOut;
     LocalContactModel m_model;      // haptic thread only

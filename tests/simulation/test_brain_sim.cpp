@@ -396,3 +396,28 @@ TEST(BrainRegionChoice, TheWholeBrainWhereItFitsElseTheLargestRegionThatDoesAndI
     EXPECT_EQ(a.radiusMm, 35.0) << "at least as far off as the nearest smaller radius measured";
     EXPECT_FALSE(regionAccuracy(10.0, a));
 }
+
+TEST(BrainRegion, TheWholeBrainKeepsItsNumberingSoARendererCanReadTheFemsBuffer) {
+    // Pass: stepped whole, the region is the brain in its own vertex numbering and the simulator
+    // hands out the FEM's displacement buffer (host memory on the CPU backend), which after a
+    // push is the deformation positions() reports for every vertex; a region hands out none.
+    const TetMesh m = slab();
+    BrainSimulator whole(m, glm::dvec3(30, 30, 30), cpuParams(0.0));
+    EXPECT_TRUE(whole.region().sharesBrainNumbering(m.vertexCount()));
+    hold(whole, pressed(3.0), 0.05);
+    const BrainSimulator::DisplacementView v = whole.displacementBuffer();
+    ASSERT_NE(v.u, nullptr);
+    EXPECT_FALSE(v.onDevice);
+    std::vector<glm::vec3> pos;
+    whole.positions(pos);
+    double moved = 0;
+    for (std::size_t i = 0; i < m.vertexCount(); ++i) {
+        const glm::vec3 fromBuffer = m.positions[i] + glm::vec3(v.u[i] * 1e3);
+        ASSERT_LT(glm::length(fromBuffer - pos[i]), 1e-4f) << "vertex " << i;
+        moved = std::max(moved, double(glm::length(pos[i] - m.positions[i])));
+    }
+    EXPECT_GT(moved, 2.0);
+    BrainSimulator region(m, glm::dvec3(30, 30, 30), cpuParams(15.0));
+    EXPECT_FALSE(region.region().sharesBrainNumbering(m.vertexCount()));
+    EXPECT_EQ(region.displacementBuffer().u, nullptr);
+}

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "viewer/core/brain_layer.h"
 
+#include <string>
+
 #include <algorithm>
 #include <cmath>
 
@@ -49,7 +51,19 @@ void BrainLayer::setBrain(const TetMesh& mesh, const Image& mri) {
     m_renderer->setTransferFunction(mrBrainTransfer());
 }
 
-void BrainLayer::setPositions(const std::vector<glm::vec3>& positions) { m_renderer->setPositions(positions); }
+void BrainLayer::setPositions(const std::vector<glm::vec3>& positions) {
+    m_zeroCopy = false;
+    m_renderer->setPositions(positions);
+}
+
+bool BrainLayer::readDisplacementBuffer(const glm::dvec3* u, bool onDevice) {
+    // The CPU ray caster could read a host buffer too, but the CPU FEM thread writes it while the
+    // frame reads: only the device path, where a half-written batch is a drawing matter.
+    if (!u || !onDevice || std::string(m_renderer->name()) != "cuda") return false;
+    m_renderer->setDisplacementBuffer(u, 1000.0);
+    m_zeroCopy = true;
+    return true;
+}
 
 void BrainLayer::setOccluder(const Image& ct, float isoHu, std::optional<double> keepXAbove) {
     const ImageGeometry& g = ct.geometry();

@@ -40,6 +40,11 @@ class BrainLayer {
     void setBrain(const TetMesh& mesh, const Image& mri);
     /// Deformed positions (LPS mm), one per mesh vertex; the rest positions when never called.
     void setPositions(const std::vector<glm::vec3>& positions);
+    /// Reads the deformation straight from the FEM's displacement buffer (m, one dvec3 per mesh
+    /// vertex) from now on, where the buffer lives where the ray caster runs (a device pointer and
+    /// the CUDA ray caster: no copy through the host per frame). False (nothing changes) otherwise.
+    bool readDisplacementBuffer(const glm::dvec3* u, bool onDevice);
+    bool readsDisplacementBuffer() const { return m_zeroCopy; }
     /// The skull that hides the brain: CT voxels ≥ `isoHu` where patient x ≥ `keepXAbove`
     /// (the VTK volume is cut away below it). Without an occluder only VTK's z-buffer hides.
     void setOccluder(const Image& ct, float isoHu, std::optional<double> keepXAbove);
@@ -67,6 +72,7 @@ class BrainLayer {
     bool m_haveOccluder = false;
     float m_occluderIso = 250.0f;
     tetray::Image m_frame;
+    bool m_zeroCopy = false; ///< the renderer reads the FEM's device buffer
     vtkRenderer* m_attached = nullptr;
     unsigned long m_observer = 0;
 };
