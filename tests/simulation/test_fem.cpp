@@ -741,18 +741,28 @@ TEST(TledGuards, ASparseBoundaryUpdateStepsAsTheWholeArraysDo) {
     EXPECT_GT(moved, 4e-4) << "the top moved";
 }
 
+namespace {
+/// The brain's solver settings (damping, static and dynamic mass scaling, guards every 10 ms) on
+/// `mesh` with its bottom fixed.
+std::unique_ptr<TledSolver> brainLikeBlock(const TetMesh& mesh) {
+    FemOptions o = damped(MaterialModel::NeoHookean, 150.0f);
+    o.massScaledStep = 4e-4f;
+    o.dynamicMassScaling = true;
+    o.guardIntervalS = 0.01;
+    auto s = std::make_unique<TledSolver>(mesh, std::vector<Tissue>{Tissue{}}, o);
+    s->fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    return s;
+}
+} // namespace
+
 TEST(TledGuards, TheBatchReadBackIsTheReactionForceTheLargestDisplacementAndTheSurface) {
     // Pass: on a compressed block (dynamic mass scaling on), the backend's batch read-back gives
     // the host reaction force of the held top within 1e-5, the largest displacement of the whole
     // read-back, the gathered nodes' displacements exactly, and masses in use whose extra over the
     // model's is the dynamic scaling's reported fraction of the body.
     const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
-    FemOptions o = damped(MaterialModel::NeoHookean, 150.0f);
-    o.massScaledStep = 4e-4f;
-    o.dynamicMassScaling = true;
-    o.guardIntervalS = 0.01;
-    TledSolver s(mesh, {Tissue{}}, o);
-    s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    const auto solver = brainLikeBlock(mesh);
+    TledSolver& s = *solver;
     const std::vector<int> top = nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; });
     for (int i = 1; i <= 60; ++i) { // 0.1 mm a batch (the brain's tool moves its nodes at most this fast)
         for (int n : top) s.prescribe(n, mesh.positions[std::size_t(n)] - glm::vec3(0, 0, 0.1f * float(i)));
@@ -790,12 +800,8 @@ TEST(TledExtremes, AnInstantPushThatFlingsANodeAwayIsRefusedNotAccepted) {
     // energy limit grows with the huge energy the sudden move itself puts in, so the energy check
     // could not see it). What it does keep is still no physical answer to such a push.
     const TetMesh mesh = makeBoxMesh(4, 4, 4, glm::vec3(10));
-    FemOptions o = damped(MaterialModel::NeoHookean, 150.0f);
-    o.massScaledStep = 4e-4f;
-    o.dynamicMassScaling = true;
-    o.guardIntervalS = 0.01;
-    TledSolver s(mesh, {Tissue{}}, o);
-    s.fixNodes(nodesWhere(mesh, [](glm::vec3 p) { return p.z < 1e-3f; }));
+    const auto solver = brainLikeBlock(mesh);
+    TledSolver& s = *solver;
     for (int n : nodesWhere(mesh, [](glm::vec3 p) { return p.z > 10 - 1e-3f; }))
         s.prescribe(n, mesh.positions[std::size_t(n)] - glm::vec3(0, 0, 6.5f));
     bool refused = false;
