@@ -1,0 +1,50 @@
+#!/bin/bash
+# The GPU machine's driver for the device tool: builds the core trees (HEAD, and the older trees
+# under .gpu/ for same-call comparisons) and runs the GPU tests and benchmarks. Phases run in the
+# order given; outputs go to $OUT (log.txt, tests.txt, integrated.txt, crossover.txt, risk.txt, study.*).
+#   DEADLINE=secs bash scripts/gpu/run.sh buildall test integrated crossover risk study fem
+# (prepare .gpu/ here first with scripts/gpu/prepare; the device run carries [".gpu"])
+# Needs .gpu/glm, .gpu/googletest; the older trees .gpu/tree-3226256 and .gpu/tree-3e9f849 for
+# buildall/buildmin/integrated;
+# .gpu/scene (bench integrated --export) and .gpu/risk (bench risk-map --export) for those phases.
+set -u
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+ROOT=$PWD; G=$ROOT/.gpu; START=$(date +%s); DEADLINE=${DEADLINE:-560}
+log() { echo "[$(( $(date +%s) - START ))s] $*" | tee -a "$OUT/log.txt"; }
+left() { echo $(( DEADLINE - ($(date +%s) - START) )); }
+tmo() { local l; l=$(left); [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; timeout "$l" "$@"; }
+cfg() { # src build
+  cmake -S "$1" -B "$2" -G Ninja -DTREPHINE_CORE_ONLY=ON -DCMAKE_BUILD_TYPE=Release -DTREPHINE_BUILD_BENCH=ON \
+    -DGLM_INCLUDE_DIR=$G -DTREPHINE_GTEST_SOURCE_DIR=$G/googletest -DCMAKE_CUDA_ARCHITECTURES=90 > "$OUT/cfg_$(basename $2).txt" 2>&1
+}
+nvidia-smi --query-gpu=name,memory.total,clocks.max.sm --format=csv | tee -a "$OUT/log.txt"
+for ph in "$@"; do
+  log "phase $ph"
+  case $ph in
+    build) cfg "$ROOT" /tmp/b && tmo cmake --build /tmp/b -j16 > "$OUT/build.txt" 2>&1; log "build rc=$?"; tail -3 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
+    buildall) cfg "$ROOT" /tmp/b; cfg "$G/tree-3226256" /tmp/bo; cfg "$G/tree-3e9f849" /tmp/bp
+      ( tmo cmake --build /tmp/b -j8 > "$OUT/build.txt" 2>&1; echo "new rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/bo -j4 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; echo "old rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/bp -j4 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev rc=$?" >> "$OUT/log.txt" ) &
+      wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
+    buildmin) cfg "$ROOT" /tmp/b; cfg "$G/tree-3226256" /tmp/bo; cfg "$G/tree-3e9f849" /tmp/bp
+      ( tmo cmake --build /tmp/b -j8 --target bench_integrated_core bench_tetray bench_risk_map test_simulation_fem_cuda test_viewer_tetray_cuda test_planning_risk_cuda > "$OUT/build.txt" 2>&1; echo "new rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/bo -j4 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; echo "old rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/bp -j4 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev rc=$?" >> "$OUT/log.txt" ) &
+      wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
+    buildnew) cfg "$ROOT" /tmp/b && tmo cmake --build /tmp/b -j16 --target bench_integrated_core test_simulation_fem_cuda > "$OUT/build.txt" 2>&1; log "buildnew rc=$?"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
+    buildold) cfg "$G/tree-3226256" /tmp/bo && tmo cmake --build /tmp/bo -j16 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; log "buildold rc=$?"; tail -3 "$OUT/buildold.txt" | tee -a "$OUT/log.txt";;
+    test) tmo ctest --test-dir /tmp/b -L gpu --output-on-failure > "$OUT/tests.txt" 2>&1; log "gpu tests rc=$?"; tail -5 "$OUT/tests.txt" | tee -a "$OUT/log.txt";;
+    alltests) tmo ctest --test-dir /tmp/b -j16 --output-on-failure > "$OUT/alltests.txt" 2>&1; log "all core tests rc=$?"; tail -5 "$OUT/alltests.txt" | tee -a "$OUT/log.txt";;
+    study) tmo /tmp/b/bench/bench_tetray --svg "$OUT/study.svg" --csv "$OUT/study.csv" > "$OUT/study.txt" 2>&1; log "study rc=$?"; tail -3 "$OUT/study.txt" | tee -a "$OUT/log.txt";;
+    crossover) S=""; [ -d "$G/scene" ] && S="--scene $G/scene"
+      tmo /tmp/b/bench/bench_tetray --crossover --crossover-volumes 181,256,512 $S --csv "$OUT/crossover.csv" > "$OUT/crossover.txt" 2>&1; log "crossover rc=$?"; tail -3 "$OUT/crossover.txt" | tee -a "$OUT/log.txt";;
+    fem) tmo /tmp/b/bench/bench_fem --quick > "$OUT/fem.txt" 2>&1; log "fem rc=$?"; tail -3 "$OUT/fem.txt" | tee -a "$OUT/log.txt";;
+    integrated) for t in b:new bp:tree-3e9f849 bo:tree-3226256; do d=${t%%:*}; n=${t#*:}; echo "== $n"
+        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; tmo /tmp/$d/bench/bench_integrated_core "$G/scene" --seconds ${ISECONDS:-3} $A; else echo "(not built)"; fi
+      done > "$OUT/integrated.txt" 2>&1; log "integrated rc=$?"; grep -i "^== \|summary\|zero-copy\|chosen" "$OUT/integrated.txt" | tee -a "$OUT/log.txt";;
+    risk) tmo /tmp/b/bench/bench_risk_map "$G/risk" > "$OUT/risk.txt" 2>&1; log "risk rc=$?"; tail -6 "$OUT/risk.txt" | tee -a "$OUT/log.txt";;
+    *) log "unknown phase $ph";;
+  esac
+done
+log "end"
