@@ -348,8 +348,8 @@ void SimulationWidget::frame() {
             layer->attach(m_view->renderer());
             // On a GPU with the whole brain stepped, the ray caster reads the FEM's device buffer
             // (no positions through the host each frame); else the positions the FEM publishes.
-            const auto buffer = m_session->brainDisplacementBuffer(false);
-            if (layer->readDisplacementBuffer(buffer.u, buffer.onDevice)) m_session->brainDisplacementBuffer(true);
+            const auto buffer = m_session->brainDisplacementBuffer();
+            if (layer->readDisplacementBuffer(buffer.u, buffer.onDevice)) m_session->stopPublishingBrainPositions();
             m_brainLayer = std::move(layer);
         } catch (const std::exception& e) {
             m_brainMessage = QString("The brain cannot be drawn: %1").arg(e.what());

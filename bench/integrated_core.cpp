@@ -352,10 +352,10 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         // brain on a GPU), else the positions the FEM thread publishes.
         bool zeroCopy = false;
         if (withRender) {
-            const auto buf = ses.brainDisplacementBuffer(false);
+            const auto buf = ses.brainDisplacementBuffer();
             if (buf.u && buf.onDevice && std::string(ren->name()) == "cuda") {
                 ren->setDisplacementBuffer(buf.u, 1000.0);
-                ses.brainDisplacementBuffer(true);
+                ses.stopPublishingBrainPositions();
                 zeroCopy = true;
             }
         }

@@ -296,11 +296,12 @@ void SimulationSession::detachBrain() {
     m_brainSync.reset();
 }
 
-brainsim::BrainSimulator::DisplacementView SimulationSession::brainDisplacementBuffer(bool readByRenderer) {
-    if (!m_brainThread) return {};
-    const brainsim::BrainSimulator::DisplacementView v = m_brainThread->simulator().displacementBuffer();
-    if (v.u && readByRenderer) m_brainThread->setPublishPositions(false);
-    return v;
+brainsim::BrainSimulator::DisplacementView SimulationSession::brainDisplacementBuffer() {
+    return m_brainThread ? m_brainThread->simulator().displacementBuffer() : brainsim::BrainSimulator::DisplacementView{};
+}
+
+void SimulationSession::stopPublishingBrainPositions() {
+    if (m_brainThread) m_brainThread->setPublishPositions(false);
 }
 
 brainsim::BrainSimulator* SimulationSession::brainSimulator() {

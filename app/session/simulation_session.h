@@ -154,8 +154,10 @@ class SimulationSession {
     const std::vector<glm::vec3>& brainPositions() const { return m_brainPositions; }
     /// The brain FEM's displacement buffer for a renderer that reads it without a copy (live
     /// sessions, the whole brain stepped; see BrainSimulator::displacementBuffer); empty otherwise.
-    /// `readByRenderer` true: the FEM thread stops copying positions out for brainPositions().
-    brainsim::BrainSimulator::DisplacementView brainDisplacementBuffer(bool readByRenderer);
+    brainsim::BrainSimulator::DisplacementView brainDisplacementBuffer();
+    /// A renderer reads brainDisplacementBuffer(): the FEM thread stops copying positions out for
+    /// brainPositions().
+    void stopPublishingBrainPositions();
     /// Replays: the positions as the FEM has them now.
     const std::vector<glm::vec3>& brainPositionsNow();
     /// For people: "opening the brain…", "the brain is open to touch: …", why it cannot be.

@@ -209,7 +209,7 @@ class CpuBackend final : public FemBackend {
         double kinetic = 0, strain = 0, maxU2 = 0;
         int nonFinite = 0, inverted = 0;
         float crit = 3.0e38f, scaled = 3.0e38f;
-        if (q.keepElementSteps) elementSteps.assign(std::size_t(E), 3.0e38f);
+        if (q.keepElementSteps) elementSteps.resize(std::size_t(E)); // every entry written below
 #pragma omp parallel for reduction(+ : kinetic, nonFinite) reduction(max : maxU2) schedule(static)
         for (std::int64_t ii = 0; ii < N; ++ii) {
             const auto n = std::size_t(ii);

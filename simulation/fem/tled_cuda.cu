@@ -311,7 +311,7 @@ class CudaBackend final : public FemBackend {
     void gatherDisplacements(const std::vector<int>& nodes, std::vector<glm::dvec3>& out) override {
         out.resize(nodes.size());
         if (nodes.empty()) return;
-        m_gatherNodes.upload(nodes, m_stream);
+        uploadIfChanged(m_gatherNodes, m_gatherList, nodes); // the surface: the same list every batch
         m_gathered.allocate(nodes.size());
         constexpr int B = 128;
         const int n = int(nodes.size());
@@ -323,7 +323,7 @@ class CudaBackend final : public FemBackend {
         constexpr int B = 128;
         initSums<<<1, 1, 0, m_stream>>>(m_sums);
         if (!nodes.empty()) {
-            m_heldNodes.upload(nodes, m_stream);
+            uploadIfChanged(m_heldNodes, m_heldList, nodes); // held nodes change only as the tool moves
             const int n = int(nodes.size());
             reactionKernel<<<(n + B - 1) / B, B, 0, m_stream>>>(d, m_opt.stress, m_heldNodes.ptr, n, m_sums);
         }
@@ -386,6 +386,12 @@ class CudaBackend final : public FemBackend {
         TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
         TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
         return *m_hostSums;
+    }
+    /// A node list for a per-batch kernel, uploaded only when it differs from the last one.
+    void uploadIfChanged(DeviceBuffer<int>& device, std::vector<int>& last, const std::vector<int>& nodes) {
+        if (nodes == last && device.count == nodes.size()) return;
+        device.upload(nodes, m_stream);
+        last = nodes;
     }
     void copyState(const glm::dvec3* u, const glm::dvec3* aux, glm::dvec3* toU, glm::dvec3* toAux) {
         const std::size_t bytes = m_model->restPositions.size() * sizeof(glm::dvec3);
@@ -471,6 +477,7 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<glm::dvec3> m_snapU[2], m_snapAux[2], m_gathered;
     DeviceBuffer<BoundaryEntry> m_entries;
     DeviceBuffer<int> m_gatherNodes, m_heldNodes;
+    std::vector<int> m_gatherList, m_heldList; ///< what those hold
     DeviceSums* m_sums = nullptr;
     DeviceSums* m_hostSums = nullptr;
 };

@@ -104,7 +104,9 @@ TEST(TledCuda, DeviceGuardsReadBackAndSparseBoundaryAreTheCpuBackends) {
     // the same sparse boundary update then 100 steps agree within 1e-9 m.
     if (!cudaBackendAvailable())
         GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none (CI machines have none): it compares the CUDA "
-                        "backend's device reductions with the CPU backend's passes; run it on the GPU machine (ctest -L gpu)";
+                        "backend's device reductions with the CPU backend's passes. The CPU passes themselves are "
+                        "checked here by TledGuards.* (analytic compression, sparse boundary, batch read-back); "
+                        "run this one on the GPU machine (ctest -L gpu, scripts/gpu/run.sh)";
     const TetMesh mesh = makeBoxMesh(12, 10, 8, glm::vec3(60, 50, 40));
     FemOptions o;
     o.stress.model = MaterialModel::NeoHookean;
