@@ -47,7 +47,7 @@ target_link_libraries(test_simulation_brain PRIVATE trephine_brain_sim GTest::gt
 gtest_discover_tests(test_simulation_brain DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 
 # The session layer (app/session/): the whole session on a synthetic head, no display or case.
-add_executable(test_session session/test_session.cpp)
+add_executable(test_session session/test_session.cpp session/test_quality_governor.cpp)
 target_link_libraries(test_session PRIVATE trephine_session trephine_devices GTest::gtest_main)
 gtest_discover_tests(test_session DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 

@@ -1,0 +1,283 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "app/session/quality_governor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+
+#include "simulation/common/error.h"
+
+namespace trephine::session {
+
+void validate(const TradeTable& t) {
+    if (t.component.empty()) throw Error("trade table: no component name");
+    if (t.points.empty()) throw Error("trade table " + t.component + ": no settings");
+    if (!(t.pixels > 0) || !std::isfinite(t.pixels))
+        throw Error("trade table " + t.component + ": pixel count " + std::to_string(t.pixels) + " is not a positive number");
+    for (std::size_t i = 0; i < t.points.size(); ++i) {
+        const TradePoint& p = t.points[i];
+        const std::string where = "trade table " + t.component + ", setting " + std::to_string(i) +
+                                  (p.label.empty() ? std::string() : " (" + p.label + ")");
+        if (!std::isfinite(p.costMs) || p.costMs < 0) throw Error(where + ": cost " + std::to_string(p.costMs) + " ms is not a finite non-negative time");
+        if (std::isnan(p.errorDb)) throw Error(where + ": error is not a number");
+    }
+}
+
+std::vector<int> paretoFront(const TradeTable& t) {
+    std::vector<int> order(t.points.size());
+    std::iota(order.begin(), order.end(), 0);
+    const auto db = [&](int i) { return std::min(t.points[std::size_t(i)].errorDb, t.convergedDb); };
+    // Cost ascending; at equal cost the more accurate first (it dominates the others).
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+        const double ca = t.points[std::size_t(a)].costMs, cb = t.points[std::size_t(b)].costMs;
+        return ca != cb ? ca < cb : db(a) > db(b);
+    });
+    std::vector<int> front;
+    double best = -std::numeric_limits<double>::infinity();
+    for (int i : order)
+        if (db(i) > best) { // strictly better than everything cheaper: on the front
+            front.push_back(i);
+            best = db(i);
+        }
+    return front;
+}
+
+double mixPsnr(const std::vector<double>& db, const std::vector<double>& weights) {
+    double w = 0, mse = 0;
+    for (std::size_t i = 0; i < db.size(); ++i) {
+        const double wi = i < weights.size() ? weights[i] : 1.0;
+        if (wi <= 0) continue;
+        w += wi;
+        mse += wi * std::pow(10.0, -db[i] / 10.0);
+    }
+    if (w <= 0) return std::numeric_limits<double>::infinity();
+    return -10.0 * std::log10(mse / w);
+}
+
+void QualityGovernor::setTables(std::vector<TradeTable> tables) {
+    for (const TradeTable& t : tables) validate(t);
+    for (std::size_t i = 0; i < tables.size(); ++i)
+        for (std::size_t j = i + 1; j < tables.size(); ++j)
+            if (tables[i].component == tables[j].component) throw Error("trade tables: component " + tables[i].component + " given twice");
+    m_tables = std::move(tables);
+    m_fronts.clear();
+    for (const TradeTable& t : m_tables) m_fronts.push_back(paretoFront(t));
+    m_current.clear();
+    m_currentComponents.clear();
+}
+
+const TradeTable* QualityGovernor::table(const std::string& component) const {
+    for (const TradeTable& t : m_tables)
+        if (t.component == component) return &t;
+    return nullptr;
+}
+
+void QualityGovernor::setBudgetMs(double ms) {
+    if (!(ms > 0)) throw Error("quality budget " + std::to_string(ms) + " ms: must be a positive time (or best still image)");
+    m_budgetMs = ms;
+}
+
+void QualityGovernor::setSpeedAccuracy(double s) {
+    if (!(s >= 0 && s <= 1)) throw Error("speed/accuracy " + std::to_string(s) + ": must lie in [0, 1]");
+    m_speedAccuracy = s;
+}
+
+namespace {
+struct Resolved {
+    std::vector<int> table;       // per demand: index into tables (−1: none)
+    std::vector<double> pixScale; // per demand: demanded pixels / table pixels
+};
+} // namespace
+
+double QualityGovernor::predictedMs(const std::vector<ComponentDemand>& demands, const std::vector<int>& point) const {
+    double ms = 0;
+    for (std::size_t d = 0; d < demands.size(); ++d) {
+        const TradeTable* t = table(demands[d].component);
+        if (!t || point[d] < 0) continue;
+        const double px = demands[d].pixels > 0 ? demands[d].pixels / t->pixels : 1.0;
+        ms += t->points[std::size_t(point[d])].costMs * px;
+    }
+    return ms * m_scale;
+}
+
+GovernorChoice QualityGovernor::chooseFor(const std::vector<ComponentDemand>& demands, double budgetMs) const {
+    GovernorChoice c;
+    c.budgetMs = budgetMs;
+    const std::size_t n = demands.size();
+    c.point.assign(n, -1);
+    for (const ComponentDemand& d : demands) c.component.push_back(d.component);
+    // Each demand's front, with its costs (scaled to the demanded pixels and by the feedback) and errors.
+    std::vector<std::vector<int>> fronts(n);
+    std::vector<std::vector<double>> cost(n), db(n);
+    std::vector<double> weights(n, 0.0);
+    std::vector<std::string> missing;
+    for (std::size_t d = 0; d < n; ++d) {
+        const TradeTable* t = table(demands[d].component);
+        if (!t) {
+            missing.push_back(demands[d].component);
+            continue;
+        }
+        const std::size_t ti = std::size_t(t - m_tables.data());
+        const double px = demands[d].pixels > 0 ? demands[d].pixels / t->pixels : 1.0;
+        for (int i : m_fronts[ti]) {
+            fronts[d].push_back(i);
+            cost[d].push_back(t->points[std::size_t(i)].costMs * px * m_scale);
+            db[d].push_back(std::min(t->points[std::size_t(i)].errorDb, t->convergedDb));
+        }
+        weights[d] = demands[d].weight;
+    }
+    // Exhaustive over the product of the fronts, pruned by cost (fronts are a few to a few tens
+    // of points, a frame has one to three components). Track the best fitting and the cheapest.
+    std::vector<std::size_t> k(n, 0), bestK(n, 0);
+    double bestDb = -std::numeric_limits<double>::infinity(), bestCost = std::numeric_limits<double>::infinity();
+    bool found = false;
+    std::vector<double> mixDb(n, 0.0);
+    const auto visit = [&](auto&& self, std::size_t d, double sum) -> void {
+        if (sum > budgetMs) return; // costs are non-negative: nothing deeper fits
+        if (d == n) {
+            for (std::size_t e = 0; e < n; ++e) mixDb[e] = fronts[e].empty() ? 0.0 : db[e][k[e]];
+            std::vector<double> w = weights;
+            for (std::size_t e = 0; e < n; ++e)
+                if (fronts[e].empty()) w[e] = 0;
+            const double m = mixPsnr(mixDb, w);
+            if (!found || m > bestDb + 1e-9 || (std::abs(m - bestDb) <= 1e-9 && sum < bestCost)) {
+                found = true;
+                bestDb = m;
+                bestCost = sum;
+                bestK = k;
+            }
+            return;
+        }
+        if (fronts[d].empty()) return self(self, d + 1, sum);
+        for (k[d] = 0; k[d] < fronts[d].size(); ++k[d]) {
+            if (sum + cost[d][k[d]] > budgetMs) break; // the front is by cost ascending
+            self(self, d + 1, sum + cost[d][k[d]]);
+        }
+        k[d] = 0;
+    };
+    visit(visit, 0, 0.0);
+    if (!found) { // nothing fits: the cheapest of each
+        std::fill(bestK.begin(), bestK.end(), 0);
+        c.fits = false;
+    }
+    c.predictedMs = 0;
+    std::vector<double> chosenDb(n, 0.0), w = weights;
+    bool converged = true;
+    for (std::size_t d = 0; d < n; ++d) {
+        if (fronts[d].empty()) {
+            w[d] = 0;
+            continue;
+        }
+        c.point[d] = fronts[d][bestK[d]];
+        c.predictedMs += cost[d][bestK[d]];
+        chosenDb[d] = db[d][bestK[d]];
+        if (bestK[d] + 1 != fronts[d].size()) converged = false;
+    }
+    c.predictedDb = mixPsnr(chosenDb, w);
+    c.converged = converged;
+    std::ostringstream note;
+    char buf[160];
+    if (!c.fits) {
+        std::snprintf(buf, sizeof buf, "no setting meets %.1f ms: the cheapest needs %.1f ms", budgetMs, c.predictedMs);
+        note << buf;
+    } else if (c.converged && std::isfinite(budgetMs)) {
+        std::snprintf(buf, sizeof buf, "the most accurate setting fits (%.1f of %.1f ms)", c.predictedMs, budgetMs);
+        note << buf;
+    }
+    for (const std::string& m : missing) note << (note.tellp() > 0 ? "; " : "") << "no trade table for " << m;
+    c.note = note.str();
+    return c;
+}
+
+double QualityGovernor::effectiveBudget(const std::vector<ComponentDemand>& demands) const {
+    if (!std::isfinite(m_budgetMs)) return m_budgetMs;
+    std::vector<int> cheapest(demands.size(), -1);
+    for (std::size_t d = 0; d < demands.size(); ++d)
+        if (const TradeTable* t = table(demands[d].component)) cheapest[d] = m_fronts[std::size_t(t - m_tables.data())].front();
+    const double lo = predictedMs(demands, cheapest);
+    if (m_budgetMs <= lo) return m_budgetMs;
+    return lo + m_speedAccuracy * (m_budgetMs - lo);
+}
+
+GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands) {
+    double budget = effectiveBudget(demands);
+    const bool refining = m_still >= m_stillDelayS;
+    if (refining && std::isfinite(budget)) budget *= std::pow(2.0, std::min(60, ++m_stillFrames));
+    GovernorChoice best = chooseFor(demands, budget);
+    best.budgetMs = budget;
+    std::vector<std::string> comps;
+    for (const ComponentDemand& d : demands) comps.push_back(d.component);
+    if (!refining && comps == m_currentComponents && m_current.size() == demands.size() && m_current != best.point) {
+        // Hysteresis: a step up that would use nearly all of the budget waits while the current
+        // setting still fits; a step down (the current no longer fits) is taken at once.
+        const double currentMs = predictedMs(demands, m_current);
+        if (currentMs <= budget && best.predictedMs > currentMs && best.predictedMs > (1.0 - m_hysteresis) * budget) {
+            GovernorChoice keep = best;
+            keep.point = m_current;
+            keep.predictedMs = currentMs;
+            std::vector<double> dbs, ws;
+            bool converged = true;
+            for (std::size_t d = 0; d < demands.size(); ++d) {
+                const TradeTable* t = table(demands[d].component);
+                if (!t || m_current[d] < 0) continue;
+                dbs.push_back(std::min(t->points[std::size_t(m_current[d])].errorDb, t->convergedDb));
+                ws.push_back(demands[d].weight);
+                const auto& f = m_fronts[std::size_t(t - m_tables.data())];
+                if (f.back() != m_current[d]) converged = false;
+            }
+            keep.predictedDb = mixPsnr(dbs, ws);
+            keep.converged = converged;
+            keep.fits = true;
+            best = keep;
+        }
+    }
+    m_current = best.point;
+    m_currentComponents = comps;
+    return best;
+}
+
+void QualityGovernor::observeFrame(const GovernorChoice& ran, double measuredMs) {
+    if (!(measuredMs > 0) || !std::isfinite(measuredMs) || !(ran.predictedMs > 0)) return;
+    const double raw = ran.predictedMs / m_scale; // the tables' prediction before the feedback
+    double ratio = measuredMs / raw;
+    ratio = std::clamp(ratio, m_scale / 4.0, m_scale * 4.0);
+    m_scale = std::max(0.05, std::exp((1.0 - m_gain) * std::log(m_scale) + m_gain * std::log(ratio)));
+}
+
+void QualityGovernor::interacted() {
+    m_still = 0;
+    m_stillFrames = 0;
+}
+
+void QualityGovernor::stillFor(double seconds) {
+    if (seconds < m_still) m_stillFrames = 0;
+    m_still = seconds;
+}
+
+std::string GovernorChoice::summary(const std::vector<TradeTable>& tables) const {
+    std::ostringstream s;
+    for (std::size_t d = 0; d < point.size(); ++d) {
+        if (d) s << " + ";
+        s << component[d] << ": ";
+        const TradeTable* t = nullptr;
+        for (const TradeTable& x : tables)
+            if (x.component == component[d]) t = &x;
+        if (!t || point[d] < 0) s << "(no table)";
+        else s << t->points[std::size_t(point[d])].label;
+    }
+    char buf[128];
+    std::snprintf(buf, sizeof buf, " | %.1f ms predicted, %.1f dB", predictedMs, predictedDb);
+    s << buf;
+    if (std::isfinite(budgetMs)) {
+        std::snprintf(buf, sizeof buf, " (budget %.1f ms)", budgetMs);
+        s << buf;
+    } else {
+        s << " (best still image)";
+    }
+    if (!note.empty()) s << "; " << note;
+    return s.str();
+}
+
+} // namespace trephine::session
