@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/cli.h"
+#include "app/quality_calibration.h"
 #include "app/simulation.h"
 #include "app/training_report.h"
 
@@ -305,7 +306,33 @@ struct RenderArgs {
     std::optional<std::size_t> drill;
     bool noRefine = false;
     std::string renderStyles;
+    std::optional<double> budgetMs; ///< 3D: the quality governor chooses the skull's knobs for this frame time
 };
+
+/// `render --budget-ms`: the governor's choice for the 3D pane's skull at this size, from this
+/// machine's trade tables (calibrated now when there are none or they are unreadable); prints it.
+void chooseRenderQuality(const PatientCase& c, double budgetMs, viewer::RenderOptions& ro) {
+    const MachineKey key = currentMachine();
+    const LoadedTables t = loadTables(key, configFolder(), [&] {
+        std::fprintf(stderr, "calibrating the quality tables of this machine (once; trephine calibrate)\n");
+        CalibrationOptions o;
+        o.progress = stderrProgress();
+        return calibrateSkull(c.ct(), viewer::builtinPreset("CT-Bone"), o);
+    });
+    if (!t.message.empty()) std::fprintf(stderr, "quality: %s\n", t.message.c_str());
+    session::QualityGovernor g;
+    g.setTables(t.tables);
+    const char* comp = skullComponent(ro.volumeMode);
+    const session::GovernorChoice ch = g.chooseFor({{comp, double(ro.width) * ro.height, 1.0}}, budgetMs);
+    std::printf("quality: %s [tables: %s]\n", ch.summary(g.tables()).c_str(), t.origin.c_str());
+    if (ch.point.empty() || ch.point[0] < 0) return;
+    for (const auto& [k, v] : g.table(comp)->points[std::size_t(ch.point[0])].knobs) {
+        if (k == "sample_mm") ro.sampleDistance = v;
+        else if (k == "jitter") ro.jitter = v;
+        else if (k == "refine") ro.refine = v != 0;
+        else if (k == "substep_vox") ro.subStepVoxels = v;
+    }
+}
 
 int runRender(const RenderArgs& a) {
     PatientCase c = PatientCase::open(a.renderCase);
@@ -396,6 +423,11 @@ int runRender(const RenderArgs& a) {
         }
     }
     ro.alongMm = a.alongMm;
+    if (a.budgetMs) {
+        if (a.view != "3d") throw Error("--budget-ms: only the 3d view has quality knobs");
+        if (a.sampleDistance || a.jitter || a.noRefine) throw Error("--budget-ms chooses the sample distance, jitter and refinement: give either it or them");
+        chooseRenderQuality(c, *a.budgetMs, ro);
+    }
     if (!a.renderStyles.empty()) {
         if (a.view != "3d") throw Error("--styles: only the 3d view is rendered with styles");
         stylefx::StyledRenderOptions so;
@@ -440,6 +472,10 @@ void addRenderVerb(CLI::App& app, int& rc) {
     render->add_option("--jitter", a->jitter, "3D CT: ray-start jitter in steps, 0..1 (default 1 for fvr, 0 for iso)");
     render->add_option("--drill", a->drill, "3D: show burr N (0 = the smallest) 4 mm outside the plan's entry, casting its shadow");
     render->add_option("--shadows", a->shadows, "3D: the drill's shadow: off | hard | soft")->check(CLI::IsMember({"off", "hard", "soft"}));
+    render->add_option("--budget-ms", a->budgetMs,
+                       "3D CT: let the quality governor choose the sample distance, jitter and refinement that fit this frame time "
+                       "(ms, from this machine's trade tables: trephine calibrate) and print them")
+        ->check(CLI::PositiveNumber);
     render->add_option("--styles", a->renderStyles, "3D: render the CT with this style library ('default': the built-in one)");
     render->callback([a, &rc] { rc = runRender(*a); });
 }
@@ -701,7 +737,7 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     app.add_option("--unfinished", gui.unfinished, "GUI: a session on the case that did not end: ask (default), resume, set-aside")
         ->check(CLI::IsMember({"ask", "resume", "set-aside"}));
     int rc = -1; // no verb: the GUI
-    for (VerbFamily add : {addCaseVerbs, addMeshVerbs, addInfoVerb, addRenderVerb, addPlanVerbs, addStyleVerbs, addSimVerbs}) add(app, rc);
+    for (VerbFamily add : {addCaseVerbs, addMeshVerbs, addInfoVerb, addRenderVerb, addPlanVerbs, addStyleVerbs, addSimVerbs, addQualityVerbs}) add(app, rc);
     for (const auto& [name, add] : registry()) add(app, rc);
     try {
         app.parse(argc, argv); // the chosen verb's callback runs in here

@@ -90,3 +90,8 @@ trephine_gtest(test_stylefx_document SOURCES stylefx/test_library_document.cpp L
 # Training (app/training/): metrics of scripted sessions with known answers on the synthetic head,
 # scores, the history with unfinished and broken entries, the report page.
 trephine_gtest(test_training SOURCES session/test_training.cpp LIBS trephine_training)
+# The quality governor's tables on disk (no display) and with the real renderer (display, case).
+trephine_gtest(test_app_quality SOURCES app/test_quality.cpp LIBS trephine_app)
+trephine_gtest(test_app_quality_render SOURCES app/test_quality_render.cpp NEEDS_CASE NEEDS_DISPLAY LIBS trephine_app)
+target_compile_definitions(test_app_quality_render PRIVATE TREPHINE_BINARY="$<TARGET_FILE:trephine>")
+add_dependencies(test_app_quality_render trephine)

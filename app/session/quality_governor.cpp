@@ -16,6 +16,8 @@ void validate(const TradeTable& t) {
     if (t.points.empty()) throw Error("trade table " + t.component + ": no settings");
     if (!(t.pixels > 0) || !std::isfinite(t.pixels))
         throw Error("trade table " + t.component + ": pixel count " + std::to_string(t.pixels) + " is not a positive number");
+    if (!std::isfinite(t.fixedMs) || t.fixedMs < 0)
+        throw Error("trade table " + t.component + ": fixed cost " + std::to_string(t.fixedMs) + " ms is not a finite non-negative time");
     for (std::size_t i = 0; i < t.points.size(); ++i) {
         const TradePoint& p = t.points[i];
         const std::string where = "trade table " + t.component + ", setting " + std::to_string(i) +
@@ -84,20 +86,18 @@ void QualityGovernor::setSpeedAccuracy(double s) {
     m_speedAccuracy = s;
 }
 
-namespace {
-struct Resolved {
-    std::vector<int> table;       // per demand: index into tables (−1: none)
-    std::vector<double> pixScale; // per demand: demanded pixels / table pixels
-};
-} // namespace
+double scaledCost(const TradeTable& t, double costMs, double pixels) {
+    if (!(pixels > 0)) return costMs;
+    const double fixed = std::min(t.fixedMs, costMs);
+    return fixed + (costMs - fixed) * pixels / t.pixels;
+}
 
 double QualityGovernor::predictedMs(const std::vector<ComponentDemand>& demands, const std::vector<int>& point) const {
     double ms = 0;
     for (std::size_t d = 0; d < demands.size(); ++d) {
         const TradeTable* t = table(demands[d].component);
         if (!t || point[d] < 0) continue;
-        const double px = demands[d].pixels > 0 ? demands[d].pixels / t->pixels : 1.0;
-        ms += t->points[std::size_t(point[d])].costMs * px;
+        ms += scaledCost(*t, t->points[std::size_t(point[d])].costMs, demands[d].pixels);
     }
     return ms * m_scale;
 }
@@ -120,10 +120,9 @@ GovernorChoice QualityGovernor::chooseFor(const std::vector<ComponentDemand>& de
             continue;
         }
         const std::size_t ti = std::size_t(t - m_tables.data());
-        const double px = demands[d].pixels > 0 ? demands[d].pixels / t->pixels : 1.0;
         for (int i : m_fronts[ti]) {
             fronts[d].push_back(i);
-            cost[d].push_back(t->points[std::size_t(i)].costMs * px * m_scale);
+            cost[d].push_back(scaledCost(*t, t->points[std::size_t(i)].costMs, demands[d].pixels) * m_scale);
             db[d].push_back(std::min(t->points[std::size_t(i)].errorDb, t->convergedDb));
         }
         weights[d] = demands[d].weight;

@@ -35,7 +35,10 @@ struct TradePoint {
 /// The measured trade of one component in one mode (e.g. "skull.iso", "skull.fvr", "brain").
 struct TradeTable {
     std::string component;
-    double pixels = 0;  ///< the pixel count the costs were measured at (costs scale linearly with it)
+    double pixels = 0;  ///< the pixel count the costs were measured at
+    /// The part of every cost that does not grow with the pixels (per-frame overhead, ms): a
+    /// cost at p pixels is predicted as fixedMs + (costMs − fixedMs)·p / pixels.
+    double fixedMs = 0;
     std::string source; ///< "calibrated on <renderer>, <date>" or "shipped defaults"
     std::vector<TradePoint> points;
     /// The error of a setting as good as the reference (dB): an exact match has infinite PSNR,
@@ -130,6 +133,8 @@ class QualityGovernor {
     std::vector<std::string> m_currentComponents;
 };
 
+/// A setting's cost (ms at the table's pixels) at `pixels` (≤ 0: the table's own).
+double scaledCost(const TradeTable& table, double costMs, double pixels);
 /// PSNR (dB) of a frame mixing components of these PSNRs with these pixel weights.
 double mixPsnr(const std::vector<double>& db, const std::vector<double>& weights);
 
