@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/main_window.h"
+#include "app/quality_control.h"
 
 #include "simulation/image/ray_march.h"
 
@@ -169,15 +170,20 @@ void MainWindow::buildMenus() {
     refine->setChecked(true);
     refine->setObjectName("refineAction");
     connect(refine, &QAction::toggled, this, [this](bool on) {
+        m_quality->setEnabled(false); // a fixed choice: the governor steps aside
         m_volumeScene->mapper()->SetRefinement(on);
         m_view3d->requestRender();
     });
     QMenu* steps = viewMenu->addMenu("3D sample &distance");
     for (double mm : {0.25, 0.5, 1.0, 2.0})
         steps->addAction(QString("%1 mm").arg(mm), this, [this, mm] {
+            m_quality->setEnabled(false); // a fixed choice: the governor steps aside
             m_volumeScene->setSampleDistance(mm);
             m_view3d->requestRender();
         });
+
+    // The 3D pane's quality from a frame budget and this machine's measured trade tables.
+    m_quality = new QualityController(m_view3d, m_volumeScene.get(), viewMenu, this);
 
     // Training: each session's report and the trainee's history on the case.
     QMenu* simMenu = menuBar()->addMenu("&Simulation");
@@ -284,7 +290,10 @@ void MainWindow::showSlices(const Image* image, bool ctWindow) {
     }
 }
 
+viewer::RigidVolumeMapper* MainWindow::volumeSceneMapper() const { return m_volumeScene->mapper(); }
+
 void MainWindow::showCt() {
+    if (m_quality) m_quality->setCalibrationImage(m_ct ? &*m_ct : nullptr);
     if (m_designer) m_designer->setPreviewVolume(m_ct ? &*m_ct : nullptr);
     m_volumeScene->setImage(*m_ct, viewer::builtinPreset("CT-Bone"));
     m_volumeScene->resetCamera();

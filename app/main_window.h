@@ -30,6 +30,7 @@ class QAction;
 namespace trephine::viewer {
 class VtkViewWidget;
 class VolumeScene;
+class RigidVolumeMapper;
 class SliceScene;
 class BrainLayer;
 } // namespace trephine::viewer
@@ -42,6 +43,7 @@ namespace trephine::app {
 class ClearancePlot;
 
 class SimulationWidget;
+class QualityController;
 class ReportDialog;
 class HistoryDialog;
 
@@ -67,6 +69,8 @@ class MainWindow : public QMainWindow {
     Mode mode() const;
     QStringList modeNames() const;
     viewer::VtkViewWidget* view3d() const { return m_view3d; }
+    QualityController* quality() const { return m_quality; }
+    viewer::RigidVolumeMapper* volumeSceneMapper() const; ///< the 3D pane's skull mapper (tests)
     viewer::VtkViewWidget* sliceView(int i) const { return m_sliceViews[std::size_t(i)]; }
     const Image* ct() const { return m_ct ? &*m_ct : nullptr; }
     /// The brain of the open case drawn in the 3D pane by the tetrahedral ray caster (MRI under
@@ -180,6 +184,7 @@ class MainWindow : public QMainWindow {
     std::unique_ptr<viewer::VolumeScene> m_volumeScene;
     std::array<std::unique_ptr<viewer::SliceScene>, 3> m_sliceScenes;
     std::optional<Image> m_ct, m_mri;
+    QualityController* m_quality = nullptr;
     std::vector<risk::Structure> m_risk; ///< the case's structures at risk (trajectories red within 3 mm)
     std::unique_ptr<risk::RiskMapper> m_riskMapper; ///< scores m_risk (on the GPU where there is one)
     bool m_riskMapOn = false;

@@ -39,11 +39,14 @@ void applyKnobs(viewer::VolumeScene& scene, const std::map<std::string, double>&
             m->SetJitter(v);
         } else if (name == "refine") {
             m->SetRefinement(v != 0);
+        } else if (name == "image_sample") {
+            if (v < 1 || v > 8) throw Error("quality knob image_sample " + std::to_string(v) + ": must lie in [1, 8]");
+            m->SetImageSampleDistance(float(v));
         } else if (name == "substep_vox") {
             m->SetSubStepping(v > 0);
             if (v > 0) m->SetSubStepVoxels(v);
         } else {
-            throw Error("quality knob " + name + ": unknown (sample_mm, jitter, refine, substep_vox)");
+            throw Error("quality knob " + name + ": unknown (sample_mm, jitter, refine, substep_vox, image_sample)");
         }
     }
 }
@@ -74,20 +77,35 @@ std::string mmLabel(double mm) {
     return b;
 }
 
+std::string isdLabel(double isd) {
+    if (isd == 1) return "";
+    char b[48];
+    std::snprintf(b, sizeof b, ", 1/%.2g resolution", isd);
+    return b;
+}
+
+// FVR: jittered (the pane's default: no woodgrain), step × image sample distance (VTK renders
+// the volume at 1/isd of the pixels and scales it up).
 std::vector<Candidate> fvrCandidates(bool quick) {
     std::vector<Candidate> c;
     const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
+    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5, 2};
     for (double s : steps)
-        for (double j : {0.0, 1.0}) c.push_back({mmLabel(s) + (j > 0 ? ", jittered" : ""), {{"sample_mm", s}, {"jitter", j}}});
+        for (double isd : isds) c.push_back({mmLabel(s) + isdLabel(isd), {{"sample_mm", s}, {"jitter", 1}, {"image_sample", isd}}});
     return c;
 }
 
+// Isosurfaces: refined with sub-steps at each step and image sample distance, and refined alone
+// (cheaper, coarser crossings) at full resolution.
 std::vector<Candidate> isoCandidates(bool quick) {
     std::vector<Candidate> c;
     const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
+    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5, 2};
     for (double s : steps) {
-        c.push_back({mmLabel(s) + " refined, sub-steps 0.5 vox", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0.5}, {"jitter", 0}}});
-        c.push_back({mmLabel(s) + " refined", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0}, {"jitter", 0}}});
+        for (double isd : isds)
+            c.push_back({mmLabel(s) + " refined, sub-steps 0.5 vox" + isdLabel(isd),
+                         {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0.5}, {"jitter", 0}, {"image_sample", isd}}});
+        c.push_back({mmLabel(s) + " refined", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0}, {"jitter", 0}, {"image_sample", 1}}});
     }
     return c;
 }
@@ -164,7 +182,7 @@ std::vector<TradeTable> calibrateSkull(const Image& ct, const viewer::VolumePres
         t.source = src;
         rig.scene->setMode(mode);
         // The converged reference: the finest step, no jitter (refined with sub-steps for isosurfaces).
-        std::map<std::string, double> refKnobs{{"sample_mm", refStep}, {"jitter", 0}};
+        std::map<std::string, double> refKnobs{{"sample_mm", refStep}, {"jitter", 0}, {"image_sample", 1}};
         if (iso) {
             refKnobs["refine"] = 1;
             refKnobs["substep_vox"] = 0.5;
@@ -231,6 +249,13 @@ GovernedPane::~GovernedPane() = default;
 
 viewer::VolumeScene& GovernedPane::scene() { return *m_impl->rig.scene; }
 vtkRenderer* GovernedPane::renderer() { return m_impl->rig.renderer; }
+vtkRenderWindow* GovernedPane::window() { return m_impl->rig.window; }
+
+double GovernedPane::renderOnce() {
+    const auto t0 = std::chrono::steady_clock::now();
+    m_impl->rig.window->Render();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
 
 void GovernedPane::azimuth(double degrees) {
     m_impl->rig.renderer->GetActiveCamera()->Azimuth(degrees);

@@ -19,6 +19,7 @@
 #include "viewer/core/scenes.h"
 
 class vtkRenderer;
+class vtkRenderWindow;
 
 namespace trephine::viewer {
 struct RgbImage;
@@ -32,7 +33,8 @@ inline constexpr const char* kSkullIso = "skull.iso";
 const char* skullComponent(viewer::VolumeMode mode);
 
 /// Sets the knobs a trade point names on the scene's mapper: sample_mm (sample distance),
-/// jitter (steps), refine (0/1), substep_vox (≤ 0: sub-stepping off). Unknown knobs: Error.
+/// jitter (steps), refine (0/1), substep_vox (≤ 0: sub-stepping off), image_sample (VTK's image
+/// sample distance: the volume drawn at 1/v of the pixels, 1 … 8). Unknown knobs: Error.
 void applyKnobs(viewer::VolumeScene& scene, const std::map<std::string, double>& knobs);
 
 struct CalibrationOptions {
@@ -91,6 +93,9 @@ class GovernedPane {
     session::QualityGovernor& governor() { return m_governor; }
     viewer::VolumeScene& scene();
     vtkRenderer* renderer();
+    vtkRenderWindow* window();
+    /// Renders once as the scene stands (no governor), timed (ms).
+    double renderOnce();
     /// Turns the camera about the volume's vertical axis (degrees; the interaction of a camera path).
     void azimuth(double degrees);
     struct Frame {

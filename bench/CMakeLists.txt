@@ -41,7 +41,7 @@ if(NOT TREPHINE_CORE_ONLY)
   add_executable(bench_rigid bench_rigid.cpp)
   target_link_libraries(bench_rigid PRIVATE trephine_rigid_bench)
   # `trephine bench …`: the verb family and the desktop half of the integrated benchmark.
-  add_library(trephine_bench_verbs OBJECT bench_verbs.cpp integrated_desktop.cpp)
+  add_library(trephine_bench_verbs OBJECT bench_verbs.cpp integrated_desktop.cpp governor_bench.cpp)
   target_link_libraries(trephine_bench_verbs PUBLIC trephine_app trephine_fem_bench trephine_tetray_bench trephine_rigid_bench
     trephine_integrated_bench trephine_risk_bench)
   trephine_warnings(trephine_bench_verbs)

@@ -10,6 +10,7 @@
 #include "app/cli.h"
 #include "app/simulation.h"
 #include "bench/fem_bench.h"
+#include "bench/governor_bench.h"
 #include "bench/integrated_desktop.h"
 #include "bench/rigid_bench.h"
 #include "bench/risk_bench.h"
@@ -44,6 +45,28 @@ void addBenchVerbs(CLI::App& app, int& rc) {
         FemBenchOptions o = fem->o;
         if (fem->quick) o.sizes = {12000, 53000};
         rc = runFemBench(o, std::cout);
+    });
+
+    auto gov = std::make_shared<GovernorBenchOptions>();
+    auto govSizeP = std::make_shared<std::string>("640x480");
+    CLI::App* benchGov = benchCmd->add_subcommand(
+        "governor", "Quality governor vs the best fixed setting vs VTK's AutoAdjustSampleDistances per frame budget (3D pane, case CT)");
+    benchGov->add_option("--case", gov->caseFolder, "Case folder")->required();
+    benchGov->add_option("--size", *govSizeP, "WIDTHxHEIGHT (default 640x480)");
+    benchGov->add_option("--budgets", gov->budgetsMs, "Frame budgets in ms (default 250 500 1000)");
+    benchGov->add_option("--frames", gov->frames, "Frames of the camera path per budget (default 12)");
+    benchGov->add_flag("--iso", gov->iso, "The refined isosurface instead of FVR");
+    benchGov->add_flag("--quick-calibration", gov->quickCalibration, "Calibrate with fewer settings");
+    benchGov->add_option("--tables", gov->tablesJson, "Trade tables from trephine calibrate --out (default: calibrate now)");
+    benchGov->add_option("--svg", gov->svg, "Write a plot of error vs achieved frame time");
+    benchGov->callback([gov, govSizeP, &rc] {
+        int w = 0, h = 0;
+        char x = 0;
+        if (std::sscanf(govSizeP->c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w < 8 || h < 8)
+            throw Error("--size '" + *govSizeP + "': expected WIDTHxHEIGHT, e.g. 640x480");
+        gov->width = w;
+        gov->height = h;
+        rc = runGovernorBench(*gov, std::cout);
     });
 
     struct Tetray {

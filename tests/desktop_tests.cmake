@@ -50,7 +50,7 @@ target_link_libraries(test_app_gui PRIVATE trephine_app trephine_test_support Qt
 add_test(NAME gui.MainWindow COMMAND test_app_gui startsWithThreeModes threeDViewRendersTheCase mouseDragRotatesAndWheelZooms
   badFileShowsADialogAndKeepsTheCase screenshotIsWritten brainVolumeIsDrawnByTheTetrahedralRayCaster
   planningPlacesTargetAndEntryByClicksAndUndoes planningDragPickLayoutAndZoom planningShowsClearanceAndSuggestsAnEntry
-  anUnfinishedSessionIsOfferedAndNotLostWhenDeclined
+  anUnfinishedSessionIsOfferedAndNotLostWhenDeclined qualityGovernorSetsThe3DPaneFromTheBudget
   styleDesignerLightDragUpdatesEveryStyleAndThePreview)
 # The session in the GUI, default tier: the craniotomy replayed at full speed as the session's
 # prelude, then live with the mouse into the brain (the session's behaviour itself is tested

@@ -114,8 +114,13 @@ class QualityGovernor {
 
     /// Measured over predicted cost, ≥ 0.05 (1 until a frame is observed).
     double costScale() const { return m_scale; }
+    /// Forgets the feedback (scale 1) and the progressive state.
+    void resetFeedback() {
+        m_scale = 1.0;
+        interacted();
+    }
     void setFeedbackGain(double g) { m_gain = g; } ///< 0 … 1, default 0.5 per frame
-    void setHysteresis(double h) { m_hysteresis = h; } ///< default 0.1
+    void setHysteresis(double h) { m_hysteresis = h; } ///< default 0.05
     void setStillDelayS(double s) { m_stillDelayS = s; } ///< default 0.25 s
 
   private:
@@ -126,7 +131,7 @@ class QualityGovernor {
     std::vector<std::vector<int>> m_fronts; // per table
     double m_budgetMs = 1000.0 / 30.0;
     double m_speedAccuracy = 1.0;
-    double m_scale = 1.0, m_gain = 0.5, m_hysteresis = 0.1, m_stillDelayS = 0.25;
+    double m_scale = 1.0, m_gain = 0.5, m_hysteresis = 0.05, m_stillDelayS = 0.25;
     double m_still = 0; // seconds still
     int m_stillFrames = 0;
     std::vector<int> m_current; // the last choice's points (for hysteresis)

@@ -34,6 +34,8 @@
 #include "app/clearance_plot.h"
 #include "app/burr_menu.h"
 #include "app/main_window.h"
+#include "app/quality_control.h"
+#include <QSlider>
 #include "app/report_view.h"
 #include "app/training/history.h"
 #include "app/simulation.h"
@@ -1090,6 +1092,68 @@ class TestGui : public QObject {
         QVERIFY2(red > 30, qPrintable(QString("red outline pixels %1").arg(red)));
         m_window->showSlicePlanesIn3d(false);
         QVERIFY(m_window->openCase(m_case));
+    }
+
+    // View ▸ Quality: the governor sets the 3D pane's knobs from the frame budget and this
+    // machine's trade tables, says what it chose in the pane's readout, steps aside for a fixed
+    // menu choice, and refines when the view is still.
+    void qualityGovernorSetsThe3DPaneFromTheBudget() {
+        QVERIFY(m_window->openCase(m_case));
+        m_window->setMode(Mode::Planning);
+        trephine::app::QualityController* q = m_window->quality();
+        QVERIFY(q != nullptr);
+        auto* v = m_window->view3d();
+        auto* label = v->findChild<QLabel*>("qualityReadout");
+        QVERIFY(label != nullptr);
+        q->setEnabled(true);
+        q->governor().setStillDelayS(1e9); // no refinement until asked below
+        const auto renderWith = [&](double budget) {
+            const int n = v->renderCount();
+            q->setBudgetMs(budget);
+            QTRY_VERIFY_WITH_TIMEOUT(v->renderCount() > n, 60000);
+        };
+        const auto* table = q->governor().table(trephine::app::kSkullFvr);
+        QVERIFY(table != nullptr);
+        const auto front = trephine::session::paretoFront(*table);
+        // 90 Hz cannot be met in software OpenGL: the cheapest, said.
+        renderWith(1000.0 / 90);
+        auto c = q->lastChoice();
+        QCOMPARE(c.point[0], front.front());
+        QVERIFY2(!c.fits && label->text().contains("no setting meets"), qPrintable(label->text()));
+        const float cheapMm = m_window->volumeSceneMapper()->GetSampleDistance();
+        QCOMPARE(cheapMm, float(table->points[std::size_t(front.front())].knobs.at("sample_mm")));
+        // A second per frame: a finer setting, with its predicted error in the readout.
+        renderWith(1000);
+        c = q->lastChoice();
+        QVERIFY(c.point[0] != front.front());
+        QVERIFY(m_window->volumeSceneMapper()->GetSampleDistance() < cheapMm);
+        QVERIFY2(label->text().contains("budget 1000 ms") && label->text().contains("dB"), qPrintable(label->text()));
+        // The slider at Speed: the cheapest again.
+        auto* slider = m_window->findChild<QSlider*>("qualitySpeedAccuracy");
+        QVERIFY(slider != nullptr);
+        int n = v->renderCount();
+        slider->setValue(0);
+        QTRY_VERIFY_WITH_TIMEOUT(v->renderCount() > n, 60000);
+        QCOMPARE(q->lastChoice().point[0], front.front());
+        slider->setValue(100);
+        // Still: the budget grows frame by frame.
+        n = v->renderCount();
+        q->governor().setStillDelayS(0.25);
+        q->setBudgetMs(500);
+        QTRY_VERIFY_WITH_TIMEOUT(q->lastChoice().budgetMs > 1500, 120000);
+        QVERIFY2(label->text().contains("still: refining"), qPrintable(label->text()));
+        QVERIFY(v->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-quality.png")));
+        // A fixed sample distance from the View menu: the governor steps aside and says so.
+        q->governor().setStillDelayS(1e9);
+        QAction* fixed = nullptr;
+        for (QAction* a : m_window->findChildren<QAction*>())
+            if (a->text() == "2 mm") fixed = a;
+        QVERIFY(fixed != nullptr);
+        fixed->trigger();
+        QVERIFY(!q->enabled());
+        QTRY_VERIFY_WITH_TIMEOUT(label->text().contains("fixed settings"), 30000);
+        QCOMPARE(m_window->volumeSceneMapper()->GetSampleDistance(), 2.0f);
+        q->setEnabled(true);
     }
 
     void styleDesignerLightDragUpdatesEveryStyleAndThePreview() {

@@ -171,6 +171,7 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
         volume->setSampleDistance(opts.sampleDistance.value_or(0.5));
         volume->mapper()->SetRefinement(opts.refine);
         if (opts.jitter) volume->mapper()->SetJitter(*opts.jitter);
+        if (opts.imageSampleDistance) volume->mapper()->SetImageSampleDistance(float(*opts.imageSampleDistance));
         if (opts.subStepVoxels) {
             volume->mapper()->SetSubStepping(*opts.subStepVoxels > 0);
             if (*opts.subStepVoxels > 0) volume->mapper()->SetSubStepVoxels(*opts.subStepVoxels);
