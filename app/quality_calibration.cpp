@@ -162,7 +162,7 @@ std::vector<TradeTable> calibrateSkull(const Image& ct, const viewer::VolumePres
     std::vector<std::pair<viewer::VolumeMode, std::vector<Candidate>>> modes{{viewer::VolumeMode::Composite, fvrCandidates(o.quick)}};
     if (!preset.isosurfaces.empty()) modes.push_back({viewer::VolumeMode::Isosurface, isoCandidates(o.quick)});
     std::size_t total = 0, done = 0;
-    for (const auto& m : modes) total += m.second.size() + 2;
+    for (const auto& m : modes) total += m.second.size() + 3;
     const auto step = [&](const std::string& what) {
         if (o.progress) o.progress(double(done) / double(total), what);
         ++done;
@@ -200,6 +200,24 @@ std::vector<TradeTable> calibrateSkull(const Image& ct, const viewer::VolumePres
             const viewer::RgbImage im = rig.render(&ms);
             if (dump) viewer::writePng(im, std::string(dump) + "/" + t.component + "_" + std::to_string(t.points.size()) + ".png");
             t.points.push_back({c.label, c.knobs, ms, psnr(im, ref)});
+        }
+        // Reduced-resolution settings lose less at more pixels: their error again at twice the
+        // width and height, against a reference at that size (the governor interpolates).
+        bool anyIsd = false;
+        for (const Candidate& c : cands)
+            if (c.knobs.count("image_sample") && c.knobs.at("image_sample") != 1) anyIsd = true;
+        if (anyIsd) {
+            step(std::string(t.component) + ": reduced resolutions at 4× the pixels");
+            rig.window->SetSize(2 * o.width, 2 * o.height);
+            applyKnobs(*rig.scene, refKnobs);
+            const viewer::RgbImage ref4 = rig.render(nullptr);
+            for (std::size_t i = 0; i < cands.size(); ++i) {
+                const auto it = cands[i].knobs.find("image_sample");
+                if (it == cands[i].knobs.end() || it->second == 1) continue;
+                applyKnobs(*rig.scene, cands[i].knobs);
+                t.points[i].errorDb4x = psnr(rig.render(nullptr), ref4);
+            }
+            rig.window->SetSize(o.width, o.height);
         }
         // The per-frame overhead: the cheapest setting at this size and at twice the width and
         // height (median of three each); cost(p) = fixed + k·p through both.
@@ -329,7 +347,11 @@ std::string tablesToJson(const std::vector<TradeTable>& tables, const MachineKey
     for (const TradeTable& t : tables) {
         nlohmann::json jt{{"component", t.component}, {"pixels", t.pixels}, {"fixed_ms", t.fixedMs}, {"source", t.source}, {"converged_db", t.convergedDb}};
         jt["points"] = nlohmann::json::array();
-        for (const TradePoint& p : t.points) jt["points"].push_back({{"label", p.label}, {"knobs", p.knobs}, {"cost_ms", p.costMs}, {"error_db", dbJson(p.errorDb)}});
+        for (const TradePoint& p : t.points) {
+            nlohmann::json jp{{"label", p.label}, {"knobs", p.knobs}, {"cost_ms", p.costMs}, {"error_db", dbJson(p.errorDb)}};
+            if (!std::isnan(p.errorDb4x)) jp["error_db_4x"] = dbJson(p.errorDb4x);
+            jt["points"].push_back(jp);
+        }
         j["tables"].push_back(jt);
     }
     return j.dump(1) + "\n";
@@ -364,6 +386,8 @@ std::vector<TradeTable> tablesFromJson(const std::string& text, const std::strin
                 p.knobs = jp.at("knobs").get<std::map<std::string, double>>();
                 p.costMs = jp.at("cost_ms").get<double>();
                 p.errorDb = jp.at("error_db").is_null() ? std::numeric_limits<double>::infinity() : jp.at("error_db").get<double>();
+                if (jp.contains("error_db_4x"))
+                    p.errorDb4x = jp["error_db_4x"].is_null() ? std::numeric_limits<double>::infinity() : jp["error_db_4x"].get<double>();
                 t.points.push_back(std::move(p));
             }
             session::validate(t);

@@ -18,15 +18,17 @@ namespace trephine::app {
 void printTables(const std::vector<session::TradeTable>& tables) {
     for (const session::TradeTable& t : tables) {
         std::printf("== %s (%s; %.0f pixels, %.1f ms of each frame fixed)\n", t.component.c_str(), t.source.c_str(), t.pixels, t.fixedMs);
-        std::printf("  %-44s %10s %9s  front\n", "setting", "ms", "dB");
+        std::printf("  %-52s %10s %9s %9s  front\n", "setting", "ms", "dB", "dB at 4x");
         const std::vector<int> front = session::paretoFront(t);
         for (std::size_t i = 0; i < t.points.size(); ++i) {
             const session::TradePoint& p = t.points[i];
             const bool on = std::find(front.begin(), front.end(), int(i)) != front.end();
+            char e4[32] = "";
+            if (!std::isnan(p.errorDb4x)) std::snprintf(e4, sizeof e4, "%.2f", p.errorDb4x);
             if (std::isfinite(p.errorDb))
-                std::printf("  %-44s %10.1f %9.2f  %s\n", p.label.c_str(), p.costMs, p.errorDb, on ? "*" : "");
+                std::printf("  %-52s %10.1f %9.2f %9s  %s\n", p.label.c_str(), p.costMs, p.errorDb, e4, on ? "*" : "");
             else
-                std::printf("  %-44s %10.1f %9s  %s\n", p.label.c_str(), p.costMs, "ref", on ? "*" : "");
+                std::printf("  %-52s %10.1f %9s %9s  %s\n", p.label.c_str(), p.costMs, "ref", e4, on ? "*" : "");
         }
     }
 }

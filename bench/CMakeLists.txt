@@ -23,6 +23,9 @@ add_executable(bench_tetray bench_tetray.cpp)
 target_link_libraries(bench_tetray PRIVATE trephine_tetray_bench)
 add_executable(bench_integrated_core bench_integrated_core.cpp)
 target_link_libraries(bench_integrated_core PRIVATE trephine_integrated_bench)
+# The quality governor on the brain's ray caster (core parts: the GPU machine), from --export.
+add_executable(bench_governor_core bench_governor_core.cpp)
+target_link_libraries(bench_governor_core PRIVATE trephine_integrated_bench)
 # The risk map, CPU path against CUDA path, on a scene cut from the case (bench risk-map --export).
 add_library(trephine_risk_bench STATIC risk_bench.cpp)
 target_include_directories(trephine_risk_bench PUBLIC ${CMAKE_SOURCE_DIR})

@@ -153,7 +153,7 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
             ms.push_back(t);
             db.push_back(app::psnr(im, refs[f]));
         }
-        fixed.push_back({p.label, mean(ms), meanDb(db)});
+        fixed.push_back({p.label, mean(ms), std::min(meanDb(db), tab->convergedDb)});
     }
     char head[512];
     std::snprintf(head, sizeof head, "Quality governor vs fixed settings vs VTK AutoAdjustSampleDistances: %s, %dx%d, %d-frame camera path (3° per frame), "
@@ -184,7 +184,7 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
         }
         r.govSetting = tab->points[std::size_t(fr.choice.point[0])].label;
         r.govMs = mean(ms, std::size_t(o.frames / 2));
-        r.govDb = meanDb(db);
+        r.govDb = std::min(meanDb(db), tab->convergedDb);
         // The best fixed setting that meets the budget (measured, not predicted).
         r.fixedMs = 0;
         r.fixedDb = -1;
@@ -209,7 +209,7 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
             if (refs.count(f)) db.push_back(app::psnr(pane.capture(), refs[f]));
         }
         r.vtkMs = mean(ms, std::size_t(o.frames / 2));
-        r.vtkDb = meanDb(db);
+        r.vtkDb = std::min(meanDb(db), tab->convergedDb);
         r.vtkSampleMm = m->GetSampleDistance();
         m->SetAutoAdjustSampleDistances(false);
         pane.window()->SetDesiredUpdateRate(0.0001);

@@ -27,10 +27,20 @@ void validate(const TradeTable& t) {
     }
 }
 
-std::vector<int> paretoFront(const TradeTable& t) {
+double errorAt(const TradeTable& t, const TradePoint& p, double pixels) {
+    double e = p.errorDb;
+    if (!std::isnan(p.errorDb4x) && pixels > 0 && t.pixels > 0) {
+        const double a = std::clamp(std::log(pixels / t.pixels) / std::log(4.0), 0.0, 2.0);
+        const double lo = std::min(p.errorDb, t.convergedDb), hi = std::min(p.errorDb4x, t.convergedDb);
+        e = lo + (hi - lo) * a;
+    }
+    return std::min(e, t.convergedDb);
+}
+
+std::vector<int> paretoFront(const TradeTable& t, double pixels) {
     std::vector<int> order(t.points.size());
     std::iota(order.begin(), order.end(), 0);
-    const auto db = [&](int i) { return std::min(t.points[std::size_t(i)].errorDb, t.convergedDb); };
+    const auto db = [&](int i) { return errorAt(t, t.points[std::size_t(i)], pixels); };
     // Cost ascending; at equal cost the more accurate first (it dominates the others).
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
         const double ca = t.points[std::size_t(a)].costMs, cb = t.points[std::size_t(b)].costMs;
@@ -64,8 +74,6 @@ void QualityGovernor::setTables(std::vector<TradeTable> tables) {
         for (std::size_t j = i + 1; j < tables.size(); ++j)
             if (tables[i].component == tables[j].component) throw Error("trade tables: component " + tables[i].component + " given twice");
     m_tables = std::move(tables);
-    m_fronts.clear();
-    for (const TradeTable& t : m_tables) m_fronts.push_back(paretoFront(t));
     m_current.clear();
     m_currentComponents.clear();
 }
@@ -119,11 +127,10 @@ GovernorChoice QualityGovernor::chooseFor(const std::vector<ComponentDemand>& de
             missing.push_back(demands[d].component);
             continue;
         }
-        const std::size_t ti = std::size_t(t - m_tables.data());
-        for (int i : m_fronts[ti]) {
+        for (int i : paretoFront(*t, demands[d].pixels)) {
             fronts[d].push_back(i);
             cost[d].push_back(scaledCost(*t, t->points[std::size_t(i)].costMs, demands[d].pixels) * m_scale);
-            db[d].push_back(std::min(t->points[std::size_t(i)].errorDb, t->convergedDb));
+            db[d].push_back(errorAt(*t, t->points[std::size_t(i)], demands[d].pixels));
         }
         weights[d] = demands[d].weight;
     }
@@ -194,7 +201,7 @@ double QualityGovernor::effectiveBudget(const std::vector<ComponentDemand>& dema
     if (!std::isfinite(m_budgetMs)) return m_budgetMs;
     std::vector<int> cheapest(demands.size(), -1);
     for (std::size_t d = 0; d < demands.size(); ++d)
-        if (const TradeTable* t = table(demands[d].component)) cheapest[d] = m_fronts[std::size_t(t - m_tables.data())].front();
+        if (const TradeTable* t = table(demands[d].component)) cheapest[d] = paretoFront(*t, demands[d].pixels).front();
     const double lo = predictedMs(demands, cheapest);
     if (m_budgetMs <= lo) return m_budgetMs;
     return lo + m_speedAccuracy * (m_budgetMs - lo);
@@ -221,10 +228,9 @@ GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands
             for (std::size_t d = 0; d < demands.size(); ++d) {
                 const TradeTable* t = table(demands[d].component);
                 if (!t || m_current[d] < 0) continue;
-                dbs.push_back(std::min(t->points[std::size_t(m_current[d])].errorDb, t->convergedDb));
+                dbs.push_back(errorAt(*t, t->points[std::size_t(m_current[d])], demands[d].pixels));
                 ws.push_back(demands[d].weight);
-                const auto& f = m_fronts[std::size_t(t - m_tables.data())];
-                if (f.back() != m_current[d]) converged = false;
+                if (paretoFront(*t, demands[d].pixels).back() != m_current[d]) converged = false;
             }
             keep.predictedDb = mixPsnr(dbs, ws);
             keep.converged = converged;

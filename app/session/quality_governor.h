@@ -30,6 +30,10 @@ struct TradePoint {
     std::map<std::string, double> knobs; ///< e.g. {"sample_mm": 1, "refine": 1, "substep_vox": 0.5}
     double costMs = 0;                   ///< per frame, at the table's pixel count
     double errorDb = 0;                  ///< PSNR against the converged reference (higher is better)
+    /// The error at 4× the table's pixels (twice the width and height), for knobs whose error
+    /// depends on the frame's size (a reduced image resolution blurs fewer features at more
+    /// pixels); NaN: the same at every size.
+    double errorDb4x = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The measured trade of one component in one mode (e.g. "skull.iso", "skull.fvr", "brain").
@@ -46,9 +50,14 @@ struct TradeTable {
     double convergedDb = 60.0;
 };
 
-/// The table's Pareto front: indices of the points no other point beats in both cost and error
-/// (ties: the cheaper; equal cost: the more accurate), by cost ascending (so error ascending too).
-std::vector<int> paretoFront(const TradeTable& table);
+/// A setting's predicted error (dB, capped at the table's convergedDb) at `pixels` (≤ 0: the
+/// table's own): errorDb, or where errorDb4x was measured, interpolated in log pixels between the
+/// two sizes (extrapolated up to 16× the pixels, then held).
+double errorAt(const TradeTable& table, const TradePoint& p, double pixels);
+/// The table's Pareto front at `pixels` (≤ 0: the table's own): indices of the points no other
+/// point beats in both cost and error (ties: the cheaper; equal cost: the more accurate), by cost
+/// ascending (so error ascending too).
+std::vector<int> paretoFront(const TradeTable& table, double pixels = 0);
 /// Checks a table: finite non-negative costs, finite errors, at least one point; throws Error
 /// naming the component and the point otherwise.
 void validate(const TradeTable& table);
@@ -128,7 +137,6 @@ class QualityGovernor {
     double predictedMs(const std::vector<ComponentDemand>& demands, const std::vector<int>& point) const;
 
     std::vector<TradeTable> m_tables;
-    std::vector<std::vector<int>> m_fronts; // per table
     double m_budgetMs = 1000.0 / 30.0;
     double m_speedAccuracy = 1.0;
     double m_scale = 1.0, m_gain = 0.5, m_hysteresis = 0.05, m_stillDelayS = 0.25;

@@ -1,7 +1,7 @@
 #!/bin/bash
 # The GPU machine's driver for the device tool: builds the core trees (HEAD, and the older trees
 # under .gpu/ for same-call comparisons) and runs the GPU tests and benchmarks. Phases run in the
-# order given; outputs go to $OUT (log.txt, tests.txt, integrated.txt, crossover.txt, risk.txt, study.*).
+# order given; outputs go to $OUT (log.txt, tests.txt, integrated.txt, crossover.txt, risk.txt, study.*, governor.txt).
 #   DEADLINE=secs bash scripts/gpu/run.sh buildall test integrated crossover risk study fem
 # (prepare .gpu/ here first with scripts/gpu/prepare; the device run carries [".gpu"])
 # Needs .gpu/glm, .gpu/googletest; the older trees .gpu/tree-3226256 and .gpu/tree-3e9f849 for
@@ -28,7 +28,7 @@ for ph in "$@"; do
       ( tmo cmake --build /tmp/bp -j4 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev rc=$?" >> "$OUT/log.txt" ) &
       wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
     buildmin) cfg "$ROOT" /tmp/b; cfg "$G/tree-3226256" /tmp/bo; cfg "$G/tree-3e9f849" /tmp/bp
-      ( tmo cmake --build /tmp/b -j8 --target bench_integrated_core bench_tetray bench_risk_map test_simulation_fem_cuda test_viewer_tetray_cuda test_planning_risk_cuda > "$OUT/build.txt" 2>&1; echo "new rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/b -j8 --target bench_integrated_core bench_governor_core bench_tetray bench_risk_map test_simulation_fem_cuda test_viewer_tetray_cuda test_planning_risk_cuda > "$OUT/build.txt" 2>&1; echo "new rc=$?" >> "$OUT/log.txt" ) &
       ( tmo cmake --build /tmp/bo -j4 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; echo "old rc=$?" >> "$OUT/log.txt" ) &
       ( tmo cmake --build /tmp/bp -j4 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev rc=$?" >> "$OUT/log.txt" ) &
       wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
@@ -43,6 +43,7 @@ for ph in "$@"; do
     integrated) for t in b:new bp:tree-3e9f849 bo:tree-3226256; do d=${t%%:*}; n=${t#*:}; echo "== $n"
         if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; tmo /tmp/$d/bench/bench_integrated_core "$G/scene" --seconds ${ISECONDS:-3} $A; else echo "(not built)"; fi
       done > "$OUT/integrated.txt" 2>&1; log "integrated rc=$?"; grep -i "^== \|summary\|zero-copy\|chosen" "$OUT/integrated.txt" | tee -a "$OUT/log.txt";;
+    governor) tmo /tmp/b/bench/bench_governor_core "$G/scene" > "$OUT/governor.txt" 2>&1; log "governor rc=$?"; tail -6 "$OUT/governor.txt" | tee -a "$OUT/log.txt";;
     risk) tmo /tmp/b/bench/bench_risk_map "$G/risk" > "$OUT/risk.txt" 2>&1; log "risk rc=$?"; tail -6 "$OUT/risk.txt" | tee -a "$OUT/log.txt";;
     *) log "unknown phase $ph";;
   esac

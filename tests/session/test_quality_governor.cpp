@@ -236,3 +236,29 @@ TEST(QualityGovernor, BadTablesAreRefusedNamingTheComponentAndTheSetting) {
     EXPECT_EQ(label(g, c), "exact");
     EXPECT_NEAR(c.predictedDb, t.convergedDb, 1e-9);
 }
+
+TEST(QualityGovernor, AResolutionKnobsErrorFollowsTheFramesSizeBetweenItsTwoMeasurements) {
+    // "half" renders at half resolution: 24 dB at the table's pixels, 33 dB at 4× them. At the
+    // table's size full-resolution b (20 ms, 28 dB) dominates it (22 ms); at 4× it is on the front.
+    TradeTable t = knownFront();
+    TradePoint half = pt("half", 22, 24);
+    half.errorDb4x = 33;
+    t.points.push_back(half);
+    EXPECT_DOUBLE_EQ(errorAt(t, t.points.back(), 0), 24);
+    EXPECT_DOUBLE_EQ(errorAt(t, t.points.back(), 1000), 24);
+    EXPECT_NEAR(errorAt(t, t.points.back(), 2000), 28.5, 1e-9); // half way in log pixels
+    EXPECT_DOUBLE_EQ(errorAt(t, t.points.back(), 4000), 33);
+    EXPECT_DOUBLE_EQ(errorAt(t, t.points.back(), 16000), 42);   // extrapolated to 16×
+    EXPECT_DOUBLE_EQ(errorAt(t, t.points.back(), 1e9), 42);     // then held
+    EXPECT_DOUBLE_EQ(errorAt(t, t.points[0], 1e9), 25);         // a point without it: unchanged
+    QualityGovernor g;
+    g.setTables({t});
+    // Budget 25 ms at the table's size (costs ×1): b. At 4× the pixels (costs ×4: b 80, half 88,
+    // c 160 ms), budget 90: half.
+    EXPECT_EQ(g.table("skull.iso")->points[std::size_t(g.chooseFor({{"skull.iso", 1000, 1}}, 25).point[0])].label, "b");
+    EXPECT_EQ(g.table("skull.iso")->points[std::size_t(g.chooseFor({{"skull.iso", 4000, 1}}, 90).point[0])].label, "half");
+    const auto front4 = paretoFront(t, 4000);
+    EXPECT_NE(std::find(front4.begin(), front4.end(), int(t.points.size() - 1)), front4.end());
+    const auto front1 = paretoFront(t, 1000);
+    EXPECT_EQ(std::find(front1.begin(), front1.end(), int(t.points.size() - 1)), front1.end());
+}
