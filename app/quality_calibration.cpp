@@ -89,7 +89,7 @@ std::string isdLabel(double isd) {
 std::vector<Candidate> fvrCandidates(bool quick) {
     std::vector<Candidate> c;
     const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
-    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5, 2};
+    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5};
     for (double s : steps)
         for (double isd : isds) c.push_back({mmLabel(s) + isdLabel(isd), {{"sample_mm", s}, {"jitter", 1}, {"image_sample", isd}}});
     return c;
@@ -100,7 +100,7 @@ std::vector<Candidate> fvrCandidates(bool quick) {
 std::vector<Candidate> isoCandidates(bool quick) {
     std::vector<Candidate> c;
     const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
-    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5, 2};
+    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5};
     for (double s : steps) {
         for (double isd : isds)
             c.push_back({mmLabel(s) + " refined, sub-steps 0.5 vox" + isdLabel(isd),

@@ -63,7 +63,8 @@ QualityController::QualityController(viewer::VtkViewWidget* view, viewer::Volume
     m_enable->setChecked(true);
     connect(m_enable, &QAction::toggled, this, [this](bool on) { setEnabled(on); });
     q->addSection("Frame-rate target");
-    auto* group = new QActionGroup(q);
+    auto* group = m_targets = new QActionGroup(q);
+    group->setExclusionPolicy(QActionGroup::ExclusionPolicy::ExclusiveOptional);
     const std::pair<const char*, double> targets[] = {{"&90 Hz", 1000.0 / 90}, {"&60 Hz", 1000.0 / 60}, {"&30 Hz", 1000.0 / 30},
                                                       {"10 Hz", 100},         {"2 Hz (software OpenGL)", 500},
                                                       {"1 Hz", 1000},          {"&Best still image", session::kBestStillImage}};
@@ -165,6 +166,11 @@ void QualityController::setEnabled(bool on) {
 
 void QualityController::setBudgetMs(double ms) {
     m_governor.setBudgetMs(ms);
+    if (m_targets) // the menu shows the target (none checked for a budget it does not list)
+        for (QAction* a : m_targets->actions()) {
+            const double d = a->data().toDouble();
+            a->setChecked(std::isinf(ms) ? std::isinf(d) : std::abs(d - ms) < 0.5);
+        }
     m_governor.interacted();
     m_sinceInteraction.restart();
     m_still->start();

@@ -16,6 +16,7 @@
 #include "app/session/quality_governor.h"
 
 class QAction;
+class QActionGroup;
 class QLabel;
 class QMenu;
 class QSlider;
@@ -73,6 +74,7 @@ class QualityController : public QObject {
     QElapsedTimer m_sinceInteraction;
     QAction* m_enable = nullptr;
     QAction* m_calibrate = nullptr;
+    QActionGroup* m_targets = nullptr;
     QSlider* m_slider = nullptr;
     const Image* m_ct = nullptr;
     void* m_hooks = nullptr; // the render window observers' client data

@@ -9,11 +9,11 @@ R"json({
   {
    "component": "skull.fvr",
    "converged_db": 60.0,
-   "fixed_ms": 13.936960000000001,
+   "fixed_ms": 12.894052333333333,
    "pixels": 27648.0,
    "points": [
     {
-     "cost_ms": 313.545792,
+     "cost_ms": 396.898158,
      "error_db": 46.8270936021706,
      "knobs": {
       "image_sample": 1.0,
@@ -23,8 +23,9 @@ R"json({
      "label": "0.25 mm"
     },
     {
-     "cost_ms": 320.78684,
+     "cost_ms": 191.644115,
      "error_db": 28.283265209045126,
+     "error_db_4x": 32.00645348801081,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -33,17 +34,7 @@ R"json({
      "label": "0.25 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 154.995616,
-     "error_db": 26.026878465541586,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 0.25
-     },
-     "label": "0.25 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 163.999482,
+     "cost_ms": 202.891924,
      "error_db": 42.17009569675965,
      "knobs": {
       "image_sample": 1.0,
@@ -53,8 +44,9 @@ R"json({
      "label": "0.50 mm"
     },
     {
-     "cost_ms": 87.779337,
+     "cost_ms": 105.636072,
      "error_db": 28.2546057597672,
+     "error_db_4x": 31.927043639095835,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -63,17 +55,7 @@ R"json({
      "label": "0.50 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 86.900604,
-     "error_db": 25.98403298555435,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 0.5
-     },
-     "label": "0.50 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 88.366896,
+     "cost_ms": 116.101831,
      "error_db": 35.77507105884551,
      "knobs": {
       "image_sample": 1.0,
@@ -83,8 +65,9 @@ R"json({
      "label": "1.00 mm"
     },
     {
-     "cost_ms": 49.529679,
+     "cost_ms": 58.382067,
      "error_db": 27.98991657029003,
+     "error_db_4x": 31.32662418394133,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -93,17 +76,7 @@ R"json({
      "label": "1.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 47.935072,
-     "error_db": 25.87317249495603,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 1.0
-     },
-     "label": "1.00 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 63.398269,
+     "cost_ms": 84.234587,
      "error_db": 32.246166874047695,
      "knobs": {
       "image_sample": 1.0,
@@ -113,8 +86,9 @@ R"json({
      "label": "1.50 mm"
     },
     {
-     "cost_ms": 39.698729,
+     "cost_ms": 42.142632,
      "error_db": 27.61578865698716,
+     "error_db_4x": 30.364673528289778,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -123,17 +97,7 @@ R"json({
      "label": "1.50 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 36.33392,
-     "error_db": 25.547919748648738,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 1.5
-     },
-     "label": "1.50 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 48.156724,
+     "cost_ms": 63.654365,
      "error_db": 27.571070914889443,
      "knobs": {
       "image_sample": 1.0,
@@ -143,8 +107,9 @@ R"json({
      "label": "2.00 mm"
     },
     {
-     "cost_ms": 28.07352,
+     "cost_ms": 33.928429,
      "error_db": 26.40413011975159,
+     "error_db_4x": 28.529891553033963,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -153,17 +118,7 @@ R"json({
      "label": "2.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 29.830916,
-     "error_db": 24.766780337411312,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 2.0
-     },
-     "label": "2.00 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 34.984821,
+     "cost_ms": 46.250354,
      "error_db": 22.568098153984543,
      "knobs": {
       "image_sample": 1.0,
@@ -173,8 +128,9 @@ R"json({
      "label": "3.00 mm"
     },
     {
-     "cost_ms": 21.234096,
+     "cost_ms": 26.21451,
      "error_db": 23.613523948217118,
+     "error_db_4x": 24.455848712820224,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -183,17 +139,7 @@ R"json({
      "label": "3.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 20.993878,
-     "error_db": 22.886503822060014,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 3.0
-     },
-     "label": "3.00 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 30.204308,
+     "cost_ms": 35.651881,
      "error_db": 20.979511598752424,
      "knobs": {
       "image_sample": 1.0,
@@ -203,8 +149,9 @@ R"json({
      "label": "4.00 mm"
     },
     {
-     "cost_ms": 17.125101,
+     "cost_ms": 18.539214,
      "error_db": 22.21930764483752,
+     "error_db_4x": 22.8278945161098,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 1.0,
@@ -213,17 +160,7 @@ R"json({
      "label": "4.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 17.889968,
-     "error_db": 21.63901952788555,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 1.0,
-      "sample_mm": 4.0
-     },
-     "label": "4.00 mm, 1/2 resolution"
-    },
-    {
-     "cost_ms": 728.815132,
+     "cost_ms": 965.616581,
      "error_db": null,
      "knobs": {
       "image_sample": 1.0,
@@ -238,11 +175,11 @@ R"json({
   {
    "component": "skull.iso",
    "converged_db": 60.0,
-   "fixed_ms": 30.134982666666666,
+   "fixed_ms": 20.978576999999987,
    "pixels": 27648.0,
    "points": [
     {
-     "cost_ms": 962.222898,
+     "cost_ms": 1223.017404,
      "error_db": 68.06037761761634,
      "knobs": {
       "image_sample": 1.0,
@@ -254,8 +191,9 @@ R"json({
      "label": "0.25 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 578.245926,
+     "cost_ms": 626.963707,
      "error_db": 25.862148838618573,
+     "error_db_4x": 28.35588000150567,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -266,19 +204,7 @@ R"json({
      "label": "0.25 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 589.665211,
-     "error_db": 24.03601662228049,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 0.25,
-      "substep_vox": 0.5
-     },
-     "label": "0.25 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 901.142252,
+     "cost_ms": 1113.895043,
      "error_db": 47.601350154904296,
      "knobs": {
       "image_sample": 1.0,
@@ -290,7 +216,7 @@ R"json({
      "label": "0.25 mm refined"
     },
     {
-     "cost_ms": 522.343191,
+     "cost_ms": 641.144773,
      "error_db": 69.79816888566938,
      "knobs": {
       "image_sample": 1.0,
@@ -302,8 +228,9 @@ R"json({
      "label": "0.50 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 319.229725,
+     "cost_ms": 328.883619,
      "error_db": 25.862817507822097,
+     "error_db_4x": 28.37277509237992,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -314,19 +241,7 @@ R"json({
      "label": "0.50 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 316.126415,
-     "error_db": 24.034762111964532,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 0.5,
-      "substep_vox": 0.5
-     },
-     "label": "0.50 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 451.869629,
+     "cost_ms": 569.795152,
      "error_db": 39.828931855080285,
      "knobs": {
       "image_sample": 1.0,
@@ -338,7 +253,7 @@ R"json({
      "label": "0.50 mm refined"
     },
     {
-     "cost_ms": 299.611306,
+     "cost_ms": 375.320417,
      "error_db": 70.02700546693606,
      "knobs": {
       "image_sample": 1.0,
@@ -350,8 +265,9 @@ R"json({
      "label": "1.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 180.822048,
+     "cost_ms": 189.862181,
      "error_db": 25.862736131520478,
+     "error_db_4x": 28.3304380639698,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -362,19 +278,7 @@ R"json({
      "label": "1.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 184.934037,
-     "error_db": 24.043004011248108,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 1.0,
-      "substep_vox": 0.5
-     },
-     "label": "1.00 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 238.261188,
+     "cost_ms": 280.554516,
      "error_db": 27.237567916385906,
      "knobs": {
       "image_sample": 1.0,
@@ -386,7 +290,7 @@ R"json({
      "label": "1.00 mm refined"
     },
     {
-     "cost_ms": 228.433623,
+     "cost_ms": 275.57812,
      "error_db": 40.18858919164253,
      "knobs": {
       "image_sample": 1.0,
@@ -398,8 +302,9 @@ R"json({
      "label": "1.50 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 130.324275,
+     "cost_ms": 133.281796,
      "error_db": 25.864460268533453,
+     "error_db_4x": 28.269520915053082,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -410,19 +315,7 @@ R"json({
      "label": "1.50 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 136.939112,
-     "error_db": 24.042749081090303,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 1.5,
-      "substep_vox": 0.5
-     },
-     "label": "1.50 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 163.27891,
+     "cost_ms": 200.168989,
      "error_db": 22.106567247995585,
      "knobs": {
       "image_sample": 1.0,
@@ -434,7 +327,7 @@ R"json({
      "label": "1.50 mm refined"
     },
     {
-     "cost_ms": 196.331531,
+     "cost_ms": 195.643992,
      "error_db": 39.72752988449396,
      "knobs": {
       "image_sample": 1.0,
@@ -446,8 +339,9 @@ R"json({
      "label": "2.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 111.720318,
+     "cost_ms": 109.901183,
      "error_db": 25.813199873137755,
+     "error_db_4x": 28.263258463537653,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -458,19 +352,7 @@ R"json({
      "label": "2.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 117.273663,
-     "error_db": 24.040872904178777,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 2.0,
-      "substep_vox": 0.5
-     },
-     "label": "2.00 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 128.9304,
+     "cost_ms": 157.905667,
      "error_db": 20.18435145097979,
      "knobs": {
       "image_sample": 1.0,
@@ -482,7 +364,7 @@ R"json({
      "label": "2.00 mm refined"
     },
     {
-     "cost_ms": 150.337927,
+     "cost_ms": 157.381109,
      "error_db": 36.91914134813292,
      "knobs": {
       "image_sample": 1.0,
@@ -494,8 +376,9 @@ R"json({
      "label": "3.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 85.231204,
+     "cost_ms": 88.776846,
      "error_db": 25.783392138331426,
+     "error_db_4x": 28.11851602370521,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -506,19 +389,7 @@ R"json({
      "label": "3.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 92.552337,
-     "error_db": 23.9857078708323,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 3.0,
-      "substep_vox": 0.5
-     },
-     "label": "3.00 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 89.591247,
+     "cost_ms": 106.390298,
      "error_db": 18.284348060668055,
      "knobs": {
       "image_sample": 1.0,
@@ -530,7 +401,7 @@ R"json({
      "label": "3.00 mm refined"
     },
     {
-     "cost_ms": 163.244785,
+     "cost_ms": 174.229703,
      "error_db": 36.622209154581505,
      "knobs": {
       "image_sample": 1.0,
@@ -542,8 +413,9 @@ R"json({
      "label": "4.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 90.974702,
+     "cost_ms": 84.253623,
      "error_db": 25.845475689806182,
+     "error_db_4x": 28.21299370444937,
      "knobs": {
       "image_sample": 1.5,
       "jitter": 0.0,
@@ -554,19 +426,7 @@ R"json({
      "label": "4.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 94.589545,
-     "error_db": 24.040735495406555,
-     "knobs": {
-      "image_sample": 2.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 4.0,
-      "substep_vox": 0.5
-     },
-     "label": "4.00 mm refined, sub-steps 0.5 vox, 1/2 resolution"
-    },
-    {
-     "cost_ms": 75.836695,
+     "cost_ms": 88.637181,
      "error_db": 17.609191429485335,
      "knobs": {
       "image_sample": 1.0,
@@ -578,7 +438,7 @@ R"json({
      "label": "4.00 mm refined"
     },
     {
-     "cost_ms": 1186.634943,
+     "cost_ms": 1535.412845,
      "error_db": null,
      "knobs": {
       "image_sample": 1.0,

@@ -1142,7 +1142,14 @@ class TestGui : public QObject {
         q->setBudgetMs(500);
         QTRY_VERIFY_WITH_TIMEOUT(q->lastChoice().budgetMs > 1500, 120000);
         QVERIFY2(label->text().contains("still: refining"), qPrintable(label->text()));
-        QVERIFY(v->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-quality.png")));
+        // Pictures for people: the window with the readout, and the menu.
+        QVERIFY(m_window->grab().save(QDir::temp().filePath("trephine-test-gui-quality.png")));
+        if (auto* menu = m_window->findChild<QMenu*>("qualityMenu")) {
+            menu->popup(m_window->mapToGlobal(QPoint(120, 40)));
+            QTest::qWait(300);
+            QVERIFY(menu->grab().save(QDir::temp().filePath("trephine-test-gui-quality-menu.png")));
+            menu->hide();
+        }
         // A fixed sample distance from the View menu: the governor steps aside and says so.
         q->governor().setStillDelayS(1e9);
         QAction* fixed = nullptr;
