@@ -100,17 +100,13 @@ std::vector<viewer::TrajectoryOverlay> overlaysOf(const plan::Plan& p) {
     return out;
 }
 
-namespace {
-
 std::pair<int, int> parseSize(const std::string& s) {
     int w = 0, h = 0;
     char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1)
         throw Error("--size '" + s + "': expected WIDTHxHEIGHT, e.g. 800x600");
     return {w, h};
 }
-
-} // namespace
 
 namespace {
 

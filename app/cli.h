@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,9 @@ struct VerbRegistration {
 
 /// Progress on stderr: a rewritten line on a terminal, whole-percent lines otherwise.
 ProgressFn stderrProgress();
+
+/// "800x600" → {800, 600}; throws Error naming the value otherwise.
+std::pair<int, int> parseSize(const std::string& s);
 
 /// The plan's trajectories as the views draw them.
 std::vector<viewer::TrajectoryOverlay> overlaysOf(const plan::Plan& p);

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // `trephine calibrate`: the quality governor's trade tables on this machine (see quality_calibration.h).
+#include <tuple>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -60,12 +61,7 @@ void addQualityVerbs(CLI::App& app, int& rc) {
         }
         PatientCase c = PatientCase::open(a->caseFolder);
         CalibrationOptions o;
-        int w = 0, h = 0;
-        char x = 0, extra = 0;
-        if (std::sscanf(a->size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
-            throw Error("--size '" + a->size + "': expected WIDTHxHEIGHT, e.g. 192x144");
-        o.width = w;
-        o.height = h;
+        std::tie(o.width, o.height) = parseSize(a->size);
         o.quick = a->quick;
         o.progress = stderrProgress();
         const std::vector<session::TradeTable> tables = calibrateSkull(c.ct(), viewer::builtinPreset(a->preset), o);

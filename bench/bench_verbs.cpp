@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // `trephine bench …`: the benchmarks' verb family, registered from bench/ (app/ never includes
 // bench/). Linked into the trephine executable as an object library so that its registration runs.
+#include <tuple>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -60,12 +61,7 @@ void addBenchVerbs(CLI::App& app, int& rc) {
     benchGov->add_option("--tables", gov->tablesJson, "Trade tables from trephine calibrate --out (default: calibrate now)");
     benchGov->add_option("--svg", gov->svg, "Write a plot of error vs achieved frame time");
     benchGov->callback([gov, govSizeP, &rc] {
-        int w = 0, h = 0;
-        char x = 0;
-        if (std::sscanf(govSizeP->c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w < 8 || h < 8)
-            throw Error("--size '" + *govSizeP + "': expected WIDTHxHEIGHT, e.g. 640x480");
-        gov->width = w;
-        gov->height = h;
+        std::tie(gov->width, gov->height) = app::parseSize(*govSizeP);
         rc = runGovernorBench(*gov, std::cout);
     });
 

@@ -112,9 +112,12 @@ TEST(QualityRender, ACameraPathHoldsTheBudgetAndTheStillViewConvergesToTheRefere
     const double db = psnr(still, ref);
     std::printf("still after %d frames: %.1f dB against the converged reference\n", frames, db);
     EXPECT_GE(db, tab.convergedDb - 0.5);
-    // And moving again drops back to the budget's setting.
+    // And moving again drops back to a setting the budget holds (the learned scale may have moved
+    // during the refinement, so not necessarily the same one).
     g.interacted();
-    EXPECT_EQ(pane.frame().choice.point, last.point);
+    const GovernedPane::Frame moving = pane.frame();
+    EXPECT_FALSE(moving.choice.converged);
+    EXPECT_LE(moving.choice.predictedMs, budget);
 }
 
 TEST(QualityRender, RenderWithABudgetPrintsTheChoiceAndABudgetNoSettingMeetsSaysSo) {
