@@ -80,7 +80,7 @@ std::string mmLabel(double mm) {
 std::string isdLabel(double isd) {
     if (isd == 1) return "";
     char b[48];
-    std::snprintf(b, sizeof b, ", 1/%.2g resolution", isd);
+    std::snprintf(b, sizeof b, ", 1/%.3g resolution", isd);
     return b;
 }
 
@@ -88,15 +88,15 @@ std::string isdLabel(double isd) {
 // the volume at 1/isd of the pixels and scales it up).
 std::vector<Candidate> fvrCandidates(bool quick) {
     std::vector<Candidate> c;
-    const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
-    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5};
+    const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.5, 0.75, 1, 1.5, 2, 3, 4};
+    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.25, 1.5};
     for (double s : steps)
         for (double isd : isds) c.push_back({mmLabel(s) + isdLabel(isd), {{"sample_mm", s}, {"jitter", 1}, {"image_sample", isd}}});
     return c;
 }
 
 // Isosurfaces: refined with sub-steps at each step and image sample distance, and refined alone
-// (cheaper, coarser crossings) at full resolution.
+// (cheaper, coarser crossings) at full resolution from 1.5 mm.
 std::vector<Candidate> isoCandidates(bool quick) {
     std::vector<Candidate> c;
     const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
@@ -105,7 +105,8 @@ std::vector<Candidate> isoCandidates(bool quick) {
         for (double isd : isds)
             c.push_back({mmLabel(s) + " refined, sub-steps 0.5 vox" + isdLabel(isd),
                          {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0.5}, {"jitter", 0}, {"image_sample", isd}}});
-        c.push_back({mmLabel(s) + " refined", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0}, {"jitter", 0}, {"image_sample", 1}}});
+        if (s >= 1.5) // finer, refinement alone is dominated by sub-steps (measured: 47.6 dB at 1.1 s vs 70 dB at 0.38 s)
+            c.push_back({mmLabel(s) + " refined", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0}, {"jitter", 0}, {"image_sample", 1}}});
     }
     return c;
 }

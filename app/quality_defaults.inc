@@ -9,32 +9,11 @@ R"json({
   {
    "component": "skull.fvr",
    "converged_db": 60.0,
-   "fixed_ms": 12.894052333333333,
+   "fixed_ms": 10.203217999999998,
    "pixels": 27648.0,
    "points": [
     {
-     "cost_ms": 396.898158,
-     "error_db": 46.8270936021706,
-     "knobs": {
-      "image_sample": 1.0,
-      "jitter": 1.0,
-      "sample_mm": 0.25
-     },
-     "label": "0.25 mm"
-    },
-    {
-     "cost_ms": 191.644115,
-     "error_db": 28.283265209045126,
-     "error_db_4x": 32.00645348801081,
-     "knobs": {
-      "image_sample": 1.5,
-      "jitter": 1.0,
-      "sample_mm": 0.25
-     },
-     "label": "0.25 mm, 1/1.5 resolution"
-    },
-    {
-     "cost_ms": 202.891924,
+     "cost_ms": 229.698502,
      "error_db": 42.17009569675965,
      "knobs": {
       "image_sample": 1.0,
@@ -44,7 +23,18 @@ R"json({
      "label": "0.50 mm"
     },
     {
-     "cost_ms": 105.636072,
+     "cost_ms": 145.250619,
+     "error_db": 28.8267922656615,
+     "error_db_4x": 32.69097334979665,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 0.5
+     },
+     "label": "0.50 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 105.8928,
      "error_db": 28.2546057597672,
      "error_db_4x": 31.927043639095835,
      "knobs": {
@@ -55,7 +45,39 @@ R"json({
      "label": "0.50 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 116.101831,
+     "cost_ms": 171.762394,
+     "error_db": 39.41206572363994,
+     "knobs": {
+      "image_sample": 1.0,
+      "jitter": 1.0,
+      "sample_mm": 0.75
+     },
+     "label": "0.75 mm"
+    },
+    {
+     "cost_ms": 100.182356,
+     "error_db": 28.728044140743762,
+     "error_db_4x": 32.43722103071176,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 0.75
+     },
+     "label": "0.75 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 78.544792,
+     "error_db": 28.15132633937074,
+     "error_db_4x": 31.72079564920576,
+     "knobs": {
+      "image_sample": 1.5,
+      "jitter": 1.0,
+      "sample_mm": 0.75
+     },
+     "label": "0.75 mm, 1/1.5 resolution"
+    },
+    {
+     "cost_ms": 126.399241,
      "error_db": 35.77507105884551,
      "knobs": {
       "image_sample": 1.0,
@@ -65,7 +87,18 @@ R"json({
      "label": "1.00 mm"
     },
     {
-     "cost_ms": 58.382067,
+     "cost_ms": 72.013083,
+     "error_db": 28.554597271291414,
+     "error_db_4x": 32.013757249017104,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 1.0
+     },
+     "label": "1.00 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 65.370894,
      "error_db": 27.98991657029003,
      "error_db_4x": 31.32662418394133,
      "knobs": {
@@ -76,7 +109,7 @@ R"json({
      "label": "1.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 84.234587,
+     "cost_ms": 96.93957,
      "error_db": 32.246166874047695,
      "knobs": {
       "image_sample": 1.0,
@@ -86,7 +119,18 @@ R"json({
      "label": "1.50 mm"
     },
     {
-     "cost_ms": 42.142632,
+     "cost_ms": 54.36682,
+     "error_db": 27.99721172026176,
+     "error_db_4x": 30.879883936978803,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 1.5
+     },
+     "label": "1.50 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 43.079636,
      "error_db": 27.61578865698716,
      "error_db_4x": 30.364673528289778,
      "knobs": {
@@ -97,7 +141,7 @@ R"json({
      "label": "1.50 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 63.654365,
+     "cost_ms": 76.676674,
      "error_db": 27.571070914889443,
      "knobs": {
       "image_sample": 1.0,
@@ -107,7 +151,18 @@ R"json({
      "label": "2.00 mm"
     },
     {
-     "cost_ms": 33.928429,
+     "cost_ms": 43.199254,
+     "error_db": 26.708158976300027,
+     "error_db_4x": 28.454625788554434,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 2.0
+     },
+     "label": "2.00 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 33.169324,
      "error_db": 26.40413011975159,
      "error_db_4x": 28.529891553033963,
      "knobs": {
@@ -118,7 +173,7 @@ R"json({
      "label": "2.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 46.250354,
+     "cost_ms": 48.640024,
      "error_db": 22.568098153984543,
      "knobs": {
       "image_sample": 1.0,
@@ -128,7 +183,18 @@ R"json({
      "label": "3.00 mm"
     },
     {
-     "cost_ms": 26.21451,
+     "cost_ms": 31.215514,
+     "error_db": 23.775866717938243,
+     "error_db_4x": 24.59080964607114,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 3.0
+     },
+     "label": "3.00 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 24.50802,
      "error_db": 23.613523948217118,
      "error_db_4x": 24.455848712820224,
      "knobs": {
@@ -139,7 +205,7 @@ R"json({
      "label": "3.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 35.651881,
+     "cost_ms": 41.765794,
      "error_db": 20.979511598752424,
      "knobs": {
       "image_sample": 1.0,
@@ -149,7 +215,18 @@ R"json({
      "label": "4.00 mm"
     },
     {
-     "cost_ms": 18.539214,
+     "cost_ms": 25.557168,
+     "error_db": 21.96785010216031,
+     "error_db_4x": 22.76175133976009,
+     "knobs": {
+      "image_sample": 1.25,
+      "jitter": 1.0,
+      "sample_mm": 4.0
+     },
+     "label": "4.00 mm, 1/1.25 resolution"
+    },
+    {
+     "cost_ms": 19.871461,
      "error_db": 22.21930764483752,
      "error_db_4x": 22.8278945161098,
      "knobs": {
@@ -160,7 +237,7 @@ R"json({
      "label": "4.00 mm, 1/1.5 resolution"
     },
     {
-     "cost_ms": 965.616581,
+     "cost_ms": 1011.474888,
      "error_db": null,
      "knobs": {
       "image_sample": 1.0,
@@ -175,11 +252,11 @@ R"json({
   {
    "component": "skull.iso",
    "converged_db": 60.0,
-   "fixed_ms": 20.978576999999987,
+   "fixed_ms": 31.51046800000001,
    "pixels": 27648.0,
    "points": [
     {
-     "cost_ms": 1223.017404,
+     "cost_ms": 1192.146297,
      "error_db": 68.06037761761634,
      "knobs": {
       "image_sample": 1.0,
@@ -191,7 +268,7 @@ R"json({
      "label": "0.25 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 626.963707,
+     "cost_ms": 614.923089,
      "error_db": 25.862148838618573,
      "error_db_4x": 28.35588000150567,
      "knobs": {
@@ -204,19 +281,7 @@ R"json({
      "label": "0.25 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 1113.895043,
-     "error_db": 47.601350154904296,
-     "knobs": {
-      "image_sample": 1.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 0.25,
-      "substep_vox": 0.0
-     },
-     "label": "0.25 mm refined"
-    },
-    {
-     "cost_ms": 641.144773,
+     "cost_ms": 583.02718,
      "error_db": 69.79816888566938,
      "knobs": {
       "image_sample": 1.0,
@@ -228,7 +293,7 @@ R"json({
      "label": "0.50 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 328.883619,
+     "cost_ms": 300.449972,
      "error_db": 25.862817507822097,
      "error_db_4x": 28.37277509237992,
      "knobs": {
@@ -241,19 +306,7 @@ R"json({
      "label": "0.50 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 569.795152,
-     "error_db": 39.828931855080285,
-     "knobs": {
-      "image_sample": 1.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 0.5,
-      "substep_vox": 0.0
-     },
-     "label": "0.50 mm refined"
-    },
-    {
-     "cost_ms": 375.320417,
+     "cost_ms": 368.311159,
      "error_db": 70.02700546693606,
      "knobs": {
       "image_sample": 1.0,
@@ -265,7 +318,7 @@ R"json({
      "label": "1.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 189.862181,
+     "cost_ms": 179.713486,
      "error_db": 25.862736131520478,
      "error_db_4x": 28.3304380639698,
      "knobs": {
@@ -278,19 +331,7 @@ R"json({
      "label": "1.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 280.554516,
-     "error_db": 27.237567916385906,
-     "knobs": {
-      "image_sample": 1.0,
-      "jitter": 0.0,
-      "refine": 1.0,
-      "sample_mm": 1.0,
-      "substep_vox": 0.0
-     },
-     "label": "1.00 mm refined"
-    },
-    {
-     "cost_ms": 275.57812,
+     "cost_ms": 229.596047,
      "error_db": 40.18858919164253,
      "knobs": {
       "image_sample": 1.0,
@@ -302,7 +343,7 @@ R"json({
      "label": "1.50 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 133.281796,
+     "cost_ms": 113.813844,
      "error_db": 25.864460268533453,
      "error_db_4x": 28.269520915053082,
      "knobs": {
@@ -315,7 +356,7 @@ R"json({
      "label": "1.50 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 200.168989,
+     "cost_ms": 192.55486,
      "error_db": 22.106567247995585,
      "knobs": {
       "image_sample": 1.0,
@@ -327,7 +368,7 @@ R"json({
      "label": "1.50 mm refined"
     },
     {
-     "cost_ms": 195.643992,
+     "cost_ms": 197.451143,
      "error_db": 39.72752988449396,
      "knobs": {
       "image_sample": 1.0,
@@ -339,7 +380,7 @@ R"json({
      "label": "2.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 109.901183,
+     "cost_ms": 94.299883,
      "error_db": 25.813199873137755,
      "error_db_4x": 28.263258463537653,
      "knobs": {
@@ -352,7 +393,7 @@ R"json({
      "label": "2.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 157.905667,
+     "cost_ms": 131.243706,
      "error_db": 20.18435145097979,
      "knobs": {
       "image_sample": 1.0,
@@ -364,7 +405,7 @@ R"json({
      "label": "2.00 mm refined"
     },
     {
-     "cost_ms": 157.381109,
+     "cost_ms": 159.810925,
      "error_db": 36.91914134813292,
      "knobs": {
       "image_sample": 1.0,
@@ -376,7 +417,7 @@ R"json({
      "label": "3.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 88.776846,
+     "cost_ms": 78.555963,
      "error_db": 25.783392138331426,
      "error_db_4x": 28.11851602370521,
      "knobs": {
@@ -389,7 +430,7 @@ R"json({
      "label": "3.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 106.390298,
+     "cost_ms": 93.786016,
      "error_db": 18.284348060668055,
      "knobs": {
       "image_sample": 1.0,
@@ -401,7 +442,7 @@ R"json({
      "label": "3.00 mm refined"
     },
     {
-     "cost_ms": 174.229703,
+     "cost_ms": 169.503363,
      "error_db": 36.622209154581505,
      "knobs": {
       "image_sample": 1.0,
@@ -413,7 +454,7 @@ R"json({
      "label": "4.00 mm refined, sub-steps 0.5 vox"
     },
     {
-     "cost_ms": 84.253623,
+     "cost_ms": 71.547567,
      "error_db": 25.845475689806182,
      "error_db_4x": 28.21299370444937,
      "knobs": {
@@ -426,7 +467,7 @@ R"json({
      "label": "4.00 mm refined, sub-steps 0.5 vox, 1/1.5 resolution"
     },
     {
-     "cost_ms": 88.637181,
+     "cost_ms": 69.252557,
      "error_db": 17.609191429485335,
      "knobs": {
       "image_sample": 1.0,
@@ -438,7 +479,7 @@ R"json({
      "label": "4.00 mm refined"
     },
     {
-     "cost_ms": 1535.412845,
+     "cost_ms": 1489.341361,
      "error_db": null,
      "knobs": {
       "image_sample": 1.0,

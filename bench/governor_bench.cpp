@@ -46,7 +46,7 @@ struct Row {
     double govMs, govDb;
     std::string fixedSetting;
     double fixedMs, fixedDb;
-    double vtkMs, vtkDb, vtkSampleMm;
+    double vtkMs, vtkDb, vtkImageSample;
 };
 
 std::string fmtDb(double db) {
@@ -129,7 +129,8 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
         pane.scene().resetCamera();
         pane.azimuth(3.0 * (f + 1));
     };
-    const std::vector<int> errorFrames{o.frames / 3, (2 * o.frames) / 3, o.frames - 1};
+    // The error where the time is taken too: the path's second half (the feedback has settled).
+    const std::vector<int> errorFrames{o.frames / 2, (3 * o.frames) / 4, o.frames - 1};
     // The converged reference at each pose where the error is measured.
     const auto front = session::paretoFront(*tab);
     const session::TradePoint& top = tab->points[std::size_t(front.back())];
@@ -210,7 +211,7 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
         }
         r.vtkMs = mean(ms, std::size_t(o.frames / 2));
         r.vtkDb = std::min(meanDb(db), tab->convergedDb);
-        r.vtkSampleMm = m->GetSampleDistance();
+        r.vtkImageSample = m->GetImageSampleDistance();
         m->SetAutoAdjustSampleDistances(false);
         pane.window()->SetDesiredUpdateRate(0.0001);
         rows.push_back(r);
@@ -226,6 +227,12 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
         out << b;
         if (r.fixedDb >= 0 && r.govDb + 0.05 < r.fixedDb) geFixed = false;
         if (r.govDb + 0.05 < r.vtkDb && r.govMs >= r.vtkMs) geVtk = false;
+    }
+    for (const Row& r : rows) {
+        char b[200];
+        std::snprintf(b, sizeof b, "VTK auto-adjust at %.0f ms ended at image sample distance %.2f (its ray step it sets from the voxel spacing)\n",
+                      r.budget, r.vtkImageSample);
+        out << b;
     }
     out << "summary: governor at least as accurate as the best fixed setting at every budget: " << (geFixed ? "yes" : "no")
         << "; never beaten by VTK's auto-adjust at equal or lower achieved time: " << (geVtk ? "yes" : "no") << "\n";

@@ -76,6 +76,8 @@ void QualityGovernor::setTables(std::vector<TradeTable> tables) {
     m_tables = std::move(tables);
     m_current.clear();
     m_currentComponents.clear();
+    m_overrun.clear();
+    m_lastObserved.clear();
 }
 
 const TradeTable* QualityGovernor::table(const std::string& component) const {
@@ -219,7 +221,10 @@ GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands
         // Hysteresis: a step up that would use nearly all of the budget waits while the current
         // setting still fits; a step down (the current no longer fits) is taken at once.
         const double currentMs = predictedMs(demands, m_current);
-        if (currentMs <= budget && best.predictedMs > currentMs && best.predictedMs > (1.0 - m_hysteresis) * budget) {
+        // …and a step up to a setting that overran the budget in the last kOverrunMemory frames
+        // waits too (what the feedback alone would flip back and forth on).
+        const bool overranLately = heldBack(best.point);
+        if (currentMs <= budget && best.predictedMs > currentMs && (best.predictedMs > (1.0 - m_hysteresis) * budget || overranLately)) {
             GovernorChoice keep = best;
             keep.point = m_current;
             keep.predictedMs = currentMs;
@@ -240,11 +245,16 @@ GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands
     }
     m_current = best.point;
     m_currentComponents = comps;
+    ++m_frame;
     return best;
 }
 
 void QualityGovernor::observeFrame(const GovernorChoice& ran, double measuredMs) {
     if (!(measuredMs > 0) || !std::isfinite(measuredMs) || !(ran.predictedMs > 0)) return;
+    // An overrun counts from a setting's second frame on: its first may hold one-off work (a
+    // shader rebuilt for the new knobs, a texture resized).
+    if (measuredMs > ran.budgetMs && ran.point == m_lastObserved) m_overrun[ran.point] = m_frame;
+    m_lastObserved = ran.point;
     const double raw = ran.predictedMs / m_scale; // the tables' prediction before the feedback
     double ratio = measuredMs / raw;
     ratio = std::clamp(ratio, m_scale / 4.0, m_scale * 4.0);

@@ -110,8 +110,9 @@ class QualityGovernor {
 
     /// The choice for the next frame, with the interaction state, the slider and the feedback
     /// scale: while interacting (or until still for stillDelayS) the budget holds; when still,
-    /// each frame doubles the budget until the converged setting. Keeps the current setting
-    /// while it still fits and the better one would need more than (1 − hysteresis) of the budget.
+    /// each frame doubles the budget until the converged setting. Keeps the current setting while
+    /// it still fits and the better one would need more than (1 − hysteresis) of the budget or
+    /// overran it lately.
     GovernorChoice next(const std::vector<ComponentDemand>& demands);
     /// The frame drawn with `ran` took `measuredMs`: updates the feedback scale (measured over
     /// predicted, smoothed in the log domain; outliers beyond 4× clamped).
@@ -129,7 +130,16 @@ class QualityGovernor {
         interacted();
     }
     void setFeedbackGain(double g) { m_gain = g; } ///< 0 … 1, default 0.5 per frame
-    void setHysteresis(double h) { m_hysteresis = h; } ///< default 0.05
+    /// A step up waits while the better setting would use more than (1 − h) of the budget
+    /// (default 0.02), or while it overran the budget within the last kOverrunMemory frames (on
+    /// its second frame or later: a first frame may hold a shader rebuild).
+    void setHysteresis(double h) { m_hysteresis = h; }
+    static constexpr long kOverrunMemory = 30;
+    /// True while a step up to `point` waits because it overran the budget lately.
+    bool heldBack(const std::vector<int>& point) const {
+        const auto o = m_overrun.find(point);
+        return o != m_overrun.end() && m_frame - o->second < kOverrunMemory;
+    }
     void setStillDelayS(double s) { m_stillDelayS = s; } ///< default 0.25 s
 
   private:
@@ -139,10 +149,13 @@ class QualityGovernor {
     std::vector<TradeTable> m_tables;
     double m_budgetMs = 1000.0 / 30.0;
     double m_speedAccuracy = 1.0;
-    double m_scale = 1.0, m_gain = 0.5, m_hysteresis = 0.05, m_stillDelayS = 0.25;
+    double m_scale = 1.0, m_gain = 0.5, m_hysteresis = 0.02, m_stillDelayS = 0.25;
     double m_still = 0; // seconds still
     int m_stillFrames = 0;
     std::vector<int> m_current; // the last choice's points (for hysteresis)
+    std::map<std::vector<int>, long> m_overrun; // choices that overran the budget → the frame they did
+    std::vector<int> m_lastObserved;            // the previous observed frame's choice
+    long m_frame = 0;
     std::vector<std::string> m_currentComponents;
 };
 

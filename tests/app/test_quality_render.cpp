@@ -44,7 +44,7 @@ TEST(QualityRender, TheCalibrationMeasuresACostlierMoreAccurateFrontOnTheRealRen
     const auto& t = tables();
     ASSERT_EQ(t.size(), 2u);
     for (const session::TradeTable& tab : t) {
-        const auto front = session::paretoFront(tab);
+        const auto front = session::paretoFront(tab, 800.0 * 600.0); // the front at the pane's size, as the governor sees it
         ASSERT_GE(front.size(), 3u) << tab.component;
         const auto& lo = tab.points[std::size_t(front.front())];
         const auto& hi = tab.points[std::size_t(front.back())];
@@ -63,7 +63,7 @@ TEST(QualityRender, ACameraPathHoldsTheBudgetAndTheStillViewConvergesToTheRefere
     // A budget this machine can hold now: 400 ms, or 1.5× the cheapest setting's measured frame
     // where the machine is loaded (CI beside other work) so that 400 ms cannot be held at all.
     const session::TradeTable& tab = *g.table(kSkullFvr);
-    const auto front = session::paretoFront(tab);
+    const auto front = session::paretoFront(tab, 800.0 * 600.0); // the front at the pane's size, as the governor sees it
     double cheapestMs = 0;
     pane.renderWith(tab.points[std::size_t(front.front())].knobs, &cheapestMs);
     const double budget = std::max(400.0, 1.5 * cheapestMs);
@@ -93,7 +93,10 @@ TEST(QualityRender, ACameraPathHoldsTheBudgetAndTheStillViewConvergesToTheRefere
     ASSERT_NE(it, front.end()) << "a dominated setting was chosen";
     if (it + 1 != front.end()) {
         const double nextMs = session::scaledCost(tab, tab.points[std::size_t(*(it + 1))].costMs, 800.0 * 600.0) * g.costScale();
-        EXPECT_GT(nextMs, budget * 0.9) << "a better setting fitted";
+        // (Unless the better one overran the budget on this machine within the last frames: then
+        // holding back is the point.)
+        if (!g.heldBack({*(it + 1)})) EXPECT_GT(nextMs, budget * 0.9) << "a better setting fitted";
+        else std::printf("the next setting up overran lately: held back\n");
     }
     // Still: each frame doubles the budget until the converged setting; the image is then the
     // converged reference's (same camera, rendered alone with the reference's knobs).

@@ -262,3 +262,37 @@ TEST(QualityGovernor, AResolutionKnobsErrorFollowsTheFramesSizeBetweenItsTwoMeas
     const auto front1 = paretoFront(t, 1000);
     EXPECT_EQ(std::find(front1.begin(), front1.end(), int(t.points.size() - 1)), front1.end());
 }
+
+TEST(QualityGovernor, ASettingThatOverranWaitsBeforeItIsTriedAgainSoTheChoiceDoesNotFlipFlop) {
+    QualityGovernor g;
+    g.setTables({knownFront()});
+    g.setHysteresis(0);
+    g.setFeedbackGain(1); // the scale is the last frame's measured/predicted
+    g.setBudgetMs(42);
+    const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 1}};
+    GovernorChoice c = g.next(frame);
+    ASSERT_EQ(label(g, c), "c");
+    g.observeFrame(c, 60); // c's first frame overran (a shader rebuild, say): not held against it
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "b");
+    g.observeFrame(c, 20); // the scale back at 1: c is tried again at once
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "c");
+    g.observeFrame(c, 41);
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "c");
+    g.observeFrame(c, 50); // c overran on its second frame: 50 > 42
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "b"); // c now predicted at 50 ms
+    g.observeFrame(c, 20);       // b as predicted: the scale is back at 1, c "fits" again
+    int framesOnB = 1;
+    for (;;) {
+        c = g.next(frame);
+        if (label(g, c) != "b") break;
+        g.observeFrame(c, 20);
+        ++framesOnB;
+        ASSERT_LT(framesOnB, 100);
+    }
+    EXPECT_EQ(label(g, c), "c");
+    EXPECT_EQ(framesOnB, int(QualityGovernor::kOverrunMemory)); // held for the memory (from the overrun), then tried again
+}
