@@ -25,6 +25,7 @@
 #include <cstring>
 #include <cctype>
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include "planning/case/itk_convert.h"
 
@@ -84,6 +85,15 @@ void checkMetaImageHeader(const std::string& path) {
         ++lineNo;
         if (lineNo > 200) bad("no ElementDataFile within 200 lines");
         if (!line.empty() && line.back() == '\r') line.pop_back();
+        // A MetaImage header is ASCII text: a NUL or other control byte in it sends MetaIO's
+        // C-string parsing past its buffers (heap overflow in MET_StringToWordArray, found by
+        // fuzz_itk_image), so such a header is refused here, naming the byte.
+        for (unsigned char c : line)
+            if ((c < 0x20 && c != '\t') || c >= 0x7f) {
+                char hex[8];
+                std::snprintf(hex, sizeof hex, "0x%02x", unsigned(c));
+                bad(std::string("non-text byte ") + hex + " (the header must be ASCII text)");
+            }
         if (line.find_first_not_of(" \t") == std::string::npos) continue;
         const auto eq = line.find('=');
         if (eq == std::string::npos) bad("expected 'Key = value'");
