@@ -287,9 +287,7 @@ GovernedPane::Frame GovernedPane::frame() {
     f.choice = m_governor.next({{comp, double(m_impl->width) * m_impl->height, 1.0}});
     if (!f.choice.point.empty() && f.choice.point[0] >= 0)
         applyKnobs(*m_impl->rig.scene, m_governor.table(comp)->points[std::size_t(f.choice.point[0])].knobs);
-    const auto t0 = std::chrono::steady_clock::now();
-    m_impl->rig.window->Render();
-    f.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    f.ms = renderOnce();
     m_governor.observeFrame(f.choice, f.ms);
     return f;
 }
