@@ -11,8 +11,17 @@
 #include "simulation/drill/trajectory.h"
 
 #include <cstdio>
+#include <cstdlib>
 
 int main(int argc, char** argv) {
+    // Started by the portable package's launcher: it put the package's lib/ on LD_LIBRARY_PATH
+    // (the loader has read it by now). Programs we start (the web browser for a report) get the
+    // caller's value back, so that they do not load our copies of Qt and its family.
+    if (const char* caller = std::getenv("TREPHINE_CALLER_LD_LIBRARY_PATH")) {
+        if (*caller) setenv("LD_LIBRARY_PATH", caller, 1);
+        else unsetenv("LD_LIBRARY_PATH");
+        unsetenv("TREPHINE_CALLER_LD_LIBRARY_PATH");
+    }
     trephine::app::GuiRequest gui;
     const int rc = trephine::app::runCli(argc, argv, gui);
     if (rc >= 0) return rc;

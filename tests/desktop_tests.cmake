@@ -95,3 +95,9 @@ trephine_gtest(test_app_quality SOURCES app/test_quality.cpp LIBS trephine_app)
 trephine_gtest(test_app_quality_render SOURCES app/test_quality_render.cpp NEEDS_CASE NEEDS_DISPLAY LIBS trephine_app)
 target_compile_definitions(test_app_quality_render PRIVATE TREPHINE_BINARY="$<TARGET_FILE:trephine>")
 add_dependencies(test_app_quality_render trephine)
+
+# The portable package without the system's Qt/VTK/ITK: staged from this build, run in a chroot
+# (needs root; skipped with its reason otherwise). scripts/package builds the tarball itself.
+add_test(NAME package.RunsWithoutSystemLibraries
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/package/test_package.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(package.RunsWithoutSystemLibraries PROPERTIES LABELS "desktop;package" SKIP_RETURN_CODE 77 TIMEOUT 300)
