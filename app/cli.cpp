@@ -8,11 +8,17 @@
 #include <cmath>
 #include <cctype>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
 
 #include "planning/brain/brain_model.h"
 #include "planning/brain/risk_structures.h"
@@ -26,6 +32,7 @@
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
 #include "simulation/mesh/mesh_io.h"
+#include "simulation/fem/tled.h"
 #include "viewer/core/offscreen.h"
 
 namespace trephine::app {
@@ -276,12 +283,44 @@ void addMeshVerbs(CLI::App& app, int& rc) {
     });
 }
 
+/// `info --gl`: what this machine renders with: the OpenGL context VTK gets (vendor, renderer,
+/// version: llvmpipe means software) and the CUDA device the cores use.
+void printGraphicsInfo() {
+    if (!viewer::haveDisplay()) {
+        std::printf("OpenGL:      no X display (set DISPLAY; Xvfb works)\n");
+    } else {
+        auto w = viewer::newOffscreenWindow(8, 8);
+        auto r = vtkSmartPointer<vtkRenderer>::New();
+        w->AddRenderer(r);
+        w->Render();
+        const char* caps = w->ReportCapabilities();
+        std::istringstream in(caps ? caps : "");
+        std::string line;
+        for (const char* key : {"OpenGL vendor string:", "OpenGL renderer string:", "OpenGL version string:"}) {
+            in.clear();
+            in.seekg(0);
+            while (std::getline(in, line)) {
+                if (line.rfind(key, 0) != 0) continue;
+                std::string v = line.substr(std::strlen(key));
+                v.erase(0, v.find_first_not_of(' '));
+                const std::string k(key);
+                std::printf("%-12s %s\n", (k.substr(7, k.find(" string") - 7) + ":").c_str(), v.c_str());
+            }
+        }
+    }
+    std::printf("CUDA:        %s\n", fem::cudaDeviceName().c_str());
+}
+
 void addInfoVerb(CLI::App& app, int& rc) {
     auto file = std::make_shared<std::string>();
-    CLI::App* info = app.add_subcommand("info", "Print a scan's geometry, value range and modality");
-    info->add_option("FILE", *file, "Scan file or DICOM folder")->required();
-    info->callback([file, &rc] {
-        printInfo(*file);
+    auto gl = std::make_shared<bool>(false);
+    CLI::App* info = app.add_subcommand("info", "Print a scan's geometry, value range and modality (--gl: this machine's OpenGL and CUDA)");
+    info->add_option("FILE", *file, "Scan file or DICOM folder");
+    info->add_flag("--gl", *gl, "Also print the OpenGL context VTK renders with (vendor, renderer, version) and the CUDA device");
+    info->callback([file, gl, &rc] {
+        if (file->empty() && !*gl) throw CLI::RequiredError("FILE");
+        if (!file->empty()) printInfo(*file);
+        if (*gl) printGraphicsInfo();
         rc = 0;
     });
 }
