@@ -120,12 +120,22 @@ int runIntegratedBench(const IntegratedBenchOptions& oIn) {
     viewer::BrainLayer layer;
     layer.setBrain(bs.brain, mri);
     layer.attach(renderer);
+    window->Render();
+    layer.resetTiming();
     const double bothMs = timeFrames(o.seconds);
+    const viewer::BrainLayer::Timing lt = layer.timing();
+    const double per = lt.frames > 0 ? 1.0 / lt.frames : 0.0;
     viewer::writePng(viewer::capture(window), "bench_integrated_frame.png");
     layer.detach();
     std::printf("\n# Integrated simulator at %dx%d: skull (refined isosurface, VTK) %.0f ms/frame (%.2f FPS); "
                 "skull + brain (tetrahedral ray caster, %s) %.0f ms/frame (%.2f FPS); frame in bench_integrated_frame.png\n",
                 o.width, o.height, skullMs, 1e3 / skullMs, layer.backendName(), bothMs, 1e3 / bothMs);
+    // The frame's split: VTK's skull pass (the render without the layer), then the brain layer's
+    // parts per frame (host wall clock, each waiting for its GPU work).
+    std::printf("# frame split (ms/frame): skull pass (VTK) %.1f | brain layer %.1f = z-buffer read %.1f + skull occluder %.1f "
+                "+ brain ray cast (%s) %.1f + blend (read, blend, write back) %.1f | rest %.1f\n",
+                skullMs, lt.totalMs() * per, lt.depthMs * per, lt.occluderMs * per, layer.backendName(), lt.castMs * per,
+                lt.blendMs * per, bothMs - skullMs - lt.totalMs() * per);
     if (!o.exportDir.empty()) {
         fs::create_directories(o.exportDir);
         saveBrainBenchScene(bs, o.exportDir);

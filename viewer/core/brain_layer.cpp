@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "viewer/core/brain_layer.h"
 
-#include <string>
-
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <string>
 
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
@@ -139,8 +139,12 @@ void BrainLayer::composite(vtkRenderer* renderer) {
     const int* size = win->GetSize();
     const int w = size[0], h = size[1];
     if (w < 1 || h < 1) return;
+    using Clock = std::chrono::steady_clock;
+    const auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    const auto t0 = Clock::now();
     const tetray::Camera cam = cameraOf(renderer, w, h);
     std::vector<float> opaque = opaqueDepthOf(renderer, w, h);
+    const auto t1 = Clock::now();
     if (m_haveOccluder) {
         tetray::Params p;
         p.mode = tetray::Mode::Isosurface;
@@ -151,8 +155,10 @@ void BrainLayer::composite(vtkRenderer* renderer) {
         m_occluder->renderStraight(m_occluderSetup, cam, p, skull);
         for (std::size_t i = 0; i < opaque.size(); ++i) opaque[i] = std::min(opaque[i], skull.depth[i]);
     }
+    const auto t2 = Clock::now();
     ++m_params.frame;
     m_renderer->render(cam, m_params, m_frame, &opaque);
+    const auto t3 = Clock::now();
     auto rgba = vtkSmartPointer<vtkFloatArray>::New();
     win->GetRGBAPixelData(0, 0, w - 1, h - 1, 0, rgba);
     float* px = rgba->GetPointer(0);
@@ -165,6 +171,12 @@ void BrainLayer::composite(vtkRenderer* renderer) {
             q[3] = b.w + (1.0f - b.w) * q[3];
         }
     win->SetRGBAPixelData(0, 0, w - 1, h - 1, rgba, 0);
+    const auto t4 = Clock::now();
+    m_timing.depthMs += ms(t0, t1);
+    m_timing.occluderMs += ms(t1, t2);
+    m_timing.castMs += ms(t2, t3);
+    m_timing.blendMs += ms(t3, t4);
+    ++m_timing.frames;
 }
 
 void BrainLayer::attach(vtkRenderer* renderer) {

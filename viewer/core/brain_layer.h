@@ -57,6 +57,18 @@ class BrainLayer {
     void attach(vtkRenderer* renderer);
     void detach();
 
+    /// Where composite()'s time goes, summed over the frames since resetTiming() (ms, host wall
+    /// clock; each part waits for its GPU work): VTK's z-buffer read back and turned into ray t,
+    /// the skull occluder's straight-ray pass, the brain's ray cast (image back on the host), and
+    /// the blend (VTK's colour read back, blended, written again).
+    struct Timing {
+        double depthMs = 0, occluderMs = 0, castMs = 0, blendMs = 0;
+        int frames = 0;
+        double totalMs() const { return depthMs + occluderMs + castMs + blendMs; }
+    };
+    const Timing& timing() const { return m_timing; }
+    void resetTiming() { m_timing = {}; }
+
     const tetray::Image& lastFrame() const { return m_frame; }
     const char* backendName() const { return m_renderer->name(); }
     /// The ray caster camera of a VTK renderer's active camera and a viewport size.
@@ -74,6 +86,7 @@ class BrainLayer {
     tetray::Image m_frame;
     bool m_zeroCopy = false; ///< the renderer reads the FEM's device buffer
     vtkRenderer* m_attached = nullptr;
+    Timing m_timing;
     unsigned long m_observer = 0;
 };
 
