@@ -1,0 +1,67 @@
+#!/bin/bash
+# SPDX-License-Identifier: GPL-2.0-or-later
+# The whole application on the GPU machine, from the portable package (scripts/gpu/package-payload
+# cuts it into .pkgrun/a and .pkgrun/b; one device run can carry only one of them). Phases run in
+# the order given; outputs go to $OUT (pkglog.txt and one file per phase). unpack:X unpacks
+# .pkgrun/X/*.tar.xz into /tmp/tp, which a warm machine keeps between runs (see package-payload).
+set -u
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+START=$(date +%s); DEADLINE=${DEADLINE:-560}; T=/tmp/tp
+log() { echo "[$(( $(date +%s) - START ))s] $*" | tee -a "$OUT/pkglog.txt"; }
+left() { echo $(( DEADLINE - ($(date +%s) - START) )); }
+tmo() { local l=$(left) c=${CAP:-100000}; [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; [ "$c" -lt "$l" ] && l=$c; timeout "$l" "$@"; }
+P=$(ls -d $T/trephine-[0-9]*-linux-x86_64 2>/dev/null | head -1)
+X=$(ls -d $T/trephine-xserver-*-linux-x86_64 2>/dev/null | head -1)
+CASE=$T/default
+XPID=""
+startx() {
+  [ -n "$XPID" ] && return 0
+  [ -n "$X" ] || { log "no X server bundle unpacked"; return 1; }
+  for pair in "bin/xkbcomp:/usr/bin/xkbcomp" "share/X11/xkb:/usr/share/X11/xkb" "dri:/usr/lib/x86_64-linux-gnu/dri"; do
+    src=$X/${pair%%:*}; dst=${pair#*:}; [ -e "$dst" ] || { mkdir -p "$(dirname "$dst")"; ln -s "$src" "$dst"; }
+  done
+  LD_LIBRARY_PATH="$X/lib:$P/lib:$P/lib/gl-loader" "$X/bin/Xvfb" :99 -screen 0 1920x1200x24 -nolisten tcp +extension GLX > "$OUT/xvfb.txt" 2>&1 &
+  XPID=$!
+  for i in $(seq 100); do [ -e /tmp/.X11-unix/X99 ] && break; sleep 0.1; done
+  [ -e /tmp/.X11-unix/X99 ] || { log "Xvfb did not start"; tail -5 "$OUT/xvfb.txt" | tee -a "$OUT/pkglog.txt"; XPID=""; return 1; }
+  export DISPLAY=:99 __GLX_VENDOR_LIBRARY_NAME=nvidia
+  log "Xvfb up on :99 (vendor library: $(ldconfig -p | grep -o 'libGLX_nvidia[^ ]*' | head -1))"
+}
+nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,driver_version --format=csv | tee -a "$OUT/pkglog.txt"
+for ph in "$@"; do
+  log "phase $ph"
+  case $ph in unpack:*) ;; *) [ -n "$P" ] && [ -f $CASE/case.json ] || { log "phase $ph needs the package and the case in $T: $(ls $T 2>/dev/null | tr '\n' ' ')"; continue; };; esac
+  case $ph in
+    unpack:*) d=.pkgrun/${ph#unpack:}; ls $d/*.tar.xz > /dev/null 2>&1 || { log "nothing carried in $d"; continue; }
+      mkdir -p $T; for f in $d/*.tar.xz; do tar -C $T -xJf "$f" || log "cannot unpack $f"; done
+      P=$(ls -d $T/trephine-[0-9]*-linux-x86_64 2>/dev/null | head -1); X=$(ls -d $T/trephine-xserver-*-linux-x86_64 2>/dev/null | head -1)
+      log "unpacked $d: $(ls $T | tr '\n' ' ')($(du -sh $T | cut -f1)); $(grep PRETTY /etc/os-release); glibc $(ldd --version | head -1 | sed 's/.* //')";;
+    info) { echo "## ldd: libraries from outside the package"; ldd $P/bin/trephine | grep -v "$P/" ;
+        echo "## trephine --version"; $P/trephine --version; echo "## trephine info --gl (no X server: OpenGL not probed)";
+        $P/trephine info --gl $CASE/ct.nrrd; echo "rc=$?"; } > "$OUT/info.txt" 2>&1; log "info"; tail -6 "$OUT/info.txt" | tee -a "$OUT/pkglog.txt";;
+    gl) startx || continue; tmo $P/trephine info --gl > "$OUT/gl.txt" 2>&1; log "gl rc=$?"; cat "$OUT/gl.txt" | tee -a "$OUT/pkglog.txt";;
+    render) startx || continue
+      for m in fvr iso; do
+        s=$(date +%s.%N); tmo $P/trephine render --case $CASE --size 1000x1000 --skull-mode $m --out "$OUT/render_$m.png" >> "$OUT/render.txt" 2>&1
+        log "render $m rc=$? $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s (process, load and one frame)"
+      done;;
+    rigid) startx || continue; CAP=${RIGIDCAP:-200} tmo $P/trephine bench rigid --case $CASE --no-analytic --frames 5 --csv "$OUT/rigid.csv" > "$OUT/rigid.txt" 2>&1
+      log "rigid rc=$?"; tail -4 "$OUT/rigid.txt" | tee -a "$OUT/pkglog.txt";;
+    integrated) startx || continue; ( cd /tmp && CAP=${INTCAP:-150} tmo $P/trephine bench integrated --case $CASE --seconds 2 ) > "$OUT/integrated_app.txt" 2>&1
+      log "integrated rc=$?"; grep "^# \|summary" "$OUT/integrated_app.txt" | tee -a "$OUT/pkglog.txt"
+      [ -f /tmp/bench_integrated_frame.png ] && cp /tmp/bench_integrated_frame.png "$OUT/integrated_frame.png";;
+    gui) startx || continue
+      G=/tmp/guicase; rm -rf $G; cp -r $CASE $G
+      $P/trephine plan new --help > /dev/null 2>&1
+      tmo $P/trephine plan new --case $G --name "Right frontal" --entry -40,-45,62 --target -18,0,12 --out $G/plan.json > "$OUT/gui.txt" 2>&1 || log "plan new failed: $(tail -2 $OUT/gui.txt)"
+      tmo $P/trephine sim demo-trajectory --case $G --out /tmp/demo.csv --flap --touch --seconds 3 >> "$OUT/gui.txt" 2>&1
+      s=$(date +%s.%N)
+      CAP=${GUICAP:-90} tmo $P/trephine --case $G --simulate --script /tmp/demo.csv --print-session-clock --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
+      log "gui rc=$? after $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s"
+      grep -c "^session" /tmp/gui_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
+      head -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; tail -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt";;
+    *) log "unknown phase $ph";;
+  esac
+done
+[ -n "$XPID" ] && kill $XPID 2>/dev/null
+log "end"
