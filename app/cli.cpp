@@ -766,6 +766,8 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     app.add_flag("--simulate", gui.simulate, "GUI: start the simulation on the case plan's selected trajectory");
     app.add_option("--script", gui.script, "GUI with --simulate: a recording (CSV) that drives the tool first");
     app.add_flag("--print-session-clock", gui.printSessionClock, "GUI: print the session time on stdout each frame");
+    app.add_flag("--print-frame-times", gui.printFrameTimes,
+                 "GUI: print each rendered simulation frame on stdout: the time since the last one, VTK's render (the skull) and the brain layer's parts (ms)");
     app.add_option("--fem-radius", gui.femRadiusMm,
                    "GUI: the brain's FEM region (mm; 0: the whole brain); default: measured when the brain opens "
                    "(the whole brain where this machine steps it at twice real time, else the largest region that does)")

@@ -21,6 +21,7 @@ struct GuiRequest {
     bool simulate = false;   ///< start Simulation mode on the case plan's selected trajectory
     std::string script;      ///< with simulate: a recording that drives the tool first
     bool printSessionClock = false; ///< print "session T" each frame (tests that kill the app)
+    bool printFrameTimes = false;   ///< print each rendered simulation frame's time and its split
     std::string unfinished = "ask"; ///< an unfinished session: ask | resume | set-aside
     double femRadiusMm = -1;        ///< the brain's FEM region (mm; 0: whole brain); < 0: measured at the start
 };

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
     using Answer = trephine::app::MainWindow::UnfinishedAnswer;
     w.setUnfinishedAnswer(gui.unfinished == "resume" ? Answer::Resume : gui.unfinished == "set-aside" ? Answer::SetAside : Answer::Ask);
     w.simulationWidget()->setPrintSessionClock(gui.printSessionClock);
+    w.simulationWidget()->setPrintFrameTimes(gui.printFrameTimes);
     w.simulationWidget()->setBrainRegionRadius(gui.femRadiusMm);
     if (!gui.caseFolder.empty() && w.openCase(QString::fromStdString(gui.caseFolder))) {
         if (w.resumedAt() >= 0 && gui.printSessionClock) {

@@ -305,6 +305,27 @@ QString SimulationWidget::overlayText() const { return m_overlay->text(); }
 
 void SimulationWidget::frame() {
     if (!m_session || !m_scene) return;
+    if (m_printFrames && m_view && m_view->renderCount() != m_printedRenders) {
+        // The frame(s) the view rendered since the last tick (the last one's times).
+        const auto now = std::chrono::steady_clock::now();
+        const double wall = m_printedRenders > 0 ? std::chrono::duration<double, std::milli>(now - m_lastPrintedFrame).count() /
+                                                       double(m_view->renderCount() - m_printedRenders)
+                                                 : 0.0;
+        double b[5] = {0, 0, 0, 0, 0};
+        if (m_brainLayer) {
+            const viewer::BrainLayer::Timing& t = m_brainLayer->timing();
+            b[0] = t.depthMs, b[1] = t.occluderMs, b[2] = t.castMs, b[3] = t.blendMs, b[4] = double(t.frames);
+        }
+        const double n = std::max(1.0, b[4] - m_brainMsPrinted[4]);
+        double d[4];
+        for (int i = 0; i < 4; ++i) d[i] = b[4] > m_brainMsPrinted[4] ? (b[i] - m_brainMsPrinted[i]) / n : 0.0;
+        std::printf("frame %d wall %.2f render %.2f brain %.2f depth %.2f occluder %.2f cast %.2f blend %.2f\n", m_view->renderCount(), wall,
+                    m_view->lastRenderMs(), d[0] + d[1] + d[2] + d[3], d[0], d[1], d[2], d[3]);
+        std::fflush(stdout);
+        std::copy(b, b + 5, m_brainMsPrinted);
+        m_printedRenders = m_view->renderCount();
+        m_lastPrintedFrame = now;
+    }
     // Bone the haptic thread removed → the session's drilled CT → the 3D texture (that box only).
     const session::SessionUpdate u = m_session->update();
     if (!u.bone.empty()) m_scene->updateVoxels(m_session->drilledCt(), u.bone.lo, u.bone.hi);

@@ -14,6 +14,7 @@
 /// releasing the button), 1–9 or [ ] choose directly, F lifts the bone flap once the outline is
 /// cut through, K shows the skin translucent or hides it, R resumes after a pause, F11 full
 /// screen, End finish (report), Esc back to planning.
+#include <chrono>
 #include <future>
 #include <memory>
 #include <optional>
@@ -134,6 +135,11 @@ class SimulationWidget : public QWidget {
     /// Prints "session T" (seconds of session time, the prelude included) on stdout, flushed, each
     /// frame: how a test that kills the app knows where the session was.
     void setPrintSessionClock(bool on) { m_printClock = on; }
+    /// Prints "frame N wall W render R brain B depth D occluder O cast C blend L" (ms) on stdout for
+    /// each frame the view rendered since the last tick: W the time since the previous rendered
+    /// frame (what the trainee sees), R VTK's render in paintGL (the skull pass, with the brain
+    /// layer's composite inside it), B and its parts the brain layer's share of R.
+    void setPrintFrameTimes(bool on) { m_printFrames = on; }
     /// The session time shown (the prelude included).
     double sessionClock() const;
     /// Whether the script still drives the tool.
@@ -176,6 +182,10 @@ class SimulationWidget : public QWidget {
     bool m_flapLifted = false;
     std::string m_journalFolder;
     bool m_printClock = false;
+    bool m_printFrames = false;
+    int m_printedRenders = 0;
+    std::chrono::steady_clock::time_point m_lastPrintedFrame{};
+    double m_brainMsPrinted[5] = {0, 0, 0, 0, 0}; ///< the brain layer's timing sums at the last printed frame
     std::string m_reportPath;
     std::string m_startedAt; ///< ISO 8601 UTC
     std::size_t m_burr = 3;

@@ -6,7 +6,7 @@
 # .pkgrun/X/*.tar.xz into /tmp/tp, which a warm machine keeps between runs (see package-payload).
 set -u
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-START=$(date +%s); DEADLINE=${DEADLINE:-560}; T=/tmp/tp
+START=$(date +%s); DEADLINE=${DEADLINE:-560}; T=${TP:-/tmp/tp}
 log() { echo "[$(( $(date +%s) - START ))s] $*" | tee -a "$OUT/pkglog.txt"; }
 left() { echo $(( DEADLINE - ($(date +%s) - START) )); }
 tmo() { local l=$(left) c=${CAP:-100000}; [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; [ "$c" -lt "$l" ] && l=$c; timeout "$l" "$@"; }
@@ -24,7 +24,7 @@ startx() {
   XPID=$!
   for i in $(seq 100); do [ -e /tmp/.X11-unix/X99 ] && break; sleep 0.1; done
   [ -e /tmp/.X11-unix/X99 ] || { log "Xvfb did not start"; tail -5 "$OUT/xvfb.txt" | tee -a "$OUT/pkglog.txt"; XPID=""; return 1; }
-  export DISPLAY=:99 __GLX_VENDOR_LIBRARY_NAME=nvidia
+  export DISPLAY=:99 __GLX_VENDOR_LIBRARY_NAME=${GLX_VENDOR:-nvidia}
   log "Xvfb up on :99 (vendor library: $(ldconfig -p | grep -o 'libGLX_nvidia[^ ]*' | head -1))"
 }
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,driver_version --format=csv | tee -a "$OUT/pkglog.txt"
