@@ -56,9 +56,9 @@ for ph in "$@"; do
       tmo $P/trephine plan new --case $G --name "Right frontal" --entry -40,-45,62 --target -18,0,12 --out $G/plan.json > "$OUT/gui.txt" 2>&1 || log "plan new failed: $(tail -2 $OUT/gui.txt)"
       tmo $P/trephine sim demo-trajectory --case $G --out /tmp/demo.csv --flap --touch --seconds 3 >> "$OUT/gui.txt" 2>&1
       s=$(date +%s.%N)
-      CAP=${GUICAP:-90} tmo $P/trephine --case $G --simulate --script /tmp/demo.csv --print-session-clock --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
+      CAP=${GUICAP:-90} tmo $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
       log "gui rc=$? after $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s"
-      grep -c "^session" /tmp/gui_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
+      grep -c "^frame" /tmp/gui_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
       head -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; tail -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt";;
     *) log "unknown phase $ph";;
   esac
