@@ -49,3 +49,6 @@ for ph in "$@"; do
   esac
 done
 log "end"
+# At most 8 files come back from a device run: everything in one archive, the log beside it.
+pack() { ( cd "$OUT" && ls | grep -vx "results-.*\.tgz\|log.txt" > /tmp/packlist.$$ ; [ -s /tmp/packlist.$$ ] && tar -czf "results-$(basename "$0" .sh)-$(date +%H%M%S).tgz" -T /tmp/packlist.$$ && xargs rm -f < /tmp/packlist.$$ ); rm -f /tmp/packlist.$$; }
+[ "${PACK:-1}" = 1 ] && pack
