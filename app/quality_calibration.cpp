@@ -45,6 +45,8 @@ void applyKnobs(viewer::VolumeScene& scene, const std::map<std::string, double>&
         } else if (name == "substep_vox") {
             m->SetSubStepping(v > 0);
             if (v > 0) m->SetSubStepVoxels(v);
+        } else if (name == "interpolated") {
+            // a mark, not a knob: the setting lies between measured ones (session::interpolated)
         } else {
             throw Error("quality knob " + name + ": unknown (sample_mm, jitter, refine, substep_vox, image_sample)");
         }

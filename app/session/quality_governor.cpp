@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numeric>
 #include <sstream>
 
@@ -56,6 +57,55 @@ std::vector<int> paretoFront(const TradeTable& t, double pixels) {
     return front;
 }
 
+TradeTable interpolated(const TradeTable& t, int between, const std::string& knob) {
+    TradeTable out = t;
+    if (between < 1) return out;
+    // Groups of points equal in every knob but `knob` (and not interpolated already).
+    std::map<std::map<std::string, double>, std::vector<int>> groups;
+    for (std::size_t i = 0; i < t.points.size(); ++i) {
+        const TradePoint& p = t.points[i];
+        const auto k = p.knobs.find(knob);
+        if (k == p.knobs.end() || !(k->second > 0) || p.knobs.count("interpolated")) continue;
+        auto rest = p.knobs;
+        rest.erase(knob);
+        groups[rest].push_back(int(i));
+    }
+    for (auto& [rest, idx] : groups) {
+        std::sort(idx.begin(), idx.end(), [&](int a, int b) { return t.points[std::size_t(a)].knobs.at(knob) < t.points[std::size_t(b)].knobs.at(knob); });
+        for (std::size_t j = 0; j + 1 < idx.size(); ++j) {
+            const TradePoint& a = t.points[std::size_t(idx[j])];
+            const TradePoint& b = t.points[std::size_t(idx[j + 1])];
+            const double sa = a.knobs.at(knob), sb = b.knobs.at(knob);
+            if (!(sb > sa)) continue;
+            for (int m = 1; m <= between; ++m) {
+                const double f = double(m) / double(between + 1);
+                const double s = sa * std::pow(sb / sa, f);
+                const double g = (1.0 / s - 1.0 / sa) / (1.0 / sb - 1.0 / sa); // 0 at a, 1 at b, in 1/s
+                const double h = std::log(s / sa) / std::log(sb / sa);          // 0 at a, 1 at b, in log s
+                TradePoint p;
+                p.knobs = a.knobs;
+                p.knobs[knob] = s;
+                p.knobs["interpolated"] = 1;
+                p.costMs = a.costMs + g * (b.costMs - a.costMs);
+                const double ea = std::min(a.errorDb, t.convergedDb), eb = std::min(b.errorDb, t.convergedDb);
+                p.errorDb = ea + h * (eb - ea);
+                if (!std::isnan(a.errorDb4x) && !std::isnan(b.errorDb4x)) {
+                    const double fa = std::min(a.errorDb4x, t.convergedDb), fb = std::min(b.errorDb4x, t.convergedDb);
+                    p.errorDb4x = fa + h * (fb - fa);
+                }
+                // The label: the measured one with the value replaced where it leads ("1.50 mm…").
+                char v[32], va[32];
+                std::snprintf(v, sizeof v, "%.2f", s);
+                std::snprintf(va, sizeof va, "%.2f", sa);
+                p.label = a.label.rfind(va, 0) == 0 ? std::string(v) + a.label.substr(std::strlen(va)) : a.label + " at " + knob + " " + v;
+                p.label += " (interpolated)";
+                out.points.push_back(std::move(p));
+            }
+        }
+    }
+    return out;
+}
+
 double mixPsnr(const std::vector<double>& db, const std::vector<double>& weights) {
     double w = 0, mse = 0;
     for (std::size_t i = 0; i < db.size(); ++i) {
@@ -73,7 +123,8 @@ void QualityGovernor::setTables(std::vector<TradeTable> tables) {
     for (std::size_t i = 0; i < tables.size(); ++i)
         for (std::size_t j = i + 1; j < tables.size(); ++j)
             if (tables[i].component == tables[j].component) throw Error("trade tables: component " + tables[i].component + " given twice");
-    m_tables = std::move(tables);
+    m_tables.clear();
+    for (const TradeTable& t : tables) m_tables.push_back(interpolated(t, m_between));
     m_current.clear();
     m_currentComponents.clear();
     m_overrun.clear();

@@ -17,6 +17,7 @@
 ///
 /// No Qt, VTK or ITK: the GUI, `trephine render --budget-ms`, `trephine bench governor` and the
 /// GPU machine's core benchmarks use the same class.
+#include <algorithm>
 #include <limits>
 #include <map>
 #include <string>
@@ -58,6 +59,14 @@ double errorAt(const TradeTable& table, const TradePoint& p, double pixels);
 /// point beats in both cost and error (ties: the cheaper; equal cost: the more accurate), by cost
 /// ascending (so error ascending too).
 std::vector<int> paretoFront(const TradeTable& table, double pixels = 0);
+/// The table with settings between its measured ones along a continuous knob (the sample
+/// distance): between two measured points that differ only in `knob`, `between` more at
+/// geometrically spaced values, their cost interpolated linearly in 1/knob (a ray caster's cost
+/// is an overhead plus a part proportional to the samples) and their error (both sizes) linearly
+/// in log knob. The new points carry the knob "interpolated" = 1 and a label with their value
+/// ("1.37 mm, 1/1.5 resolution (interpolated)"); the measured points stay as they are. So a
+/// budget between two measured costs is used, not rounded down to the cheaper setting.
+TradeTable interpolated(const TradeTable& table, int between = 3, const std::string& knob = "sample_mm");
 /// Checks a table: finite non-negative costs, finite errors, at least one point; throws Error
 /// naming the component and the point otherwise.
 void validate(const TradeTable& table);
@@ -90,8 +99,14 @@ inline constexpr double kBestStillImage = std::numeric_limits<double>::infinity(
 
 class QualityGovernor {
   public:
-    /// Replaces the tables (validated; throws Error naming a bad one).
+    /// Replaces the tables (validated; throws Error naming a bad one). Each is used with
+    /// settings interpolated between its measured ones along the sample distance
+    /// (`interpolated(table, interpolation())`), so that tables() holds those too.
     void setTables(std::vector<TradeTable> tables);
+    /// Settings added between two measured sample distances (0: the measured ones alone; default
+    /// 3). Takes effect at the next setTables.
+    void setInterpolation(int between) { m_between = std::max(0, between); }
+    int interpolation() const { return m_between; }
     const std::vector<TradeTable>& tables() const { return m_tables; }
     const TradeTable* table(const std::string& component) const;
 
@@ -143,6 +158,7 @@ class QualityGovernor {
     void setStillDelayS(double s) { m_stillDelayS = s; } ///< default 0.25 s
 
   private:
+    int m_between = 3;
     double effectiveBudget(const std::vector<ComponentDemand>& demands) const;
     double predictedMs(const std::vector<ComponentDemand>& demands, const std::vector<int>& point) const;
 

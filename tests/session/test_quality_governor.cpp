@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "app/session/quality_governor.h"
@@ -52,6 +53,7 @@ TEST(QualityGovernor, TheParetoFrontIsTheUndominatedPointsByCost) {
 
 TEST(QualityGovernor, EachBudgetGetsTheFrontsBestPointThatFitsAndShrinkingItNeverImproves) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 1}};
     const std::vector<std::pair<double, std::string>> expect{{200, "d"}, {80, "d"}, {79.9, "c"}, {40, "c"}, {39, "b"},
@@ -77,6 +79,7 @@ TEST(QualityGovernor, EachBudgetGetsTheFrontsBestPointThatFitsAndShrinkingItNeve
 
 TEST(QualityGovernor, ABudgetNoSettingMeetsTakesTheCheapestAndSaysSo) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     const GovernorChoice c = g.chooseFor({{"skull.iso", 1000, 1}}, 5);
     EXPECT_FALSE(c.fits);
@@ -87,6 +90,7 @@ TEST(QualityGovernor, ABudgetNoSettingMeetsTakesTheCheapestAndSaysSo) {
 
 TEST(QualityGovernor, ABudgetLargerThanTheBestNeedsTakesTheBestAndSaysItFits) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     const GovernorChoice c = g.chooseFor({{"skull.iso", 1000, 1}}, 1000);
     EXPECT_TRUE(c.fits);
@@ -105,6 +109,7 @@ TEST(QualityGovernor, TwoComponentsShareTheBudgetWhereTheMixedErrorGainsMost) {
     brain.pixels = 1000;
     brain.points = {pt("b1", 5, 18), pt("b2", 15, 30), pt("b3", 45, 40), pt("bx", 50, 29)};
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront(), brain});
     const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 0.75}, {"brain", 1000, 0.25}};
     const TradeTable skull = knownFront();
@@ -142,6 +147,7 @@ TEST(QualityGovernor, TheFeedbackHoldsTheBudgetWhenTheTableIsOffByAFactor) {
         t.points.push_back(pt("p" + std::to_string(i), ms, 15 + 8 * std::log10(ms)));
     }
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({t});
     g.setBudgetMs(40);
     const std::vector<ComponentDemand> frame{{"skull.fvr", 1, 1}};
@@ -165,6 +171,7 @@ TEST(QualityGovernor, TheFeedbackHoldsTheBudgetWhenTheTableIsOffByAFactor) {
 
 TEST(QualityGovernor, AStillViewRefinesToTheConvergedSettingAndMovingDropsBackToTheBudget) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     g.setBudgetMs(20);
     const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 1}};
@@ -181,6 +188,7 @@ TEST(QualityGovernor, AStillViewRefinesToTheConvergedSettingAndMovingDropsBackTo
 
 TEST(QualityGovernor, HysteresisKeepsAFittingSettingRatherThanStepUpToTheBudgetsEdge) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     g.setHysteresis(0.1);
     const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 1}};
@@ -196,6 +204,7 @@ TEST(QualityGovernor, HysteresisKeepsAFittingSettingRatherThanStepUpToTheBudgets
 
 TEST(QualityGovernor, TheSpeedAccuracySliderSpendsItsShareOfTheBudgetAboveTheCheapest) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     g.setBudgetMs(100);
     g.setHysteresis(0);
@@ -213,6 +222,7 @@ TEST(QualityGovernor, TheSpeedAccuracySliderSpendsItsShareOfTheBudgetAboveTheChe
 
 TEST(QualityGovernor, BadTablesAreRefusedNamingTheComponentAndTheSetting) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     TradeTable t = knownFront();
     t.points[2].costMs = -1;
     try {
@@ -252,6 +262,7 @@ TEST(QualityGovernor, AResolutionKnobsErrorFollowsTheFramesSizeBetweenItsTwoMeas
     EXPECT_DOUBLE_EQ(errorAt(t, t.points.back(), 1e9), 42);     // then held
     EXPECT_DOUBLE_EQ(errorAt(t, t.points[0], 1e9), 25);         // a point without it: unchanged
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({t});
     // Budget 25 ms at the table's size (costs ×1): b. At 4× the pixels (costs ×4: b 80, half 88,
     // c 160 ms), budget 90: half.
@@ -265,6 +276,7 @@ TEST(QualityGovernor, AResolutionKnobsErrorFollowsTheFramesSizeBetweenItsTwoMeas
 
 TEST(QualityGovernor, ASettingThatOverranWaitsBeforeItIsTriedAgainSoTheChoiceDoesNotFlipFlop) {
     QualityGovernor g;
+    g.setInterpolation(0); // the measured points alone: the labels below are theirs
     g.setTables({knownFront()});
     g.setHysteresis(0);
     g.setFeedbackGain(1); // the scale is the last frame's measured/predicted
@@ -295,4 +307,70 @@ TEST(QualityGovernor, ASettingThatOverranWaitsBeforeItIsTriedAgainSoTheChoiceDoe
     }
     EXPECT_EQ(label(g, c), "c");
     EXPECT_EQ(framesOnB, int(QualityGovernor::kOverrunMemory)); // held for the memory (from the overrun), then tried again
+}
+
+// Between measured sample distances: a budget between two measured costs buys a setting between
+// them (cost ~ a + b/step, error linear in log step), never worse than the measured one below it,
+// and the interpolated settings' cost and error lie between their neighbours'.
+TEST(QualityGovernor, ABudgetBetweenTwoMeasuredSettingsBuysAnInterpolatedOneBetweenThem) {
+    TradeTable t;
+    t.component = "skull.fvr";
+    t.pixels = 1000;
+    t.source = "synthetic";
+    // A ray caster: 20 ms overhead + 200 ms·mm / step; error 40 dB at 0.5 mm, 30 dB at 2 mm.
+    for (double s : {0.5, 1.0, 2.0}) {
+        TradePoint p;
+        char b[32];
+        std::snprintf(b, sizeof b, "%.2f mm, 1/1.5 resolution", s);
+        p.label = b;
+        p.knobs = {{"sample_mm", s}, {"image_sample", 1.5}};
+        p.costMs = 20 + 200 / s;
+        p.errorDb = 40 - 10 * std::log(s / 0.5) / std::log(4.0);
+        t.points.push_back(p);
+    }
+    // Another group (full resolution) that must not be mixed with the first.
+    TradePoint full;
+    full.label = "1.00 mm";
+    full.knobs = {{"sample_mm", 1.0}, {"image_sample", 1.0}};
+    full.costMs = 500;
+    full.errorDb = 38;
+    t.points.push_back(full);
+
+    const TradeTable d = interpolated(t, 3);
+    ASSERT_EQ(d.points.size(), t.points.size() + 6); // 3 between 0.5 and 1, 3 between 1 and 2; none for the lone full-resolution point
+    for (std::size_t i = t.points.size(); i < d.points.size(); ++i) {
+        const TradePoint& p = d.points[i];
+        EXPECT_EQ(p.knobs.at("interpolated"), 1);
+        EXPECT_EQ(p.knobs.at("image_sample"), 1.5) << p.label;
+        const double s = p.knobs.at("sample_mm");
+        EXPECT_GT(s, 0.5);
+        EXPECT_LT(s, 2.0);
+        // cost exact for a + b/step, error exact for linear-in-log-step
+        EXPECT_NEAR(p.costMs, 20 + 200 / s, 1e-9) << p.label;
+        EXPECT_NEAR(p.errorDb, 40 - 10 * std::log(s / 0.5) / std::log(4.0), 1e-9) << p.label;
+        EXPECT_NE(p.label.find("1/1.5 resolution (interpolated)"), std::string::npos) << p.label;
+        char v[16];
+        std::snprintf(v, sizeof v, "%.2f mm", s);
+        EXPECT_EQ(p.label.rfind(v, 0), 0u) << p.label;
+    }
+
+    QualityGovernor g; // interpolates by default
+    g.setTables({t});
+    const std::vector<ComponentDemand> frame{{"skull.fvr", 1000, 1}};
+    // 200 ms lies between 1 mm (220) and 2 mm (120): the measured choice would be 2 mm (30 dB).
+    const GovernorChoice c = g.chooseFor(frame, 200);
+    ASSERT_TRUE(c.fits);
+    const TradePoint& p = g.table("skull.fvr")->points[std::size_t(c.point[0])];
+    EXPECT_EQ(p.knobs.count("interpolated"), 1u) << p.label;
+    EXPECT_LE(c.predictedMs, 200.0);
+    EXPECT_GT(c.predictedMs, 150.0) << "a setting well below the budget: " << p.label;
+    EXPECT_GT(c.predictedDb, 30.0 + 1.0) << p.label;
+    EXPECT_LT(c.predictedDb, 35.0) << p.label;
+    // Without interpolation the same budget rounds down to the measured 2 mm.
+    QualityGovernor m;
+    m.setInterpolation(0);
+    m.setTables({t});
+    EXPECT_EQ(m.table("skull.fvr")->points[std::size_t(m.chooseFor(frame, 200).point[0])].label, "2.00 mm, 1/1.5 resolution");
+    // interpolated(…, 0) is the table itself
+    EXPECT_EQ(interpolated(t, 0).points.size(), t.points.size());
 }
