@@ -30,15 +30,17 @@ startx() {
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,driver_version --format=csv | tee -a "$OUT/pkglog.txt"
 for ph in "$@"; do
   log "phase $ph"
-  case $ph in unpack:*) ;; *) [ -n "$P" ] && [ -f $CASE/case.json ] || { log "phase $ph needs the package and the case in $T: $(ls $T 2>/dev/null | tr '\n' ' ')"; continue; };; esac
+  case $ph in unpack:*) ;; check|fem) [ -n "$P" ] || { log "phase $ph needs the package in $T"; continue; };;
+    *) [ -n "$P" ] && [ -f $CASE/case.json ] || { log "phase $ph needs the package and the case in $T: $(ls $T 2>/dev/null | tr '\n' ' ')"; continue; };; esac
   case $ph in
     unpack:*) d=.pkgrun/${ph#unpack:}; ls $d/*.tar.xz > /dev/null 2>&1 || { log "nothing carried in $d"; continue; }
       mkdir -p $T; for f in $d/*.tar.xz; do tar -C $T -xJf "$f" || log "cannot unpack $f"; done
       P=$(ls -d $T/trephine-[0-9]*-linux-x86_64 2>/dev/null | head -1); X=$(ls -d $T/trephine-xserver-*-linux-x86_64 2>/dev/null | head -1)
       log "unpacked $d: $(ls $T | tr '\n' ' ')($(du -sh $T | cut -f1)); $(grep PRETTY /etc/os-release); glibc $(ldd --version | head -1 | sed 's/.* //')";;
-    info) { echo "## ldd: libraries from outside the package"; ldd $P/bin/trephine | grep -v "$P/" ;
-        echo "## trephine --version"; $P/trephine --version; echo "## trephine info --gl (no X server: OpenGL not probed)";
-        $P/trephine info --gl $CASE/ct.nrrd; echo "rc=$?"; } > "$OUT/info.txt" 2>&1; log "info"; tail -6 "$OUT/info.txt" | tee -a "$OUT/pkglog.txt";;
+    check) { echo "## ldd: libraries from outside the package"; ldd $P/bin/trephine | grep -v "$P/";
+        echo "## trephine --version"; $P/trephine --version; } > "$OUT/check.txt" 2>&1; log "check"; cat "$OUT/check.txt" | tee -a "$OUT/pkglog.txt";;
+    fem) CAP=${FEMCAP:-120} tmo $P/trephine bench fem --quick > "$OUT/fem_app.txt" 2>&1; log "fem rc=$?"; tail -8 "$OUT/fem_app.txt" | tee -a "$OUT/pkglog.txt";;
+    info) $P/trephine info --gl $CASE/ct.nrrd > "$OUT/info.txt" 2>&1; log "info rc=$?"; cat "$OUT/info.txt" | tee -a "$OUT/pkglog.txt";;
     gl) startx || continue; tmo $P/trephine info --gl > "$OUT/gl.txt" 2>&1; log "gl rc=$?"; cat "$OUT/gl.txt" | tee -a "$OUT/pkglog.txt";;
     render) startx || continue
       for m in fvr iso; do
