@@ -1023,6 +1023,7 @@ bool MainWindow::startSimulation() {
                                               .parent_path()
                                               .string());
         }
+        if (m_quality) m_simWidget->quality()->follow(*m_quality);
         m_simWidget->start(setup, report);
         m_simWidget->view()->setFocus();
     } catch (const std::exception& e) {

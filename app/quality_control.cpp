@@ -40,21 +40,70 @@ struct RenderHooks {
 QualityController::QualityController(viewer::VtkViewWidget* view, viewer::VolumeScene* scene, QMenu* menu, QObject* parent)
     : QObject(parent), m_view(view), m_scene(scene) {
     // This machine's cached tables, else the shipped defaults (calibration only when asked).
+    std::string renderer;
     try {
-        const LoadedTables t = loadTables(currentMachine(), configFolder(), {});
+        const MachineKey machine = currentMachine();
+        renderer = machine.renderer;
+        const LoadedTables t = loadTables(machine, configFolder(), {});
         m_governor.setTables(t.tables);
+        m_measured = t.tables;
         m_origin = QString::fromStdString(t.origin);
         m_message = QString::fromStdString(t.message);
     } catch (const std::exception& e) {
-        m_governor.setTables(shippedTables());
+        m_measured = shippedTables();
+        m_governor.setTables(m_measured);
         m_origin = "shipped defaults";
         m_message = QString("the machine's tables could not be read: ") + e.what();
     }
-    // The budget from the display's refresh (60 Hz where it does not say).
+    // The budget from the display's refresh (60 Hz where it does not say); with software OpenGL
+    // (Mesa's llvmpipe: seconds a frame) the "2 Hz (software OpenGL)" target, as no setting meets
+    // a display's refresh there and the cheapest is a poor picture.
     double hz = 60;
     if (const QScreen* s = QGuiApplication::primaryScreen(); s && s->refreshRate() > 1) hz = s->refreshRate();
-    m_governor.setBudgetMs(1000.0 / hz);
+    const bool software = renderer.find("llvmpipe") != std::string::npos || renderer.find("softpipe") != std::string::npos ||
+                          renderer.find("SWR") != std::string::npos;
+    m_governor.setBudgetMs(software ? 500.0 : 1000.0 / hz);
 
+    if (menu) addMenu(menu);
+    // The readout: top left of the pane (top right: setReadoutTopRight).
+    m_readout = new QLabel(view);
+    m_readout->setObjectName("qualityReadout");
+    m_readout->setStyleSheet("QLabel { color: #e8e8e8; background: rgba(0,0,0,140); padding: 3px 6px; font-size: 11px; }");
+    m_readout->setAttribute(Qt::WA_TransparentForMouseEvents);
+    placeReadout();
+
+    m_still = new QTimer(this);
+    m_still->setSingleShot(true);
+    m_still->setInterval(300);
+    connect(m_still, &QTimer::timeout, this, [this] {
+        m_governor.stillFor(m_sinceInteraction.elapsed() / 1000.0);
+        if (m_enabled && !m_last.converged) m_view->requestRender();
+    });
+    m_sinceInteraction.start();
+    view->installEventFilter(this);
+
+    // Every render of the pane, the interactor's during a drag included, passes through these.
+    auto* hooks = new RenderHooks{this, {}};
+    auto start = vtkSmartPointer<vtkCallbackCommand>::New();
+    start->SetClientData(hooks);
+    start->SetCallback([](vtkObject*, unsigned long, void* client, void*) {
+        auto* h = static_cast<RenderHooks*>(client);
+        h->self->beforeRender();
+        h->t0 = std::chrono::steady_clock::now();
+    });
+    auto end = vtkSmartPointer<vtkCallbackCommand>::New();
+    end->SetClientData(hooks);
+    end->SetCallback([](vtkObject*, unsigned long, void* client, void*) {
+        auto* h = static_cast<RenderHooks*>(client);
+        h->self->afterRender(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - h->t0).count());
+    });
+    m_hooks = hooks;
+    m_startTag = view->renderWindow()->AddObserver(vtkCommand::StartEvent, start);
+    m_endTag = view->renderWindow()->AddObserver(vtkCommand::EndEvent, end);
+    updateReadout();
+}
+
+void QualityController::addMenu(QMenu* menu) {
     QMenu* q = menu->addMenu("&Quality");
     q->setObjectName("qualityMenu");
     m_enable = q->addAction("&Governed by the frame budget (3D pane)");
@@ -100,43 +149,6 @@ QualityController::QualityController(viewer::VtkViewWidget* view, viewer::Volume
     connect(m_calibrate, &QAction::triggered, this, [this] {
         if (m_ct) calibrate(*m_ct);
     });
-
-    // The readout: top right of the 3D pane.
-    m_readout = new QLabel(view);
-    m_readout->setObjectName("qualityReadout");
-    m_readout->setStyleSheet("QLabel { color: #e8e8e8; background: rgba(0,0,0,140); padding: 3px 6px; font-size: 11px; }");
-    m_readout->setAttribute(Qt::WA_TransparentForMouseEvents);
-    m_readout->move(6, 6);
-
-    m_still = new QTimer(this);
-    m_still->setSingleShot(true);
-    m_still->setInterval(300);
-    connect(m_still, &QTimer::timeout, this, [this] {
-        m_governor.stillFor(m_sinceInteraction.elapsed() / 1000.0);
-        if (m_enabled && !m_last.converged) m_view->requestRender();
-    });
-    m_sinceInteraction.start();
-    view->installEventFilter(this);
-
-    // Every render of the pane, the interactor's during a drag included, passes through these.
-    auto* hooks = new RenderHooks{this, {}};
-    auto start = vtkSmartPointer<vtkCallbackCommand>::New();
-    start->SetClientData(hooks);
-    start->SetCallback([](vtkObject*, unsigned long, void* client, void*) {
-        auto* h = static_cast<RenderHooks*>(client);
-        h->self->beforeRender();
-        h->t0 = std::chrono::steady_clock::now();
-    });
-    auto end = vtkSmartPointer<vtkCallbackCommand>::New();
-    end->SetClientData(hooks);
-    end->SetCallback([](vtkObject*, unsigned long, void* client, void*) {
-        auto* h = static_cast<RenderHooks*>(client);
-        h->self->afterRender(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - h->t0).count());
-    });
-    m_hooks = hooks;
-    m_startTag = view->renderWindow()->AddObserver(vtkCommand::StartEvent, start);
-    m_endTag = view->renderWindow()->AddObserver(vtkCommand::EndEvent, end);
-    updateReadout();
 }
 
 QualityController::~QualityController() {
@@ -146,6 +158,33 @@ QualityController::~QualityController() {
     }
     // (Without the pane, its render window and the observers went with it.)
     delete static_cast<RenderHooks*>(m_hooks);
+}
+
+void QualityController::setScene(viewer::VolumeScene* scene) {
+    m_scene = scene;
+    m_last = {};
+    m_governor.resetFeedback();
+    updateReadout();
+}
+
+void QualityController::follow(const QualityController& leader) {
+    if (leader.tablesOrigin() != m_origin) setTables(leader.m_measured, leader.tablesOrigin());
+    m_governor.setBudgetMs(leader.budgetMs());
+    m_governor.setSpeedAccuracy(leader.m_governor.speedAccuracy());
+    m_enabled = leader.enabled();
+    m_governor.interacted();
+    m_sinceInteraction.restart();
+    updateReadout();
+}
+
+void QualityController::setReadoutTopRight(bool on) {
+    m_readoutRight = on;
+    placeReadout();
+}
+
+void QualityController::placeReadout() {
+    if (!m_readout || !m_view) return;
+    m_readout->move(m_readoutRight ? std::max(6, m_view->width() - m_readout->width() - 6) : 6, 6);
 }
 
 void QualityController::setEnabled(bool on) {
@@ -187,6 +226,7 @@ void QualityController::setSpeedAccuracy(double s) {
 }
 
 void QualityController::setTables(std::vector<session::TradeTable> tables, const QString& origin) {
+    m_measured = tables;
     m_governor.setTables(std::move(tables));
     m_governor.resetFeedback();
     m_origin = origin;
@@ -235,7 +275,7 @@ bool QualityController::eventFilter(QObject* watched, QEvent* event) {
             m_sinceInteraction.restart();
             m_still->start();
         } else if (t == QEvent::Resize) {
-            m_readout->move(6, 6);
+            placeReadout();
         }
     }
     return QObject::eventFilter(watched, event);
@@ -287,6 +327,7 @@ void QualityController::updateReadout() {
     m_readout->setText(readoutText());
     m_readout->setToolTip("Trade tables: " + m_origin + (m_message.isEmpty() ? QString() : "\n" + m_message));
     m_readout->adjustSize();
+    placeReadout();
     m_readout->setVisible(true);
     m_readout->raise();
 }

@@ -32,11 +32,20 @@ namespace trephine::app {
 class QualityController : public QObject {
     Q_OBJECT
   public:
-    /// Governs `scene` drawn in `view`; adds its actions to `menu`. The tables: this machine's
-    /// cache, else the shipped defaults (said in the readout's tooltip); never calibrates by itself.
+    /// Governs `scene` drawn in `view`; adds its actions to `menu` (nullptr: no menu, e.g. the
+    /// simulator's, which follows the 3D pane's settings through follow()). The tables: this
+    /// machine's cache, else the shipped defaults (said in the readout's tooltip); never calibrates
+    /// by itself.
     QualityController(viewer::VtkViewWidget* view, viewer::VolumeScene* scene, QMenu* menu, QObject* parent = nullptr);
     ~QualityController() override;
 
+    /// The scene to govern from now on (nullptr: none; the simulator makes one per session).
+    void setScene(viewer::VolumeScene* scene);
+    /// Takes `leader`'s settings: on/off, budget, slider, and its tables when they are not the
+    /// ones this controller already has.
+    void follow(const QualityController& leader);
+    /// The readout in the top right corner of the view instead of the top left.
+    void setReadoutTopRight(bool on);
     void setEnabled(bool on);
     bool enabled() const { return m_enabled; }
     /// Frame budget in ms (session::kBestStillImage: best still image).
@@ -58,6 +67,8 @@ class QualityController : public QObject {
     bool eventFilter(QObject* watched, QEvent* event) override;
 
   private:
+    void addMenu(QMenu* menu);
+    void placeReadout();
     void beforeRender();
     void afterRender(double ms);
     void updateReadout();
@@ -78,6 +89,8 @@ class QualityController : public QObject {
     QSlider* m_slider = nullptr;
     const Image* m_ct = nullptr;
     void* m_hooks = nullptr; // the render window observers' client data
+    bool m_readoutRight = false;
+    std::vector<session::TradeTable> m_measured; // the tables as given (the governor holds them interpolated)
     unsigned long m_startTag = 0, m_endTag = 0;
 };
 

@@ -27,6 +27,7 @@
 #include "simulation/devices/hid_device.h"
 #include "simulation/devices/input_device.h"
 #include "simulation/haptics/haptic_loop.h"
+#include "app/quality_control.h"
 #include "viewer/core/scenes.h"
 #include "viewer/qt/vtk_view_widget.h"
 
@@ -51,6 +52,10 @@ SimulationWidget::SimulationWidget(QWidget* parent) : QWidget(parent) {
     m_overlay->move(12, 12);
     m_overlay->setText("No session: plan an entry, then Plan ▸ Start simulation.");
     m_overlay->adjustSize();
+    // The skull's knobs for the frame budget (the main window's View ▸ Quality settings, taken
+    // at each start), the readout top right.
+    m_quality = new QualityController(m_view, nullptr, nullptr, this);
+    m_quality->setReadoutTopRight(true);
     m_menu = new BurrMenu(m_view);
     {
         std::vector<std::string> names;
@@ -114,6 +119,7 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_flapAttempts = 0;
     m_flapLifted = false;
     m_session.reset();
+    m_quality->setScene(nullptr);
     m_scene.reset();
     m_brainMessage.clear();
     m_setup = std::make_unique<CraniotomySetup>(setup);
@@ -140,6 +146,7 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_scene->setImage(m_session->drilledCt(), viewer::builtinPreset(m_skin ? "CT-Skin" : "CT-Bone"));
     m_scene->setMode(viewer::VolumeMode::Isosurface);
     m_scene->setSampleDistance(1.0);
+    m_quality->setScene(m_scene.get());
     if (m_setup->craniotomy) {
         viewer::TrajectoryOverlay o;
         o.entry = m_setup->craniotomy->centre;

@@ -58,6 +58,7 @@ namespace trephine::app {
 
 using session::CraniotomySetup;
 class BurrMenu;
+class QualityController;
 
 class SimulationWidget : public QWidget {
     Q_OBJECT
@@ -97,6 +98,8 @@ class SimulationWidget : public QWidget {
     /// Bone removed so far (mm³), as the last handed-over tick says.
     double boneRemovedMm3() const;
     viewer::VtkViewWidget* view() const { return m_view; }
+    /// The quality governor of the simulator's skull (follows the main window's settings).
+    QualityController* quality() const { return m_quality; }
     QString overlayText() const;
     /// Asks the haptic loop to lift the bone flap (the result shows in the overlay).
     void liftFlap();
@@ -164,6 +167,7 @@ class SimulationWidget : public QWidget {
     void stopSession();
 
     viewer::VtkViewWidget* m_view = nullptr;
+    QualityController* m_quality = nullptr;
     QLabel* m_overlay = nullptr;
     QTimer* m_timer = nullptr;
     std::unique_ptr<viewer::VolumeScene> m_scene;

@@ -727,6 +727,12 @@ class TestGui : public QObject {
         QVERIFY2(sim->flapLifted(), "the prelude lifts the flap");
         QVERIFY2(sim->boneRemovedMm3() > 1000.0, qPrintable(QString("%1 mm³ removed").arg(sim->boneRemovedMm3())));
         QTRY_VERIFY_WITH_TIMEOUT(sim->view()->renderCount() > 0, 30000);
+        // The simulator's skull is governed too: its readout, top right (clear of the session's
+        // overlay), names the frame time, the budget, the predicted error and the setting.
+        auto* readout = sim->view()->findChild<QLabel*>("qualityReadout");
+        QVERIFY(readout);
+        QTRY_VERIFY_WITH_TIMEOUT(readout->text().contains("budget") && readout->text().contains("dB") && readout->text().contains("mm"), 30000);
+        QVERIFY2(readout->isVisible() && readout->x() > sim->view()->width() / 2, qPrintable(QString("readout at x %1").arg(readout->x())));
         // The mouse over the skull beside the opening aims the burr there; the wheel presses it.
         const glm::dvec3 rim = setup.entry + glm::normalize(glm::cross(setup.outward, glm::dvec3(1, 0, 0))) * (setup.flap.radiusMm + 8.0);
         const QPointF at = screenPoint(sim, rim);
