@@ -37,6 +37,17 @@ TEST(RiskCuda, TheGpuMapIsTheCpuMap) {
     // float output for nearly every path, and never more than the march's 0.25 mm resolution.
     EXPECT_LT(diff[diff.size() * 999 / 1000], 1e-4) << "99.9th percentile";
     EXPECT_LT(diff.back(), 0.25) << "largest";
-    // A few against the analytic clearance too.
-    for (std::size_t i = 0; i < entries.size(); i += 997) EXPECT_NEAR(g[i], exactPath(entries[i], target, 1.0), 1.5) << i;
+    // A few against the analytic clearance too: the nearer of the tube and the ball (5 mm about
+    // (-15, 5, 10)); the tube alone was compared before, which paths passing the ball fail.
+    const auto exactBoth = [&](const glm::dvec3& a) {
+        double m = exactPath(a, target, 1.0);
+        for (int k = 0; k <= 20000; ++k) {
+            const glm::dvec3 p = a + (target - a) * (double(k) / 20000.0);
+            m = std::min(m, glm::length(p - glm::dvec3(-15, 5, 10)) - 5.0 - 1.0);
+        }
+        return m;
+    };
+    for (std::size_t i = 0; i < entries.size(); i += 997) EXPECT_NEAR(g[i], exactBoth(entries[i]), 1.5) << i;
+    // The CPU map, which test_planning_risk checks on the tube alone, meets the same bound here.
+    for (std::size_t i = 0; i < entries.size(); i += 997) EXPECT_NEAR(c[i], exactBoth(entries[i]), 1.5) << i;
 }

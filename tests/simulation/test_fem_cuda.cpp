@@ -150,7 +150,9 @@ TEST(TledCuda, DeviceGuardsReadBackAndSparseBoundaryAreTheCpuBackends) {
     EXPECT_NEAR(g.kinetic, a.kinetic, 1e-6 * a.kinetic);
     EXPECT_EQ(g.inverted, a.inverted);
     EXPECT_EQ(g.nonFinite, 0);
-    EXPECT_FLOAT_EQ(g.criticalStep, a.criticalStep);
+    // The smallest element's critical step: float arithmetic on both sides, the GPU's fused
+    // multiply-adds round differently (H100, 2026-12-21: 6 ulp apart, 4e-7 relative).
+    EXPECT_NEAR(g.criticalStep, a.criticalStep, 1e-6 * a.criticalStep);
     const MassScaling ma = cpu->rescaleMasses(1e-3f, false), mg = gpu->rescaleMasses(1e-3f, false);
     EXPECT_GT(ma.scaledElements, 0);
     EXPECT_EQ(mg.scaledElements, ma.scaledElements);
