@@ -269,17 +269,26 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         std::unique_ptr<fem::FemBackend> cuda = fem::makeCudaBackend();
         if (cuda) {
             fem::TledSolver solver(scene.brain, {fem::Tissue{}}, fem::FemOptions{}, std::move(cuda));
-            // A 6 mm push on the nodes under the opening, the rest free; 20 ms of tissue time.
-            int pushed = 0;
-            for (int i = 0; i < int(scene.brain.vertexCount()); ++i) {
-                const glm::dvec3 p(scene.brain.positions[std::size_t(i)]);
-                if (glm::length(p - scene.surface) < 6.0) {
-                    solver.prescribe(i, glm::vec3(p - 6.0 * scene.outward));
-                    ++pushed;
+            // A 6 mm push on the nodes under the opening, the rest free, ramped over 0.3 s of tissue
+            // time as a tool would, then held 0.1 s. (Until 2026-12-21 this row stepped 6 mm in
+            // 20 ms and drew 438 ms a frame on an H100 against 5 ms undeformed, both paths alike;
+            // not understood yet: suspected inverted elements that rays cross to the traversal's
+            // limit. The tets per traced ray, now printed, will say.)
+            std::vector<int> nodes;
+            for (int i = 0; i < int(scene.brain.vertexCount()); ++i)
+                if (glm::length(glm::dvec3(scene.brain.positions[std::size_t(i)]) - scene.surface) < 6.0) nodes.push_back(i);
+            const int pushed = int(nodes.size());
+            constexpr int kRamp = 30;
+            for (int k = 1; k <= kRamp; ++k) {
+                for (int i : nodes) {
+                    const glm::dvec3 p(scene.brain.positions[std::size_t(i)]);
+                    solver.prescribe(i, glm::vec3(p - 6.0 * (double(k) / kRamp) * scene.outward));
                 }
+                solver.advance(0.3 / kRamp);
             }
-            solver.advance(0.02);
+            solver.advance(0.1);
             solver.backend().synchronize();
+            double tetsPerRay = 0;
             auto timeFrames = [&](bool direct) {
                 tetray::Image img;
                 double total = 0;
@@ -294,15 +303,16 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
                     total += since(f0);
                     ++n;
                 }
+                tetsPerRay = img.tetsPerTracedRay;
                 return 1e3 * total / n;
             };
             timeFrames(false);
             const double hostMs = timeFrames(false), directMs = timeFrames(true);
-            char row[300];
+            char row[400];
             std::snprintf(row, sizeof row,
-                          "| deformed (whole brain on the GPU FEM, %d nodes pushed 6 mm): positions through the host | %.3f | %.1f | | |\n"
-                          "| the same, drawn straight from the FEM's device buffer (zero copy) | %.3f | %.1f | | |\n",
-                          pushed, hostMs, 1e3 / hostMs, directMs, 1e3 / directMs);
+                          "| deformed (whole brain on the GPU FEM, %d nodes pushed 6 mm over 0.3 s): positions through the host | %.3f | %.1f | | |\n"
+                          "| the same, drawn straight from the FEM's device buffer (zero copy; %.0f tets per traced ray) | %.3f | %.1f | | |\n",
+                          pushed, hostMs, 1e3 / hostMs, tetsPerRay, directMs, 1e3 / directMs);
             out << row << "# zero-copy deformation saves " << std::setprecision(3) << hostMs - directMs << " ms per frame at " << scene.width
                 << "x" << scene.height << " (" << std::setprecision(2) << 100.0 * (hostMs - directMs) / hostMs << " %)\n"
                 << std::setprecision(3);
