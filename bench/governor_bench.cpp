@@ -46,6 +46,8 @@ struct Row {
     double govMs, govDb;
     std::string fixedSetting;
     double fixedMs, fixedDb;
+    std::string oracleSetting; ///< the best of every table setting, interpolated ones too (measured here)
+    double oracleMs, oracleDb;
     double vtkMs, vtkDb, vtkImageSample;
 };
 
@@ -143,6 +145,7 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
     struct Fixed {
         std::string label;
         double ms, db;
+        bool measured; ///< a calibrated setting (not one the governor interpolated between them)
     };
     std::vector<Fixed> fixed;
     for (const session::TradePoint& p : tab->points) {
@@ -154,7 +157,7 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
             ms.push_back(t);
             db.push_back(app::psnr(im, refs[f]));
         }
-        fixed.push_back({p.label, mean(ms), std::min(meanDb(db), tab->convergedDb)});
+        fixed.push_back({p.label, mean(ms), std::min(meanDb(db), tab->convergedDb), p.knobs.count("interpolated") == 0});
     }
     char head[512];
     std::snprintf(head, sizeof head, "Quality governor vs fixed settings vs VTK AutoAdjustSampleDistances: %s, %dx%d, %d-frame camera path (3° per frame), "
@@ -186,16 +189,22 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
         r.govSetting = tab->points[std::size_t(fr.choice.point[0])].label;
         r.govMs = mean(ms, std::size_t(o.frames / 2));
         r.govDb = std::min(meanDb(db), tab->convergedDb);
-        // The best fixed setting that meets the budget (measured, not predicted).
-        r.fixedMs = 0;
-        r.fixedDb = -1;
-        for (const Fixed& f : fixed)
-            if (f.ms <= budget && (f.db > r.fixedDb || (f.db == r.fixedDb && f.ms < r.fixedMs))) {
-                r.fixedSetting = f.label;
-                r.fixedMs = f.ms;
-                r.fixedDb = f.db;
-            }
-        if (r.fixedDb < 0) r.fixedSetting = "(none meets it)";
+        // The best fixed setting that meets the budget (its time measured here, not predicted):
+        // among the calibrated settings (what a fixed choice is), and, as an oracle that knows
+        // every setting's time in advance, among all the governor's settings.
+        const auto bestOf = [&](bool measuredOnly, std::string& setting, double& bms, double& bdb) {
+            bms = 0;
+            bdb = -1;
+            for (const Fixed& f : fixed)
+                if ((f.measured || !measuredOnly) && f.ms <= budget && (f.db > bdb || (f.db == bdb && f.ms < bms))) {
+                    setting = f.label;
+                    bms = f.ms;
+                    bdb = f.db;
+                }
+            if (bdb < 0) setting = "(none meets it)";
+        };
+        bestOf(true, r.fixedSetting, r.fixedMs, r.fixedDb);
+        bestOf(false, r.oracleSetting, r.oracleMs, r.oracleDb);
         // VTK's own: AutoAdjustSampleDistances with the window's desired update rate, from the
         // finest fixed setting's knobs (it adjusts the image sample distance by measured time).
         viewer::RigidVolumeMapper* m = pane.scene().mapper();
@@ -216,14 +225,15 @@ int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
         pane.window()->SetDesiredUpdateRate(0.0001);
         rows.push_back(r);
     }
-    out << "\nbudget ms | governor: setting, achieved ms, dB | best fixed meeting the budget: setting, ms, dB | VTK auto-adjust: ms, dB | "
-           "governor − fixed dB\n";
+    out << "\nbudget ms | governor: setting, achieved ms, dB | best calibrated setting meeting the budget: setting, ms, dB | VTK auto-adjust: ms, dB | "
+           "governor − fixed dB | oracle (every table setting, interpolated too, timed in advance): setting, ms, dB\n";
     bool geFixed = true, geVtk = true;
     for (const Row& r : rows) {
         char b[512];
-        std::snprintf(b, sizeof b, "%9.0f | %-34s %7.1f %6s | %-34s %7.1f %6s | %7.1f %6s | %+5.1f\n", r.budget, r.govSetting.c_str(), r.govMs,
+        std::snprintf(b, sizeof b, "%9.0f | %-34s %7.1f %6s | %-34s %7.1f %6s | %7.1f %6s | %+5.1f | %s %.1f %s\n", r.budget, r.govSetting.c_str(), r.govMs,
                       fmtDb(r.govDb).c_str(), r.fixedSetting.c_str(), r.fixedMs, r.fixedDb < 0 ? "-" : fmtDb(r.fixedDb).c_str(), r.vtkMs,
-                      fmtDb(r.vtkDb).c_str(), r.fixedDb < 0 ? 0.0 : r.govDb - r.fixedDb);
+                      fmtDb(r.vtkDb).c_str(), r.fixedDb < 0 ? 0.0 : r.govDb - r.fixedDb, r.oracleSetting.c_str(), r.oracleMs,
+                      r.oracleDb < 0 ? "-" : fmtDb(r.oracleDb).c_str());
         out << b;
         if (r.fixedDb >= 0 && r.govDb + 0.05 < r.fixedDb) geFixed = false;
         if (r.govDb + 0.05 < r.vtkDb && r.govMs >= r.vtkMs) geVtk = false;
