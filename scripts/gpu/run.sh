@@ -12,7 +12,9 @@ OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 ROOT=$PWD; G=$ROOT/.gpu; START=$(date +%s); DEADLINE=${DEADLINE:-560}
 log() { echo "[$(( $(date +%s) - START ))s] $*" | tee -a "$OUT/log.txt"; }
 left() { echo $(( DEADLINE - ($(date +%s) - START) )); }
-tmo() { local l; l=$(left); [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; timeout "$l" "$@"; }
+# tmo CMD: CMD bounded by the time left (and by $CAP seconds where set); 3 s parts of the integrated
+# bench took 351 s on an H100 (2026-12-21): 1 s parts (114 s) and a cap per tree keep all three.
+tmo() { local l c=${CAP:-100000}; l=$(left); [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; [ "$c" -lt "$l" ] && l=$c; timeout "$l" "$@"; }
 cfg() { # src build
   cmake -S "$1" -B "$2" -G Ninja -DTREPHINE_CORE_ONLY=ON -DCMAKE_BUILD_TYPE=Release -DTREPHINE_BUILD_BENCH=ON \
     -DGLM_INCLUDE_DIR=$G -DTREPHINE_GTEST_SOURCE_DIR=$G/googletest -DCMAKE_CUDA_ARCHITECTURES=90 > "$OUT/cfg_$(basename $2).txt" 2>&1
@@ -41,7 +43,7 @@ for ph in "$@"; do
       tmo /tmp/b/bench/bench_tetray --crossover --crossover-volumes 181,256,512 $S --csv "$OUT/crossover.csv" > "$OUT/crossover.txt" 2>&1; log "crossover rc=$?"; tail -3 "$OUT/crossover.txt" | tee -a "$OUT/log.txt";;
     fem) tmo /tmp/b/bench/bench_fem --quick > "$OUT/fem.txt" 2>&1; log "fem rc=$?"; tail -3 "$OUT/fem.txt" | tee -a "$OUT/log.txt";;
     integrated) for t in b:new bp:tree-3e9f849 bo:tree-3226256; do d=${t%%:*}; n=${t#*:}; echo "== $n"
-        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; tmo /tmp/$d/bench/bench_integrated_core "$G/scene" --seconds ${ISECONDS:-3} $A; else echo "(not built)"; fi
+        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "$G/scene" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi
       done > "$OUT/integrated.txt" 2>&1; log "integrated rc=$?"; grep -i "^== \|summary\|zero-copy\|chosen" "$OUT/integrated.txt" | tee -a "$OUT/log.txt";;
     governor) tmo /tmp/b/bench/bench_governor_core "$G/scene" > "$OUT/governor.txt" 2>&1; log "governor rc=$?"; tail -6 "$OUT/governor.txt" | tee -a "$OUT/log.txt";;
     risk) tmo /tmp/b/bench/bench_risk_map "$G/risk" > "$OUT/risk.txt" 2>&1; log "risk rc=$?"; tail -6 "$OUT/risk.txt" | tee -a "$OUT/log.txt";;
