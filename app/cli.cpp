@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/cli.h"
+#include "app/glx_probe.h"
 #include "app/quality_calibration.h"
 #include "app/simulation.h"
 #include "app/training_report.h"
@@ -313,11 +314,18 @@ void printGraphicsInfo() {
 
 void addInfoVerb(CLI::App& app, int& rc) {
     auto file = std::make_shared<std::string>();
-    auto gl = std::make_shared<bool>(false);
+    auto gl = std::make_shared<bool>(false), probe = std::make_shared<bool>(false);
     CLI::App* info = app.add_subcommand("info", "Print a scan's geometry, value range and modality (--gl: this machine's OpenGL and CUDA)");
     info->add_option("FILE", *file, "Scan file or DICOM folder");
     info->add_flag("--gl", *gl, "Also print the OpenGL context VTK renders with (vendor, renderer, version) and the CUDA device");
-    info->callback([file, gl, &rc] {
+    info->add_flag("--glx-probe", *probe,
+                   "Only probe the X server's GLX step by step (vendors, framebuffer configs, VTK's attributes one by one, a context): "
+                   "for a machine where VTK finds no config");
+    info->callback([file, gl, probe, &rc] {
+        if (*probe) {
+            rc = probeGlx();
+            return;
+        }
         if (file->empty() && !*gl) throw CLI::RequiredError("FILE");
         if (!file->empty()) printInfo(*file);
         if (*gl) printGraphicsInfo();

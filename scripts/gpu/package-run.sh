@@ -41,6 +41,9 @@ for ph in "$@"; do
         echo "## trephine --version"; $P/trephine --version; } > "$OUT/check.txt" 2>&1; log "check"; cat "$OUT/check.txt" | tee -a "$OUT/pkglog.txt";;
     fem) CAP=${FEMCAP:-120} tmo $P/trephine bench fem --quick > "$OUT/fem_app.txt" 2>&1; log "fem rc=$?"; tail -8 "$OUT/fem_app.txt" | tee -a "$OUT/pkglog.txt";;
     info) $P/trephine info --gl $CASE/ct.nrrd > "$OUT/info.txt" 2>&1; log "info rc=$?"; cat "$OUT/info.txt" | tee -a "$OUT/pkglog.txt";;
+    glxprobe) startx || continue
+      for v in nvidia mesa; do echo "## __GLX_VENDOR_LIBRARY_NAME=$v"; LD_LIBRARY_PATH=$X/lib/mesa-client:$X/lib __GLX_VENDOR_LIBRARY_NAME=$v CAP=30 tmo $P/trephine info --glx-probe; echo "rc=$?"; done > "$OUT/glxprobe.txt" 2>&1
+      log "glxprobe"; cat "$OUT/glxprobe.txt" | tee -a "$OUT/pkglog.txt";;
     gl) startx || continue; tmo $P/trephine info --gl > "$OUT/gl.txt" 2>&1; log "gl rc=$?"; cat "$OUT/gl.txt" | tee -a "$OUT/pkglog.txt";;
     render) startx || continue
       for m in fvr iso; do

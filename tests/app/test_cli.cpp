@@ -52,6 +52,27 @@ TEST(Cli, InfoOnTheRealMri) {
     EXPECT_TRUE(has(r.out, "format:      nifti")) << r.out;
 }
 
+// What this machine renders with: info --gl names VTK's OpenGL context and the CUDA device;
+// --glx-probe walks GLX step by step to a current context (here Mesa under Xvfb).
+TEST(Cli, InfoSaysWhatThisMachineRendersWith) {
+    CliRun r = run("info --gl " + test::kColinT1);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(has(r.out, "dimensions:  181 x 217 x 181")) << r.out;
+    EXPECT_TRUE(has(r.out, "renderer:    ")) << r.out;
+    EXPECT_TRUE(has(r.out, "version:     ")) << r.out;
+    EXPECT_TRUE(has(r.out, "CUDA:        ")) << r.out;
+    r = run("info --glx-probe");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(has(r.out, "GLX extension: yes")) << r.out;
+    EXPECT_TRUE(has(r.out, "glXChooseFBConfig + double buffer")) << r.out;
+    EXPECT_TRUE(has(r.out, "context: created")) << r.out;
+    EXPECT_TRUE(has(r.out, "GL_RENDERER ")) << r.out;
+    // Without a scan or a flag, info says what it needs.
+    r = run("info");
+    EXPECT_NE(r.code, 0);
+    EXPECT_TRUE(has(r.out, "FILE is required")) << r.out;
+}
+
 TEST(Cli, EveryVerbHasHelp) {
     for (const char* v : {"--help", "case build --help", "info --help", "render --help"}) {
         CliRun r = run(v);
