@@ -10,11 +10,13 @@
 #   - a benchmark runs through its launcher link (bench_tetray --help).
 #   test_package.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
+# A command that fails outside the checks below says so (a silent exit told nothing).
+trap 'echo "FAIL: line $LINENO: $BASH_COMMAND exited $?"' ERR
 BUILD=$1; SRC=$2
 if [ "$(id -u)" -ne 0 ]; then echo "SKIP: needs root for chroot and a private mount namespace"; exit 77; fi
 command -v unshare >/dev/null && command -v chroot >/dev/null || { echo "SKIP: no unshare/chroot"; exit 77; }
 SCAN=/usr/share/mricron/templates/ch2.nii.gz
-[ -f "$SCAN" ] || SCAN=$(find /usr/share -name ch2.nii.gz 2>/dev/null | head -1)
+[ -f "$SCAN" ] || SCAN=$(find /usr/share -name ch2.nii.gz 2>/dev/null | sed -n 1p)
 [ -f "$SCAN" ] || { echo "FAIL: no ch2.nii.gz (mricron-data, installed by scripts/setup)"; exit 1; }
 
 R=$(mktemp -d /tmp/trephine-chroot.XXXXXX)
