@@ -5,11 +5,9 @@
 # the order given; outputs go to $OUT (pkglog.txt and one file per phase). unpack:X unpacks
 # .pkgrun/X/*.tar.xz into /tmp/tp, which a warm machine keeps between runs (see package-payload).
 set -u
-OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"; LOGNAME_=pkglog.txt
 START=$(date +%s); DEADLINE=${DEADLINE:-560}; T=${TP:-/tmp/tp}
-log() { echo "[$(( $(date +%s) - START ))s] $*" | tee -a "$OUT/pkglog.txt"; }
-left() { echo $(( DEADLINE - ($(date +%s) - START) )); }
-tmo() { local l=$(left) c=${CAP:-100000}; [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; [ "$c" -lt "$l" ] && l=$c; timeout "$l" "$@"; }
+. "$(dirname "$0")/common.sh"
 P=$(ls -d $T/trephine-[0-9]*-linux-x86_64 2>/dev/null | head -1)
 X=$(ls -d $T/trephine-xserver-*-linux-x86_64 2>/dev/null | head -1)
 CASE=$T/default
@@ -70,6 +68,4 @@ for ph in "$@"; do
 done
 [ -n "$XPID" ] && kill $XPID 2>/dev/null
 log "end"
-# At most 8 files come back from a device run: everything in one archive, the log beside it.
-pack() { ( cd "$OUT" && ls | grep -vx "results-.*\.tgz\|pkglog.txt" > /tmp/packlist.$$ ; [ -s /tmp/packlist.$$ ] && tar -czf "results-$(basename "$0" .sh)-$(date +%H%M%S).tgz" -T /tmp/packlist.$$ && xargs rm -f < /tmp/packlist.$$ ); rm -f /tmp/packlist.$$; }
 [ "${PACK:-1}" = 1 ] && pack

@@ -8,13 +8,9 @@
 # buildall/buildmin/integrated;
 # .gpu/scene (bench integrated --export) and .gpu/risk (bench risk-map --export) for those phases.
 set -u
-OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"; LOGNAME_=log.txt
 ROOT=$PWD; G=$ROOT/.gpu; START=$(date +%s); DEADLINE=${DEADLINE:-560}
-log() { echo "[$(( $(date +%s) - START ))s] $*" | tee -a "$OUT/log.txt"; }
-left() { echo $(( DEADLINE - ($(date +%s) - START) )); }
-# tmo CMD: CMD bounded by the time left (and by $CAP seconds where set); 3 s parts of the integrated
-# bench took 351 s on an H100 (2026-12-21): 1 s parts (114 s) and a cap per tree keep all three.
-tmo() { local l c=${CAP:-100000}; l=$(left); [ "$l" -gt 5 ] || { log "no time left for: $*"; return 124; }; [ "$c" -lt "$l" ] && l=$c; timeout "$l" "$@"; }
+. "$(dirname "$0")/common.sh"
 cfg() { # src build
   cmake -S "$1" -B "$2" -G Ninja -DTREPHINE_CORE_ONLY=ON -DCMAKE_BUILD_TYPE=Release -DTREPHINE_BUILD_BENCH=ON \
     -DGLM_INCLUDE_DIR=$G -DTREPHINE_GTEST_SOURCE_DIR=$G/googletest -DCMAKE_CUDA_ARCHITECTURES=90 > "$OUT/cfg_$(basename $2).txt" 2>&1
@@ -51,6 +47,4 @@ for ph in "$@"; do
   esac
 done
 log "end"
-# At most 8 files come back from a device run: everything in one archive, the log beside it.
-pack() { ( cd "$OUT" && ls | grep -vx "results-.*\.tgz\|log.txt" > /tmp/packlist.$$ ; [ -s /tmp/packlist.$$ ] && tar -czf "results-$(basename "$0" .sh)-$(date +%H%M%S).tgz" -T /tmp/packlist.$$ && xargs rm -f < /tmp/packlist.$$ ); rm -f /tmp/packlist.$$; }
 [ "${PACK:-1}" = 1 ] && pack
