@@ -34,6 +34,7 @@
 #include "planning/case/patient_case.h"
 #include "simulation/mesh/mesh_io.h"
 #include "simulation/fem/tled.h"
+#include "viewer/core/gl_context.h"
 #include "viewer/core/offscreen.h"
 
 namespace trephine::app {
@@ -287,9 +288,11 @@ void addMeshVerbs(CLI::App& app, int& rc) {
 /// `info --gl`: what this machine renders with: the OpenGL context VTK gets (vendor, renderer,
 /// version: llvmpipe means software) and the CUDA device the cores use.
 void printGraphicsInfo() {
-    if (!viewer::haveDisplay()) {
-        std::printf("OpenGL:      no X display (set DISPLAY; Xvfb works)\n");
+    if (!viewer::haveOffscreenGL()) {
+        std::printf("OpenGL:      none: %s\n", viewer::offscreenBackendNote().c_str());
     } else {
+        std::printf("OpenGL via:  %s: %s\n", viewer::toString(viewer::offscreenBackend()),
+                    viewer::offscreenBackendNote().c_str());
         auto w = viewer::newOffscreenWindow(8, 8);
         auto r = vtkSmartPointer<vtkRenderer>::New();
         w->AddRenderer(r);

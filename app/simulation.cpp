@@ -117,7 +117,7 @@ int runSimReplay(const ReplayOptions& o) {
     // by the tetrahedral ray caster from the FEM's positions.
     std::unique_ptr<SkullView> view;
     if (!o.frames.empty()) {
-        if (!viewer::haveDisplay()) throw Error("sim replay --frames needs an X display for OpenGL (run under xvfb-run -a)");
+        if (!viewer::haveOffscreenGL()) throw Error("sim replay --frames: " + viewer::noOffscreenGLReason());
         fs::create_directories(o.frames);
         view = std::make_unique<SkullView>(session->drilledCt(), s, o.frameSize, burr);
     }
@@ -199,7 +199,7 @@ int runHapticsBench(const HapticsBenchOptions& o) {
     std::unique_ptr<SkullView> view;
     bool keptOff = false;
     if (o.render) {
-        if (!viewer::haveDisplay()) throw Error("bench haptics renders meanwhile: it needs an X display (xvfb-run -a), or pass --no-render");
+        if (!viewer::haveOffscreenGL()) throw Error("bench haptics renders meanwhile (or pass --no-render): " + viewer::noOffscreenGLReason());
         // Software OpenGL takes every core it is given; leave one to the haptic thread.
         if (!std::getenv("LP_NUM_THREADS")) setenv("LP_NUM_THREADS", "1", 1);
         // And keep this thread and the renderer's off the core the haptic loop takes.
@@ -390,7 +390,7 @@ int runSoakBench(const SoakBenchOptions& o) {
     devices::ScriptedDevice dev(script);
     std::unique_ptr<SkullView> view;
     if (o.render) {
-        if (!viewer::haveDisplay()) throw Error("bench soak renders meanwhile: it needs an X display (xvfb-run -a), or pass --no-render");
+        if (!viewer::haveOffscreenGL()) throw Error("bench soak renders meanwhile (or pass --no-render): " + viewer::noOffscreenGLReason());
         if (!std::getenv("LP_NUM_THREADS")) setenv("LP_NUM_THREADS", "1", 1);
         view = std::make_unique<SkullView>(ses->drilledCt(), s, o.size, burr, 2.0);
         view->render();

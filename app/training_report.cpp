@@ -58,7 +58,7 @@ TrainingReport buildTrainingReport(const CraniotomySetup& setup, const drill::Tr
     std::string shotNote;
     std::unique_ptr<SkullView> view;
     if (o.snapshots) {
-        if (!viewer::haveDisplay()) shotNote = "No snapshots: they are drawn with OpenGL, and there was no X display (run under xvfb-run -a).";
+        if (!viewer::haveOffscreenGL()) shotNote = "No snapshots: " + viewer::noOffscreenGLReason() + ".";
         else {
             try {
                 view = std::make_unique<SkullView>(ses->drilledCt(), setup, o.snapshotSize, ses->burr(), 1.0, 120.0);

@@ -133,7 +133,7 @@ void addBenchVerbs(CLI::App& app, int& rc) {
     benchRigid->add_option("--csv", rg->o.csv, "Write the rows as CSV");
     benchRigid->add_option("--images", rg->o.images, "Write the 2 mm isosurfaces and the drill's shadow as PNGs here");
     benchRigid->callback([rg, &rc] {
-        if (!viewer::haveDisplay()) throw Error("bench rigid needs an X display for OpenGL (run under xvfb-run -a)");
+        if (!viewer::haveOffscreenGL()) throw Error("bench rigid: " + viewer::noOffscreenGLReason());
         RigidStudyOptions o = rg->o;
         if (rg->quick) {
             const int size = o.size;

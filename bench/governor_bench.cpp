@@ -103,7 +103,7 @@ void writeSvg(const std::string& path, const std::vector<Row>& rows, const std::
 } // namespace
 
 int runGovernorBench(const GovernorBenchOptions& o, std::ostream& out) {
-    if (!viewer::haveDisplay()) throw Error("bench governor needs an X display for OpenGL (run under xvfb-run -a)");
+    if (!viewer::haveOffscreenGL()) throw Error("bench governor: " + viewer::noOffscreenGLReason());
     if (o.frames < 3) throw Error("--frames " + std::to_string(o.frames) + ": at least 3");
     PatientCase c = PatientCase::open(o.caseFolder);
     const viewer::VolumePreset preset = viewer::builtinPreset("CT-Bone");

@@ -36,7 +36,7 @@ int runIntegratedBench(const IntegratedBenchOptions& oIn) {
         o.height = 360;
         o.seconds = 1.5;
     }
-    if (!viewer::haveDisplay()) throw Error("bench integrated needs an X display for OpenGL (run under xvfb-run -a)");
+    if (!viewer::haveOffscreenGL()) throw Error("bench integrated: " + viewer::noOffscreenGLReason());
     const CraniotomySetup s = loadCraniotomySetup(o.caseDir, o.planPath);
     const auto surf = brainSurfaceUnderFlap(s);
     if (!surf) throw Error(o.caseDir + ": no brain mask under the flap (build the case's brain model)");
@@ -130,12 +130,14 @@ int runIntegratedBench(const IntegratedBenchOptions& oIn) {
     std::printf("\n# Integrated simulator at %dx%d: skull (refined isosurface, VTK) %.0f ms/frame (%.2f FPS); "
                 "skull + brain (tetrahedral ray caster, %s) %.0f ms/frame (%.2f FPS); frame in bench_integrated_frame.png\n",
                 o.width, o.height, skullMs, 1e3 / skullMs, layer.backendName(), bothMs, 1e3 / bothMs);
-    // The frame's split: VTK's skull pass (the render without the layer), then the brain layer's
-    // parts per frame (host wall clock, each waiting for its GPU work).
-    std::printf("# frame split (ms/frame): skull pass (VTK) %.1f | brain layer %.1f = z-buffer read %.1f + skull occluder %.1f "
-                "+ brain ray cast (%s) %.1f + blend (read, blend, write back) %.1f | rest %.1f\n",
-                skullMs, lt.totalMs() * per, lt.depthMs * per, lt.occluderMs * per, layer.backendName(), lt.castMs * per,
-                lt.blendMs * per, bothMs - skullMs - lt.totalMs() * per);
+    // The composite frame's split: the brain layer's parts per frame (host wall clock, each waiting
+    // for its GPU work), measured inside the frame; the skull pass is the rest of that frame (VTK's
+    // render and the window's frame), and, for comparison, the skull alone without the layer.
+    const double layerMs = lt.totalMs() * per;
+    std::printf("# frame split (ms per composite frame of %.1f): skull pass (VTK) %.1f | brain layer %.1f = z-buffer read %.1f "
+                "+ skull occluder %.1f + brain ray cast (%s) %.1f + blend (read, blend, write back) %.1f | skull alone, no layer: %.1f\n",
+                bothMs, bothMs - layerMs, layerMs, lt.depthMs * per, lt.occluderMs * per, layer.backendName(), lt.castMs * per,
+                lt.blendMs * per, skullMs);
     if (!o.exportDir.empty()) {
         fs::create_directories(o.exportDir);
         saveBrainBenchScene(bs, o.exportDir);

@@ -25,6 +25,12 @@ startx() {
   export DISPLAY=:99 __GLX_VENDOR_LIBRARY_NAME=${GLX_VENDOR:-nvidia}
   log "Xvfb up on :99 (vendor library: $(ldconfig -p | grep -o 'libGLX_nvidia[^ ]*' | head -1))"
 }
+# OpenGL for info/render/rigid/integrated: GLMODE=egl (default: no X server, NVIDIA's EGL device;
+# viewer/core/gl_context.h) or glx (Xvfb + __GLX_VENDOR_LIBRARY_NAME). The GUI always needs X.
+GLMODE=${GLMODE:-egl}
+glenv() {
+  if [ "$GLMODE" = egl ]; then GLENV=(env -u DISPLAY TREPHINE_GL=egl); else startx || return 1; GLENV=(env TREPHINE_GL=glx); fi
+}
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,driver_version --format=csv | tee -a "$OUT/pkglog.txt"
 for ph in "$@"; do
   log "phase $ph"
@@ -38,19 +44,20 @@ for ph in "$@"; do
     check) { echo "## ldd: libraries from outside the package"; ldd $P/bin/trephine | grep -v "$P/";
         echo "## trephine --version"; $P/trephine --version; } > "$OUT/check.txt" 2>&1; log "check"; cat "$OUT/check.txt" | tee -a "$OUT/pkglog.txt";;
     fem) CAP=${FEMCAP:-120} tmo $P/trephine bench fem --quick > "$OUT/fem_app.txt" 2>&1; log "fem rc=$?"; tail -8 "$OUT/fem_app.txt" | tee -a "$OUT/pkglog.txt";;
-    info) $P/trephine info --gl $CASE/ct.nrrd > "$OUT/info.txt" 2>&1; log "info rc=$?"; cat "$OUT/info.txt" | tee -a "$OUT/pkglog.txt";;
+    info) glenv || continue; "${GLENV[@]}" $P/trephine info --gl $CASE/ct.nrrd > "$OUT/info.txt" 2>&1; log "info rc=$?"; cat "$OUT/info.txt" | tee -a "$OUT/pkglog.txt"
+      ls /usr/share/glvnd/egl_vendor.d /etc/glvnd/egl_vendor.d /usr/local/nvidia/share/glvnd/egl_vendor.d 2>&1 | tee -a "$OUT/pkglog.txt";;
     glxprobe) startx || continue
       for v in nvidia mesa; do echo "## __GLX_VENDOR_LIBRARY_NAME=$v"; LD_LIBRARY_PATH=$X/lib/mesa-client:$X/lib __GLX_VENDOR_LIBRARY_NAME=$v CAP=30 tmo $P/trephine info --glx-probe; echo "rc=$?"; done > "$OUT/glxprobe.txt" 2>&1
       log "glxprobe"; cat "$OUT/glxprobe.txt" | tee -a "$OUT/pkglog.txt";;
     gl) startx || continue; tmo $P/trephine info --gl > "$OUT/gl.txt" 2>&1; log "gl rc=$?"; cat "$OUT/gl.txt" | tee -a "$OUT/pkglog.txt";;
-    render) startx || continue
+    render) glenv || continue
       for m in fvr iso; do
-        s=$(date +%s.%N); tmo $P/trephine render --case $CASE --size 1000x1000 --skull-mode $m --out "$OUT/render_$m.png" >> "$OUT/render.txt" 2>&1
+        s=$(date +%s.%N); tmo "${GLENV[@]}" $P/trephine render --case $CASE --size 1000x1000 --skull-mode $m --out "$OUT/render_$m.png" >> "$OUT/render.txt" 2>&1
         log "render $m rc=$? $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s (process, load and one frame)"
       done;;
-    rigid) startx || continue; CAP=${RIGIDCAP:-200} tmo $P/trephine bench rigid --case $CASE --no-analytic --frames 5 --csv "$OUT/rigid.csv" > "$OUT/rigid.txt" 2>&1
+    rigid) glenv || continue; CAP=${RIGIDCAP:-200} tmo "${GLENV[@]}" $P/trephine bench rigid --case $CASE --no-analytic --frames 5 --csv "$OUT/rigid.csv" > "$OUT/rigid.txt" 2>&1
       log "rigid rc=$?"; tail -4 "$OUT/rigid.txt" | tee -a "$OUT/pkglog.txt";;
-    integrated) startx || continue; ( cd /tmp && CAP=${INTCAP:-150} tmo $P/trephine bench integrated --case $CASE --seconds 2 ) > "$OUT/integrated_app.txt" 2>&1
+    integrated) glenv || continue; ( cd /tmp && CAP=${INTCAP:-150} tmo "${GLENV[@]}" $P/trephine bench integrated --case $CASE --seconds ${INTSECONDS:-2} ) > "$OUT/integrated_app.txt" 2>&1
       log "integrated rc=$?"; grep "^# \|summary" "$OUT/integrated_app.txt" | tee -a "$OUT/pkglog.txt"
       [ -f /tmp/bench_integrated_frame.png ] && cp /tmp/bench_integrated_frame.png "$OUT/integrated_frame.png";;
     gui) startx || continue
@@ -59,7 +66,10 @@ for ph in "$@"; do
       tmo $P/trephine plan new --case $G --name "Right frontal" --entry -40,-45,62 --target -18,0,12 --out $G/plan.json > "$OUT/gui.txt" 2>&1 || log "plan new failed: $(tail -2 $OUT/gui.txt)"
       tmo $P/trephine sim demo-trajectory --case $G --out /tmp/demo.csv --flap --touch --seconds 3 >> "$OUT/gui.txt" 2>&1
       s=$(date +%s.%N)
-      CAP=${GUICAP:-90} tmo $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
+      # NVIDIA's GLX finds no config on Xvfb (see glxprobe): GUIVENDOR=mesa draws Qt's context in software
+      GV=${GUIVENDOR:-nvidia}; GL_LP=""; [ "$GV" = mesa ] && GL_LP=$X/lib/mesa-client:$X/lib
+      log "gui with __GLX_VENDOR_LIBRARY_NAME=$GV"
+      CAP=${GUICAP:-90} tmo env __GLX_VENDOR_LIBRARY_NAME=$GV LD_LIBRARY_PATH=$GL_LP $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
       log "gui rc=$? after $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s"
       grep -c "^frame" /tmp/gui_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
       head -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; tail -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt";;

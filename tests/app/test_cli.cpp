@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <cstdlib>
@@ -22,8 +23,8 @@ struct CliRun {
     int code;
     std::string out;
 };
-CliRun run(const std::string& args) {
-    const std::string cmd = std::string(TREPHINE_BINARY) + " " + args + " 2>&1";
+CliRun run(const std::string& args, const std::string& env = "") {
+    const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(TREPHINE_BINARY) + " " + args + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     std::string out;
     std::array<char, 4096> buf{};
@@ -71,6 +72,50 @@ TEST(Cli, InfoSaysWhatThisMachineRendersWith) {
     r = run("info");
     EXPECT_NE(r.code, 0);
     EXPECT_TRUE(has(r.out, "FILE is required")) << r.out;
+}
+
+// Off-screen OpenGL without an X server: TREPHINE_GL=egl (and, with DISPLAY unset, the default)
+// draws on an EGL device (Mesa's software device here, NVIDIA's on the GPU machine, where its
+// GLX finds no config on Xvfb). The skull's refined isosurface with the drill's soft shadow and
+// the brain layer composited over it come out as GLX draws them, and a wrong setting says so.
+TEST(Cli, RendersWithoutAnXServerThroughEgl) {
+    const std::string noX = "-u DISPLAY";
+    CliRun r = run("info --gl", noX + " TREPHINE_GL=egl");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(has(r.out, "OpenGL via:  EGL: EGL device")) << r.out;
+    EXPECT_TRUE(has(r.out, "version:     ")) << r.out;
+    r = run("info --gl", noX); // auto: no DISPLAY, so EGL
+    EXPECT_TRUE(has(r.out, "OpenGL via:  EGL")) << r.out;
+
+    const std::string dir = test::scratchDir("cli-egl");
+    const std::string c = test::defaultCaseDir();
+    for (const std::string views : {std::string("--skull-mode iso --drill 2 --shadows soft"), std::string("--brain-volume --push 8")}) {
+        const std::string args = "render --case " + c + " --view 3d " + views + " --size 160x120 --out ";
+        const CliRun glx = run(args + dir + "/glx.png", "TREPHINE_GL=glx");
+        ASSERT_EQ(glx.code, 0) << glx.out;
+        const CliRun egl = run(args + dir + "/egl.png", noX + " TREPHINE_GL=egl");
+        ASSERT_EQ(egl.code, 0) << egl.out;
+        const viewer::RgbImage a = viewer::readPng(dir + "/glx.png"), b = viewer::readPng(dir + "/egl.png");
+        ASSERT_EQ(a.rgb.size(), b.rgb.size());
+        double se = 0;
+        std::size_t lit = 0;
+        for (std::size_t i = 0; i < a.rgb.size(); ++i) {
+            const double d = double(a.rgb[i]) - double(b.rgb[i]);
+            se += d * d;
+            lit += b.rgb[i] > 60;
+        }
+        const double mse = se / double(a.rgb.size());
+        const double psnr = mse == 0 ? 99.0 : 10 * std::log10(255.0 * 255.0 / mse);
+        EXPECT_GE(psnr, 50.0) << views << ": EGL and GLX images differ";
+        EXPECT_GT(lit, a.rgb.size() / 20) << views << ": the EGL image is nearly black";
+    }
+
+    r = run("info --gl", "TREPHINE_GL=vulkan");
+    EXPECT_TRUE(has(r.out, "TREPHINE_GL='vulkan' is not one of glx, egl, auto")) << r.out;
+    r = run("render --case " + c + " --view 3d --size 32x32 --out " + dir + "/x.png", noX + " TREPHINE_GL=glx");
+    EXPECT_NE(r.code, 0);
+    EXPECT_TRUE(has(r.out, "TREPHINE_GL=glx but DISPLAY is not set")) << r.out;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/x.png"));
 }
 
 TEST(Cli, EveryVerbHasHelp) {

@@ -40,7 +40,7 @@ const std::vector<session::TradeTable>& tables() {
 } // namespace
 
 TEST(QualityRender, TheCalibrationMeasuresACostlierMoreAccurateFrontOnTheRealRenderer) {
-    ASSERT_TRUE(viewer::haveDisplay()) << "no X display: scripts/test runs this under Xvfb";
+    ASSERT_TRUE(viewer::haveOffscreenGL()) << viewer::noOffscreenGLReason() << " (scripts/test runs this under Xvfb)";
     const auto& t = tables();
     ASSERT_EQ(t.size(), 2u);
     for (const session::TradeTable& tab : t) {
@@ -57,7 +57,7 @@ TEST(QualityRender, TheCalibrationMeasuresACostlierMoreAccurateFrontOnTheRealRen
 }
 
 TEST(QualityRender, ACameraPathHoldsTheBudgetAndTheStillViewConvergesToTheReference) {
-    ASSERT_TRUE(viewer::haveDisplay()) << "no X display: scripts/test runs this under Xvfb";
+    ASSERT_TRUE(viewer::haveOffscreenGL()) << viewer::noOffscreenGLReason() << " (scripts/test runs this under Xvfb)";
     GovernedPane pane(defaultCase().ct(), viewer::builtinPreset("CT-Bone"), viewer::VolumeMode::Composite, 800, 600, tables());
     session::QualityGovernor& g = pane.governor();
     // A budget this machine can hold now: 400 ms, or 1.5× the cheapest setting's measured frame
@@ -124,7 +124,7 @@ TEST(QualityRender, ACameraPathHoldsTheBudgetAndTheStillViewConvergesToTheRefere
 }
 
 TEST(QualityRender, RenderWithABudgetPrintsTheChoiceAndABudgetNoSettingMeetsSaysSo) {
-    ASSERT_TRUE(viewer::haveDisplay()) << "no X display: scripts/test runs this under Xvfb";
+    ASSERT_TRUE(viewer::haveOffscreenGL()) << viewer::noOffscreenGLReason() << " (scripts/test runs this under Xvfb)";
     const fs::path cfg = fs::temp_directory_path() / ("trephine_quality_cli_" + std::to_string(::getpid()));
     fs::create_directories(cfg / "trephine");
     // This machine's cache, pre-seeded with the calibration above (no second calibration).

@@ -7,7 +7,8 @@
 #   - every library of every packaged program and plugin resolves inside the package (ld.so --list);
 #   - `trephine --version` prints the build's version, through the launcher and bin/ directly;
 #   - `trephine info` reads a NIfTI scan (ITK inside the package) and prints its geometry;
-#   - a benchmark runs through its launcher link (bench_tetray --help).
+#   - a benchmark runs through its launcher link (bench_tetray --help);
+#   - without a system GL or EGL loader, the launcher falls back on the packaged ones.
 #   test_package.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 # A command that fails outside the checks below says so (a silent exit told nothing).
@@ -85,4 +86,12 @@ bare=$(inroot /opt/trephine/bin/trephine --version 2>&1) && fail "bin/trephine s
 got=$(inroot /opt/trephine/trephine --version 2>&1) || fail "the launcher did not fall back on lib/gl-loader: $got"
 [ "$got" = "$want" ] || fail "launcher --version without a system GL loader printed '$got'"
 echo "ok: without a system GL loader the launcher uses lib/gl-loader"
+# 6. EGL (rendering without an X server) is opened at run time: without a system libEGL the
+# launcher puts the packaged glvnd one (lib/egl-loader) on the path; with no driver in the chroot
+# it then finds no device, and says so (not "libEGL.so.1 not found")
+[ -f "$P/lib/egl-loader/libEGL.so.1" ] || fail "the package has no lib/egl-loader/libEGL.so.1"
+gl=$(inroot /opt/trephine/trephine info --gl 2>&1) || fail "info --gl failed: $gl"
+grep -q "^OpenGL:      none: no X display (DISPLAY unset) and EGL: " <<<"$gl" || fail "info --gl without X or a driver: $gl"
+grep -q "libEGL.so.1 not found" <<<"$gl" && fail "the launcher did not put lib/egl-loader on the path: $gl"
+echo "ok: without X and a driver, info --gl says: $(grep '^OpenGL' <<<"$gl")"
 echo "package test passed ($(du -sh "$P" | cut -f1) staged, $(ls "$P/lib" | wc -l) libraries)"

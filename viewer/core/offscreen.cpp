@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "viewer/core/brain_layer.h"
+#include "viewer/core/gl_context.h"
 
 #include <cstdlib>
 #include <cstring>
@@ -51,12 +52,19 @@ const char* toString(ViewKind v) {
     return "?";
 }
 
-bool haveDisplay() {
-    const char* d = std::getenv("DISPLAY");
-    return d && *d;
+bool haveOffscreenGL() { return offscreenBackend() != GlBackend::Unavailable; }
+
+std::string noOffscreenGLReason() {
+    return "no OpenGL for off-screen rendering: " + offscreenBackendNote() +
+           " (run under Xvfb: xvfb-run -a …, or TREPHINE_GL=egl where an EGL device exists)";
 }
 
 vtkSmartPointer<vtkRenderWindow> newOffscreenWindow(int width, int height) {
+    switch (offscreenBackend()) {
+    case GlBackend::Egl: return newEglWindow(width, height);
+    case GlBackend::Unavailable: throw Error(noOffscreenGLReason());
+    case GlBackend::Glx: break;
+    }
     static Display* shared = [] {
         Display* d = nullptr;
         for (int attempt = 0; attempt < 20 && !d; ++attempt) {
@@ -138,8 +146,7 @@ glm::dmat4 drillPoseAboveEntry(const Image& ct, const std::vector<TrajectoryOver
 }
 
 RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts) {
-    if (!haveDisplay())
-        throw Error("no X display for OpenGL: run under Xvfb (scripts/run does: xvfb-run -a trephine render …)");
+    if (!haveOffscreenGL()) throw Error(noOffscreenGLReason());
     if (opts.width < 16 || opts.height < 16 || opts.width > 8192 || opts.height > 8192)
         throw Error("render size " + std::to_string(opts.width) + "x" + std::to_string(opts.height) +
                     " is out of range (16..8192)");

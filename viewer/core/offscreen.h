@@ -93,13 +93,16 @@ void writePng(const RgbImage& image, const std::string& path);
 /// Reads a PNG (for tests and checks); throws Error naming the path.
 RgbImage readPng(const std::string& path);
 
-/// True when an X display is reachable (VTK's OpenGL on Linux needs one, real or Xvfb).
-bool haveDisplay();
+/// True when off-screen OpenGL is available: an X display (GLX; real or Xvfb) or, without one,
+/// an EGL device (viewer/core/gl_context.h says how it is chosen).
+bool haveOffscreenGL();
+/// Why haveOffscreenGL() is false, as a sentence for an error message.
+std::string noOffscreenGLReason();
 
-/// A new off-screen VTK render window (w×h, no multisampling) on the process's one X
-/// connection, opened once with retries: VTK opens a connection per window and aborts the process
-/// when one is refused, which Xvfb does now and then under load. Throws Error when no display
-/// can be opened.
+/// A new off-screen VTK render window (w×h, no multisampling). On GLX: on the process's one X
+/// connection, opened once with retries (VTK opens a connection per window and aborts the process
+/// when one is refused, which Xvfb does now and then under load). On EGL: a generic window on a
+/// context of its own. Throws Error when neither is available.
 vtkSmartPointer<vtkRenderWindow> newOffscreenWindow(int width, int height);
 
 } // namespace trephine::viewer
