@@ -17,7 +17,8 @@ target_link_libraries(trephine_viewer_vtk
   PRIVATE trephine_resources nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 # gl_context.cpp wraps glewInit for EGL windows: the executable must export it so that VTK's
 # libraries bind to it (the wrapper calls GLEW's own through RTLD_NEXT).
-target_link_options(trephine_viewer_vtk INTERFACE "LINKER:--export-dynamic-symbol=glewInit")
+target_link_options(trephine_viewer_vtk INTERFACE "LINKER:--export-dynamic-symbol=glewInit"
+  "LINKER:--export-dynamic-symbol=eglChooseConfig" "LINKER:--export-dynamic-symbol=eglCreateWindowSurface")
 trephine_warnings(trephine_viewer_vtk)
 vtk_module_autoinit(TARGETS trephine_viewer_vtk MODULES ${VTK_LIBRARIES})
 

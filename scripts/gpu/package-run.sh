@@ -60,19 +60,31 @@ for ph in "$@"; do
     integrated) glenv || continue; ( cd /tmp && CAP=${INTCAP:-150} tmo "${GLENV[@]}" $P/trephine bench integrated --case $CASE --seconds ${INTSECONDS:-2} ) > "$OUT/integrated_app.txt" 2>&1
       log "integrated rc=$?"; grep "^# \|summary" "$OUT/integrated_app.txt" | tee -a "$OUT/pkglog.txt"
       [ -f /tmp/bench_integrated_frame.png ] && cp /tmp/bench_integrated_frame.png "$OUT/integrated_frame.png";;
-    gui) startx || continue
+    gui) # GUIPLATFORM=eglfs (default): Qt's eglfs on the EGL device with a pbuffer for a screen
+      # (TREPHINE_EGL_SCREEN, viewer/core/gl_context.cpp), no X server; xcb: Xvfb, whose GLX
+      # NVIDIA's client cannot use (GUIVENDOR=mesa: Qt's context in software)
+      GP=${GUIPLATFORM:-eglfs}; W=${GUISIZE:-1920x1080}
+      if [ "$GP" = eglfs ]; then
+        GENV=(env -u DISPLAY QT_QPA_PLATFORM=eglfs QT_QPA_EGLFS_INTEGRATION=none QT_QPA_EGLFS_FB=/dev/zero
+              QT_QPA_EGLFS_WIDTH=${W%x*} QT_QPA_EGLFS_HEIGHT=${W#*x} QT_QPA_EGLFS_PHYSICAL_WIDTH=480 QT_QPA_EGLFS_PHYSICAL_HEIGHT=270
+              TREPHINE_EGL_SCREEN=$W)
+      else
+        startx || continue
+        GV=${GUIVENDOR:-nvidia}; GL_LP=""; [ "$GV" = mesa ] && GL_LP=$X/lib/mesa-client:$X/lib
+        GENV=(env __GLX_VENDOR_LIBRARY_NAME=$GV LD_LIBRARY_PATH=$GL_LP)
+      fi
       G=/tmp/guicase; rm -rf $G; cp -r $CASE $G
-      $P/trephine plan new --help > /dev/null 2>&1
       tmo $P/trephine plan new --case $G --name "Right frontal" --entry -40,-45,62 --target -18,0,12 --out $G/plan.json > "$OUT/gui.txt" 2>&1 || log "plan new failed: $(tail -2 $OUT/gui.txt)"
       tmo $P/trephine sim demo-trajectory --case $G --out /tmp/demo.csv --flap --touch --seconds 3 >> "$OUT/gui.txt" 2>&1
+      log "gui on $GP at $W: ${GENV[*]}"
       s=$(date +%s.%N)
-      # NVIDIA's GLX finds no config on Xvfb (see glxprobe): GUIVENDOR=mesa draws Qt's context in software
-      GV=${GUIVENDOR:-nvidia}; GL_LP=""; [ "$GV" = mesa ] && GL_LP=$X/lib/mesa-client:$X/lib
-      log "gui with __GLX_VENDOR_LIBRARY_NAME=$GV"
-      CAP=${GUICAP:-90} tmo env __GLX_VENDOR_LIBRARY_NAME=$GV LD_LIBRARY_PATH=$GL_LP $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
+      CAP=${GUICAP:-90} tmo "${GENV[@]}" $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
       log "gui rc=$? after $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s"
       grep -c "^frame" /tmp/gui_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
-      head -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; tail -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt";;
+      head -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; tail -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt"
+      # what the trainee sees there: a screenshot a few seconds into a fresh session
+      rm -f $G/session_*; CAP=${GUISHOTCAP:-40} tmo "${GENV[@]}" $P/trephine --case $G --simulate --script /tmp/demo.csv --unfinished set-aside --screenshot "$OUT/gui_$GP.png" >> "$OUT/gui.txt" 2>&1
+      log "gui screenshot rc=$?"; grep -v "LLVMpipe\|XDG_RUNTIME" "$OUT/gui.txt" | tail -4 | tee -a "$OUT/pkglog.txt";;
     *) log "unknown phase $ph";;
   esac
 done

@@ -110,6 +110,29 @@ TEST(Cli, RendersWithoutAnXServerThroughEgl) {
         EXPECT_GT(lit, a.rgb.size() / 20) << views << ": the EGL image is nearly black";
     }
 
+    // The GUI itself without an X server (how it is measured on a GPU server): Qt's eglfs on the
+    // EGL device, a pbuffer for its screen (TREPHINE_EGL_SCREEN), the simulator started on a plan.
+    {
+        const std::string g = dir + "/guicase";
+        std::filesystem::remove_all(g);
+        std::filesystem::copy(c, g, std::filesystem::copy_options::recursive);
+        ASSERT_EQ(run("plan new --case " + g + " --name R --entry -40,-45,62 --target -18,0,12 --out " + g + "/plan.json").code, 0);
+        const std::string png = dir + "/gui_eglfs.png";
+        const CliRun gui = run("--case " + g + " --simulate --unfinished set-aside --screenshot " + png,
+                               noX + " QT_QPA_PLATFORM=eglfs QT_QPA_EGLFS_INTEGRATION=none QT_QPA_EGLFS_FB=/dev/zero "
+                                     "QT_QPA_EGLFS_WIDTH=1280 QT_QPA_EGLFS_HEIGHT=800 QT_QPA_EGLFS_PHYSICAL_WIDTH=300 "
+                                     "QT_QPA_EGLFS_PHYSICAL_HEIGHT=190 EGL_PLATFORM=surfaceless TREPHINE_EGL_SCREEN=1280x800");
+        ASSERT_EQ(gui.code, 0) << gui.out;
+        const viewer::RgbImage im = viewer::readPng(png);
+        EXPECT_EQ(im.width, 1280); // the full-screen simulator fills the pbuffer "screen"
+        EXPECT_EQ(im.height, 800);
+        // the skull (bright bone) fills part of the 3D view below the menus and the overlay
+        std::size_t bone = 0;
+        for (int y = im.height / 3; y < im.height; ++y)
+            for (int x = 0; x < im.width; ++x) bone += im.px(x, y)[0] > 150 && im.px(x, y)[1] > 150;
+        EXPECT_GT(bone, std::size_t(im.width) * im.height / 20) << "no bone in the eglfs screenshot " << png;
+    }
+
     r = run("info --gl", "TREPHINE_GL=vulkan");
     EXPECT_TRUE(has(r.out, "TREPHINE_GL='vulkan' is not one of glx, egl, auto")) << r.out;
     r = run("render --case " + c + " --view 3d --size 32x32 --out " + dir + "/x.png", noX + " TREPHINE_GL=glx");

@@ -178,6 +178,17 @@ EglDisplay& eglDisplay() {
 /// Whether windows of this process are on EGL: the GLEW shim below must know.
 bool g_eglInUse = false;
 
+/// An EGL context is current on this thread (Qt's, on the eglfs platform): asked of the libEGL
+/// already loaded, without loading one.
+bool eglContextCurrent() {
+    void* lib = dlopen("libEGL.so.1", RTLD_NOW | RTLD_NOLOAD);
+    if (!lib) return false;
+    auto current = reinterpret_cast<PFNEGLGETCURRENTCONTEXTPROC>(dlsym(lib, "eglGetCurrentContext"));
+    const bool yes = current && current() != EGL_NO_CONTEXT;
+    dlclose(lib);
+    return yes;
+}
+
 /// A generic VTK window that owns an EGL context and a 16×16 pbuffer. VTK draws into its own
 /// framebuffer objects (no blit to the pbuffer); `capture` reads them back.
 class EglRenderWindow : public vtkGenericOpenGLRenderWindow {
@@ -312,6 +323,49 @@ extern "C" GLenum GLEWAPIENTRY glewInit(void) {
     static Fn real = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "glewInit"));
     if (!real) return GLEW_ERROR_NO_GL_VERSION;
     const GLenum r = real();
-    if (r == GLEW_ERROR_NO_GLX_DISPLAY && trephine::viewer::g_eglInUse) return GLEW_OK;
+    if (r == GLEW_ERROR_NO_GLX_DISPLAY && (trephine::viewer::g_eglInUse || trephine::viewer::eglContextCurrent()))
+        return GLEW_OK;
     return r;
+}
+
+// Qt's GUI on a GPU server without a display: Qt's `minimalegl` platform asks EGL for a window
+// config and a window surface on the native window 0, which an EGL device (NVIDIA's, Mesa's
+// surfaceless) does not have. With TREPHINE_EGL_SCREEN=WxH set, these two executable-level
+// definitions (exported, viewer/CMakeLists.txt) ask for pbuffer configs instead and give a
+// W×H pbuffer as the "screen": the widgets draw as on a screen that nobody sees, which is what
+// measuring the real simulator view there needs. Unset, both pass straight through.
+namespace {
+void* realEgl(const char* name) {
+    static void* lib = dlopen("libEGL.so.1", RTLD_NOW | RTLD_LOCAL);
+    return lib ? dlsym(lib, name) : nullptr;
+}
+bool pbufferScreen(int& w, int& h) {
+    const char* s = std::getenv("TREPHINE_EGL_SCREEN");
+    return s && std::sscanf(s, "%dx%d", &w, &h) == 2 && w > 0 && h > 0;
+}
+} // namespace
+
+extern "C" EGLBoolean eglChooseConfig(EGLDisplay dpy, const EGLint* attribs, EGLConfig* configs, EGLint size,
+                                      EGLint* count) {
+    static auto real = reinterpret_cast<PFNEGLCHOOSECONFIGPROC>(realEgl("eglChooseConfig"));
+    if (!real) return EGL_FALSE;
+    int w = 0, h = 0;
+    if (!attribs || !pbufferScreen(w, h)) return real(dpy, attribs, configs, size, count);
+    std::vector<EGLint> a;
+    for (const EGLint* p = attribs; *p != EGL_NONE; p += 2) {
+        a.push_back(p[0]);
+        a.push_back(p[0] == EGL_SURFACE_TYPE && (p[1] & EGL_WINDOW_BIT) ? (p[1] & ~EGL_WINDOW_BIT) | EGL_PBUFFER_BIT : p[1]);
+    }
+    a.push_back(EGL_NONE);
+    return real(dpy, a.data(), configs, size, count);
+}
+
+extern "C" EGLSurface eglCreateWindowSurface(EGLDisplay dpy, EGLConfig config, EGLNativeWindowType win,
+                                             const EGLint* attribs) {
+    static auto real = reinterpret_cast<PFNEGLCREATEWINDOWSURFACEPROC>(realEgl("eglCreateWindowSurface"));
+    static auto pbuffer = reinterpret_cast<PFNEGLCREATEPBUFFERSURFACEPROC>(realEgl("eglCreatePbufferSurface"));
+    int w = 0, h = 0;
+    if (!pbufferScreen(w, h) || !pbuffer) return real ? real(dpy, config, win, attribs) : EGL_NO_SURFACE;
+    const EGLint a[] = {EGL_WIDTH, w, EGL_HEIGHT, h, EGL_NONE};
+    return pbuffer(dpy, config, a);
 }
