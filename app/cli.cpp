@@ -774,6 +774,8 @@ int runCli(int argc, char** argv, GuiRequest& gui) {
     app.require_subcommand(0, 1);
     app.add_option("--case", gui.caseFolder, "GUI: open this case folder");
     app.add_option("--screenshot", gui.screenshot, "GUI: save a screenshot of the window once shown, then quit");
+    app.add_option("--screenshot-after", gui.screenshotAfterS, "GUI with --screenshot: seconds after the window shows (default 1.5)")
+        ->check(CLI::Range(0.1, 3600.0));
     app.add_flag("--simulate", gui.simulate, "GUI: start the simulation on the case plan's selected trajectory");
     app.add_option("--script", gui.script, "GUI with --simulate: a recording (CSV) that drives the tool first");
     app.add_flag("--print-session-clock", gui.printSessionClock, "GUI: print the session time on stdout each frame");

@@ -18,6 +18,7 @@ namespace trephine::app {
 struct GuiRequest {
     std::string caseFolder;  ///< open this case at start (may be empty)
     std::string screenshot;  ///< save a screenshot of the window after the first paint, then quit
+    double screenshotAfterS = 1.5; ///< seconds after the window shows
     bool simulate = false;   ///< start Simulation mode on the case plan's selected trajectory
     std::string script;      ///< with simulate: a recording that drives the tool first
     bool printSessionClock = false; ///< print "session T" each frame (tests that kill the app)

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     } else if (!gui.caseFolder.empty() && gui.simulate)
         return 1; // openCase said why
     if (!gui.screenshot.empty()) {
-        QTimer::singleShot(1500, &w, [&] {
+        QTimer::singleShot(int(gui.screenshotAfterS * 1000), &w, [&] {
             const bool ok = w.saveScreenshot(QString::fromStdString(gui.screenshot));
             QApplication::exit(ok ? 0 : 1);
         });

@@ -216,6 +216,12 @@ void QualityController::setBudgetMs(double ms) {
     m_view->requestRender();
 }
 
+void QualityController::sceneChanged() {
+    m_governor.interacted();
+    m_sinceInteraction.restart();
+    m_still->start();
+}
+
 void QualityController::setSpeedAccuracy(double s) {
     m_governor.setSpeedAccuracy(s);
     if (m_slider && std::abs(m_slider->value() - s * 100) > 0.5) m_slider->setValue(int(std::lround(s * 100)));

@@ -52,6 +52,10 @@ class QualityController : public QObject {
     void setBudgetMs(double ms);
     double budgetMs() const { return m_governor.budgetMs(); }
     void setSpeedAccuracy(double s); ///< 0 … 1
+    /// The picture changes without an input event to this view (the simulator: a tool moved by a
+    /// script or a haptic device, bone drilled away, the brain deformed): the view is not still,
+    /// so the budget holds and no refining pass starts, as for the pointer's own interactions.
+    void sceneChanged();
     /// Replaces the tables (a calibration, tests).
     void setTables(std::vector<session::TradeTable> tables, const QString& origin);
     session::QualityGovernor& governor() { return m_governor; }

@@ -336,8 +336,14 @@ void SimulationWidget::frame() {
     // Bone the haptic thread removed → the session's drilled CT → the 3D texture (that box only).
     const session::SessionUpdate u = m_session->update();
     if (!u.bone.empty()) m_scene->updateVoxels(m_session->drilledCt(), u.bone.lo, u.bone.hi);
+    // The picture moves without input events here (a script, a haptic device, the FEM): the
+    // quality governor must hold the frame budget then, not refine as for a still view.
+    bool moved = !u.bone.empty() || u.brainMoved;
     if (u.tick) {
         const haptics::HapticSnapshot& snap = *u.tick;
+        moved = moved || glm::length(snap.tick.proxy.tip - m_lastProxy.tip) > 0.01 ||
+                std::abs(glm::dot(snap.tick.proxy.axis, m_lastProxy.axis)) < 0.99999;
+        m_lastProxy = snap.tick.proxy;
         m_scene->setDrill(m_session->burr(), toolMatrix(snap.tick.proxy));
         m_force = snap.tick.force;
         m_brainForce = snap.tick.brainForce;
@@ -360,6 +366,7 @@ void SimulationWidget::frame() {
         if (menuHeld && m_menuByDevice) m_menu->twist(snap.device.twist, m_timer->interval() * 1e-3);
         if (!menuHeld && m_menuByDevice) closeMenu(true);
     }
+    if (moved) m_quality->sceneChanged();
     if (u.flap) {
         m_flapMessage = QString::fromStdString(u.flap->message);
         m_flapFrames = 200; // about 6 s

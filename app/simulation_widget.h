@@ -197,6 +197,7 @@ class SimulationWidget : public QWidget {
     double m_depthMm = 0.0;
     glm::dvec3 m_target{0.0}, m_axis{0, 0, 1};
     glm::dvec3 m_force{0.0};
+    drill::ToolPose m_lastProxy; ///< the tool where the last frame drew it (motion wakes the quality governor)
     double m_removed = 0, m_time = 0;
     bool m_paused = false, m_brainWarning = false, m_breach = false;
     std::optional<QPoint> m_mouse;

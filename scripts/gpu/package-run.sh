@@ -57,7 +57,7 @@ for ph in "$@"; do
       done;;
     rigid) glenv || continue; CAP=${RIGIDCAP:-200} tmo "${GLENV[@]}" $P/trephine bench rigid --case $CASE --no-analytic --frames 5 --csv "$OUT/rigid.csv" > "$OUT/rigid.txt" 2>&1
       log "rigid rc=$?"; tail -4 "$OUT/rigid.txt" | tee -a "$OUT/pkglog.txt";;
-    integrated) glenv || continue; ( cd /tmp && CAP=${INTCAP:-150} tmo "${GLENV[@]}" $P/trephine bench integrated --case $CASE --seconds ${INTSECONDS:-2} ) > "$OUT/integrated_app.txt" 2>&1
+    integrated) glenv || continue; ( cd /tmp && CAP=${INTCAP:-150} tmo "${GLENV[@]}" stdbuf -oL $P/trephine bench integrated --case $CASE --seconds ${INTSECONDS:-2} ) > "$OUT/integrated_app.txt" 2>&1
       log "integrated rc=$?"; grep "^# \|summary" "$OUT/integrated_app.txt" | tee -a "$OUT/pkglog.txt"
       [ -f /tmp/bench_integrated_frame.png ] && cp /tmp/bench_integrated_frame.png "$OUT/integrated_frame.png";;
     gui) # GUIPLATFORM=eglfs (default): Qt's eglfs on the EGL device with a pbuffer for a screen
@@ -78,13 +78,15 @@ for ph in "$@"; do
       tmo $P/trephine sim demo-trajectory --case $G --out /tmp/demo.csv --flap --touch --seconds 3 >> "$OUT/gui.txt" 2>&1
       log "gui on $GP at $W: ${GENV[*]}"
       s=$(date +%s.%N)
-      CAP=${GUICAP:-90} tmo "${GENV[@]}" $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --unfinished set-aside > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
+      # one run: frame times all along, a screenshot GUISHOT seconds in (by then the flap is up
+      # and the brain pressed), then it quits
+      CAP=${GUICAP:-90} tmo "${GENV[@]}" $P/trephine --case $G --simulate --script /tmp/demo.csv --print-frame-times --print-session-clock \
+        --unfinished set-aside --screenshot "$OUT/gui_$GP.png" --screenshot-after ${GUISHOT:-60} > /tmp/gui_clock.txt 2>> "$OUT/gui.txt"
       log "gui rc=$? after $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s"
       grep -c "^frame" /tmp/gui_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
-      head -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; tail -3 /tmp/gui_clock.txt >> "$OUT/gui.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt"
-      # what the trainee sees there: a screenshot a few seconds into a fresh session
-      rm -f $G/session_*; CAP=${GUISHOTCAP:-40} tmo "${GENV[@]}" $P/trephine --case $G --simulate --script /tmp/demo.csv --unfinished set-aside --screenshot "$OUT/gui_$GP.png" >> "$OUT/gui.txt" 2>&1
-      log "gui screenshot rc=$?"; grep -v "LLVMpipe\|XDG_RUNTIME" "$OUT/gui.txt" | tail -4 | tee -a "$OUT/pkglog.txt";;
+      grep "^frame" /tmp/gui_clock.txt | tail -2 | tee -a "$OUT/pkglog.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt"
+      grep "^session" /tmp/gui_clock.txt | tail -1 | tee -a "$OUT/pkglog.txt"
+      grep -v "LLVMpipe\|XDG_RUNTIME" "$OUT/gui.txt" | tail -4 | tee -a "$OUT/pkglog.txt";;
     *) log "unknown phase $ph";;
   esac
 done
