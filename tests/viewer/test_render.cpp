@@ -241,9 +241,30 @@ TEST(Render, BrainLayerCompositesBehindOpaquePolygonsAndOverTheBackground) {
     brain.params().jitter = 0.0f;
     brain.setBrain(mesh, mri);
     window->Render();
+    const RgbImage before = capture(window);
     brain.composite(ren);
     const RgbImage im = capture(window);
     ASSERT_EQ(im.width, size);
+    // The blend touches only the rectangle the brain covers, and there is "brain over what VTK
+    // drew" (premultiplied over, in the window's 8 bits) to within rounding.
+    const BrainLayer::PixelRect r = brain.lastBlendedRect();
+    ASSERT_FALSE(r.empty());
+    EXPECT_GT(r.x0, 0) << "the rectangle is the brain's, not the whole frame";
+    int worst = 0;
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const glm::vec4 b = brain.lastFrame().rgba[std::size_t(y) * size + std::size_t(x)];
+            for (int c = 0; c < 3; ++c) {
+                const float under = before.px(x, y)[c] / 255.0f;
+                const int want = b.w > 0.0f ? int(std::lround(255.0f * std::clamp(b[c] + (1.0f - b.w) * under, 0.0f, 1.0f)))
+                                            : before.px(x, y)[c];
+                worst = std::max(worst, std::abs(int(im.px(x, y)[c]) - want));
+            }
+            if (b.w > 0.0f) {
+                EXPECT_TRUE(x >= r.x0 && x <= r.x1 && y >= r.y0 && y <= r.y1) << x << "," << y << " outside the blended rectangle";
+            }
+        }
+    EXPECT_LE(worst, 1) << "the composite is not the brain over the window's picture";
     // Left of centre: the plane is in front, the brain's rays are skipped and the plane stays.
     const std::uint8_t* left = im.px(size / 2 - 20, size / 2);
     EXPECT_LT(left[0], 20);

@@ -9,6 +9,7 @@
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkFloatArray.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
@@ -115,25 +116,48 @@ tetray::Camera BrainLayer::cameraOf(vtkRenderer* renderer, int width, int height
 
 std::vector<float> BrainLayer::opaqueDepthOf(vtkRenderer* renderer, int w, int h) {
     const tetray::Camera cam = cameraOf(renderer, w, h);
-    // Opaque depth as ray t: VTK's z-buffer (rows bottom-up) through the projection.
+    // Opaque depth as ray t: VTK's z-buffer (rows bottom-up) through the projection. Along the
+    // pixel's ray d = normalize(forward + u·right + v·up), eye depth z is t·(d·forward), and
+    // d·forward = 1/sqrt(1 + u² + v²): no normalisation per pixel (pixelRay's u and v).
     std::vector<float> z(std::size_t(w) * std::size_t(h));
     renderer->GetRenderWindow()->GetZbufferData(0, 0, w - 1, h - 1, z.data());
     double range[2];
     renderer->GetActiveCamera()->GetClippingRange(range);
     const double n = range[0], f = range[1];
+    const double aspect = double(w) / double(h), th = double(cam.tanHalfFovY);
     std::vector<float> opaque(z.size(), 3.0e38f);
-    for (int y = 0; y < h; ++y)
+#pragma omp parallel for schedule(static)
+    for (int y = 0; y < h; ++y) {
+        const double v = (1.0 - 2.0 * (double(y) + 0.5) / double(h)) * th;
         for (int x = 0; x < w; ++x) {
             const float zb = z[std::size_t(h - 1 - y) * std::size_t(w) + std::size_t(x)];
             if (zb >= 1.0f) continue;
+            const double u = (2.0 * (double(x) + 0.5) / double(w) - 1.0) * th * aspect;
             const double ndc = 2.0 * zb - 1.0;
             const double zEye = 2.0 * n * f / ((f + n) - ndc * (f - n));
-            const glm::vec3 d = tetray::pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
-            opaque[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(zEye / double(glm::dot(d, cam.forward)));
+            opaque[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(zEye * std::sqrt(1.0 + u * u + v * v));
         }
+    }
     return opaque;
 }
 
+BrainLayer::PixelRect BrainLayer::coveredRect(const tetray::Image& frame) {
+    const int w = frame.width, h = frame.height;
+    int y0 = h, y1 = -1, x0 = w, x1 = -1;
+#pragma omp parallel for schedule(static) reduction(min : y0, x0) reduction(max : y1, x1)
+    for (int y = 0; y < h; ++y) {
+        const glm::vec4* row = frame.rgba.data() + std::size_t(y) * std::size_t(w);
+        int a = -1, b = -1;
+        for (int x = 0; x < w; ++x)
+            if (row[x].w > 0.0f) {
+                if (a < 0) a = x;
+                b = x;
+            }
+        if (a < 0) continue;
+        y0 = std::min(y0, y), y1 = std::max(y1, y), x0 = std::min(x0, a), x1 = std::max(x1, b);
+    }
+    return {x0, y0, x1, y1};
+}
 void BrainLayer::composite(vtkRenderer* renderer) {
     vtkRenderWindow* win = renderer->GetRenderWindow();
     const int* size = win->GetSize();
@@ -159,18 +183,32 @@ void BrainLayer::composite(vtkRenderer* renderer) {
     ++m_params.frame;
     m_renderer->render(cam, m_params, m_frame, &opaque);
     const auto t3 = Clock::now();
-    auto rgba = vtkSmartPointer<vtkFloatArray>::New();
-    win->GetRGBAPixelData(0, 0, w - 1, h - 1, 0, rgba);
-    float* px = rgba->GetPointer(0);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const glm::vec4 b = m_frame.rgba[std::size_t(y) * std::size_t(w) + std::size_t(x)];
-            if (b.w <= 0.0f) continue;
-            float* q = px + 4 * (std::size_t(h - 1 - y) * std::size_t(w) + std::size_t(x));
-            for (int c = 0; c < 3; ++c) q[c] = std::clamp(b[c] + (1.0f - b.w) * q[c], 0.0f, 1.0f);
-            q[3] = b.w + (1.0f - b.w) * q[3];
-        }
-    win->SetRGBAPixelData(0, 0, w - 1, h - 1, rgba, 0);
+    // Blend only where the brain was drawn (the opening: a few % of a 1080p frame), in 8 bits as
+    // the window holds them: reading and writing the whole frame as floats through the host cost
+    // 54 ms a frame at 1920x1080 on an H200.
+    const PixelRect r = coveredRect(m_frame); // rows top-down, as the ray caster's image
+    if (!r.empty()) {
+        const int rw = r.x1 - r.x0 + 1, rh = r.y1 - r.y0 + 1;
+        const int vy0 = h - 1 - r.y1, vy1 = h - 1 - r.y0; // VTK's rows are bottom-up
+        auto rgba = vtkSmartPointer<vtkUnsignedCharArray>::New();
+        win->GetRGBACharPixelData(r.x0, vy0, r.x1, vy1, 0, rgba);
+        unsigned char* px = rgba->GetPointer(0);
+#pragma omp parallel for schedule(static)
+        for (int y = r.y0; y <= r.y1; ++y)
+            for (int x = r.x0; x <= r.x1; ++x) {
+                const glm::vec4 b = m_frame.rgba[std::size_t(y) * std::size_t(w) + std::size_t(x)];
+                if (b.w <= 0.0f) continue;
+                unsigned char* q = px + 4 * (std::size_t(r.y1 - y) * std::size_t(rw) + std::size_t(x - r.x0));
+                for (int c = 0; c < 3; ++c)
+                    q[c] = (unsigned char)std::lround(255.0f * std::clamp(b[c] + (1.0f - b.w) * (q[c] / 255.0f), 0.0f, 1.0f));
+                q[3] = (unsigned char)std::lround(255.0f * std::clamp(b.w + (1.0f - b.w) * (q[3] / 255.0f), 0.0f, 1.0f));
+            }
+        win->SetRGBACharPixelData(r.x0, vy0, r.x1, vy1, rgba, 0, 0);
+        m_lastRect = r;
+        (void)rh;
+    } else {
+        m_lastRect = {};
+    }
     const auto t4 = Clock::now();
     m_timing.depthMs += ms(t0, t1);
     m_timing.occluderMs += ms(t1, t2);

@@ -76,6 +76,15 @@ class BrainLayer {
     /// What the renderer drew opaque (its z-buffer, after a render) as ray t (mm) per pixel of the
     /// ray caster's image (row 0 on top); 3e38 where nothing is.
     static std::vector<float> opaqueDepthOf(vtkRenderer* renderer, int width, int height);
+    /// Pixels of an image (x0..x1, y0..y1 inclusive, row 0 on top) holding every pixel with
+    /// alpha > 0; empty (x1 < x0) when none has.
+    struct PixelRect {
+        int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+        bool empty() const { return x1 < x0 || y1 < y0; }
+    };
+    static PixelRect coveredRect(const tetray::Image& frame);
+    /// The rectangle the last composite() blended into the window (empty: the brain was hidden).
+    const PixelRect& lastBlendedRect() const { return m_lastRect; }
 
   private:
     std::unique_ptr<tetray::Renderer> m_renderer, m_occluder;
@@ -87,6 +96,7 @@ class BrainLayer {
     bool m_zeroCopy = false; ///< the renderer reads the FEM's device buffer
     vtkRenderer* m_attached = nullptr;
     Timing m_timing;
+    PixelRect m_lastRect;
     unsigned long m_observer = 0;
 };
 
