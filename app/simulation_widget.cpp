@@ -312,6 +312,12 @@ QString SimulationWidget::overlayText() const { return m_overlay->text(); }
 
 void SimulationWidget::frame() {
     if (!m_session || !m_scene) return;
+    const auto tickStart = std::chrono::steady_clock::now();
+    struct TickClock { // adds this call's time to m_tickMs however it returns
+        double& sum;
+        std::chrono::steady_clock::time_point t0;
+        ~TickClock() { sum += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); }
+    } tickClock{m_tickMs, tickStart};
     if (m_printFrames && m_view && m_view->renderCount() != m_printedRenders) {
         // The frame(s) the view rendered since the last tick (the last one's times).
         const auto now = std::chrono::steady_clock::now();
@@ -326,8 +332,13 @@ void SimulationWidget::frame() {
         const double n = std::max(1.0, b[4] - m_brainMsPrinted[4]);
         double d[4];
         for (int i = 0; i < 4; ++i) d[i] = b[4] > m_brainMsPrinted[4] ? (b[i] - m_brainMsPrinted[i]) / n : 0.0;
-        std::printf("frame %d wall %.2f render %.2f brain %.2f depth %.2f occluder %.2f cast %.2f blend %.2f\n", m_view->renderCount(), wall,
-                    m_view->lastRenderMs(), d[0] + d[1] + d[2] + d[3], d[0], d[1], d[2], d[3]);
+        // tick: this widget's own work per rendered frame (session update, voxels to the scene,
+        // overlay), the ticks since the last printed frame; the rest of wall is Qt's (events,
+        // painting the widgets, composing the window).
+        const double tick = (m_tickMs - m_tickMsPrinted) / double(m_view->renderCount() - m_printedRenders);
+        m_tickMsPrinted = m_tickMs;
+        std::printf("frame %d wall %.2f render %.2f brain %.2f depth %.2f occluder %.2f cast %.2f blend %.2f tick %.2f\n", m_view->renderCount(), wall,
+                    m_view->lastRenderMs(), d[0] + d[1] + d[2] + d[3], d[0], d[1], d[2], d[3], tick);
         std::fflush(stdout);
         std::copy(b, b + 5, m_brainMsPrinted);
         m_printedRenders = m_view->renderCount();

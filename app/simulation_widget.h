@@ -190,6 +190,7 @@ class SimulationWidget : public QWidget {
     int m_printedRenders = 0;
     std::chrono::steady_clock::time_point m_lastPrintedFrame{};
     double m_brainMsPrinted[5] = {0, 0, 0, 0, 0}; ///< the brain layer's timing sums at the last printed frame
+    double m_tickMs = 0, m_tickMsPrinted = 0;      ///< time in frame() itself (session update, scene, overlay), summed
     std::string m_reportPath;
     std::string m_startedAt; ///< ISO 8601 UTC
     std::size_t m_burr = 3;
