@@ -75,6 +75,8 @@ for ph in "$@"; do
       fi
       G=/tmp/guicase; rm -rf $G; cp -r $CASE $G
       tmo $P/trephine plan new --case $G --name "Right frontal" --entry -40,-45,62 --target -18,0,12 --out $G/plan.json > "$OUT/gui.txt" 2>&1 || log "plan new failed: $(tail -2 $OUT/gui.txt)"
+      # 3 s a turn: drilling frames soon (too fast for the burr to cut through: the flap holds;
+      # guibrain has the brain)
       tmo $P/trephine sim demo-trajectory --case $G --out /tmp/demo.csv --flap --touch --seconds 3 >> "$OUT/gui.txt" 2>&1
       log "gui on $GP at $W: ${GENV[*]}"
       s=$(date +%s.%N)
@@ -87,6 +89,22 @@ for ph in "$@"; do
       grep "^frame" /tmp/gui_clock.txt | tail -2 | tee -a "$OUT/pkglog.txt"; cp /tmp/gui_clock.txt "$OUT/gui_clock.txt"
       grep "^session" /tmp/gui_clock.txt | tail -1 | tee -a "$OUT/pkglog.txt"
       grep -v "LLVMpipe\|XDG_RUNTIME" "$OUT/gui.txt" | tail -4 | tee -a "$OUT/pkglog.txt";;
+    guibrain) # the GUI resuming an unfinished session at the brain (the case's session_unfinished/:
+      # a demo craniotomy at the vertex, 20 s a turn, replayed to after the flap is lifted, made by
+      # scripts/gpu/brain-session-case): frame times with the brain layer, and a screenshot
+      [ -d $CASE/session_unfinished ] || { log "guibrain needs $CASE/session_unfinished (scripts/gpu/brain-session-case)"; continue; }
+      W=${GUISIZE:-1920x1080}
+      GENV=(env -u DISPLAY QT_QPA_PLATFORM=eglfs QT_QPA_EGLFS_INTEGRATION=none QT_QPA_EGLFS_FB=/dev/zero
+            QT_QPA_EGLFS_WIDTH=${W%x*} QT_QPA_EGLFS_HEIGHT=${W#*x} QT_QPA_EGLFS_PHYSICAL_WIDTH=480 QT_QPA_EGLFS_PHYSICAL_HEIGHT=270
+            TREPHINE_EGL_SCREEN=$W)
+      G=/tmp/guibrain; rm -rf $G; cp -r $CASE $G
+      s=$(date +%s.%N)
+      CAP=${GUICAP:-90} tmo "${GENV[@]}" $P/trephine --case $G --unfinished resume --print-frame-times --print-session-clock \
+        --screenshot "$OUT/guibrain.png" --screenshot-after ${GUISHOT:-60} > /tmp/guibrain_clock.txt 2> "$OUT/guibrain.txt"
+      log "guibrain rc=$? after $(awk -v a=$s -v b=$(date +%s.%N) "BEGIN{printf \"%.1f\", b-a}") s"
+      grep -c "^frame" /tmp/guibrain_clock.txt | sed 's/^/frames printed: /' | tee -a "$OUT/pkglog.txt"
+      grep "^resumed" /tmp/guibrain_clock.txt | tee -a "$OUT/pkglog.txt"; grep "^frame" /tmp/guibrain_clock.txt | tail -2 | tee -a "$OUT/pkglog.txt"
+      cp /tmp/guibrain_clock.txt "$OUT/guibrain_clock.txt";;
     *) log "unknown phase $ph";;
   esac
 done
