@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 #include <sstream>
 #include <variant>
 
@@ -147,9 +148,11 @@ int runIntegratedBench(const IntegratedBenchOptions& oIn) {
     co.seconds = o.seconds;
     co.femRadius = o.femRadiusMm;
     if (o.quick) co.radii = {35.0, 0.0};
-    std::ostringstream table;
-    runIntegratedCore(bs, co, table);
-    std::printf("%s", table.str().c_str());
+    // The core parts' rows as they come (a run cut short keeps what it measured).
+    std::fflush(stdout);
+    std::cout.setf(std::ios::unitbuf);
+    runIntegratedCore(bs, co, std::cout);
+    std::cout.unsetf(std::ios::unitbuf);
     return 0;
 }
 
