@@ -28,6 +28,12 @@ startx() {
 # OpenGL for info/render/rigid/integrated: GLMODE=egl (default: no X server, NVIDIA's EGL device;
 # viewer/core/gl_context.h) or glx (Xvfb + __GLX_VENDOR_LIBRARY_NAME). The GUI always needs X.
 GLMODE=${GLMODE:-egl}
+# eglfsenv WxH: Qt's eglfs on the EGL device with a W×H pbuffer for its screen (no X server)
+eglfsenv() {
+  GENV=(env -u DISPLAY QT_QPA_PLATFORM=eglfs QT_QPA_EGLFS_INTEGRATION=none QT_QPA_EGLFS_FB=/dev/zero
+        QT_QPA_EGLFS_WIDTH=${1%x*} QT_QPA_EGLFS_HEIGHT=${1#*x} QT_QPA_EGLFS_PHYSICAL_WIDTH=480 QT_QPA_EGLFS_PHYSICAL_HEIGHT=270
+        TREPHINE_EGL_SCREEN=$1)
+}
 glenv() {
   if [ "$GLMODE" = egl ]; then GLENV=(env -u DISPLAY TREPHINE_GL=egl); else startx || return 1; GLENV=(env TREPHINE_GL=glx); fi
 }
@@ -65,9 +71,7 @@ for ph in "$@"; do
       # NVIDIA's client cannot use (GUIVENDOR=mesa: Qt's context in software)
       GP=${GUIPLATFORM:-eglfs}; W=${GUISIZE:-1920x1080}
       if [ "$GP" = eglfs ]; then
-        GENV=(env -u DISPLAY QT_QPA_PLATFORM=eglfs QT_QPA_EGLFS_INTEGRATION=none QT_QPA_EGLFS_FB=/dev/zero
-              QT_QPA_EGLFS_WIDTH=${W%x*} QT_QPA_EGLFS_HEIGHT=${W#*x} QT_QPA_EGLFS_PHYSICAL_WIDTH=480 QT_QPA_EGLFS_PHYSICAL_HEIGHT=270
-              TREPHINE_EGL_SCREEN=$W)
+        eglfsenv $W
       else
         startx || continue
         GV=${GUIVENDOR:-nvidia}; GL_LP=""; [ "$GV" = mesa ] && GL_LP=$X/lib/mesa-client:$X/lib
@@ -93,10 +97,7 @@ for ph in "$@"; do
       # a demo craniotomy at the vertex, 20 s a turn, replayed to after the flap is lifted, made by
       # scripts/gpu/brain-session-case): frame times with the brain layer, and a screenshot
       [ -d $CASE/session_unfinished ] || { log "guibrain needs $CASE/session_unfinished (scripts/gpu/brain-session-case)"; continue; }
-      W=${GUISIZE:-1920x1080}
-      GENV=(env -u DISPLAY QT_QPA_PLATFORM=eglfs QT_QPA_EGLFS_INTEGRATION=none QT_QPA_EGLFS_FB=/dev/zero
-            QT_QPA_EGLFS_WIDTH=${W%x*} QT_QPA_EGLFS_HEIGHT=${W#*x} QT_QPA_EGLFS_PHYSICAL_WIDTH=480 QT_QPA_EGLFS_PHYSICAL_HEIGHT=270
-            TREPHINE_EGL_SCREEN=$W)
+      eglfsenv ${GUISIZE:-1920x1080}
       G=/tmp/guibrain; rm -rf $G; cp -r $CASE $G
       s=$(date +%s.%N)
       CAP=${GUICAP:-90} tmo "${GENV[@]}" $P/trephine --case $G --unfinished resume --print-frame-times --print-session-clock \

@@ -188,7 +188,7 @@ void BrainLayer::composite(vtkRenderer* renderer) {
     // 54 ms a frame at 1920x1080 on an H200.
     const PixelRect r = coveredRect(m_frame); // rows top-down, as the ray caster's image
     if (!r.empty()) {
-        const int rw = r.x1 - r.x0 + 1, rh = r.y1 - r.y0 + 1;
+        const int rw = r.x1 - r.x0 + 1;
         const int vy0 = h - 1 - r.y1, vy1 = h - 1 - r.y0; // VTK's rows are bottom-up
         auto rgba = vtkSmartPointer<vtkUnsignedCharArray>::New();
         win->GetRGBACharPixelData(r.x0, vy0, r.x1, vy1, 0, rgba);
@@ -204,11 +204,8 @@ void BrainLayer::composite(vtkRenderer* renderer) {
                 q[3] = (unsigned char)std::lround(255.0f * std::clamp(b.w + (1.0f - b.w) * (q[3] / 255.0f), 0.0f, 1.0f));
             }
         win->SetRGBACharPixelData(r.x0, vy0, r.x1, vy1, rgba, 0, 0);
-        m_lastRect = r;
-        (void)rh;
-    } else {
-        m_lastRect = {};
     }
+    m_lastRect = r;
     const auto t4 = Clock::now();
     m_timing.depthMs += ms(t0, t1);
     m_timing.occluderMs += ms(t1, t2);

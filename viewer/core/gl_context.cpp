@@ -44,6 +44,19 @@ struct EglApi {
     PFNEGLGETPLATFORMDISPLAYEXTPROC GetPlatformDisplay = nullptr;
 };
 
+/// libEGL.so.1, opened once for everything here (the display, the GLEW and Qt shims); null
+/// where there is none (dlerror() said why the first time).
+void* eglLibrary(std::string* why = nullptr) {
+    static std::string error;
+    static void* lib = [] {
+        void* l = dlopen("libEGL.so.1", RTLD_NOW | RTLD_LOCAL);
+        if (!l) error = dlerror();
+        return l;
+    }();
+    if (why) *why = error;
+    return lib;
+}
+
 template <class F> bool sym(void* lib, const char* name, F& f) {
     f = reinterpret_cast<F>(dlsym(lib, name));
     return f != nullptr;
@@ -75,9 +88,10 @@ bool hasWord(const char* list, const char* word) {
 EglDisplay makeDisplay() {
     EglDisplay d;
     EglApi& a = d.api;
-    a.lib = dlopen("libEGL.so.1", RTLD_NOW | RTLD_LOCAL);
+    std::string why;
+    a.lib = eglLibrary(&why);
     if (!a.lib) {
-        d.note = std::string("EGL: libEGL.so.1 not found (") + dlerror() + ")";
+        d.note = "EGL: libEGL.so.1 not found (" + why + ")";
         return d;
     }
     if (!(sym(a.lib, "eglGetProcAddress", a.GetProcAddress) && sym(a.lib, "eglQueryString", a.QueryString) &&
@@ -175,18 +189,11 @@ EglDisplay& eglDisplay() {
     return d;
 }
 
-/// Whether windows of this process are on EGL: the GLEW shim below must know.
-bool g_eglInUse = false;
-
-/// An EGL context is current on this thread (Qt's, on the eglfs platform): asked of the libEGL
-/// already loaded, without loading one.
+/// An EGL context is current on this thread (ours, or Qt's on the eglfs platform).
 bool eglContextCurrent() {
-    void* lib = dlopen("libEGL.so.1", RTLD_NOW | RTLD_NOLOAD);
-    if (!lib) return false;
-    auto current = reinterpret_cast<PFNEGLGETCURRENTCONTEXTPROC>(dlsym(lib, "eglGetCurrentContext"));
-    const bool yes = current && current() != EGL_NO_CONTEXT;
-    dlclose(lib);
-    return yes;
+    void* lib = eglLibrary();
+    auto current = lib ? reinterpret_cast<PFNEGLGETCURRENTCONTEXTPROC>(dlsym(lib, "eglGetCurrentContext")) : nullptr;
+    return current && current() != EGL_NO_CONTEXT;
 }
 
 /// A generic VTK window that owns an EGL context and a 16×16 pbuffer. VTK draws into its own
@@ -209,7 +216,6 @@ public:
         m_context = d.api.CreateContext(d.display, d.config, EGL_NO_CONTEXT, ctx);
         if (m_context == EGL_NO_CONTEXT)
             throw Error("EGL: no OpenGL 3.2 core context (" + hexError(d.api.GetError()) + ") on " + d.note);
-        g_eglInUse = true;
         MakeCurrent();
         SetReadyForRendering(false);
         SetFrameBlitModeToNoBlit();
@@ -316,15 +322,14 @@ vtkSmartPointer<vtkRenderWindow> newEglWindow(int width, int height) {
 /// VTK 9.1 calls glewInit() after making a context current; Debian's GLEW (built for GLX) then
 /// asks GLX for the current display and, on an EGL context, fails with "Missing GLX display"
 /// after it has loaded every OpenGL entry point. This executable-level definition (exported, see
-/// viewer/CMakeLists.txt) runs GLEW's own and forgives that one GLX-only failure while our EGL
-/// windows are in use; everything else passes through unchanged.
+/// viewer/CMakeLists.txt) runs GLEW's own and forgives that one GLX-only failure while an EGL
+/// context is current (ours, or Qt's on eglfs); everything else passes through unchanged.
 extern "C" GLenum GLEWAPIENTRY glewInit(void) {
     using Fn = GLenum (*)(void);
     static Fn real = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "glewInit"));
     if (!real) return GLEW_ERROR_NO_GL_VERSION;
     const GLenum r = real();
-    if (r == GLEW_ERROR_NO_GLX_DISPLAY && (trephine::viewer::g_eglInUse || trephine::viewer::eglContextCurrent()))
-        return GLEW_OK;
+    if (r == GLEW_ERROR_NO_GLX_DISPLAY && trephine::viewer::eglContextCurrent()) return GLEW_OK;
     return r;
 }
 
@@ -336,7 +341,7 @@ extern "C" GLenum GLEWAPIENTRY glewInit(void) {
 // measuring the real simulator view there needs. Unset, both pass straight through.
 namespace {
 void* realEgl(const char* name) {
-    static void* lib = dlopen("libEGL.so.1", RTLD_NOW | RTLD_LOCAL);
+    void* lib = trephine::viewer::eglLibrary();
     return lib ? dlsym(lib, name) : nullptr;
 }
 bool pbufferScreen(int& w, int& h) {
