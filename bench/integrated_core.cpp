@@ -160,8 +160,9 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
     double autoRadius = o.femRadius;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
     out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
-        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | near-tool error mm | force N |\n"
-        << "|---|---|---|---|---|---|---|---|---|\n";
+        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | session us/step | kernel us/step | overhead | near-tool error mm | force N |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    double worstOverhead = 0, fullUsPerStep = 0, fullKernelUs = 0;
     std::vector<double> radii = o.radii;
     std::sort(radii.begin(), radii.end(), [](double a, double b) { return (a <= 0) != (b <= 0) ? a <= 0 : a < b; }); // whole first
     std::vector<glm::vec3> reference;
@@ -198,11 +199,24 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
                     err = std::max(err, double(glm::length(pos[v] - reference[v])));
         const double msPerBatch = 1e3 * wall / batches;
         if (r <= 0) fullMsPerBatch = msPerBatch;
-        char row[400];
-        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %s | %.3f |\n",
+        const double sessionUs = 1e6 * wall / std::max(1.0, double(sim.status().steps));
+        // The bare kernels on the same state: steps and nothing else (no contact, guards or
+        // read-back), what the session's batch would cost if the host around it were free.
+        fem::FemBackend& be = sim.solver().backend();
+        const int kernelSteps = std::string(be.name()) == "cpu" ? 50 : 2000;
+        be.synchronize();
+        const auto k0 = clock_t_::now();
+        be.step(kernelSteps, fem::stepCoefficients(float(sim.timeStep()), sim.params().dampingAlpha));
+        be.synchronize();
+        const double kernelUs = 1e6 * since(k0) / kernelSteps;
+        const double overhead = sessionUs / std::max(kernelUs, 1e-9);
+        if (guard == o.guardS) worstOverhead = std::max(worstOverhead, overhead);
+        if (r <= 0) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
+        char row[500];
+        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f |\n",
                       (r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm" + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
                       sim.dynamicElements(), sim.solver().backendName(),
-                      sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch,
+                      sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead,
                       r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force));
         out << row;
         if (guard != o.guardS && guardedMs > 0)
@@ -210,6 +224,9 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         if (r > 0 && std::abs(r - o.femRadius) < 1e-9 && guard == o.guardS) guardedMs = msPerBatch;
         if (r > 0 && fullMsPerBatch > 0 && guard == o.guardS) out << "|  | (" << std::setprecision(1) << fullMsPerBatch / msPerBatch << "x faster than the whole brain) |||||||\n" << std::setprecision(3);
     }
+    out << "# whole brain: " << std::setprecision(2) << fullUsPerStep << " us per step inside the session against " << fullKernelUs
+        << " us for the bare kernels (" << fullUsPerStep / std::max(fullKernelUs, 1e-9) << "x); the worst region " << worstOverhead << "x\n"
+        << std::setprecision(3);
 
     // ---- The region a live session chooses: the same code as SimulationSession's start.
     {

@@ -16,6 +16,9 @@ cfg() { # src build
     -DGLM_INCLUDE_DIR=$G -DTREPHINE_GTEST_SOURCE_DIR=$G/googletest -DCMAKE_CUDA_ARCHITECTURES=90 > "$OUT/cfg_$(basename $2).txt" 2>&1
 }
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm --format=csv | tee -a "$OUT/log.txt"
+# A finer brain's scene (.gpu/scene500k) carries only its brain.bin and scene.txt (the carry's 64 MiB):
+# the MRI and the skull's depth are the default scene's.
+for x in mri.bin depth.bin; do [ -d "$G/scene500k" ] && [ ! -f "$G/scene500k/$x" ] && cp "$G/scene/$x" "$G/scene500k/$x"; done
 for ph in "$@"; do
   log "phase $ph"
   case $ph in
@@ -30,17 +33,22 @@ for ph in "$@"; do
       ( tmo cmake --build /tmp/bo -j4 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; echo "old rc=$?" >> "$OUT/log.txt" ) &
       ( tmo cmake --build /tmp/bp -j4 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev rc=$?" >> "$OUT/log.txt" ) &
       wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
-    buildnew) cfg "$ROOT" /tmp/b && tmo cmake --build /tmp/b -j16 --target bench_integrated_core test_simulation_fem_cuda > "$OUT/build.txt" 2>&1; log "buildnew rc=$?"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
+    buildnew) cfg "$ROOT" /tmp/b && tmo cmake --build /tmp/b -j16 --target bench_integrated_core test_simulation_fem_cuda test_simulation_brain_cuda > "$OUT/build.txt" 2>&1; log "buildnew rc=$?"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
+    buildprevmain) # HEAD and the previous main (PREV, default b4043f4) for the same-call ratio
+      P=${PREV:-b4043f4}; cfg "$ROOT" /tmp/b; cfg "$G/tree-$P" /tmp/bm
+      ( tmo cmake --build /tmp/b -j10 --target bench_integrated_core bench_fem test_simulation_fem_cuda test_simulation_brain_cuda > "$OUT/build.txt" 2>&1; echo "new rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/bm -j6 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev main rc=$?" >> "$OUT/log.txt" ) &
+      wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
     buildold) cfg "$G/tree-3226256" /tmp/bo && tmo cmake --build /tmp/bo -j16 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; log "buildold rc=$?"; tail -3 "$OUT/buildold.txt" | tee -a "$OUT/log.txt";;
-    test) tmo ctest --test-dir /tmp/b -L gpu --output-on-failure > "$OUT/tests.txt" 2>&1; log "gpu tests rc=$?"; tail -5 "$OUT/tests.txt" | tee -a "$OUT/log.txt";;
+    test) TREPHINE_GPU_SCENE=$G/scene tmo ctest --test-dir /tmp/b -L gpu --output-on-failure -V > "$OUT/tests.txt" 2>&1; log "gpu tests rc=$?"; tail -5 "$OUT/tests.txt" | tee -a "$OUT/log.txt";;
     alltests) tmo ctest --test-dir /tmp/b -j16 --output-on-failure > "$OUT/alltests.txt" 2>&1; log "all core tests rc=$?"; tail -5 "$OUT/alltests.txt" | tee -a "$OUT/log.txt";;
     study) tmo /tmp/b/bench/bench_tetray --svg "$OUT/study.svg" --csv "$OUT/study.csv" > "$OUT/study.txt" 2>&1; log "study rc=$?"; tail -3 "$OUT/study.txt" | tee -a "$OUT/log.txt";;
     crossover) S=""; [ -d "$G/scene" ] && S="--scene $G/scene"
       tmo /tmp/b/bench/bench_tetray --crossover --crossover-volumes 181,256,512 $S --csv "$OUT/crossover.csv" > "$OUT/crossover.txt" 2>&1; log "crossover rc=$?"; tail -3 "$OUT/crossover.txt" | tee -a "$OUT/log.txt";;
     fem) tmo /tmp/b/bench/bench_fem --quick > "$OUT/fem.txt" 2>&1; log "fem rc=$?"; tail -3 "$OUT/fem.txt" | tee -a "$OUT/log.txt";;
     integrated) for t in ${ITREES:-b:new bo:tree-3226256 bp:tree-3e9f849}; do d=${t%%:*}; n=${t#*:}; echo "== $n"
-        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "$G/scene" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi
-      done > "$OUT/integrated.txt" 2>&1; log "integrated rc=$?"; grep -i "^== \|summary\|zero-copy\|chosen" "$OUT/integrated.txt" | tee -a "$OUT/log.txt";;
+        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi
+      done > "$OUT/${IOUT:-integrated}.txt" 2>&1; log "integrated rc=$?"; grep -i "^== \|summary\|zero-copy\|chosen\|# whole brain" "$OUT/${IOUT:-integrated}.txt" | tee -a "$OUT/log.txt";;
     governor) tmo /tmp/b/bench/bench_governor_core "$G/scene" > "$OUT/governor.txt" 2>&1; log "governor rc=$?"; tail -6 "$OUT/governor.txt" | tee -a "$OUT/log.txt";;
     risk) tmo /tmp/b/bench/bench_risk_map "$G/risk" > "$OUT/risk.txt" 2>&1; log "risk rc=$?"; tail -6 "$OUT/risk.txt" | tee -a "$OUT/log.txt";;
     *) log "unknown phase $ph";;

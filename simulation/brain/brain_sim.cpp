@@ -88,27 +88,6 @@ Region makeRegion(const TetMesh& brain, const glm::dvec3& centre, double radiusM
     return r;
 }
 
-glm::dvec3 closestPointOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
-    // Ericson, Real-Time Collision Detection, 5.1.5: Voronoi regions of the vertices and edges.
-    const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return a;
-    const glm::dvec3 bp = p - b;
-    const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return b;
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-    const glm::dvec3 cp = p - c;
-    const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return c;
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    const double den = 1.0 / (va + vb + vc);
-    return a + ab * (vb * den) + ac * (vc * den);
-}
-
 BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCentre, const BrainParams& params,
                                std::unique_ptr<fem::FemBackend> backend)
     : m_p(params), m_rest(brain.positions), m_brainTets(brain.tetCount()) {
@@ -134,8 +113,7 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     const std::size_t N = m_region.mesh.vertexCount();
     m_isFixed.assign(N, 0);
     for (int v : m_region.fixed) m_isFixed[std::size_t(v)] = 1;
-    m_held.assign(N, 0);
-    // Contact reads only the outer surface's nodes: numbered 0..S-1 here, gathered once a batch.
+    // Contact looks only at the outer surface's nodes, numbered 0..S-1 here (the contact's slots).
     std::vector<int> slot(N, -1);
     for (const glm::ivec3& f : m_region.surface)
         for (int k = 0; k < 3; ++k)
@@ -143,96 +121,33 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
                 slot[std::size_t(f[k])] = int(m_surfaceNodes.size());
                 m_surfaceNodes.push_back(f[k]);
             }
-    m_surfaceTris.reserve(m_region.surface.size());
-    for (const glm::ivec3& f : m_region.surface)
-        m_surfaceTris.push_back({slot[std::size_t(f.x)], slot[std::size_t(f.y)], slot[std::size_t(f.z)]});
-    m_surfaceDisp.assign(m_surfaceNodes.size(), glm::dvec3(0.0));
+    // The contact runs on the FEM's backend (fem/sphere_contact.h): the surface goes there once.
+    fem::ContactSurface cs;
+    cs.tris.reserve(m_region.surface.size());
+    for (const glm::ivec3& f : m_region.surface) cs.tris.push_back({slot[std::size_t(f.x)], slot[std::size_t(f.y)], slot[std::size_t(f.z)]});
+    cs.node = m_surfaceNodes;
+    for (int v : m_surfaceNodes) {
+        cs.restMm.push_back(glm::dvec3(m_region.mesh.positions[std::size_t(v)]));
+        cs.fixed.push_back(m_isFixed[std::size_t(v)]);
+    }
+    m_solver->setContactSurface(cs);
+    m_contactSurface = std::move(cs);
 }
 
 BrainSimulator::~BrainSimulator() = default;
 
-void BrainSimulator::updateContact() {
-    // The surface nodes' positions after the last batch (gathered once per batch, in advance()).
-    const std::size_t S = m_surfaceNodes.size();
-    std::vector<glm::dvec3> p(S);
-    for (std::size_t i = 0; i < S; ++i) p[i] = glm::dvec3(m_region.mesh.positions[std::size_t(m_surfaceNodes[i])]) + m_surfaceDisp[i];
-    std::vector<int> newHeld;
-    if (m_tool.present && m_tool.radius > 0) {
-        const glm::dvec3 c = m_tool.centre;
-        const double r = m_tool.radius, keep = r + m_p.releaseMm;
-        // Triangles near the tool (a bound that covers the pushes below).
-        std::vector<int> near;
-        for (std::size_t t = 0; t < m_surfaceTris.size(); ++t) {
-            const glm::ivec3 f = m_surfaceTris[t];
-            const glm::dvec3 lo = glm::min(glm::min(p[std::size_t(f.x)], p[std::size_t(f.y)]), p[std::size_t(f.z)]);
-            const glm::dvec3 hi = glm::max(glm::max(p[std::size_t(f.x)], p[std::size_t(f.y)]), p[std::size_t(f.z)]);
-            const glm::dvec3 d = glm::max(glm::max(lo - c, c - hi), glm::dvec3(0.0));
-            if (glm::length(d) <= keep + 1.0) near.push_back(int(t));
-        }
-        std::vector<char> pushed(S, 0), close(S, 0);
-        std::vector<glm::dvec3> from(p);
-        // Push the penetrating triangles' free nodes out to the sphere; a few rounds settle
-        // nodes shared by several triangles (each round moves a node by its largest request).
-        for (int round = 0; round < 4; ++round) {
-            std::vector<glm::dvec3> req(S, glm::dvec3(0.0));
-            bool any = false;
-            for (int t : near) {
-                const glm::ivec3 f = m_surfaceTris[std::size_t(t)];
-                const glm::dvec3 a = p[std::size_t(f.x)], b = p[std::size_t(f.y)], cc = p[std::size_t(f.z)];
-                const glm::dvec3 q = closestPointOnTriangle(c, a, b, cc);
-                const double d = glm::length(q - c);
-                if (d < keep)
-                    for (int k = 0; k < 3; ++k) close[std::size_t(f[k])] = 1;
-                if (d >= r - 1e-9) continue;
-                // Centre outside the triangle's plane: push its closest point radially out to the
-                // sphere. At or past the surface (the tool sunk in deeper than its radius, or
-                // exactly on it): push inward, to the sphere's far side.
-                glm::dvec3 nOut = glm::cross(b - a, cc - a);
-                nOut = glm::length(nOut) > 0 ? glm::normalize(nOut) : glm::dvec3(0, 0, 1);
-                const double h = glm::dot(c - q, nOut);
-                const glm::dvec3 push = h > 1e-6 ? (q - c) / d * (r - d) : -nOut * (r - h);
-                for (int k = 0; k < 3; ++k) {
-                    const auto v = std::size_t(f[k]);
-                    if (m_isFixed[std::size_t(m_surfaceNodes[v])]) continue;
-                    if (glm::dot(push, push) > glm::dot(req[v], req[v])) req[v] = push;
-                    any = true;
-                }
-            }
-            if (!any) break;
-            for (std::size_t v = 0; v < S; ++v)
-                if (req[v] != glm::dvec3(0.0)) {
-                    p[v] += req[v];
-                    pushed[v] = 1;
-                }
-        }
-        // The tissue follows at most `maxNodeSpeed`: a tool that jumps in (a fast mouse) dents
-        // it over a few batches instead of in one explicit step (which would need a far smaller
-        // time step); the tool is ahead of the surface meanwhile.
-        const double maxMove = m_p.maxNodeSpeedMmPerS * m_p.batchS;
-        for (std::size_t v = 0; v < S; ++v) {
-            const int node = m_surfaceNodes[v];
-            if (m_isFixed[std::size_t(node)]) continue;
-            if (pushed[v] || (m_held[std::size_t(node)] && close[v])) {
-                glm::dvec3 move = p[v] - from[v];
-                const double len = glm::length(move);
-                if (len > maxMove) move *= maxMove / len;
-                m_solver->prescribe(node, glm::vec3(from[v] + move));
-                newHeld.push_back(node);
-            }
-        }
-    }
-    std::vector<char> nowHeld(m_held.size(), 0);
-    for (int v : newHeld) nowHeld[std::size_t(v)] = 1;
-    for (int v : m_heldList)
-        if (!nowHeld[std::size_t(v)]) m_solver->release(v);
-    m_held.swap(nowHeld);
-    m_heldList.swap(newHeld);
-}
-
 bool BrainSimulator::advance(double seconds) {
     if (!m_status.ok) return false;
-    updateContact();
-    if (!m_solver->advance(seconds)) {
+    // One batch where the state lives: the tool's contact, the FEM, and the read-back (the force
+    // on the held nodes, the largest displacement, the held count). A GPU: one graph launch.
+    fem::ContactTool tool;
+    tool.centre = m_tool.centre;
+    tool.radius = m_tool.radius;
+    tool.present = m_tool.present ? 1 : 0;
+    tool.releaseMm = m_p.releaseMm;
+    tool.maxMoveMm = m_p.maxNodeSpeedMmPerS * m_p.batchS;
+    fem::ContactResult r;
+    if (!m_solver->advanceWithContact(seconds, tool, r)) {
         m_status.ok = false;
         m_status.force = glm::dvec3(0.0);
         m_failure = "the brain's FEM failed: " + m_solver->status();
@@ -240,13 +155,11 @@ bool BrainSimulator::advance(double seconds) {
     }
     m_status.simTime = m_solver->simulatedTime();
     m_status.tool = m_tool;
-    m_status.heldNodes = int(m_heldList.size());
-    // A batch's read-back, computed where the state lives: the force on the held nodes and the
-    // largest displacement (sums), and the surface nodes that the next contact looks at.
-    double maxMm = 0;
-    m_status.force = m_solver->batchReaction(m_heldList, maxMm);
-    m_solver->displacementsMm(m_surfaceNodes, m_surfaceDisp);
-    m_status.maxDisplacementMm = maxMm;
+    m_status.heldNodes = r.heldNodes;
+    // A state gone non-finite between guards (the next guard rolls it back) must not reach the
+    // hand: the force stays the last sound one meanwhile.
+    if (std::isfinite(r.force.x) && std::isfinite(r.force.y) && std::isfinite(r.force.z)) m_status.force = r.force;
+    m_status.maxDisplacementMm = r.maxDisplacementMm;
     m_status.steps = std::llround(m_solver->simulatedTime() / std::max(1e-12, double(m_solver->timeStep())));
     ++m_status.batches;
     return true;

@@ -80,8 +80,8 @@ std::vector<char> skullBaseVertices(const TetMesh& brain, double fraction);
 /// no element lies within the radius.
 Region makeRegion(const TetMesh& brain, const glm::dvec3& centre, double radiusMm, const std::vector<char>& heldVertices);
 
-/// Closest point of triangle (a, b, c) to p.
-glm::dvec3 closestPointOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);
+/// Closest point of triangle (a, b, c) to p (the contact's, fem/sphere_contact.h).
+using fem::closestPointOnTriangle;
 
 /// What the FEM side publishes after each batch (small: it crosses to the haptic thread).
 struct BrainStatus {
@@ -111,6 +111,8 @@ class BrainSimulator {
     /// The region's nodal displacements (mm), as of the last batch (a read-back of the whole region).
     std::vector<glm::vec3> regionDisplacements() const;
     const Region& region() const { return m_region; }
+    /// The outer surface the tool's contact runs on (the FEM backend's copy: slots, nodes, rest mm).
+    const fem::ContactSurface& contactSurface() const { return m_contactSurface; }
     fem::TledSolver& solver() { return *m_solver; }
     int dynamicElements() const { return int(m_region.mesh.tetCount()); }
     int brainElements() const { return int(m_brainTets); }
@@ -127,18 +129,15 @@ class BrainSimulator {
     DisplacementView displacementBuffer() const;
 
   private:
-    void updateContact();
     bool m_wholeNumbering = false;
     BrainParams m_p;
     Region m_region;
     std::vector<glm::vec3> m_rest; ///< the brain's rest positions
     std::size_t m_brainTets = 0;
     std::unique_ptr<fem::TledSolver> m_solver;
-    std::vector<char> m_isFixed, m_held;
-    std::vector<int> m_heldList;
-    std::vector<int> m_surfaceNodes;        ///< region vertices on the outer surface
-    std::vector<glm::ivec3> m_surfaceTris;  ///< the outer surface over m_surfaceNodes' numbering
-    std::vector<glm::dvec3> m_surfaceDisp;  ///< their displacements (mm) after the last batch
+    std::vector<char> m_isFixed;
+    std::vector<int> m_surfaceNodes;        ///< region vertices on the outer surface (the contact's slots)
+    fem::ContactSurface m_contactSurface;
     ToolSphere m_tool;
     BrainStatus m_status;
     std::string m_failure;

@@ -284,6 +284,23 @@ class CpuBackend final : public FemBackend {
         return sum;
     }
     const glm::dvec3* displacementBuffer() const override { return s.u.data(); }
+    void setContactSurface(const ContactSurface& cs) override { contact.set(cs); }
+    void contactBatch(const ContactTool* tool, int n, const StepCoefficients& c, bool readBack) override {
+        if (tool) contactSequential(contact.view(), *tool, s.u.data(), flags.data(), targets.data());
+        step(n, c);
+        if (!readBack) return;
+        const std::vector<int> held = contact.heldNodes();
+        double maxM = 0;
+        result.force = reactionForce(held, &maxM);
+        result.maxDisplacementMm = maxM * 1e3;
+        result.heldNodes = int(held.size());
+    }
+    ContactResult contactResult() override { return result; }
+    std::vector<int> heldNodes() override { return contact.heldNodes(); }
+    void getBoundary(std::vector<unsigned>& f, std::vector<glm::dvec3>& t) override {
+        f = flags;
+        t = targets;
+    }
     void setBoundary(const std::vector<unsigned>& f, const std::vector<glm::dvec3>& t,
                      const std::vector<glm::vec3>& e) override {
         flags = f;
@@ -369,6 +386,8 @@ class CpuBackend final : public FemBackend {
     std::vector<float> mass;         ///< in use (dynamic mass scaling changes it)
     std::vector<float> elementSteps; ///< the last guard's, when kept
     std::vector<float> stepScale;    ///< each element's step factor from its dynamic mass
+    HostContact contact;             ///< tool contact (sphere_contact.h), run in order
+    ContactResult result;
 };
 
 } // namespace
@@ -500,7 +519,7 @@ bool TledSolver::step(int steps) {
 bool TledSolver::advance(double seconds) {
     bool rolledBack = false;
     if (m_opt.guardIntervalS > 0 && m_haveCheckpoint && seconds > 1e-12) {
-        if (m_guardEveryCall == 0 && m_sinceGuard + seconds < m_opt.guardIntervalS - 1e-12) {
+        if (betweenGuards(seconds)) {
             // Between guards: the boundary and the steps, nothing read back.
             pushBoundary();
             const int n = std::max(1, int(std::ceil(seconds / m_dt - 1e-6)));
@@ -551,6 +570,47 @@ bool TledSolver::advance(double seconds) {
     }
     if (rolledBack) m_status = "ok (" + rollback + ")";
     return true;
+}
+
+bool TledSolver::betweenGuards(double seconds) const {
+    return m_opt.guardIntervalS > 0 && m_haveCheckpoint && seconds > 1e-12 && m_guardEveryCall == 0 &&
+           m_sinceGuard + seconds < m_opt.guardIntervalS - 1e-12;
+}
+
+void TledSolver::setContactSurface(const ContactSurface& s) {
+    const std::size_t N = m_model.restPositions.size(), S = s.node.size();
+    if (s.restMm.size() != S || s.fixed.size() != S)
+        throw Error("FEM contact surface: " + std::to_string(S) + " nodes but " + std::to_string(s.restMm.size()) + " rest positions and " +
+                    std::to_string(s.fixed.size()) + " fixed flags");
+    for (int n : s.node)
+        if (n < 0 || std::size_t(n) >= N)
+            throw Error("FEM contact surface: node " + std::to_string(n) + " is not in the mesh (" + std::to_string(N) + " nodes)");
+    for (const glm::ivec3& t : s.tris)
+        for (int k = 0; k < 3; ++k)
+            if (t[k] < 0 || std::size_t(t[k]) >= S)
+                throw Error("FEM contact surface: a triangle names surface node " + std::to_string(t[k]) + " of " + std::to_string(S));
+    m_backend->setContactSurface(s);
+    m_haveContactSurface = true;
+}
+
+bool TledSolver::advanceWithContact(double seconds, const ContactTool& tool, ContactResult& out) {
+    if (!m_haveContactSurface) throw Error("FEM: advanceWithContact() before setContactSurface()");
+    if (betweenGuards(seconds)) {
+        // Contact, steps and read-back in one go (a GPU: one graph launch, one small copy back).
+        pushBoundary();
+        const int n = std::max(1, int(std::ceil(seconds / m_dt - 1e-6)));
+        m_backend->contactBatch(&tool, n, stepCoefficients(m_dt, m_opt.dampingAlpha), true);
+        m_time += double(n) * m_dt;
+        m_sinceGuard += double(n) * m_dt;
+        out = m_backend->contactResult();
+        return true;
+    }
+    // A guard is due: the contact first, then advance()'s guarded path, then the read-back.
+    m_backend->contactBatch(&tool, 0, StepCoefficients{}, false);
+    const bool ok = advance(seconds);
+    m_backend->contactBatch(nullptr, 0, StepCoefficients{}, true);
+    out = m_backend->contactResult();
+    return ok;
 }
 
 double TledSolver::allowedEnergy(Snapshot from) {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "simulation/fem/sphere_contact.h"
 #include "simulation/fem/tled_kernels.h"
 #include "simulation/mesh/tet_mesh.h"
 
@@ -171,6 +172,21 @@ class FemBackend {
     /// The elastic force (N) that the elements exert on `nodes` together, and the largest nodal
     /// displacement (m), from the current state: what a batch of tool contact reads back.
     virtual glm::dvec3 reactionForce(const std::vector<int>& nodes, double* maxDisplacement) = 0;
+
+    // Tool contact where the state lives (sphere_contact.h).
+    /// The body's contact surface (after upload()); resets the contact (nothing held).
+    virtual void setContactSurface(const ContactSurface& s) = 0;
+    /// Queues, in order: the contact for `tool` (when non-null: it writes the pushed nodes' flags
+    /// and targets), `n` steps, and with `readBack` the reaction on the held nodes, the largest
+    /// displacement and the held count, which contactResult() waits for. On a GPU this is one
+    /// graph launch (the tool goes up and the result comes back inside it).
+    virtual void contactBatch(const ContactTool* tool, int n, const StepCoefficients& c, bool readBack) = 0;
+    /// The last read-back contactBatch queued (waits for it).
+    virtual ContactResult contactResult() = 0;
+    /// The FEM nodes the last contact holds (a test's read-back).
+    virtual std::vector<int> heldNodes() = 0;
+    /// The backend's flags and targets (m) (a test's read-back).
+    virtual void getBoundary(std::vector<unsigned>& flags, std::vector<glm::dvec3>& targets) = 0;
 };
 
 std::unique_ptr<FemBackend> makeCpuBackend();
@@ -231,6 +247,14 @@ class TledSolver {
     /// (a GPU: two reductions and one small copy): the elastic force on `nodes` (N, as
     /// reactionForce) and, in `maxDisplacementMm`, the largest nodal displacement (mm).
     glm::dvec3 batchReaction(const std::vector<int>& nodes, double& maxDisplacementMm);
+    /// Tool contact on the backend (sphere_contact.h): the surface, uploaded once.
+    void setContactSurface(const ContactSurface& s);
+    /// One batch of tool contact: the contact for `tool` on the backend, `seconds` of FEM
+    /// (advance()'s rules and guards), and the batch's read-back in `out`. Between guards the
+    /// whole batch is one launch on a GPU (contact, steps, reaction) with one small read-back.
+    /// The contact's nodes are not in this solver's host copy of the boundary: a solver that
+    /// uses it does not mix it with prescribe()/release() on the same nodes.
+    bool advanceWithContact(double seconds, const ContactTool& tool, ContactResult& out);
     /// The displacements (mm) of `nodes` only (a gather on the backend, then a small copy).
     void displacementsMm(const std::vector<int>& nodes, std::vector<glm::dvec3>& outMm);
     /// The node masses in use (kg): the model's, raised by dynamic mass scaling where it acts.
@@ -255,6 +279,8 @@ class TledSolver {
 
   private:
     bool dynamicScaling() const;
+    /// Whether a batch of `seconds` falls between guards (no guard due).
+    bool betweenGuards(double seconds) const;
     bool flungApart(const GuardSums& g) const;
     /// One guard pass on the backend (the current state, -1, or a Snapshot), after the boundary.
     GuardSums guardOf(int source, bool probeTargets, bool keepElementSteps);
@@ -287,6 +313,7 @@ class TledSolver {
     // FemOptions::guardIntervalS: whether the backend holds a guarded state (Snapshot::Checkpoint),
     // its inverted elements, time since, and calls left that guard every batch after a roll-back.
     bool m_haveCheckpoint = false;
+    bool m_haveContactSurface = false;
     int m_checkpointInverted = 0;
     // A sound guard's pass over the current state, for the batch right after it (same state).
     std::optional<GuardSums> m_guardScan;

@@ -4,6 +4,8 @@
 // are batched into CUDA graphs so that small meshes are not dominated by launch overhead.
 #include <cuda_runtime.h>
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -62,6 +64,7 @@ struct DeviceSums {
     int scaled;
     double force[3];
     unsigned long long maxU2Bits; ///< non-negative doubles order as their bits
+    int held;                     ///< a contact batch's held nodes
 };
 
 __global__ void initSums(DeviceSums* s) {
@@ -199,6 +202,73 @@ __global__ void maxDisplacementKernel(const glm::dvec3* u, int N, DeviceSums* ou
     if (warpLeader() && m > 0) atomicMax(&out->maxU2Bits, static_cast<unsigned long long>(__double_as_longlong(m)));
 }
 
+// ---- Tool contact (sphere_contact.h): a grid for the near test, one block for the rest -------
+
+__global__ void contactNearKernel(ContactView v, const ContactTool* tool, const glm::dvec3* u) {
+    const int t = blockIdx.x * blockDim.x + threadIdx.x;
+    if (t >= v.T || !tool->present || !(tool->radius > 0)) return;
+    contactNear(v, *tool, u, t);
+}
+
+/// The rounds, the hold and the release in one block: a tool touches tens to hundreds of
+/// triangles, and each phase needs the last one done (a block barrier, not a kernel boundary).
+__global__ void contactBlockKernel(ContactView v, const ContactTool* toolp, const glm::dvec3* u, unsigned* flags, glm::dvec3* targets) {
+    const ContactTool tool = *toolp;
+    const int b = v.c->batch + 1, n = v.c->nearCount, prevHeld = v.c->heldCount[(b - 1) & 1];
+    const int tid = threadIdx.x, T = blockDim.x;
+    __syncthreads(); // everyone has read the counters
+    if (tid == 0) v.c->heldCount[b & 1] = 0;
+    __syncthreads();
+    if (tool.present && tool.radius > 0 && n > 0) {
+        for (int i = tid; i < n; i += T) contactReset(v, u, i);
+        __syncthreads();
+        for (int round = 0; round < 4; ++round) {
+            if (tid == 0) v.c->any = 0;
+            __syncthreads();
+            for (int i = tid; i < n; i += T) contactRequest(v, tool, i);
+            __syncthreads();
+            const int any = *static_cast<volatile int*>(&v.c->any);
+            __syncthreads(); // all have read it before the next round clears it
+            if (!any) break;
+            for (int i = tid; i < n; i += T) contactPick(v, i);
+            __syncthreads();
+            for (int i = tid; i < n; i += T) contactApply(v, i);
+            __syncthreads();
+        }
+        for (int i = tid; i < n; i += T) contactHold(v, tool, u, flags, targets, i, b);
+    }
+    __syncthreads();
+    for (int k = tid; k < prevHeld; k += T) contactRelease(v, flags, k, b);
+    __syncthreads();
+    if (tid == 0) {
+        v.c->batch = b;
+        v.c->nearCount = 0;
+    }
+}
+
+/// A contact batch's read-back: the elastic force on the held nodes and the largest |u|.
+__global__ void contactResultKernel(DeviceView d, StressSettings st, ContactView v, DeviceSums* out) {
+    const int k = blockIdx.x * blockDim.x + threadIdx.x;
+    const int b = v.c->batch, held = v.c->heldCount[b & 1];
+    if (k == 0) out->held = held;
+    glm::dvec3 f(0.0);
+    if (k < held) {
+        const int node = v.node[v.held[b & 1][k]];
+        for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) {
+            const int c = d.assembly.incidence[i], e = c >> 2;
+            const glm::ivec4 t = d.tets[e];
+            f += glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st).f[c & 3]);
+        }
+    }
+    for (int a = 0; a < 3; ++a) {
+        const double s = warpSum(f[a]);
+        if (warpLeader() && s != 0) atomicAdd(&out->force[a], s);
+    }
+    double m = k < d.N ? glm::dot(d.u[k], d.u[k]) : 0.0;
+    for (int o = 16; o > 0; o >>= 1) m = fmax(m, __shfl_down_sync(0xffffffffu, m, o));
+    if (warpLeader() && m > 0) atomicMax(&out->maxU2Bits, static_cast<unsigned long long>(__double_as_longlong(m)));
+}
+
 class CudaBackend final : public FemBackend {
   public:
     const glm::dvec3* displacementBuffer() const override { return m_u.ptr; }
@@ -213,6 +283,9 @@ class CudaBackend final : public FemBackend {
     }
     ~CudaBackend() override {
         for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);
+        for (auto& [k, g] : m_contactGraphs) cudaGraphExecDestroy(g);
+        cudaFree(m_tool);
+        cudaFreeHost(m_hostTool);
         cudaFree(m_sums);
         cudaFreeHost(m_hostSums);
         cudaStreamDestroy(m_stream);
@@ -336,6 +409,91 @@ class CudaBackend final : public FemBackend {
         }
         return {h.force[0], h.force[1], h.force[2]};
     }
+    void setContactSurface(const ContactSurface& cs) override {
+        const std::size_t S = cs.node.size(), T = cs.tris.size();
+        m_cTris.upload(cs.tris);
+        m_cNode.upload(cs.node);
+        m_cRest.upload(cs.restMm);
+        m_cFixed.upload(cs.fixed);
+        m_cP.allocate(S);
+        m_cFrom.allocate(S);
+        m_cReqKey.upload(std::vector<unsigned long long>(S, 0));
+        m_cReqTri.upload(std::vector<int>(S, INT_MAX));
+        m_cPushed.upload(std::vector<unsigned char>(S, 0));
+        m_cClose.upload(std::vector<unsigned char>(S, 0));
+        m_cHeldStamp.upload(std::vector<int>(S, -2));
+        m_cClaimStamp.upload(std::vector<int>(S, -2));
+        m_cHeld[0].allocate(S);
+        m_cHeld[1].allocate(S);
+        m_cNear.allocate(T);
+        m_cNearPush.allocate(T);
+        m_cNearKey.allocate(T);
+        m_cCounters.upload(std::vector<ContactCounters>(1));
+        if (!m_tool) TREPHINE_CUDA(cudaMalloc(&m_tool, sizeof(ContactTool)));
+        if (!m_hostTool) TREPHINE_CUDA(cudaMallocHost(&m_hostTool, sizeof(ContactTool)));
+        *m_hostTool = ContactTool{};
+        TREPHINE_CUDA(cudaMemcpy(m_tool, m_hostTool, sizeof(ContactTool), cudaMemcpyHostToDevice));
+        m_haveContact = true;
+        clearContactGraphs();
+    }
+    void contactBatch(const ContactTool* tool, int n, const StepCoefficients& c, bool readBack) override {
+        if (!m_haveContact) throw Error("FEM (cuda): a contact batch before the contact surface");
+        if (tool) *m_hostTool = *tool; // the graph's first node copies it up (pinned memory)
+        const auto key = std::make_tuple(tool != nullptr, n, c.dt, c.alpha, readBack);
+        auto it = m_contactGraphs.find(key);
+        if (it == m_contactGraphs.end()) {
+            cudaGraph_t g;
+            TREPHINE_CUDA(cudaStreamBeginCapture(m_stream, cudaStreamCaptureModeThreadLocal));
+            const DeviceView d = view();
+            const ContactView v = contactView();
+            if (tool) {
+                TREPHINE_CUDA(cudaMemcpyAsync(m_tool, m_hostTool, sizeof(ContactTool), cudaMemcpyHostToDevice, m_stream));
+                contactNearKernel<<<(v.T + 127) / 128, 128, 0, m_stream>>>(v, m_tool, d.u);
+                contactBlockKernel<<<1, 512, 0, m_stream>>>(v, m_tool, d.u, m_flags.ptr, m_targets.ptr);
+            }
+            launchSteps(n, c);
+            if (readBack) {
+                initSums<<<1, 1, 0, m_stream>>>(m_sums);
+                const int k = std::max(d.N, v.S);
+                contactResultKernel<<<(k + 255) / 256, 256, 0, m_stream>>>(d, m_opt.stress, v, m_sums);
+                TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
+            }
+            TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
+            cudaGraphExec_t exec;
+            TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
+            cudaGraphDestroy(g);
+            it = m_contactGraphs.emplace(key, exec).first;
+        }
+        TREPHINE_CUDA(cudaGraphLaunch(it->second, m_stream));
+        m_resultQueued = m_resultQueued || readBack;
+    }
+    ContactResult contactResult() override {
+        if (m_resultQueued) {
+            TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
+            const DeviceSums& h = *m_hostSums;
+            m_result.force = glm::dvec3(h.force[0], h.force[1], h.force[2]);
+            double m2 = 0;
+            std::memcpy(&m2, &h.maxU2Bits, sizeof m2);
+            m_result.maxDisplacementMm = std::sqrt(m2) * 1e3;
+            m_result.heldNodes = h.held;
+            m_resultQueued = false;
+        }
+        return m_result;
+    }
+    std::vector<int> heldNodes() override {
+        if (!m_haveContact) return {};
+        std::vector<ContactCounters> c;
+        m_cCounters.download(c, m_stream);
+        std::vector<int> slots, node, out;
+        m_cHeld[c[0].batch & 1].download(slots, m_stream);
+        m_cNode.download(node, m_stream);
+        for (int k = 0; k < c[0].heldCount[c[0].batch & 1]; ++k) out.push_back(node[std::size_t(slots[std::size_t(k)])]);
+        return out;
+    }
+    void getBoundary(std::vector<unsigned>& f, std::vector<glm::dvec3>& t) override {
+        m_flags.download(f, m_stream);
+        m_targets.download(t, m_stream);
+    }
     // The per-batch traffic on the FEM's own stream: a plain cudaMemcpy would queue behind the
     // ray caster's frame on the default stream.
     void setMasses(const std::vector<float>& mass) override { m_mass.upload(mass, m_stream); }
@@ -457,6 +615,35 @@ class CudaBackend final : public FemBackend {
     void clearGraphs() {
         for (auto& [k, g] : m_graphs) cudaGraphExecDestroy(g);
         m_graphs.clear();
+        clearContactGraphs();
+    }
+    void clearContactGraphs() {
+        for (auto& [k, g] : m_contactGraphs) cudaGraphExecDestroy(g);
+        m_contactGraphs.clear();
+    }
+    ContactView contactView() {
+        ContactView v;
+        v.tris = m_cTris.ptr;
+        v.node = m_cNode.ptr;
+        v.restMm = m_cRest.ptr;
+        v.fixed = m_cFixed.ptr;
+        v.T = int(m_cTris.count);
+        v.S = int(m_cNode.count);
+        v.p = m_cP.ptr;
+        v.from = m_cFrom.ptr;
+        v.reqKey = m_cReqKey.ptr;
+        v.reqTri = m_cReqTri.ptr;
+        v.pushed = m_cPushed.ptr;
+        v.close = m_cClose.ptr;
+        v.heldStamp = m_cHeldStamp.ptr;
+        v.claimStamp = m_cClaimStamp.ptr;
+        v.held[0] = m_cHeld[0].ptr;
+        v.held[1] = m_cHeld[1].ptr;
+        v.nearList = m_cNear.ptr;
+        v.nearPush = m_cNearPush.ptr;
+        v.nearKey = m_cNearKey.ptr;
+        v.c = m_cCounters.ptr;
+        return v;
     }
 
     const TledModel* m_model = nullptr;
@@ -480,6 +667,19 @@ class CudaBackend final : public FemBackend {
     std::vector<int> m_gatherList, m_heldList; ///< what those hold
     DeviceSums* m_sums = nullptr;
     DeviceSums* m_hostSums = nullptr;
+    // Tool contact: the surface, its scratch, the tool (pinned on the host, copied up by the
+    // batch's graph), the batch graphs and the last read-back.
+    DeviceBuffer<glm::ivec3> m_cTris;
+    DeviceBuffer<int> m_cNode, m_cReqTri, m_cHeldStamp, m_cClaimStamp, m_cHeld[2], m_cNear;
+    DeviceBuffer<glm::dvec3> m_cRest, m_cP, m_cFrom, m_cNearPush;
+    DeviceBuffer<unsigned char> m_cFixed, m_cPushed, m_cClose;
+    DeviceBuffer<unsigned long long> m_cReqKey, m_cNearKey;
+    DeviceBuffer<ContactCounters> m_cCounters;
+    ContactTool* m_tool = nullptr;
+    ContactTool* m_hostTool = nullptr;
+    bool m_haveContact = false, m_resultQueued = false;
+    ContactResult m_result;
+    std::map<std::tuple<bool, int, float, float, bool>, cudaGraphExec_t> m_contactGraphs;
 };
 
 } // namespace

@@ -14,6 +14,7 @@
 #include "simulation/drill/bone_field.h"
 #include "simulation/drill/drill_sim.h"
 #include "simulation/drill/session.h"
+#include "tests/simulation/contact_reference.h"
 
 using namespace trephine;
 using namespace trephine::brainsim;
@@ -420,4 +421,42 @@ TEST(BrainRegion, TheWholeBrainKeepsItsNumberingSoARendererCanReadTheFemsBuffer)
     BrainSimulator region(m, glm::dvec3(30, 30, 30), cpuParams(15.0));
     EXPECT_FALSE(region.region().sharesBrainNumbering(m.vertexCount()));
     EXPECT_EQ(region.displacementBuffer().u, nullptr);
+}
+
+TEST(BrainContact, TheBackendsContactIsTheHostContactOverAScriptedPush) {
+    // The contact runs on the FEM's backend in phases (fem/sphere_contact.h); here the CPU
+    // backend's, batch by batch against the host contact it replaced, from the same state: the
+    // same nodes prescribed, the same targets (1e-9 mm), the same held count, over a push with a
+    // jump (the speed limit), a slide, an easing back inside the release distance (the
+    // hysteresis) and a release. The tool comes down onto a vertex of the slab's top (30, 30).
+    BrainSimulator s(slab(), glm::dvec3(30, 30, 30), cpuParams(0.0));
+    const test::ContactAgreement a = test::compareWithReference(s, test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80));
+    std::printf("%d batches: up to %d nodes held, %d releases, %d kept by hysteresis, %d speed-limited; target difference %.3g mm\n",
+                a.batches, a.maxHeld, a.releases, a.keptByHysteresis, a.speedLimited, a.maxTargetDiffMm);
+    EXPECT_EQ(a.heldMismatches, 0);
+    EXPECT_EQ(a.countMismatches, 0);
+    EXPECT_LE(a.maxTargetDiffMm, 1e-9);
+    // The trajectory exercised what it is for.
+    EXPECT_GE(a.maxHeld, 5);
+    EXPECT_GT(a.releases, 0);
+    EXPECT_GT(a.keptByHysteresis, 0);
+    EXPECT_GT(a.speedLimited, 0);
+}
+
+TEST(BrainContact, ANanPlantedBetweenGuardsIsRolledBackAndNeverReachesTheHand) {
+    // Between guards a batch reads back only the force; a NaN in the state (planted where the
+    // backend keeps it) is found by the next guard (10 ms) and rolled back, and meanwhile the
+    // force handed on stays the last finite one.
+    BrainSimulator s(slab(), glm::dvec3(30, 30, 30), cpuParams(0.0));
+    int node = -1; // a free node inside the slab
+    for (std::size_t v = 0; v < s.region().mesh.positions.size(); ++v)
+        if (glm::length(glm::dvec3(s.region().mesh.positions[v]) - glm::dvec3(30, 30, 15)) < 1e-3) node = int(v);
+    ASSERT_GE(node, 0);
+    const test::NanRecovery r = test::plantNanAndRecover(s, pressed(2.0), node);
+    EXPECT_TRUE(r.allAdvanced) << s.failure();
+    EXPECT_TRUE(r.forcesFinite);
+    EXPECT_EQ(r.rollbacks, 1);
+    EXPECT_GE(r.batchesToRecover, 1);
+    EXPECT_LE(r.batchesToRecover, 10);
+    EXPECT_TRUE(r.stateFinite);
 }

@@ -10,6 +10,7 @@
 #include "planning/brain/mesh_vtu.h"
 #include "planning/case/patient_case.h"
 #include "simulation/brain/brain_sim.h"
+#include "tests/simulation/contact_reference.h"
 #include "tests/support/test_data.h"
 #include "viewer/tetray/tetray.h"
 
@@ -147,4 +148,21 @@ TEST(DefaultBrain, TheRayCastersPictureIsTheRestPictureUntilTouchedAndThenChange
     EXPECT_GT(changed, 20) << "the dent shows";
     // 35 mm: the dynamic region's radius; nothing beyond it can move.
     EXPECT_LT(farthest, 35.0 + 2.0 / pixelsPerMm) << changed << " changed pixels, the farthest " << farthest << " mm from the contact";
+}
+
+TEST(DefaultBrain, TheBackendsContactIsTheHostContactOnTheDefaultBrain) {
+    // As BrainContact.TheBackendsContactIsTheHostContact… on the slab, on the default brain's
+    // 35 mm region (CPU backend): the 3 mm tool onto the brain's highest vertex, 6 mm in.
+    ASSERT_FALSE(caseDir().empty()) << "TREPHINE_TEST_CASE is not set: run through ctest (its default_case fixture builds the case)";
+    const Fixture& f = fixture();
+    BrainSimulator s(f.brain, f.top, params());
+    const test::ContactAgreement a = test::compareWithReference(s, test::scriptedPush(f.top, 3.0, 6.0, 120));
+    std::printf("%d batches: up to %d nodes held, %d releases, %d kept by hysteresis, %d speed-limited; target difference %.3g mm\n",
+                a.batches, a.maxHeld, a.releases, a.keptByHysteresis, a.speedLimited, a.maxTargetDiffMm);
+    EXPECT_EQ(a.heldMismatches, 0);
+    EXPECT_EQ(a.countMismatches, 0);
+    EXPECT_LE(a.maxTargetDiffMm, 1e-9);
+    EXPECT_GE(a.maxHeld, 5);
+    EXPECT_GT(a.releases, 0);
+    EXPECT_GT(a.speedLimited, 0);
 }
