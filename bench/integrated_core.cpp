@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "app/session/simulation_session.h"
 #include "simulation/brain/brain_sim.h"
@@ -155,8 +156,14 @@ BrainBenchScene loadBrainBenchScene(const std::string& dir) {
     return s;
 }
 
-int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions& o, std::ostream& out) {
+int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOptions& o, std::ostream& out) {
     out << std::fixed;
+    // The brain as a session holds it: renumbered for memory locality (SimulationSession does the
+    // same to the case's mesh, so the FEM's buffer and the ray caster's mesh share the order).
+    BrainBenchScene scene = sceneIn;
+    scene.brain = reorderForLocality(sceneIn.brain);
+    out << "# brain mesh renumbered for locality: mean tet index span " << std::setprecision(0) << meanTetIndexSpan(sceneIn.brain)
+        << " in the file's order, " << meanTetIndexSpan(scene.brain) << " after\n" << std::setprecision(3);
     double autoRadius = o.femRadius;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
     out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
@@ -168,15 +175,17 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
     std::vector<glm::vec3> reference;
     double fullMsPerBatch = 0, guardedMs = 0;
     // Each region with the session's guards; the session's region also guarded every batch.
-    std::vector<std::pair<double, double>> rows;
+    // (radius, guard interval, the mesh in the file's order)
+    std::vector<std::tuple<double, double, bool>> rows;
     for (double r : radii) {
-        rows.emplace_back(r, o.guardS);
-        if (std::abs(r - o.femRadius) < 1e-9 && o.guardS > 0) rows.emplace_back(r, 0.0);
+        rows.emplace_back(r, o.guardS, false);
+        if (r <= 0) rows.emplace_back(r, o.guardS, true);
+        if (std::abs(r - o.femRadius) < 1e-9 && o.guardS > 0) rows.emplace_back(r, 0.0, false);
     }
-    for (const auto& [r, guard] : rows) {
+    for (const auto& [r, guard, fileOrder] : rows) {
         brainsim::BrainParams bp = params(o, r);
         bp.guardIntervalS = guard;
-        brainsim::BrainSimulator sim(scene.brain, scene.surface, bp);
+        brainsim::BrainSimulator sim(fileOrder ? sceneIn.brain : scene.brain, scene.surface, bp);
         const auto t0 = clock_t_::now();
         const int batches = 1000;
         for (int k = 0; k < batches; ++k) {
@@ -192,13 +201,23 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         std::vector<glm::vec3> pos;
         sim.positions(pos);
         double err = 0;
-        if (r <= 0) reference = pos;
+        if (fileOrder) {
+            // Back in the renumbered order to compare with the reference.
+            std::vector<int> oldOfNew;
+            reorderForLocality(sceneIn.brain, &oldOfNew);
+            std::vector<glm::vec3> p2(pos.size());
+            for (std::size_t k = 0; k < oldOfNew.size(); ++k) p2[k] = pos[std::size_t(oldOfNew[k])];
+            pos.swap(p2);
+            for (std::size_t v = 0; v < pos.size(); ++v)
+                if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
+                    err = std::max(err, double(glm::length(pos[v] - reference[v])));
+        } else if (r <= 0) reference = pos;
         else if (!reference.empty())
             for (std::size_t v = 0; v < pos.size(); ++v)
                 if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
                     err = std::max(err, double(glm::length(pos[v] - reference[v])));
         const double msPerBatch = 1e3 * wall / batches;
-        if (r <= 0) fullMsPerBatch = msPerBatch;
+        if (r <= 0 && !fileOrder) fullMsPerBatch = msPerBatch;
         const double sessionUs = 1e6 * wall / std::max(1.0, double(sim.status().steps));
         // The bare kernels on the same state: steps and nothing else (no contact, guards or
         // read-back), what the session's batch would cost if the host around it were free.
@@ -210,8 +229,17 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         be.synchronize();
         const double kernelUs = 1e6 * since(k0) / kernelSteps;
         const double overhead = sessionUs / std::max(kernelUs, 1e-9);
-        if (guard == o.guardS) worstOverhead = std::max(worstOverhead, overhead);
-        if (r <= 0) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
+        if (guard == o.guardS && !fileOrder) worstOverhead = std::max(worstOverhead, overhead);
+        if (r <= 0 && !fileOrder) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
+        if (fileOrder) {
+            char row[500];
+            std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f | %.3f |\n",
+                          sim.dynamicElements(), sim.solver().backendName(), sim.timeStep() * 1e3, double(sim.status().steps) / wall,
+                          1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead, err, glm::length(sim.status().force));
+            out << row << "|  | (renumbering: " << std::setprecision(2) << msPerBatch / std::max(fullMsPerBatch, 1e-9) << "x faster a batch, "
+                << kernelUs / std::max(fullKernelUs, 1e-9) << "x the kernels) |||||||\n" << std::setprecision(3);
+            continue;
+        }
         char row[500];
         std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f |\n",
                       (r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm" + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
@@ -330,6 +358,8 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
                           "| deformed (whole brain on the GPU FEM, %d nodes pushed 6 mm over 0.3 s): positions through the host | %.3f | %.1f | | |\n"
                           "| the same, drawn straight from the FEM's device buffer (zero copy; %.0f tets per traced ray) | %.3f | %.1f | | |\n",
                           pushed, hostMs, 1e3 / hostMs, tetsPerRay, directMs, 1e3 / directMs);
+            // The solver (and its device buffer) goes with this block: back to the rest positions.
+            ren->setPositions(scene.brain.positions);
             out << row << "# zero-copy deformation saves " << std::setprecision(3) << hostMs - directMs << " ms per frame at " << scene.width
                 << "x" << scene.height << " (" << std::setprecision(2) << 100.0 * (hostMs - directMs) / hostMs << " %)\n"
                 << std::setprecision(3);
@@ -379,6 +409,7 @@ int runIntegratedCore(const BrainBenchScene& scene, const IntegratedCoreOptions&
         // brain on a GPU), else the positions the FEM thread publishes.
         bool zeroCopy = false;
         if (withRender) {
+            ren->setPositions(scene.brain.positions); // nothing of an earlier row's buffer
             const auto buf = ses.brainDisplacementBuffer();
             if (buf.u && buf.onDevice && std::string(ren->name()) == "cuda") {
                 ren->setDisplacementBuffer(buf.u, 1000.0);

@@ -221,10 +221,19 @@ std::unique_ptr<brainsim::BrainSimulator> SimulationSession::makeBrainSimulator(
     return std::make_unique<brainsim::BrainSimulator>(mesh, c, p);
 }
 
+std::unique_ptr<BrainModel> SimulationSession::loadBrainModel() const {
+    auto model = std::make_unique<BrainModel>(m_loader());
+    // Renumbered for memory locality before the FEM and the renderer see it (both read this one
+    // mesh, so the FEM's displacement buffer stays the renderer's): a mesher's order cost the
+    // GPU's FEM 2-3x per element (bench_integrated_core, "the mesh file's order").
+    model->mesh = reorderForLocality(model->mesh);
+    return model;
+}
+
 void SimulationSession::openBrainNow(bool threaded) {
     if (m_coupling) return;
     if (!m_loader) throw Error("the session has no brain model");
-    auto model = std::make_unique<BrainModel>(m_loader());
+    auto model = loadBrainModel();
     auto sim = makeBrainSimulator(model->mesh, threaded, &m_regionChoice);
     m_brainModel = std::move(model);
     attachBrain(std::move(sim), threaded);
@@ -265,7 +274,7 @@ void SimulationSession::startBrainBuild() {
     m_brainBuild = std::async(std::launch::async, [this] {
         auto b = std::make_shared<BrainBuild>();
         try {
-            b->model = std::make_unique<BrainModel>(m_loader());
+            b->model = loadBrainModel();
             b->sim = makeBrainSimulator(b->model->mesh, true, &b->choice);
         } catch (const std::exception& e) {
             b->error = e.what();

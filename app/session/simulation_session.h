@@ -212,6 +212,8 @@ class SimulationSession {
     };
     std::future<std::shared_ptr<BrainBuild>> m_brainBuild;
     std::unique_ptr<BrainModel> m_brainModel;
+    /// The loader's model, its mesh renumbered for locality (reorderForLocality).
+    std::unique_ptr<BrainModel> loadBrainModel() const;
     std::unique_ptr<brainsim::BrainThread> m_brainThread;
     std::unique_ptr<brainsim::BrainSync> m_brainSync;
     drill::BrainCoupling* m_coupling = nullptr;

@@ -212,8 +212,13 @@ __global__ void contactNearKernel(ContactView v, const ContactTool* tool, const 
 
 /// The rounds, the hold and the release in one block: a tool touches tens to hundreds of
 /// triangles, and each phase needs the last one done (a block barrier, not a kernel boundary).
-__global__ void contactBlockKernel(ContactView v, const ContactTool* toolp, const glm::dvec3* u, unsigned* flags, glm::dvec3* targets) {
+__global__ void contactBlockKernel(ContactView v, const ContactTool* toolp, const glm::dvec3* u, unsigned* flags, glm::dvec3* targets,
+                                   DeviceSums* sums) {
     const ContactTool tool = *toolp;
+    if (sums && threadIdx.x == 0) { // the batch's read-back starts from zero (one graph node fewer)
+        *sums = DeviceSums{};
+        sums->criticalBits = sums->scaledBits = __float_as_uint(3.0e38f);
+    }
     const int b = v.c->batch + 1, n = v.c->nearCount, prevHeld = v.c->heldCount[(b - 1) & 1];
     const int tid = threadIdx.x, T = blockDim.x;
     __syncthreads(); // everyone has read the counters
@@ -449,11 +454,11 @@ class CudaBackend final : public FemBackend {
             if (tool) {
                 TREPHINE_CUDA(cudaMemcpyAsync(m_tool, m_hostTool, sizeof(ContactTool), cudaMemcpyHostToDevice, m_stream));
                 contactNearKernel<<<(v.T + 127) / 128, 128, 0, m_stream>>>(v, m_tool, d.u);
-                contactBlockKernel<<<1, 512, 0, m_stream>>>(v, m_tool, d.u, m_flags.ptr, m_targets.ptr);
+                contactBlockKernel<<<1, 512, 0, m_stream>>>(v, m_tool, d.u, m_flags.ptr, m_targets.ptr, readBack ? m_sums : nullptr);
             }
             launchSteps(n, c);
             if (readBack) {
-                initSums<<<1, 1, 0, m_stream>>>(m_sums);
+                if (!tool) initSums<<<1, 1, 0, m_stream>>>(m_sums);
                 const int k = std::max(d.N, v.S);
                 contactResultKernel<<<(k + 255) / 256, 256, 0, m_stream>>>(d, m_opt.stress, v, m_sums);
                 TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));

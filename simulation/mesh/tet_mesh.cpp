@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <unordered_map>
 
 namespace trephine {
@@ -125,6 +126,74 @@ std::vector<int> vertexValence(const TetMesh& m) {
     for (const glm::ivec4& t : m.tets)
         for (int a = 0; a < 4; ++a) ++v[std::size_t(t[a])];
     return v;
+}
+
+} // namespace trephine
+
+namespace trephine {
+namespace {
+/// Spreads the low 10 bits of x so that two zero bits follow each.
+std::uint32_t spread3(std::uint32_t x) {
+    x &= 0x3ffu;
+    x = (x | (x << 16)) & 0x030000ffu;
+    x = (x | (x << 8)) & 0x0300f00fu;
+    x = (x | (x << 4)) & 0x030c30c3u;
+    x = (x | (x << 2)) & 0x09249249u;
+    return x;
+}
+} // namespace
+
+TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew) {
+    const std::size_t V = m.positions.size(), T = m.tets.size();
+    glm::vec3 lo(3e38f), hi(-3e38f);
+    for (const glm::vec3& p : m.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    const glm::vec3 ext = glm::max(hi - lo, glm::vec3(1e-6f));
+    auto morton = [&](const glm::vec3& p) {
+        const glm::vec3 q = glm::clamp((p - lo) / ext, glm::vec3(0.0f), glm::vec3(1.0f)) * 1023.0f;
+        return spread3(std::uint32_t(q.x)) | (spread3(std::uint32_t(q.y)) << 1) | (spread3(std::uint32_t(q.z)) << 2);
+    };
+    std::vector<std::uint32_t> key(V);
+    for (std::size_t v = 0; v < V; ++v) key[v] = morton(m.positions[v]);
+    std::vector<int> order(V);
+    for (std::size_t v = 0; v < V; ++v) order[v] = int(v);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
+    std::vector<int> newOf(V);
+    for (std::size_t k = 0; k < V; ++k) newOf[std::size_t(order[k])] = int(k);
+    TetMesh r;
+    r.positions.resize(V);
+    for (std::size_t k = 0; k < V; ++k) r.positions[k] = m.positions[std::size_t(order[k])];
+    if (m.volumeCoords.size() == V) {
+        r.volumeCoords.resize(V);
+        for (std::size_t k = 0; k < V; ++k) r.volumeCoords[k] = m.volumeCoords[std::size_t(order[k])];
+    }
+    std::vector<std::uint32_t> tkey(T);
+    for (std::size_t t = 0; t < T; ++t) {
+        const glm::ivec4 q = m.tets[t];
+        tkey[t] = morton(0.25f * (m.positions[std::size_t(q.x)] + m.positions[std::size_t(q.y)] + m.positions[std::size_t(q.z)] +
+                                  m.positions[std::size_t(q.w)]));
+    }
+    std::vector<int> torder(T);
+    for (std::size_t t = 0; t < T; ++t) torder[t] = int(t);
+    std::stable_sort(torder.begin(), torder.end(), [&](int a, int b) { return tkey[std::size_t(a)] < tkey[std::size_t(b)]; });
+    r.tets.resize(T);
+    for (std::size_t k = 0; k < T; ++k) {
+        const glm::ivec4 q = m.tets[std::size_t(torder[k])];
+        r.tets[k] = {newOf[std::size_t(q.x)], newOf[std::size_t(q.y)], newOf[std::size_t(q.z)], newOf[std::size_t(q.w)]};
+    }
+    if (m.labels.size() == T) {
+        r.labels.resize(T);
+        for (std::size_t k = 0; k < T; ++k) r.labels[k] = m.labels[std::size_t(torder[k])];
+    }
+    if (!m.neighbours.empty() || !m.boundaryFaces.empty()) r.buildTopology();
+    if (oldOfNew) *oldOfNew = order;
+    return r;
+}
+
+double meanTetIndexSpan(const TetMesh& m) {
+    if (m.tets.empty()) return 0;
+    double sum = 0;
+    for (const glm::ivec4& q : m.tets) sum += double(std::max(std::max(q.x, q.y), std::max(q.z, q.w)) - std::min(std::min(q.x, q.y), std::min(q.z, q.w)));
+    return sum / double(m.tets.size());
 }
 
 } // namespace trephine

@@ -62,6 +62,18 @@ struct TetMesh {
 /// topology built.
 TetMesh makeBoxMesh(int nx, int ny, int nz, const glm::vec3& size, const glm::vec3& origin = glm::vec3(0.0f));
 
+/// The mesh renumbered for memory locality: vertices in Z-order (Morton code of their position
+/// in the mesh's bounding box, 2^10 cells a side), tets in the Z-order of their centroids, each
+/// tet's corners kept in their order (orientation unchanged). A GPU's FEM gathers a tet's four
+/// nodes and a node's incident tets: in a mesher's output order they lie far apart in memory
+/// (a TetGen brain stepped 2.2-3.6x slower per element than a box mesh). Stable: an ordered mesh
+/// stays as it is. Volume coordinates and labels follow; topology is rebuilt when `m` had it.
+/// `oldOfNew` (optional) receives, per new vertex, its old index.
+TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew = nullptr);
+/// The mean, over the tets, of the largest difference between two of its vertex indices (a
+/// locality measure: small when a tet's nodes sit together in memory).
+double meanTetIndexSpan(const TetMesh& m);
+
 /// Vertex valence (number of incident tets) per vertex.
 std::vector<int> vertexValence(const TetMesh& m);
 

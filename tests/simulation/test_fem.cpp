@@ -3,6 +3,7 @@
 // extremes (time steps at/above critical, inverted elements, 90 % compression, ν = 0.49, slivers).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -812,4 +813,55 @@ TEST(TledExtremes, AnInstantPushThatFlingsANodeAwayIsRefusedNotAccepted) {
     EXPECT_LE(maxMm, kFlungDiagonals * std::sqrt(3.0) * 10.0);
     EXPECT_TRUE(refused);
     if (refused) EXPECT_NE(s.status().find("times as far as the body is long"), std::string::npos) << s.status();
+}
+
+TEST(TetMeshOrder, RenumberingForLocalityKeepsTheMeshAndItsPhysicsAndGathersTets) {
+    // A box mesh with its vertices and tets shuffled (a mesher's order): renumbered, the same
+    // tets over the same points (volume, orientation, boundary), far smaller index spans, stable
+    // when applied again, and the FEM's answer the same to the solver's precision.
+    TetMesh box = makeBoxMesh(10, 8, 6, glm::vec3(50, 40, 30));
+    std::vector<int> perm(box.positions.size());
+    for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = int(i);
+    std::mt19937 rng(7);
+    std::shuffle(perm.begin(), perm.end(), rng);
+    TetMesh shuffled;
+    shuffled.positions.resize(perm.size());
+    for (std::size_t i = 0; i < perm.size(); ++i) shuffled.positions[std::size_t(perm[i])] = box.positions[i];
+    for (const glm::ivec4& t : box.tets) shuffled.tets.push_back({perm[std::size_t(t.x)], perm[std::size_t(t.y)], perm[std::size_t(t.z)], perm[std::size_t(t.w)]});
+    std::shuffle(shuffled.tets.begin(), shuffled.tets.end(), rng);
+    shuffled.buildTopology();
+    std::vector<int> oldOfNew;
+    const TetMesh r = reorderForLocality(shuffled, &oldOfNew);
+    ASSERT_EQ(r.positions.size(), shuffled.positions.size());
+    ASSERT_EQ(r.tets.size(), shuffled.tets.size());
+    for (std::size_t k = 0; k < oldOfNew.size(); ++k) EXPECT_EQ(r.positions[k], shuffled.positions[std::size_t(oldOfNew[k])]);
+    EXPECT_NEAR(r.totalVolume(), shuffled.totalVolume(), 1e-6 * shuffled.totalVolume());
+    for (std::size_t t = 0; t < r.tets.size(); ++t) ASSERT_GT(r.tetVolume(t), 0.0) << "tet " << t << " turned inside out";
+    EXPECT_EQ(r.boundaryFaces.size(), shuffled.boundaryFaces.size());
+    const double before = meanTetIndexSpan(shuffled), after = meanTetIndexSpan(r);
+    std::printf("mean tet index span: %.0f shuffled, %.0f renumbered (%zu vertices)\n", before, after, r.positions.size());
+    EXPECT_LT(after, before / 3);
+    const TetMesh again = reorderForLocality(r);
+    EXPECT_EQ(again.positions, r.positions);
+    EXPECT_EQ(again.tets, r.tets);
+    // The same push on both numberings.
+    auto push = [](const TetMesh& m) {
+        TledSolver s(m, {Tissue{}}, FemOptions{}, makeCpuBackend());
+        std::vector<int> fixed;
+        for (std::size_t i = 0; i < m.positions.size(); ++i) {
+            if (m.positions[i].z < 1e-3f) fixed.push_back(int(i));
+            if (m.positions[i].z > 29.99f) s.setExternalForce(int(i), {0, 0, -2e-4f});
+        }
+        s.fixNodes(fixed);
+        EXPECT_TRUE(s.step(300)) << s.status();
+        return s.displacementsMm();
+    };
+    const std::vector<glm::vec3> a = push(shuffled), b = push(r);
+    double diff = 0, most = 0;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+        diff = std::max(diff, double(glm::length(b[k] - a[std::size_t(oldOfNew[k])])));
+        most = std::max(most, double(glm::length(b[k])));
+    }
+    EXPECT_GT(most, 0.05);
+    EXPECT_LE(diff, 1e-5 * most);
 }
