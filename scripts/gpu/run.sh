@@ -47,7 +47,7 @@ for ph in "$@"; do
       tmo /tmp/b/bench/bench_tetray --crossover --crossover-volumes 181,256,512 $S --csv "$OUT/crossover.csv" > "$OUT/crossover.txt" 2>&1; log "crossover rc=$?"; tail -3 "$OUT/crossover.txt" | tee -a "$OUT/log.txt";;
     fem) tmo /tmp/b/bench/bench_fem --quick > "$OUT/fem.txt" 2>&1; log "fem rc=$?"; tail -3 "$OUT/fem.txt" | tee -a "$OUT/log.txt";;
     integrated) for t in ${ITREES:-b:new bo:tree-3226256 bp:tree-3e9f849}; do d=${t%%:*}; n=${t#*:}; echo "== $n"
-        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && A="--auto-region"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi
+        if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && [ "${IAUTO:-1}" = 1 ] && A="--auto-region"; A="$A ${IARGS:-}"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi
       done > "$OUT/${IOUT:-integrated}.txt" 2>&1; log "integrated rc=$?"; grep -i "^== \|summary\|zero-copy\|chosen\|# whole brain" "$OUT/${IOUT:-integrated}.txt" | tee -a "$OUT/log.txt";;
     governor) tmo /tmp/b/bench/bench_governor_core "$G/scene" > "$OUT/governor.txt" 2>&1; log "governor rc=$?"; tail -6 "$OUT/governor.txt" | tee -a "$OUT/log.txt";;
     risk) tmo /tmp/b/bench/bench_risk_map "$G/risk" > "$OUT/risk.txt" 2>&1; log "risk rc=$?"; tail -6 "$OUT/risk.txt" | tee -a "$OUT/log.txt";;

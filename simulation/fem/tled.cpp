@@ -613,25 +613,38 @@ bool TledSolver::advanceWithContact(double seconds, const ContactTool& tool, Con
     return ok;
 }
 
-double TledSolver::allowedEnergy(Snapshot from) {
-    // What the boundary conditions may legitimately put in: the energy of `from` with the
-    // constrained nodes moved to their targets, plus a bound on the external forces' work (each
-    // force pushing its node across the whole body).
+double TledSolver::allowedEnergyOf(const GuardSums& probed) {
+    // What the boundary conditions may legitimately put in: the energy of a state with the
+    // constrained nodes moved to their targets (`probed`), plus a bound on the external forces'
+    // work (each force pushing its node across the whole body).
     if (m_externalDirty) {
         m_externalSum = 0;
         for (const glm::vec3& f : m_external) m_externalSum += double(glm::length(f));
         m_externalDirty = false;
     }
-    const GuardSums g = guardOf(int(from), true, false);
-    return std::max(m_energyScale, g.kinetic + g.strain + m_externalSum * m_bodyDiagonal);
+    return std::max(m_energyScale, probed.kinetic + probed.strain + m_externalSum * m_bodyDiagonal);
+}
+
+std::pair<GuardSums, GuardSums> TledSolver::guardPairOf(const GuardQuery& a, const GuardQuery& b) {
+    pushBoundary(); // the guards read the backend's flags and targets
+    GuardQuery qa = a, qb = b;
+    qa.dt = qb.dt = double(m_dt);
+    std::pair<GuardSums, GuardSums> r;
+    m_backend->guardPair(qa, qb, r.first, r.second);
+    return r;
 }
 
 bool TledSolver::checkSinceGuard() {
     if (m_sinceGuard <= 0) return true;
     ++m_guards;
-    const GuardSums now = guardOf(-1, false, dynamicScaling());
+    // The state now and the last guarded one with its targets probed: two passes, one read-back.
+    GuardQuery qNow, qCheck;
+    qNow.keepElementSteps = dynamicScaling();
+    qCheck.source = int(Snapshot::Checkpoint);
+    qCheck.probeTargets = true;
+    const auto [now, checkpointProbe] = guardPairOf(qNow, qCheck);
     const bool finite = now.nonFinite == 0;
-    const double allowed = allowedEnergy(Snapshot::Checkpoint);
+    const double allowed = allowedEnergyOf(checkpointProbe);
     const double e = finite ? now.kinetic + now.strain : std::numeric_limits<double>::infinity();
     // Between guards nothing re-estimated the step: elements that inverted since are a sign of
     // a step too large for the tissue as it is now, before the energy shows it.
@@ -666,9 +679,14 @@ bool TledSolver::checkSinceGuard() {
 
 bool TledSolver::tryStep(int steps) {
     pushBoundary();
-    const double allowed = allowedEnergy(Snapshot::Before);
     m_backend->step(steps, stepCoefficients(m_dt, m_opt.dampingAlpha));
-    const GuardSums after = guardOf(-1, false, false);
+    // What the batch may put in (the state before it, saved, with the targets probed) and what it
+    // did: two passes after the steps, one read-back (the boundary is the one the steps used).
+    GuardQuery qBefore, qAfter;
+    qBefore.source = int(Snapshot::Before);
+    qBefore.probeTargets = true;
+    const auto [beforeProbe, after] = guardPairOf(qBefore, qAfter);
+    const double allowed = allowedEnergyOf(beforeProbe);
     const bool finite = after.nonFinite == 0;
     const double e = finite ? after.kinetic + after.strain : std::numeric_limits<double>::infinity();
     const bool flung = flungApart(after);

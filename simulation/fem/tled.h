@@ -157,6 +157,11 @@ class FemBackend {
     virtual void saveSnapshot(Snapshot slot) = 0;
     virtual void restoreSnapshot(Snapshot slot) = 0;
     virtual GuardSums guard(const GuardQuery& q) = 0;
+    /// Two guard passes with one wait (a GPU: both reductions, then one small copy back).
+    virtual void guardPair(const GuardQuery& a, const GuardQuery& b, GuardSums& ra, GuardSums& rb) {
+        ra = guard(a);
+        rb = guard(b);
+    }
     /// Dynamic mass scaling to the stable step `target` from the element steps the last guard
     /// kept: node masses = the model's base masses plus each short element's extra mass. When no
     /// element needs any and `wasScaled` is false the masses stand (nothing is uploaded).
@@ -288,8 +293,11 @@ class TledSolver {
     bool tryStep(int steps);
     /// The guard between unguarded batches: false when the state had to be rolled back.
     bool checkSinceGuard();
-    /// The energy a batch from `from` may reach (see FemOptions::energyGrowthLimit).
-    double allowedEnergy(Snapshot from);
+    /// The energy a batch from a state may reach (see FemOptions::energyGrowthLimit), from that
+    /// state's guard pass with the targets probed.
+    double allowedEnergyOf(const GuardSums& probed);
+    /// Two guard passes after the boundary, read back together (`dt` filled in here).
+    std::pair<GuardSums, GuardSums> guardPairOf(const GuardQuery& a, const GuardQuery& b);
     template <class Disp> glm::dvec3 reactionOf(const std::vector<int>& nodes, const Disp& u) const;
     void markDirty(int node);
     void pushBoundary();

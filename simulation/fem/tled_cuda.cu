@@ -333,24 +333,38 @@ class CudaBackend final : public FemBackend {
             m_snapU[k].allocate(N);
             m_snapAux[k].allocate(N);
         }
-        if (!m_sums) TREPHINE_CUDA(cudaMalloc(&m_sums, sizeof(DeviceSums)));
-        if (!m_hostSums) TREPHINE_CUDA(cudaMallocHost(&m_hostSums, sizeof(DeviceSums)));
+        if (!m_sums) TREPHINE_CUDA(cudaMalloc(&m_sums, 2 * sizeof(DeviceSums))); // two: guardPair
+        if (!m_hostSums) TREPHINE_CUDA(cudaMallocHost(&m_hostSums, 2 * sizeof(DeviceSums)));
         clearGraphs();
     }
     void getMasses(std::vector<float>& out) override { m_mass.download(out, m_stream); }
     void saveSnapshot(Snapshot slot) override { copyState(m_u.ptr, m_aux.ptr, m_snapU[int(slot)].ptr, m_snapAux[int(slot)].ptr); }
     void restoreSnapshot(Snapshot slot) override { copyState(m_snapU[int(slot)].ptr, m_snapAux[int(slot)].ptr, m_u.ptr, m_aux.ptr); }
     GuardSums guard(const GuardQuery& q) override {
+        queueGuard(q, m_sums);
+        return guardSumsOf(readSums());
+    }
+    void guardPair(const GuardQuery& a, const GuardQuery& b, GuardSums& ra, GuardSums& rb) override {
+        queueGuard(a, m_sums);
+        queueGuard(b, m_sums + 1);
+        TREPHINE_CUDA(cudaGetLastError());
+        TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, 2 * sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
+        TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
+        ra = guardSumsOf(m_hostSums[0]);
+        rb = guardSumsOf(m_hostSums[1]);
+    }
+    void queueGuard(const GuardQuery& q, DeviceSums* sums) {
         const DeviceView d = view();
         const glm::dvec3* u = q.source < 0 ? m_u.ptr : m_snapU[q.source].ptr;
         const glm::dvec3* aux = q.source < 0 ? m_aux.ptr : m_snapAux[q.source].ptr;
         constexpr int B = 256;
-        initSums<<<1, 1, 0, m_stream>>>(m_sums);
-        guardNodeKernel<<<(d.N + B - 1) / B, B, 0, m_stream>>>(d, u, aux, q.probeTargets, q.dt, m_opt.integrator, m_sums);
+        initSums<<<1, 1, 0, m_stream>>>(sums);
+        guardNodeKernel<<<(d.N + B - 1) / B, B, 0, m_stream>>>(d, u, aux, q.probeTargets, q.dt, m_opt.integrator, sums);
         guardElementKernel<<<(d.E + B - 1) / B, B, 0, m_stream>>>(d, u, q.probeTargets, m_opt.stress, m_restStep.ptr, m_stepScale.ptr,
-                                                                   q.keepElementSteps ? m_keptSteps.ptr : nullptr, m_sums);
+                                                                   q.keepElementSteps ? m_keptSteps.ptr : nullptr, sums);
         if (q.keepElementSteps) m_haveKeptSteps = true;
-        const DeviceSums& h = readSums();
+    }
+    static GuardSums guardSumsOf(const DeviceSums& h) {
         GuardSums r;
         r.kinetic = h.kinetic;
         r.strain = h.strain;

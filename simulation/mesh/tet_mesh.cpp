@@ -156,7 +156,26 @@ TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew) {
     for (std::size_t v = 0; v < V; ++v) key[v] = morton(m.positions[v]);
     std::vector<int> order(V);
     for (std::size_t v = 0; v < V; ++v) order[v] = int(v);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
+    // Ties (two points in one cell of the code's grid) by position: the order depends on the
+    // mesh, not on how it was numbered, so renumbering twice gives the same mesh.
+    auto lexLess = [&](int a, int b) {
+        const glm::vec3 &p = m.positions[std::size_t(a)], &q = m.positions[std::size_t(b)];
+        return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : p.z < q.z;
+    };
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+        return key[std::size_t(a)] != key[std::size_t(b)] ? key[std::size_t(a)] < key[std::size_t(b)] : lexLess(a, b);
+    });
+    // Within each window of kValenceWindow vertices in that order (a compact patch of the mesh),
+    // by valence, highest first: a GPU's sliced-ELL gather pads every 32 consecutive nodes to the
+    // largest valence among them, and a mesher's valences vary 4-60 from node to node (2.1-2.4
+    // slots per element corner in Z-order alone, ~1.1 sorted).
+    constexpr std::size_t kValenceWindow = 512;
+    std::vector<int> valence(V, 0);
+    for (const glm::ivec4& q : m.tets)
+        for (int k = 0; k < 4; ++k) ++valence[std::size_t(q[k])];
+    for (std::size_t w = 0; w < V; w += kValenceWindow)
+        std::stable_sort(order.begin() + std::ptrdiff_t(w), order.begin() + std::ptrdiff_t(std::min(V, w + kValenceWindow)),
+                         [&](int a, int b) { return valence[std::size_t(a)] > valence[std::size_t(b)]; });
     std::vector<int> newOf(V);
     for (std::size_t k = 0; k < V; ++k) newOf[std::size_t(order[k])] = int(k);
     TetMesh r;
@@ -174,7 +193,16 @@ TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew) {
     }
     std::vector<int> torder(T);
     for (std::size_t t = 0; t < T; ++t) torder[t] = int(t);
-    std::stable_sort(torder.begin(), torder.end(), [&](int a, int b) { return tkey[std::size_t(a)] < tkey[std::size_t(b)]; });
+    // Tets by their centroid's code, ties by their sorted new corner indices (numbering-independent).
+    auto corners = [&](int t) {
+        const glm::ivec4 q = m.tets[std::size_t(t)];
+        std::array<int, 4> c{newOf[std::size_t(q.x)], newOf[std::size_t(q.y)], newOf[std::size_t(q.z)], newOf[std::size_t(q.w)]};
+        std::sort(c.begin(), c.end());
+        return c;
+    };
+    std::sort(torder.begin(), torder.end(), [&](int a, int b) {
+        return tkey[std::size_t(a)] != tkey[std::size_t(b)] ? tkey[std::size_t(a)] < tkey[std::size_t(b)] : corners(a) < corners(b);
+    });
     r.tets.resize(T);
     for (std::size_t k = 0; k < T; ++k) {
         const glm::ivec4 q = m.tets[std::size_t(torder[k])];

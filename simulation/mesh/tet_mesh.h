@@ -62,12 +62,15 @@ struct TetMesh {
 /// topology built.
 TetMesh makeBoxMesh(int nx, int ny, int nz, const glm::vec3& size, const glm::vec3& origin = glm::vec3(0.0f));
 
-/// The mesh renumbered for memory locality: vertices in Z-order (Morton code of their position
-/// in the mesh's bounding box, 2^10 cells a side), tets in the Z-order of their centroids, each
-/// tet's corners kept in their order (orientation unchanged). A GPU's FEM gathers a tet's four
-/// nodes and a node's incident tets: in a mesher's output order they lie far apart in memory
-/// (a TetGen brain stepped 2.2-3.6x slower per element than a box mesh). Stable: an ordered mesh
-/// stays as it is. Volume coordinates and labels follow; topology is rebuilt when `m` had it.
+/// The mesh renumbered for the GPU's FEM: vertices in Z-order (Morton code of their position in
+/// the mesh's bounding box, 2^10 cells a side), then within each window of 512 of them by
+/// valence, highest first; tets in the Z-order of their centroids, each tet's corners kept in
+/// their order (orientation unchanged). A GPU's FEM gathers a tet's four nodes and a node's
+/// incident tets, which a mesher's output order scatters through memory, and its sliced-ELL
+/// layout pads every 32 consecutive nodes to the largest valence among them (2.0-2.4 slots per
+/// element corner on the TetGen brains, 1.1 renumbered). The order depends only on the mesh
+/// (ties by position and corners), so renumbering twice gives the same mesh. Volume
+/// coordinates and labels follow; topology is rebuilt when `m` had it.
 /// `oldOfNew` (optional) receives, per new vertex, its old index.
 TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew = nullptr);
 /// The mean, over the tets, of the largest difference between two of its vertex indices (a

@@ -819,7 +819,7 @@ TEST(TetMeshOrder, RenumberingForLocalityKeepsTheMeshAndItsPhysicsAndGathersTets
     // A box mesh with its vertices and tets shuffled (a mesher's order): renumbered, the same
     // tets over the same points (volume, orientation, boundary), far smaller index spans, stable
     // when applied again, and the FEM's answer the same to the solver's precision.
-    TetMesh box = makeBoxMesh(10, 8, 6, glm::vec3(50, 40, 30));
+    TetMesh box = makeBoxMesh(20, 16, 12, glm::vec3(50, 40, 30));
     std::vector<int> perm(box.positions.size());
     for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = int(i);
     std::mt19937 rng(7);
@@ -839,8 +839,15 @@ TEST(TetMeshOrder, RenumberingForLocalityKeepsTheMeshAndItsPhysicsAndGathersTets
     for (std::size_t t = 0; t < r.tets.size(); ++t) ASSERT_GT(r.tetVolume(t), 0.0) << "tet " << t << " turned inside out";
     EXPECT_EQ(r.boundaryFaces.size(), shuffled.boundaryFaces.size());
     const double before = meanTetIndexSpan(shuffled), after = meanTetIndexSpan(r);
-    std::printf("mean tet index span: %.0f shuffled, %.0f renumbered (%zu vertices)\n", before, after, r.positions.size());
+    auto slotsPerCorner = [](const TetMesh& m) {
+        return double(buildTledModel(m, {Tissue{}}).slotCount(Assembly::SlicedEll)) / (4.0 * double(m.tets.size()));
+    };
+    const double padBefore = slotsPerCorner(shuffled), padAfter = slotsPerCorner(r);
+    std::printf("mean tet index span: %.0f shuffled, %.0f renumbered (%zu vertices); sliced-ELL slots per corner %.3f, %.3f\n", before,
+                after, r.positions.size(), padBefore, padAfter);
     EXPECT_LT(after, before / 3);
+    EXPECT_LT(padAfter, padBefore);
+    EXPECT_LT(padAfter, 1.1);
     const TetMesh again = reorderForLocality(r);
     EXPECT_EQ(again.positions, r.positions);
     EXPECT_EQ(again.tets, r.tets);
