@@ -211,13 +211,13 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
             for (std::size_t v = 0; v < pos.size(); ++v)
                 if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
                     err = std::max(err, double(glm::length(pos[v] - reference[v])));
-        } else if (r <= 0) reference = pos;
+        } else if (r <= 0 && guard == o.guardS) reference = pos;
         else if (!reference.empty())
             for (std::size_t v = 0; v < pos.size(); ++v)
                 if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
                     err = std::max(err, double(glm::length(pos[v] - reference[v])));
         const double msPerBatch = 1e3 * wall / batches;
-        if (r <= 0 && !fileOrder) fullMsPerBatch = msPerBatch;
+        if (r <= 0 && !fileOrder && guard == o.guardS) fullMsPerBatch = msPerBatch;
         const double sessionUs = 1e6 * wall / std::max(1.0, double(sim.status().steps));
         // The bare kernels on the same state: steps and nothing else (no contact, guards or
         // read-back), what the session's batch would cost if the host around it were free.
@@ -230,7 +230,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         const double kernelUs = 1e6 * since(k0) / kernelSteps;
         const double overhead = sessionUs / std::max(kernelUs, 1e-9);
         if (guard == o.guardS && !fileOrder) worstOverhead = std::max(worstOverhead, overhead);
-        if (r <= 0 && !fileOrder) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
+        if (r <= 0 && !fileOrder && guard == o.guardS) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
         if (fileOrder) {
             char row[500];
             std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f | %.3f |\n",
@@ -242,7 +242,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         }
         char row[500];
         std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f |\n",
-                      (r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm" + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
+                      ((r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm") + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
                       sim.dynamicElements(), sim.solver().backendName(),
                       sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead,
                       r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force));
