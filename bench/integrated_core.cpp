@@ -167,8 +167,8 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
     double autoRadius = o.femRadius;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
     out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
-        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | session us/step | kernel us/step | overhead | near-tool error mm | force N |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | session us/step | kernel us/step | overhead | near-tool error mm | force N | guards (tightened, rolled back) |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     double worstOverhead = 0, fullUsPerStep = 0, fullKernelUs = 0;
     std::vector<double> radii = o.radii;
     std::sort(radii.begin(), radii.end(), [](double a, double b) { return (a <= 0) != (b <= 0) ? a <= 0 : a < b; }); // whole first
@@ -233,19 +233,21 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         if (r <= 0 && !fileOrder && guard == o.guardS) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
         if (fileOrder) {
             char row[500];
-            std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f | %.3f |\n",
+            std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f | %.3f | %lld (%d, %d) |\n",
                           sim.dynamicElements(), sim.solver().backendName(), sim.timeStep() * 1e3, double(sim.status().steps) / wall,
-                          1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead, err, glm::length(sim.status().force));
+                          1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead, err, glm::length(sim.status().force),
+                          sim.solver().guards(), sim.solver().guardTightenings(), sim.solver().guardRollbacks());
             out << row << "|  | (renumbering: " << std::setprecision(2) << msPerBatch / std::max(fullMsPerBatch, 1e-9) << "x faster a batch, "
                 << kernelUs / std::max(fullKernelUs, 1e-9) << "x the kernels) |||||||\n" << std::setprecision(3);
             continue;
         }
         char row[500];
-        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f |\n",
+        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f | %lld (%d, %d) |\n",
                       ((r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm") + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
                       sim.dynamicElements(), sim.solver().backendName(),
                       sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead,
-                      r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force));
+                      r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force),
+                      sim.solver().guards(), sim.solver().guardTightenings(), sim.solver().guardRollbacks());
         out << row;
         if (guard != o.guardS && guardedMs > 0)
             out << "|  | (guards every " << o.guardS * 1e3 << " ms: " << std::setprecision(2) << msPerBatch / guardedMs << "x faster than every batch) |||||||\n" << std::setprecision(3);

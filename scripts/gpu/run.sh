@@ -16,9 +16,9 @@ cfg() { # src build
     -DGLM_INCLUDE_DIR=$G -DTREPHINE_GTEST_SOURCE_DIR=$G/googletest -DCMAKE_CUDA_ARCHITECTURES=90 > "$OUT/cfg_$(basename $2).txt" 2>&1
 }
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm --format=csv | tee -a "$OUT/log.txt"
-# A finer brain's scene (.gpu/scene500k) carries only its brain.bin and scene.txt (the carry's 64 MiB):
-# the MRI and the skull's depth are the default scene's.
-for x in mri.bin depth.bin; do [ -d "$G/scene500k" ] && [ ! -f "$G/scene500k/$x" ] && cp "$G/scene/$x" "$G/scene500k/$x"; done
+# A finer brain's scene (.gpu/scene500k, .gpu/scene1m) carries only its brain.bin and scene.txt
+# (the carry's 64 MiB): the MRI and the skull's depth are the default scene's.
+for d in "$G"/scene?*; do for x in mri.bin depth.bin; do [ -f "$d/$x" ] || cp "$G/scene/$x" "$d/$x"; done; done
 for ph in "$@"; do
   log "phase $ph"
   case $ph in
