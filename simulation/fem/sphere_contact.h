@@ -170,13 +170,16 @@ TREPHINE_HD void contactRequest(const ContactView& v, const ContactTool& tool, i
     if (d < r + tool.releaseMm)
         for (int k = 0; k < 3; ++k) v.close[f[k]] = 1;
     if (d >= r - 1e-9) return;
-    // Centre outside the triangle's plane: push its closest point radially out to the sphere. At
-    // or past the surface (the tool sunk deeper than its radius, or exactly on it): push inward,
-    // to the sphere's far side.
+    // Push the closest point radially out to the sphere, unless the tool has sunk past this
+    // triangle (the centre behind its plane, the triangle facing away from the centre, or the
+    // centre on it): then inward, to the sphere's far side. The flank of a dent wrapped round the
+    // sphere also has the centre behind its plane but faces sideways; pushed "through", it
+    // dragged the 1M brain's flanks in until elements inverted (BrainContact.AFlank…).
     glm::dvec3 nOut = glm::cross(b - a, cc - a);
     nOut = glm::length(nOut) > 0 ? glm::normalize(nOut) : glm::dvec3(0, 0, 1);
     const double h = glm::dot(tool.centre - q, nOut);
-    const glm::dvec3 push = h > 1e-6 ? (q - tool.centre) / d * (r - d) : -nOut * (r - h);
+    const bool sunk = h <= 1e-6 && (d < 1e-9 || glm::dot(q - tool.centre, nOut) > 0.5 * d);
+    const glm::dvec3 push = !sunk ? (q - tool.centre) / d * (r - d) : -nOut * (r - h);
     const unsigned long long key = contactKey(glm::dot(push, push));
     bool bid = false;
     for (int k = 0; k < 3; ++k)

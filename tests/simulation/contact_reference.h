@@ -55,7 +55,10 @@ inline ReferenceContact referenceContact(const fem::ContactSurface& cs, const st
             glm::dvec3 nOut = glm::cross(b - a, cc - a);
             nOut = glm::length(nOut) > 0 ? glm::normalize(nOut) : glm::dvec3(0, 0, 1);
             const double h = glm::dot(c - q, nOut);
-            const glm::dvec3 push = h > 1e-6 ? (q - c) / d * (r - d) : -nOut * (r - h);
+            // (Since 2026-12-21: "sunk" only where the triangle faces away from the centre, as
+            // in fem/sphere_contact.h; the flank of a dent wrapped round the sphere is pushed out.)
+            const bool sunk = h <= 1e-6 && (d < 1e-9 || glm::dot(q - c, nOut) > 0.5 * d);
+            const glm::dvec3 push = !sunk ? (q - c) / d * (r - d) : -nOut * (r - h);
             for (int k = 0; k < 3; ++k) {
                 const auto v = std::size_t(f[k]);
                 if (cs.fixed[v]) continue;

@@ -460,3 +460,49 @@ TEST(BrainContact, ANanPlantedBetweenGuardsIsRolledBackAndNeverReachesTheHand) {
     EXPECT_LE(r.batchesToRecover, 10);
     EXPECT_TRUE(r.stateFinite);
 }
+
+TEST(BrainContact, AFlankBehindWhosePlaneTheCentreLiesIsPushedOutNotThrough) {
+    // The flank of a dent wrapped round the tool: a triangle facing +y (its plane y = 0.5) beside
+    // the sphere (centre at the origin, radius 3), its closest point (2, 0.5, 0) on an edge. The
+    // centre lies behind its plane, but the triangle faces sideways to the centre, not away from
+    // it: the tool has not sunk past it. It is pushed radially out to the sphere. (Until
+    // 2026-12-21 every triangle with the centre behind its plane was pushed "to the sphere's far
+    // side", here 3.5 mm along -y through the tool: on the 1M brain's 1 mm surface that dragged
+    // the flanks in, inverted elements and blew the FEM up at a 5.4 mm push.) A triangle that
+    // does face away from the centre still goes to the far side.
+    auto pushOf = [](const std::vector<glm::dvec3>& tri) {
+        fem::HostContact hc;
+        fem::ContactSurface cs;
+        cs.tris = {{0, 1, 2}};
+        cs.node = {0, 1, 2};
+        cs.restMm = tri;
+        cs.fixed = {0, 0, 0};
+        hc.set(cs);
+        std::vector<glm::dvec3> u(3, glm::dvec3(0.0)), targets(3, glm::dvec3(0.0));
+        std::vector<unsigned> flags(3, fem::kNodeFree);
+        fem::ContactTool tool;
+        tool.centre = glm::dvec3(0.0);
+        tool.radius = 3.0;
+        tool.maxMoveMm = 100.0;
+        tool.present = 1;
+        fem::contactSequential(hc.view(), tool, u.data(), flags.data(), targets.data());
+        std::vector<glm::dvec3> moved(3);
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_EQ(flags[std::size_t(k)], fem::kNodeConstrained) << "node " << k << " not pushed";
+            moved[std::size_t(k)] = tri[std::size_t(k)] + targets[std::size_t(k)] * 1e3;
+        }
+        return moved;
+    };
+    // Wound so that its normal is +y.
+    const std::vector<glm::dvec3> flank = {{2, 0.5, -0.5}, {2, 0.5, 0.5}, {3.5, 0.5, 0}};
+    const std::vector<glm::dvec3> f = pushOf(flank);
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_GE(glm::length(f[std::size_t(k)]), glm::length(flank[std::size_t(k)]) - 1e-9) << "node " << k << " moved towards the centre";
+        EXPECT_NEAR(f[std::size_t(k)].y, 0.5 * (3.0 / std::sqrt(4.25)), 1e-9) << "node " << k << ": the push is radial from (2, 0.5, 0)";
+    }
+    EXPECT_NEAR(fem::closestPointOnTriangle(glm::dvec3(0.0), f[0], f[1], f[2]).x, 2.0 * 3.0 / std::sqrt(4.25), 1e-9) << "onto the sphere";
+    // A triangle right above the centre facing away from it (the tool sunk 0.5 mm past it).
+    const std::vector<glm::dvec3> over = {{-1, 0.5, -1}, {-1, 0.5, 1}, {1.5, 0.5, 0}};
+    const std::vector<glm::dvec3> o = pushOf(over);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(o[std::size_t(k)].y, -3.0, 1e-9) << "node " << k << ": to the sphere's far side";
+}
