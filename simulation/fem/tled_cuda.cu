@@ -177,22 +177,29 @@ __global__ void gatherKernel(const glm::dvec3* u, const int* nodes, int n, glm::
     if (k < n) out[k] = u[nodes[k]];
 }
 
-/// The elastic force on the held nodes: each node sums its corner of every incident element.
-__global__ void reactionKernel(DeviceView d, StressSettings st, const int* nodes, int n, DeviceSums* out) {
-    const int k = blockIdx.x * blockDim.x + threadIdx.x;
+/// The elastic force on `node`: its corner of every incident element.
+__device__ inline glm::dvec3 nodeReaction(const DeviceView& d, const StressSettings& st, int node) {
     glm::dvec3 f(0.0);
-    if (k < n) {
-        const int node = nodes[k];
-        for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) {
-            const int c = d.assembly.incidence[i], e = c >> 2;
-            const glm::ivec4 t = d.tets[e];
-            f += glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st).f[c & 3]);
-        }
+    for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) {
+        const int c = d.assembly.incidence[i], e = c >> 2;
+        const glm::ivec4 t = d.tets[e];
+        f += glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st).f[c & 3]);
     }
+    return f;
+}
+
+/// A warp's forces summed into `out->force` (every lane takes part).
+__device__ inline void addWarpForce(DeviceSums* out, const glm::dvec3& f) {
     for (int a = 0; a < 3; ++a) {
         const double v = warpSum(f[a]);
         if (warpLeader() && v != 0) atomicAdd(&out->force[a], v);
     }
+}
+
+/// The elastic force on the held nodes: each node sums its corner of every incident element.
+__global__ void reactionKernel(DeviceView d, StressSettings st, const int* nodes, int n, DeviceSums* out) {
+    const int k = blockIdx.x * blockDim.x + threadIdx.x;
+    addWarpForce(out, k < n ? nodeReaction(d, st, nodes[k]) : glm::dvec3(0.0));
 }
 
 __global__ void maxDisplacementKernel(const glm::dvec3* u, int N, DeviceSums* out) {
@@ -256,19 +263,7 @@ __global__ void contactResultKernel(DeviceView d, StressSettings st, ContactView
     const int k = blockIdx.x * blockDim.x + threadIdx.x;
     const int b = v.c->batch, held = v.c->heldCount[b & 1];
     if (k == 0) out->held = held;
-    glm::dvec3 f(0.0);
-    if (k < held) {
-        const int node = v.node[v.held[b & 1][k]];
-        for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) {
-            const int c = d.assembly.incidence[i], e = c >> 2;
-            const glm::ivec4 t = d.tets[e];
-            f += glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st).f[c & 3]);
-        }
-    }
-    for (int a = 0; a < 3; ++a) {
-        const double s = warpSum(f[a]);
-        if (warpLeader() && s != 0) atomicAdd(&out->force[a], s);
-    }
+    addWarpForce(out, k < held ? nodeReaction(d, st, v.node[v.held[b & 1][k]]) : glm::dvec3(0.0));
     double m = k < d.N ? glm::dot(d.u[k], d.u[k]) : 0.0;
     for (int o = 16; o > 0; o >>= 1) m = fmax(m, __shfl_down_sync(0xffffffffu, m, o));
     if (warpLeader() && m > 0) atomicMax(&out->maxU2Bits, static_cast<unsigned long long>(__double_as_longlong(m)));

@@ -136,6 +136,20 @@ inline ContactAgreement compareWithReference(brainsim::BrainSimulator& sim, cons
     return a;
 }
 
+/// The backend's contact agreed with the reference over a push that exercised the speed limit,
+/// the release and the hysteresis.
+inline void expectAgreement(const ContactAgreement& a, const char* what) {
+    std::printf("%s: %d batches, up to %d nodes held, %d releases, %d kept by hysteresis, %d speed-limited; target difference %.3g mm\n",
+                what, a.batches, a.maxHeld, a.releases, a.keptByHysteresis, a.speedLimited, a.maxTargetDiffMm);
+    EXPECT_EQ(a.heldMismatches, 0) << what;
+    EXPECT_EQ(a.countMismatches, 0) << what;
+    EXPECT_LE(a.maxTargetDiffMm, 1e-9) << what;
+    EXPECT_GE(a.maxHeld, 5) << what;
+    EXPECT_GT(a.releases, 0) << what;
+    EXPECT_GT(a.keptByHysteresis, 0) << what;
+    EXPECT_GT(a.speedLimited, 0) << what;
+}
+
 /// A push a trainee makes: the tool comes down `approachMm` above the surface point `top`
 /// (outward +z) to `depthMm` into it over `pushBatches`, jumps 1.5 mm deeper in one batch (the
 /// speed limit), slides 2 mm sideways, eases back by less than the release distance (the
@@ -183,6 +197,27 @@ inline NanRecovery plantNanAndRecover(brainsim::BrainSimulator& sim, const brain
     be.getDisplacements(u);
     r.stateFinite = std::all_of(u.begin(), u.end(), [](const glm::dvec3& v) { return fem::finiteDisplacement(v); });
     return r;
+}
+
+} // namespace trephine::test
+
+namespace trephine::test {
+
+/// The free node nearest (30, 30, 15) of a simulator on the test slab, for a planted NaN.
+inline int slabInteriorNode(const brainsim::BrainSimulator& s) {
+    for (std::size_t v = 0; v < s.region().mesh.positions.size(); ++v)
+        if (glm::length(glm::dvec3(s.region().mesh.positions[v]) - glm::dvec3(30, 30, 15)) < 1e-3) return int(v);
+    return -1;
+}
+
+/// The planted NaN was rolled back by the next guard and never reached the hand.
+inline void expectRecovered(const NanRecovery& r, const brainsim::BrainSimulator& s) {
+    EXPECT_TRUE(r.allAdvanced) << s.failure();
+    EXPECT_TRUE(r.forcesFinite);
+    EXPECT_EQ(r.rollbacks, 1);
+    EXPECT_GE(r.batchesToRecover, 1);
+    EXPECT_LE(r.batchesToRecover, 10);
+    EXPECT_TRUE(r.stateFinite);
 }
 
 } // namespace trephine::test

@@ -41,17 +41,6 @@ template <class T> bool readVec(std::ifstream& f, std::vector<T>& v) {
     return bool(f);
 }
 
-void expectAgreement(const test::ContactAgreement& a, const char* what) {
-    std::printf("%s: %d batches, up to %d nodes held, %d releases, %d kept by hysteresis, %d speed-limited; target difference %.3g mm\n",
-                what, a.batches, a.maxHeld, a.releases, a.keptByHysteresis, a.speedLimited, a.maxTargetDiffMm);
-    EXPECT_EQ(a.heldMismatches, 0) << what;
-    EXPECT_EQ(a.countMismatches, 0) << what;
-    EXPECT_LE(a.maxTargetDiffMm, 1e-9) << what;
-    EXPECT_GE(a.maxHeld, 5) << what;
-    EXPECT_GT(a.releases, 0) << what;
-    EXPECT_GT(a.speedLimited, 0) << what;
-}
-
 } // namespace
 
 TEST(BrainCuda, TheDevicesContactIsTheHostContactOverAScriptedPush) {
@@ -59,9 +48,9 @@ TEST(BrainCuda, TheDevicesContactIsTheHostContactOverAScriptedPush) {
     std::printf("device: %s\n", fem::cudaDeviceName().c_str());
     BrainSimulator s(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0));
     ASSERT_STREQ(s.solver().backendName(), "cuda");
-    expectAgreement(test::compareWithReference(s, test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)), "slab, onto a vertex");
+    test::expectAgreement(test::compareWithReference(s, test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)), "slab, onto a vertex");
     BrainSimulator e(slab(), glm::dvec3(31.25, 30, 30), gpuParams(0.0));
-    expectAgreement(test::compareWithReference(e, test::scriptedPush(glm::dvec3(31.25, 30, 30), 3.0, 5.0, 80)), "slab, onto an edge");
+    test::expectAgreement(test::compareWithReference(e, test::scriptedPush(glm::dvec3(31.25, 30, 30), 3.0, 5.0, 80)), "slab, onto an edge");
 }
 
 TEST(BrainCuda, TheDefaultBrainWholeTouchesAsTheHostContactSays) {
@@ -77,7 +66,7 @@ TEST(BrainCuda, TheDefaultBrainWholeTouchesAsTheHostContactSays) {
         if (p.z > top.z || top == glm::dvec3(0.0)) top = glm::dvec3(p);
     BrainSimulator s(brain, top, gpuParams(0.0));
     ASSERT_STREQ(s.solver().backendName(), "cuda");
-    expectAgreement(test::compareWithReference(s, test::scriptedPush(top, 3.0, 6.0, 120)), "default brain, whole");
+    test::expectAgreement(test::compareWithReference(s, test::scriptedPush(top, 3.0, 6.0, 120)), "default brain, whole");
 }
 
 TEST(BrainCuda, ForcesFollowTheCpuBackendOverTheSamePush) {
@@ -103,15 +92,7 @@ TEST(BrainCuda, ForcesFollowTheCpuBackendOverTheSamePush) {
 TEST(BrainCuda, ANanPlantedOnTheDeviceBetweenGuardsIsRolledBack) {
     if (!fem::cudaBackendAvailable()) GTEST_SKIP() << kNoGpu;
     BrainSimulator s(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0));
-    int node = -1;
-    for (std::size_t v = 0; v < s.region().mesh.positions.size(); ++v)
-        if (glm::length(glm::dvec3(s.region().mesh.positions[v]) - glm::dvec3(30, 30, 15)) < 1e-3) node = int(v);
+    const int node = test::slabInteriorNode(s);
     ASSERT_GE(node, 0);
-    const test::NanRecovery r = test::plantNanAndRecover(s, {glm::dvec3(30, 30, 32), 4.0, true}, node);
-    EXPECT_TRUE(r.allAdvanced) << s.failure();
-    EXPECT_TRUE(r.forcesFinite);
-    EXPECT_EQ(r.rollbacks, 1);
-    EXPECT_GE(r.batchesToRecover, 1);
-    EXPECT_LE(r.batchesToRecover, 10);
-    EXPECT_TRUE(r.stateFinite);
+    test::expectRecovered(test::plantNanAndRecover(s, {glm::dvec3(30, 30, 32), 4.0, true}, node), s);
 }

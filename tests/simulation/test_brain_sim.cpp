@@ -430,17 +430,7 @@ TEST(BrainContact, TheBackendsContactIsTheHostContactOverAScriptedPush) {
     // jump (the speed limit), a slide, an easing back inside the release distance (the
     // hysteresis) and a release. The tool comes down onto a vertex of the slab's top (30, 30).
     BrainSimulator s(slab(), glm::dvec3(30, 30, 30), cpuParams(0.0));
-    const test::ContactAgreement a = test::compareWithReference(s, test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80));
-    std::printf("%d batches: up to %d nodes held, %d releases, %d kept by hysteresis, %d speed-limited; target difference %.3g mm\n",
-                a.batches, a.maxHeld, a.releases, a.keptByHysteresis, a.speedLimited, a.maxTargetDiffMm);
-    EXPECT_EQ(a.heldMismatches, 0);
-    EXPECT_EQ(a.countMismatches, 0);
-    EXPECT_LE(a.maxTargetDiffMm, 1e-9);
-    // The trajectory exercised what it is for.
-    EXPECT_GE(a.maxHeld, 5);
-    EXPECT_GT(a.releases, 0);
-    EXPECT_GT(a.keptByHysteresis, 0);
-    EXPECT_GT(a.speedLimited, 0);
+    test::expectAgreement(test::compareWithReference(s, test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)), "slab, onto a vertex");
 }
 
 TEST(BrainContact, ANanPlantedBetweenGuardsIsRolledBackAndNeverReachesTheHand) {
@@ -448,17 +438,9 @@ TEST(BrainContact, ANanPlantedBetweenGuardsIsRolledBackAndNeverReachesTheHand) {
     // backend keeps it) is found by the next guard (10 ms) and rolled back, and meanwhile the
     // force handed on stays the last finite one.
     BrainSimulator s(slab(), glm::dvec3(30, 30, 30), cpuParams(0.0));
-    int node = -1; // a free node inside the slab
-    for (std::size_t v = 0; v < s.region().mesh.positions.size(); ++v)
-        if (glm::length(glm::dvec3(s.region().mesh.positions[v]) - glm::dvec3(30, 30, 15)) < 1e-3) node = int(v);
+    const int node = test::slabInteriorNode(s);
     ASSERT_GE(node, 0);
-    const test::NanRecovery r = test::plantNanAndRecover(s, pressed(2.0), node);
-    EXPECT_TRUE(r.allAdvanced) << s.failure();
-    EXPECT_TRUE(r.forcesFinite);
-    EXPECT_EQ(r.rollbacks, 1);
-    EXPECT_GE(r.batchesToRecover, 1);
-    EXPECT_LE(r.batchesToRecover, 10);
-    EXPECT_TRUE(r.stateFinite);
+    test::expectRecovered(test::plantNanAndRecover(s, pressed(2.0), node), s);
 }
 
 TEST(BrainContact, AFlankBehindWhosePlaneTheCentreLiesIsPushedOutNotThrough) {

@@ -156,13 +156,5 @@ TEST(DefaultBrain, TheBackendsContactIsTheHostContactOnTheDefaultBrain) {
     ASSERT_FALSE(caseDir().empty()) << "TREPHINE_TEST_CASE is not set: run through ctest (its default_case fixture builds the case)";
     const Fixture& f = fixture();
     BrainSimulator s(f.brain, f.top, params());
-    const test::ContactAgreement a = test::compareWithReference(s, test::scriptedPush(f.top, 3.0, 6.0, 120));
-    std::printf("%d batches: up to %d nodes held, %d releases, %d kept by hysteresis, %d speed-limited; target difference %.3g mm\n",
-                a.batches, a.maxHeld, a.releases, a.keptByHysteresis, a.speedLimited, a.maxTargetDiffMm);
-    EXPECT_EQ(a.heldMismatches, 0);
-    EXPECT_EQ(a.countMismatches, 0);
-    EXPECT_LE(a.maxTargetDiffMm, 1e-9);
-    EXPECT_GE(a.maxHeld, 5);
-    EXPECT_GT(a.releases, 0);
-    EXPECT_GT(a.speedLimited, 0);
+    test::expectAgreement(test::compareWithReference(s, test::scriptedPush(f.top, 3.0, 6.0, 120)), "default brain, 35 mm region");
 }
