@@ -453,11 +453,7 @@ class CudaBackend final : public FemBackend {
     void contactBatch(const ContactTool* tool, int n, const StepCoefficients& c, bool readBack) override {
         if (!m_haveContact) throw Error("FEM (cuda): a contact batch before the contact surface");
         if (tool) *m_hostTool = *tool; // the graph's first node copies it up (pinned memory)
-        const auto key = std::make_tuple(tool != nullptr, n, c.dt, c.alpha, readBack);
-        auto it = m_contactGraphs.find(key);
-        if (it == m_contactGraphs.end()) {
-            cudaGraph_t g;
-            TREPHINE_CUDA(cudaStreamBeginCapture(m_stream, cudaStreamCaptureModeThreadLocal));
+        launchCached(m_contactGraphs, std::make_tuple(tool != nullptr, n, c.dt, c.alpha, readBack), [&] {
             const DeviceView d = view();
             const ContactView v = contactView();
             if (tool) {
@@ -472,13 +468,7 @@ class CudaBackend final : public FemBackend {
                 contactResultKernel<<<(k + 255) / 256, 256, 0, m_stream>>>(d, m_opt.stress, v, m_sums);
                 TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
             }
-            TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
-            cudaGraphExec_t exec;
-            TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
-            cudaGraphDestroy(g);
-            it = m_contactGraphs.emplace(key, exec).first;
-        }
-        TREPHINE_CUDA(cudaGraphLaunch(it->second, m_stream));
+        });
         m_resultQueued = m_resultQueued || readBack;
     }
     ContactResult contactResult() override {
@@ -612,17 +602,21 @@ class CudaBackend final : public FemBackend {
             }
     }
     void launchGraph(int n, const StepCoefficients& c) {
-        const auto key = std::make_tuple(n, c.dt, c.alpha);
-        auto it = m_graphs.find(key);
-        if (it == m_graphs.end()) {
+        launchCached(m_graphs, std::make_tuple(n, c.dt, c.alpha), [&] { launchSteps(n, c); });
+    }
+    /// Launches the graph cached under `key` in `graphs`, capturing what `record` queues on the
+    /// FEM's stream the first time.
+    template <class Graphs, class Key, class Record> void launchCached(Graphs& graphs, const Key& key, Record&& record) {
+        auto it = graphs.find(key);
+        if (it == graphs.end()) {
             cudaGraph_t g;
             TREPHINE_CUDA(cudaStreamBeginCapture(m_stream, cudaStreamCaptureModeThreadLocal));
-            launchSteps(n, c);
+            record();
             TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
             cudaGraphExec_t exec;
             TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
             cudaGraphDestroy(g);
-            it = m_graphs.emplace(key, exec).first;
+            it = graphs.emplace(key, exec).first;
         }
         TREPHINE_CUDA(cudaGraphLaunch(it->second, m_stream));
     }
