@@ -1113,6 +1113,12 @@ class TestGui : public QObject {
         QVERIFY(label != nullptr);
         q->setEnabled(true);
         q->governor().setStillDelayS(1e9); // no refinement until asked below
+        // The choices below follow the trade tables alone. The feedback term follows measured
+        // frame times, and on a loaded 2-core CI machine (two GUI suites side by side) a slow
+        // frame made even a 1 s budget look unmeetable (fresh-clone CI, 2026-12-21). The
+        // governor's own tests (tests/session/test_quality_governor.cpp) cover the feedback.
+        q->governor().setFeedbackGain(0.0);
+        q->governor().resetFeedback();
         const auto renderWith = [&](double budget) {
             const int n = v->renderCount();
             q->setBudgetMs(budget);
@@ -1166,6 +1172,7 @@ class TestGui : public QObject {
         QVERIFY(!q->enabled());
         QTRY_VERIFY_WITH_TIMEOUT(label->text().contains("fixed settings"), 30000);
         QCOMPARE(m_window->volumeSceneMapper()->GetSampleDistance(), 2.0f);
+        q->governor().setFeedbackGain(0.5);
         q->setEnabled(true);
     }
 
