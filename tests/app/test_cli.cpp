@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <thread>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -63,6 +65,13 @@ TEST(Cli, InfoSaysWhatThisMachineRendersWith) {
     EXPECT_TRUE(has(r.out, "version:     ")) << r.out;
     EXPECT_TRUE(has(r.out, "CUDA:        ")) << r.out;
     r = run("info --glx-probe");
+    if (r.code != 0 && has(r.out, "cannot open the X display")) {
+        // The display answered `info --gl` a moment ago: one refused connection is Xvfb under a
+        // loaded CI (seen once, 2026-12-21, beside the EGL test), not GLX. Once more, said.
+        std::printf("info --glx-probe: the X display refused a connection; trying once more\n");
+        std::this_thread::sleep_for(std::chrono::seconds(1));
+        r = run("info --glx-probe");
+    }
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_TRUE(has(r.out, "GLX extension: yes")) << r.out;
     EXPECT_TRUE(has(r.out, "glXChooseFBConfig + double buffer")) << r.out;
