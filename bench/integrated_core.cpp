@@ -161,7 +161,8 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
     // The brain as a session holds it: renumbered for memory locality (SimulationSession does the
     // same to the case's mesh, so the FEM's buffer and the ray caster's mesh share the order).
     BrainBenchScene scene = sceneIn;
-    scene.brain = reorderForLocality(sceneIn.brain);
+    std::vector<int> oldOfNew; // renumbered vertex → the file's
+    scene.brain = reorderForLocality(sceneIn.brain, &oldOfNew);
     out << "# brain mesh renumbered for locality: mean tet index span " << std::setprecision(0) << meanTetIndexSpan(sceneIn.brain)
         << " in the file's order, " << meanTetIndexSpan(scene.brain) << " after\n" << std::setprecision(3);
     double autoRadius = o.femRadius;
@@ -203,8 +204,6 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         double err = 0;
         if (fileOrder) {
             // Back in the renumbered order to compare with the reference.
-            std::vector<int> oldOfNew;
-            reorderForLocality(sceneIn.brain, &oldOfNew);
             std::vector<glm::vec3> p2(pos.size());
             for (std::size_t k = 0; k < oldOfNew.size(); ++k) p2[k] = pos[std::size_t(oldOfNew[k])];
             pos.swap(p2);

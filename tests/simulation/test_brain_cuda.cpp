@@ -18,10 +18,6 @@ using namespace trephine::brainsim;
 
 namespace {
 
-constexpr const char* kNoGpu =
-    "needs an NVIDIA GPU and this machine has none (CI machines have none): it checks the CUDA backend's contact. Run it on "
-    "the GPU machine (ctest -L gpu)";
-
 BrainParams gpuParams(double radius) {
     BrainParams p;
     p.preferGpu = true;
@@ -44,7 +40,9 @@ template <class T> bool readVec(std::ifstream& f, std::vector<T>& v) {
 } // namespace
 
 TEST(BrainCuda, TheDevicesContactIsTheHostContactOverAScriptedPush) {
-    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << kNoGpu;
+    if (!fem::cudaBackendAvailable())
+        GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): this compares the CUDA backend's contact with the host "
+                        "contact; it runs on the GPU machine (ctest -L gpu; passed on an H200, 2026-12-21)";
     std::printf("device: %s\n", fem::cudaDeviceName().c_str());
     BrainSimulator s(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0));
     ASSERT_STREQ(s.solver().backendName(), "cuda");
@@ -54,9 +52,13 @@ TEST(BrainCuda, TheDevicesContactIsTheHostContactOverAScriptedPush) {
 }
 
 TEST(BrainCuda, TheDefaultBrainWholeTouchesAsTheHostContactSays) {
-    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << kNoGpu;
+    if (!fem::cudaBackendAvailable())
+        GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): the whole default brain's contact on the CUDA backend "
+                        "runs on the GPU machine (ctest -L gpu); the CPU backend's runs in DefaultBrain.TheBackendsContact…";
     const char* dir = std::getenv("TREPHINE_GPU_SCENE");
-    if (!dir || !*dir) GTEST_SKIP() << "TREPHINE_GPU_SCENE is not set (a `trephine bench integrated --export` folder; scripts/gpu/run.sh sets it)";
+    if (!dir || !*dir)
+        GTEST_SKIP() << "TREPHINE_GPU_SCENE is not set: the GPU machine has no case, so the default brain comes from a "
+                        "`trephine bench integrated --export` folder, which scripts/gpu/run.sh names";
     TetMesh brain;
     std::ifstream f(std::string(dir) + "/brain.bin", std::ios::binary);
     ASSERT_TRUE(readVec(f, brain.positions) && readVec(f, brain.volumeCoords) && readVec(f, brain.tets)) << dir << "/brain.bin";
@@ -70,7 +72,9 @@ TEST(BrainCuda, TheDefaultBrainWholeTouchesAsTheHostContactSays) {
 }
 
 TEST(BrainCuda, ForcesFollowTheCpuBackendOverTheSamePush) {
-    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << kNoGpu;
+    if (!fem::cudaBackendAvailable())
+        GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): CUDA against CPU forces need both backends; it runs on "
+                        "the GPU machine (ctest -L gpu)";
     BrainParams cp = gpuParams(0.0);
     cp.preferGpu = false;
     BrainSimulator gpu(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0)), cpu(slab(), glm::dvec3(30, 30, 30), cp);
@@ -90,7 +94,9 @@ TEST(BrainCuda, ForcesFollowTheCpuBackendOverTheSamePush) {
 }
 
 TEST(BrainCuda, ANanPlantedOnTheDeviceBetweenGuardsIsRolledBack) {
-    if (!fem::cudaBackendAvailable()) GTEST_SKIP() << kNoGpu;
+    if (!fem::cudaBackendAvailable())
+        GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): the NaN is planted in device memory; the CPU backend's "
+                        "case is BrainContact.ANanPlantedBetweenGuards…, which runs here";
     BrainSimulator s(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0));
     const int node = test::slabInteriorNode(s);
     ASSERT_GE(node, 0);
