@@ -291,11 +291,13 @@ class CpuBackend final : public FemBackend {
         if (!readBack) return;
         const std::vector<int> held = contact.heldNodes();
         double maxM = 0;
+        before = result;
         result.force = reactionForce(held, &maxM);
         result.maxDisplacementMm = maxM * 1e3;
         result.heldNodes = int(held.size());
     }
     ContactResult contactResult() override { return result; }
+    ContactResult contactResultBefore() override { return before; }
     std::vector<int> heldNodes() override { return contact.heldNodes(); }
     void getBoundary(std::vector<unsigned>& f, std::vector<glm::dvec3>& t) override {
         f = flags;
@@ -387,7 +389,7 @@ class CpuBackend final : public FemBackend {
     std::vector<float> elementSteps; ///< the last guard's, when kept
     std::vector<float> stepScale;    ///< each element's step factor from its dynamic mass
     HostContact contact;             ///< tool contact (sphere_contact.h), run in order
-    ContactResult result;
+    ContactResult result, before; ///< the last read-back and the one before it
 };
 
 } // namespace
@@ -602,7 +604,7 @@ bool TledSolver::advanceWithContact(double seconds, const ContactTool& tool, Con
         m_backend->contactBatch(&tool, n, stepCoefficients(m_dt, m_opt.dampingAlpha), true);
         m_time += double(n) * m_dt;
         m_sinceGuard += double(n) * m_dt;
-        out = m_backend->contactResult();
+        out = m_opt.contactResultOneBatchLate ? m_backend->contactResultBefore() : m_backend->contactResult();
         return true;
     }
     // A guard is due: the contact first, then advance()'s guarded path, then the read-back.

@@ -65,6 +65,14 @@ struct FemOptions {
     /// that the step has less than a quarter of its margin left guards every call for a while
     /// (each re-estimates the step), without a roll-back.
     double guardIntervalS = 0.0;
+    /// CUDA on sm_90 and later: each step kernel is launched while the one before it finishes
+    /// (programmatic dependent launch) and loads its share of the mesh meanwhile. The same
+    /// arithmetic in the same order: only when the kernels start changes. The CPU ignores it.
+    bool overlapLaunches = true;
+    /// advanceWithContact between guards hands back the read-back of the batch before, without
+    /// waiting for the one it queues: on a GPU the host prepares the next batch while this one
+    /// runs (the force the hand feels is one batch older). A guarded batch's read-back is its own.
+    bool contactResultOneBatchLate = false;
 };
 
 /// Flat arrays the backends consume (SI units). Built once per mesh.
@@ -188,6 +196,9 @@ class FemBackend {
     virtual void contactBatch(const ContactTool* tool, int n, const StepCoefficients& c, bool readBack) = 0;
     /// The last read-back contactBatch queued (waits for it).
     virtual ContactResult contactResult() = 0;
+    /// The read-back before that one (waits only for it: on a GPU the last batch may still run
+    /// while the host goes on; a backend whose batches are done when queued keeps it too).
+    virtual ContactResult contactResultBefore() = 0;
     /// The FEM nodes the last contact holds (a test's read-back).
     virtual std::vector<int> heldNodes() = 0;
     /// The backend's flags and targets (m) (a test's read-back).
@@ -260,6 +271,9 @@ class TledSolver {
     /// The contact's nodes are not in this solver's host copy of the boundary: a solver that
     /// uses it does not mix it with prescribe()/release() on the same nodes.
     bool advanceWithContact(double seconds, const ContactTool& tool, ContactResult& out);
+    /// Whether a batch of `seconds` falls between guards (no guard due): a contact batch then
+    /// reads back as contactResultOneBatchLate says; a guarded one reads back its own.
+    bool betweenGuards(double seconds) const;
     /// The displacements (mm) of `nodes` only (a gather on the backend, then a small copy).
     void displacementsMm(const std::vector<int>& nodes, std::vector<glm::dvec3>& outMm);
     /// The node masses in use (kg): the model's, raised by dynamic mass scaling where it acts.
@@ -284,8 +298,6 @@ class TledSolver {
 
   private:
     bool dynamicScaling() const;
-    /// Whether a batch of `seconds` falls between guards (no guard due).
-    bool betweenGuards(double seconds) const;
     bool flungApart(const GuardSums& g) const;
     /// One guard pass on the backend (the current state, -1, or a Snapshot), after the boundary.
     GuardSums guardOf(int source, bool probeTargets, bool keepElementSteps);

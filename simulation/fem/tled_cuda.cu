@@ -11,6 +11,8 @@
 #include <map>
 #include <string>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 #include "simulation/core/cuda_buffer.h"
 #include "simulation/fem/tled.h"
@@ -22,9 +24,8 @@ using cuda::DeviceBuffer;
 
 struct DeviceView {
     const glm::ivec4* __restrict__ tets;
-    const glm::mat3* __restrict__ DmInv;
-    const float* __restrict__ volume;
-    const Lame* __restrict__ lame;
+    /// Per element, 48 bytes in three 16-byte loads: Dm⁻¹ (9 floats, glm's column order), V0, λ, μ.
+    const float4* __restrict__ element;
     const float* __restrict__ mass;
     const unsigned* __restrict__ flags;
     const glm::dvec3* __restrict__ targets;
@@ -35,20 +36,93 @@ struct DeviceView {
     int E, N;
 };
 
+/// One element's constants: its corners (one 16-byte load) and Dm⁻¹, V0 and its Lamé parameters
+/// (three), where separate arrays took 4 + 12 loads of 4 bytes.
+struct ElementData {
+    glm::ivec4 t;
+    glm::mat3 DmInv;
+    float V0;
+    Lame lame;
+};
+__device__ inline glm::ivec4 loadTet(const DeviceView& d, int e) {
+    const int4 q = __ldg(reinterpret_cast<const int4*>(d.tets) + e);
+    return {q.x, q.y, q.z, q.w};
+}
+__device__ inline ElementData loadElement(const DeviceView& d, int e) {
+    ElementData r;
+    r.t = loadTet(d, e);
+    const float4 a = __ldg(d.element + 3 * e), b = __ldg(d.element + 3 * e + 1), c = __ldg(d.element + 3 * e + 2);
+    r.DmInv = glm::mat3(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w, c.x);
+    r.V0 = c.y;
+    r.lame = Lame{c.z, c.w};
+    return r;
+}
+/// The host side of loadElement's layout.
+std::vector<float4> packElements(const TledModel& m) {
+    std::vector<float4> out(3 * m.tets.size());
+    for (std::size_t e = 0; e < m.tets.size(); ++e) {
+        const glm::mat3& D = m.DmInv[e];
+        out[3 * e] = make_float4(D[0][0], D[0][1], D[0][2], D[1][0]);
+        out[3 * e + 1] = make_float4(D[1][1], D[1][2], D[2][0], D[2][1]);
+        out[3 * e + 2] = make_float4(D[2][2], m.volume[e], m.lame[e].lambda, m.lame[e].mu);
+    }
+    return out;
+}
+
+// Programmatic dependent launch (sm_90): a step kernel launched with the attribute starts while
+// the kernel before it finishes, loads what no kernel of a batch writes (the mesh, the masses,
+// the loads), then waits for it; the next kernel may start once this one is past its wait (so
+// what it loads early was written before the kernel this one waited for). Without the attribute
+// both are no-ops and the kernels run one after the other as before.
+__device__ inline void waitForPrecedingKernel() {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
+    asm volatile("griddepcontrol.wait;" ::: "memory");
+#endif
+}
+__device__ inline void letNextKernelStart() {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
+    asm volatile("griddepcontrol.launch_dependents;" ::: "memory");
+#endif
+}
+
 template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) {
     const int e = blockIdx.x * blockDim.x + threadIdx.x;
-    if (e >= d.E) return;
-    const glm::ivec4 t = d.tets[e];
-    scatterElementForces<A>(d.assembly, e, t,
-                            elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st));
+    constexpr bool slotted = A == int(Assembly::Ell) || A == int(Assembly::SlicedEll);
+    const bool live = e < d.E;
+    ElementData m{};
+    int4 s{};
+    if (live) { // the mesh and its slots: never written by a batch
+        m = loadElement(d, e);
+        if constexpr (slotted) s = __ldg(reinterpret_cast<const int4*>(cornerSlots<A>(d.assembly, e)));
+    }
+    waitForPrecedingKernel();
+    letNextKernelStart();
+    if (!live) return;
+    const glm::ivec4 t = m.t;
+    const ElementForces f = elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], m.DmInv, m.V0, m.lame, st);
+    if constexpr (slotted) {
+        const int slot[4] = {s.x, s.y, s.z, s.w};
+        storeCornerForces(d.assembly.matrix, slot, f);
+    } else {
+        scatterElementForces<A>(d.assembly, e, t, f);
+    }
 }
 
 template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, Integrator integ) {
     const int n = blockIdx.x * blockDim.x + threadIdx.x;
-    if (n >= d.N) return;
+    const bool live = n < d.N;
+    float mass = 0.0f;
+    glm::vec3 ext(0.0f);
+    if (live) { // masses and loads change between batches only
+        mass = d.mass[n];
+        ext = d.ext[n];
+    }
+    waitForPrecedingKernel();
+    letNextKernelStart();
+    if (!live) return;
+    glm::dvec3 x = d.u[n], aux = d.aux[n]; // issued before the gather's loads
     const glm::vec3 f = gatherNodeForce<A>(d.assembly, n);
-    glm::dvec3 x = d.u[n], aux = d.aux[n];
-    nodeUpdate(x, aux, f + d.ext[n], d.mass[n], d.flags[n], d.targets[n], c, integ);
+    nodeUpdate(x, aux, f + ext, mass, d.flags[n], d.targets[n], c, integ);
     d.u[n] = x;
     d.aux[n] = aux;
 }
@@ -119,11 +193,12 @@ __global__ void guardElementKernel(DeviceView d, const glm::dvec3* u, bool probe
     int inv = 0;
     float step = 3.0e38f, scaled = 3.0e38f;
     if (e < d.E) {
-        const glm::ivec4 t = d.tets[e];
+        const ElementData m = loadElement(d, e);
+        const glm::ivec4 t = m.t;
         const bool all = d.flags[t.x] == kNodeConstrained && d.flags[t.y] == kNodeConstrained && d.flags[t.z] == kNodeConstrained &&
                          d.flags[t.w] == kNodeConstrained;
         const ElementGuard g = elementGuard(guardDisp(d, u, t.x, probe), guardDisp(d, u, t.y, probe), guardDisp(d, u, t.z, probe),
-                                            guardDisp(d, u, t.w, probe), d.DmInv[e], d.volume[e], d.lame[e], st, restStep[e], all);
+                                            guardDisp(d, u, t.w, probe), m.DmInv, m.V0, m.lame, st, restStep[e], all);
         strain = g.strain;
         inv = g.inverted;
         step = g.step;
@@ -177,14 +252,17 @@ __global__ void gatherKernel(const glm::dvec3* u, const int* nodes, int n, glm::
     if (k < n) out[k] = u[nodes[k]];
 }
 
+/// The elastic force of element corner `c` (e·4 + k) in the current state.
+__device__ inline glm::dvec3 cornerForce(const DeviceView& d, const StressSettings& st, int c) {
+    const ElementData m = loadElement(d, c >> 2);
+    const glm::ivec4 t = m.t;
+    return glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], m.DmInv, m.V0, m.lame, st).f[c & 3]);
+}
+
 /// The elastic force on `node`: its corner of every incident element.
 __device__ inline glm::dvec3 nodeReaction(const DeviceView& d, const StressSettings& st, int node) {
     glm::dvec3 f(0.0);
-    for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) {
-        const int c = d.assembly.incidence[i], e = c >> 2;
-        const glm::ivec4 t = d.tets[e];
-        f += glm::dvec3(elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], d.DmInv[e], d.volume[e], d.lame[e], st).f[c & 3]);
-    }
+    for (int i = d.assembly.incOffset[node]; i < d.assembly.incOffset[node + 1]; ++i) f += cornerForce(d, st, d.assembly.incidence[i]);
     return f;
 }
 
@@ -212,6 +290,8 @@ __global__ void maxDisplacementKernel(const glm::dvec3* u, int N, DeviceSums* ou
 // ---- Tool contact (sphere_contact.h): a grid for the near test, one block for the rest -------
 
 __global__ void contactNearKernel(ContactView v, const ContactTool* tool, const glm::dvec3* u) {
+    waitForPrecedingKernel();
+    letNextKernelStart();
     const int t = blockIdx.x * blockDim.x + threadIdx.x;
     if (t >= v.T || !tool->present || !(tool->radius > 0)) return;
     contactNear(v, *tool, u, t);
@@ -221,6 +301,8 @@ __global__ void contactNearKernel(ContactView v, const ContactTool* tool, const 
 /// triangles, and each phase needs the last one done (a block barrier, not a kernel boundary).
 __global__ void contactBlockKernel(ContactView v, const ContactTool* toolp, const glm::dvec3* u, unsigned* flags, glm::dvec3* targets,
                                    DeviceSums* sums) {
+    waitForPrecedingKernel();
+    letNextKernelStart();
     const ContactTool tool = *toolp;
     if (sums && threadIdx.x == 0) { // the batch's read-back starts from zero (one graph node fewer)
         *sums = DeviceSums{};
@@ -260,10 +342,21 @@ __global__ void contactBlockKernel(ContactView v, const ContactTool* toolp, cons
 
 /// A contact batch's read-back: the elastic force on the held nodes and the largest |u|.
 __global__ void contactResultKernel(DeviceView d, StressSettings st, ContactView v, DeviceSums* out) {
+    waitForPrecedingKernel();
+    letNextKernelStart();
     const int k = blockIdx.x * blockDim.x + threadIdx.x;
     const int b = v.c->batch, held = v.c->heldCount[b & 1];
     if (k == 0) out->held = held;
-    addWarpForce(out, k < held ? nodeReaction(d, st, v.node[v.held[b & 1][k]]) : glm::dvec3(0.0));
+    // A warp per held node, its lanes over the node's ~20 incident elements: the latency of one
+    // element's force instead of twenty in a row (the grid has N/32 warps, far more than a tool
+    // holds nodes; more held nodes than warps loop).
+    const int lane = threadIdx.x & 31, warps = int((gridDim.x * blockDim.x) >> 5);
+    glm::dvec3 f(0.0);
+    for (int w = k >> 5; w < held; w += warps) {
+        const int node = v.node[v.held[b & 1][w]];
+        for (int i = d.assembly.incOffset[node] + lane; i < d.assembly.incOffset[node + 1]; i += 32) f += cornerForce(d, st, d.assembly.incidence[i]);
+    }
+    addWarpForce(out, f);
     double m = k < d.N ? glm::dot(d.u[k], d.u[k]) : 0.0;
     for (int o = 16; o > 0; o >>= 1) m = fmax(m, __shfl_down_sync(0xffffffffu, m, o));
     if (warpLeader() && m > 0) atomicMax(&out->maxU2Bits, static_cast<unsigned long long>(__double_as_longlong(m)));
@@ -286,6 +379,9 @@ class CudaBackend final : public FemBackend {
         for (auto& [k, g] : m_contactGraphs) cudaGraphExecDestroy(g);
         cudaFree(m_tool);
         cudaFreeHost(m_hostTool);
+        cudaFreeHost(m_hostResult);
+        for (cudaEvent_t e : m_slotDone)
+            if (e) cudaEventDestroy(e);
         cudaFree(m_sums);
         cudaFreeHost(m_hostSums);
         cudaStreamDestroy(m_stream);
@@ -295,10 +391,12 @@ class CudaBackend final : public FemBackend {
     void upload(const TledModel& m, const FemOptions& o) override {
         m_model = &m;
         m_opt = o;
+        int dev = 0, major = 0;
+        TREPHINE_CUDA(cudaGetDevice(&dev));
+        TREPHINE_CUDA(cudaDeviceGetAttribute(&major, cudaDevAttrComputeCapabilityMajor, dev));
+        m_overlap = o.overlapLaunches && major >= 9;
         m_tets.upload(m.tets);
-        m_DmInv.upload(m.DmInv);
-        m_volume.upload(m.volume);
-        m_lame.upload(m.lame);
+        m_element.upload(packElements(m));
         m_mass.upload(m.mass);
         m_incOffset.upload(m.incidenceOffset);
         m_incidence.upload(m.incidence);
@@ -444,43 +542,70 @@ class CudaBackend final : public FemBackend {
         m_cNearKey.allocate(T);
         m_cCounters.upload(std::vector<ContactCounters>(1));
         if (!m_tool) TREPHINE_CUDA(cudaMalloc(&m_tool, sizeof(ContactTool)));
-        if (!m_hostTool) TREPHINE_CUDA(cudaMallocHost(&m_hostTool, sizeof(ContactTool)));
-        *m_hostTool = ContactTool{};
+        if (!m_hostTool) TREPHINE_CUDA(cudaMallocHost(&m_hostTool, 2 * sizeof(ContactTool)));
+        if (!m_hostResult) TREPHINE_CUDA(cudaMallocHost(&m_hostResult, 2 * sizeof(DeviceSums)));
+        for (int k = 0; k < 2; ++k) {
+            if (!m_slotDone[k]) TREPHINE_CUDA(cudaEventCreateWithFlags(&m_slotDone[k], cudaEventDisableTiming));
+            m_hostTool[k] = ContactTool{};
+            m_slotUsed[k] = false;
+            m_readSlot[k] = -1;
+            m_readCount[k] = 0;
+        }
+        m_resultOf = -1;
+        m_result = ContactResult{};
         TREPHINE_CUDA(cudaMemcpy(m_tool, m_hostTool, sizeof(ContactTool), cudaMemcpyHostToDevice));
         m_haveContact = true;
         clearContactGraphs();
     }
     void contactBatch(const ContactTool* tool, int n, const StepCoefficients& c, bool readBack) override {
         if (!m_haveContact) throw Error("FEM (cuda): a contact batch before the contact surface");
-        if (tool) *m_hostTool = *tool; // the graph's first node copies it up (pinned memory)
-        launchCached(m_contactGraphs, std::make_tuple(tool != nullptr, n, c.dt, c.alpha, readBack), [&] {
+        // Two slots of pinned memory, alternating: the tool goes up from one and the result comes
+        // back into it while the host fills the other (a batch may still be queued when the next
+        // one's tool is written). The slot's last batch is done before it is reused.
+        const int slot = m_slot;
+        m_slot ^= 1;
+        if (m_slotUsed[slot]) TREPHINE_CUDA(cudaEventSynchronize(m_slotDone[slot]));
+        if (tool) m_hostTool[slot] = *tool; // the graph's first node copies it up
+        launchCached(m_contactGraphs, std::make_tuple(tool != nullptr, n, c.dt, c.alpha, readBack, slot), [&] {
             const DeviceView d = view();
             const ContactView v = contactView();
             if (tool) {
-                TREPHINE_CUDA(cudaMemcpyAsync(m_tool, m_hostTool, sizeof(ContactTool), cudaMemcpyHostToDevice, m_stream));
-                contactNearKernel<<<(v.T + 127) / 128, 128, 0, m_stream>>>(v, m_tool, d.u);
-                contactBlockKernel<<<1, 512, 0, m_stream>>>(v, m_tool, d.u, m_flags.ptr, m_targets.ptr, readBack ? m_sums : nullptr);
+                TREPHINE_CUDA(cudaMemcpyAsync(m_tool, m_hostTool + slot, sizeof(ContactTool), cudaMemcpyHostToDevice, m_stream));
+                launchStepKernel(contactNearKernel, (v.T + 127) / 128, 128, v, static_cast<const ContactTool*>(m_tool),
+                                 static_cast<const glm::dvec3*>(d.u));
+                launchStepKernel(contactBlockKernel, 1, 512, v, static_cast<const ContactTool*>(m_tool), static_cast<const glm::dvec3*>(d.u),
+                                 m_flags.ptr, m_targets.ptr, readBack ? m_sums : nullptr);
             }
             launchSteps(n, c);
             if (readBack) {
                 if (!tool) initSums<<<1, 1, 0, m_stream>>>(m_sums);
                 const int k = std::max(d.N, v.S);
-                contactResultKernel<<<(k + 255) / 256, 256, 0, m_stream>>>(d, m_opt.stress, v, m_sums);
-                TREPHINE_CUDA(cudaMemcpyAsync(m_hostSums, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
+                launchStepKernel(contactResultKernel, (k + 255) / 256, 256, d, m_opt.stress, v, m_sums);
+                TREPHINE_CUDA(cudaMemcpyAsync(m_hostResult + slot, m_sums, sizeof(DeviceSums), cudaMemcpyDeviceToHost, m_stream));
             }
         });
-        m_resultQueued = m_resultQueued || readBack;
+        TREPHINE_CUDA(cudaEventRecord(m_slotDone[slot], m_stream));
+        m_slotUsed[slot] = true;
+        if (readBack) {
+            m_readSlot[1] = m_readSlot[0];
+            m_readSlot[0] = slot;
+            m_readCount[slot] = ++m_readBacks;
+        }
     }
-    ContactResult contactResult() override {
-        if (m_resultQueued) {
-            TREPHINE_CUDA(cudaStreamSynchronize(m_stream));
-            const DeviceSums& h = *m_hostSums;
+    ContactResult contactResult() override { return resultOfSlot(m_readSlot[0]); }
+    ContactResult contactResultBefore() override { return resultOfSlot(m_readSlot[1]); }
+    /// The read-back in `slot` (waits for its batch); the one before when none came yet.
+    ContactResult resultOfSlot(int slot) {
+        if (slot < 0) return ContactResult{};
+        if (m_readCount[slot] != m_resultOf) {
+            TREPHINE_CUDA(cudaEventSynchronize(m_slotDone[slot]));
+            const DeviceSums& h = m_hostResult[slot];
             m_result.force = glm::dvec3(h.force[0], h.force[1], h.force[2]);
             double m2 = 0;
             std::memcpy(&m2, &h.maxU2Bits, sizeof m2);
             m_result.maxDisplacementMm = std::sqrt(m2) * 1e3;
             m_result.heldNodes = h.held;
-            m_resultQueued = false;
+            m_resultOf = m_readCount[slot];
         }
         return m_result;
     }
@@ -563,9 +688,7 @@ class CudaBackend final : public FemBackend {
     DeviceView view() {
         DeviceView d;
         d.tets = m_tets.ptr;
-        d.DmInv = m_DmInv.ptr;
-        d.volume = m_volume.ptr;
-        d.lame = m_lame.ptr;
+        d.element = m_element.ptr;
         d.mass = m_mass.ptr;
         d.assembly.incOffset = m_incOffset.ptr;
         d.assembly.incidence = m_incidence.ptr;
@@ -589,8 +712,23 @@ class CudaBackend final : public FemBackend {
     }
     template <int A> void launchStep(const DeviceView& d, const StepCoefficients& c) {
         constexpr int B = 256;
-        elementKernel<A><<<(d.E + B - 1) / B, B, 0, m_stream>>>(d, m_opt.stress);
-        nodeKernel<A><<<(d.N + B - 1) / B, B, 0, m_stream>>>(d, c, m_opt.integrator);
+        launchStepKernel(elementKernel<A>, (d.E + B - 1) / B, B, d, m_opt.stress);
+        launchStepKernel(nodeKernel<A>, (d.N + B - 1) / B, B, d, c, m_opt.integrator);
+    }
+    /// A batch's kernel, overlapping the one before it (programmatic dependent launch) where the
+    /// options ask for it and the device has it (sm_90). Each such kernel waits for the one
+    /// before it (waitForPrecedingKernel) before it reads anything a batch writes.
+    template <class... P, class... Args> void launchStepKernel(void (*kernel)(P...), int grid, int block, Args&&... args) {
+        cudaLaunchConfig_t cfg{};
+        cfg.gridDim = dim3(unsigned(grid));
+        cfg.blockDim = dim3(unsigned(block));
+        cfg.stream = m_stream;
+        cudaLaunchAttribute at[1];
+        at[0].id = cudaLaunchAttributeProgrammaticStreamSerialization;
+        at[0].val.programmaticStreamSerializationAllowed = 1;
+        cfg.attrs = at;
+        cfg.numAttrs = m_overlap ? 1 : 0;
+        TREPHINE_CUDA(cudaLaunchKernelEx(&cfg, kernel, std::forward<Args>(args)...));
     }
     void launchSteps(int n, const StepCoefficients& c) {
         const DeviceView d = view();
@@ -656,12 +794,12 @@ class CudaBackend final : public FemBackend {
 
     const TledModel* m_model = nullptr;
     FemOptions m_opt;
+    bool m_overlap = false; ///< step kernels launched with programmatic dependent launch
     cudaStream_t m_stream{};
     std::map<std::tuple<int, float, float>, cudaGraphExec_t> m_graphs;
     DeviceBuffer<glm::ivec4> m_tets;
-    DeviceBuffer<glm::mat3> m_DmInv;
-    DeviceBuffer<float> m_volume, m_mass;
-    DeviceBuffer<Lame> m_lame;
+    DeviceBuffer<float4> m_element; ///< loadElement's layout
+    DeviceBuffer<float> m_mass;
     DeviceBuffer<std::int32_t> m_incOffset, m_incidence, m_ellSlot, m_slicedSlot, m_sliceOffset, m_sliceWidth;
     DeviceBuffer<unsigned> m_flags;
     DeviceBuffer<glm::dvec3> m_targets, m_u, m_aux;
@@ -684,10 +822,16 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<unsigned long long> m_cReqKey, m_cNearKey;
     DeviceBuffer<ContactCounters> m_cCounters;
     ContactTool* m_tool = nullptr;
-    ContactTool* m_hostTool = nullptr;
-    bool m_haveContact = false, m_resultQueued = false;
+    ContactTool* m_hostTool = nullptr; ///< two slots (pinned)
+    DeviceSums* m_hostResult = nullptr; ///< two slots (pinned): each batch's read-back
+    cudaEvent_t m_slotDone[2] = {nullptr, nullptr};
+    bool m_slotUsed[2] = {false, false};
+    int m_slot = 0;
+    int m_readSlot[2] = {-1, -1}; ///< the slots of the last read-back and of the one before
+    long long m_readCount[2] = {0, 0}, m_readBacks = 0, m_resultOf = -1; ///< which read-back m_result holds
+    bool m_haveContact = false;
     ContactResult m_result;
-    std::map<std::tuple<bool, int, float, float, bool>, cudaGraphExec_t> m_contactGraphs;
+    std::map<std::tuple<bool, int, float, float, bool, int>, cudaGraphExec_t> m_contactGraphs;
 };
 
 } // namespace

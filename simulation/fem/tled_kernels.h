@@ -267,22 +267,33 @@ TREPHINE_HD void atomicAddTo(float* p, float v) {
 #endif
 }
 
+/// Ell / SlicedEll: the slot of each of element e's corners (the array holds them e·4 + k).
+template <int A> TREPHINE_HD const int* cornerSlots(const AssemblyView& v, int e) {
+    return (A == int(Assembly::Ell) ? v.ellSlot : v.slicedSlot) + 4 * e;
+}
+
+/// Ell / SlicedEll: an element's four forces into their slots.
+TREPHINE_HD void storeCornerForces(glm::vec3* matrix, const int (&slot)[4], const ElementForces& f) {
+    for (int k = 0; k < 4; ++k) matrix[slot[k]] = f.f[k];
+}
+
 /// The element phase's scatter: element e's four nodal forces into assembly A's storage.
 template <int A>
 TREPHINE_HD void scatterElementForces(const AssemblyView& v, int e, const glm::ivec4& t, const ElementForces& f) {
-    for (int k = 0; k < 4; ++k) {
-        const int c = e * 4 + k;
-        if constexpr (A == int(Assembly::Atomic)) {
-            glm::vec3* dst = &v.nodeForce[t[k]];
-            atomicAddTo(&dst->x, f.f[k].x);
-            atomicAddTo(&dst->y, f.f[k].y);
-            atomicAddTo(&dst->z, f.f[k].z);
-        } else if constexpr (A == int(Assembly::Gather)) {
-            v.elemForce[c] = f.f[k];
-        } else if constexpr (A == int(Assembly::Ell)) {
-            v.matrix[v.ellSlot[c]] = f.f[k];
-        } else {
-            v.matrix[v.slicedSlot[c]] = f.f[k];
+    if constexpr (A == int(Assembly::Ell) || A == int(Assembly::SlicedEll)) {
+        const int* s = cornerSlots<A>(v, e);
+        const int slot[4] = {s[0], s[1], s[2], s[3]};
+        storeCornerForces(v.matrix, slot, f);
+    } else {
+        for (int k = 0; k < 4; ++k) {
+            if constexpr (A == int(Assembly::Atomic)) {
+                glm::vec3* dst = &v.nodeForce[t[k]];
+                atomicAddTo(&dst->x, f.f[k].x);
+                atomicAddTo(&dst->y, f.f[k].y);
+                atomicAddTo(&dst->z, f.f[k].z);
+            } else {
+                v.elemForce[e * 4 + k] = f.f[k];
+            }
         }
     }
 }
@@ -300,6 +311,10 @@ template <int A> TREPHINE_HD glm::vec3 gatherNodeForce(const AssemblyView& v, in
         for (int k = 0; k < v.ellWidth; ++k) f += v.matrix[k * v.N + n];
     } else {
         const int sl = n >> 5, base = v.sliceOffset[sl] + (n & 31), w = v.sliceWidth[sl];
+        // Eight loads in flight at a time (a slice is ~20-30 wide); the sum's order is unchanged.
+#if defined(__CUDA_ARCH__)
+#pragma unroll 8
+#endif
         for (int k = 0; k < w; ++k) f += v.matrix[base + k * 32];
     }
     return f;

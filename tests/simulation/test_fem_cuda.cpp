@@ -185,3 +185,45 @@ TEST(TledCuda, DeviceGuardsReadBackAndSparseBoundaryAreTheCpuBackends) {
     for (std::size_t n = 0; n < N; ++n) diff = std::max(diff, glm::length(sc.u[n] - sg.u[n]));
     EXPECT_LT(diff, 1e-9) << "m";
 }
+
+TEST(TledCuda, OverlappedStepLaunchesChangeNoBitOfTheState) {
+    // Programmatic dependent launch only moves when each step kernel starts; every deterministic
+    // assembly must give the very same doubles with it as without, over guarded batches with a
+    // moving prescribed boundary (the kernels that read what the one before wrote are all there).
+    if (!cudaBackendAvailable())
+        GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none (CI machines have none): it compares the CUDA backend "
+                        "with itself, launches overlapped and not. Run it on the GPU machine (ctest -L gpu)";
+    const TetMesh mesh = makeBoxMesh(16, 12, 10, glm::vec3(80, 60, 50));
+    for (Assembly a : {Assembly::Gather, Assembly::Ell, Assembly::SlicedEll}) {
+        std::vector<glm::dvec3> u[2];
+        for (int overlap = 0; overlap < 2; ++overlap) {
+            FemOptions o;
+            o.assembly = a;
+            o.dampingAlpha = 20;
+            o.guardIntervalS = 0.01;
+            o.overlapLaunches = overlap == 1;
+            TledSolver s(mesh, {Tissue{}}, o, makeCudaBackend());
+            std::vector<int> fixed, pushed;
+            for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+                if (mesh.positions[i].z < 1e-3f) fixed.push_back(int(i));
+                if (mesh.positions[i].z > 49.99f && mesh.positions[i].x > 30 && mesh.positions[i].x < 50) pushed.push_back(int(i));
+            }
+            s.fixNodes(fixed);
+            for (int b = 0; b < 40; ++b) {
+                for (int n : pushed) s.prescribe(n, mesh.positions[std::size_t(n)] + glm::vec3(0, 0, -0.1f * float(b)));
+                ASSERT_TRUE(s.advance(1e-3)) << s.status();
+            }
+            s.backend().getDisplacements(u[overlap]);
+        }
+        ASSERT_EQ(u[0].size(), u[1].size());
+        double maxU = 0;
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < u[0].size(); ++i) {
+            maxU = std::max(maxU, glm::length(u[0][i]));
+            if (u[0][i] != u[1][i]) ++differ;
+        }
+        std::printf("%-10s: %zu of %zu nodes differ; largest |u| %.4f mm\n", toString(a), differ, u[0].size(), maxU * 1e3);
+        EXPECT_GT(maxU * 1e3, 1.0) << "the push moves the tissue";
+        EXPECT_EQ(differ, 0u) << toString(a);
+    }
+}
