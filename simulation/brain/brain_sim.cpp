@@ -108,6 +108,7 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     if (!backend && params.preferGpu) backend = fem::makeCudaBackend();
     const bool gpu = backend && std::string(backend->name()) != "cpu";
     o.assembly = gpu ? fem::Assembly::SlicedEll : fem::Assembly::Gather; // the fastest of each (bench/results/fem_h100.txt)
+    o.contactResultOneBatchLate = gpu && params.forceOneBatchLate;
     m_solver = std::make_unique<fem::TledSolver>(m_region.mesh, std::vector<fem::Tissue>{params.tissue}, o, std::move(backend));
     m_solver->fixNodes(m_region.fixed);
     const std::size_t N = m_region.mesh.vertexCount();

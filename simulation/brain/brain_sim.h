@@ -61,6 +61,10 @@ struct BrainParams {
     /// simulated seconds instead of every batch (fem::FemOptions::guardIntervalS; 0: every batch).
     double guardIntervalS = 0.01;
     int threads = 0;              ///< CPU backend's threads (0: all cores)
+    /// On a GPU: advance() hands back the read-back (force, held nodes, largest displacement) of
+    /// the batch before, so the host prepares the next batch while this one runs; the force is
+    /// one batch (batchS) older. A guarded batch's read-back is its own. The CPU ignores it.
+    bool forceOneBatchLate = true;
 };
 
 /// The part of the brain that can move.

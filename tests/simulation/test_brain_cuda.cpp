@@ -23,6 +23,7 @@ BrainParams gpuParams(double radius) {
     p.preferGpu = true;
     p.regionRadiusMm = radius;
     p.baseFraction = 0.02;
+    p.forceOneBatchLate = false; // each batch's own read-back, compared batch by batch
     return p;
 }
 
@@ -101,4 +102,53 @@ TEST(BrainCuda, ANanPlantedOnTheDeviceBetweenGuardsIsRolledBack) {
     const int node = test::slabInteriorNode(s);
     ASSERT_GE(node, 0);
     test::expectRecovered(test::plantNanAndRecover(s, {glm::dvec3(30, 30, 32), 4.0, true}, node), s);
+}
+
+TEST(BrainCuda, TheForceHandedBackOneBatchLateIsTheBatchBeforesOwn) {
+    // The session's GPU brain hands back the batch before's read-back (the host queues the next
+    // batch meanwhile): batch k's force must be batch k-1's own, exactly, except at a guarded
+    // batch, whose read-back is its own; the physics is the same either way.
+    if (!fem::cudaBackendAvailable())
+        GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): the late read-back is the CUDA backend's pinned double "
+                        "buffer; the CPU backend's keeps the batch before too and is checked by "
+                        "TledContact.AReadBackOneBatchLate… here";
+    BrainParams late = gpuParams(0.0);
+    late.forceOneBatchLate = true;
+    BrainSimulator own(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0)), lagged(slab(), glm::dvec3(30, 30, 30), late);
+    glm::dvec3 previous(0.0);
+    int previousHeld = 0, asBefore = 0, asOwn = 0, batches = 0;
+    double maxForce = 0;
+    for (const ToolSphere& t : test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)) {
+        own.setTool(t);
+        lagged.setTool(t);
+        const bool between = lagged.solver().betweenGuards(1e-3);
+        ASSERT_TRUE(own.advance(1e-3)) << own.failure();
+        ASSERT_TRUE(lagged.advance(1e-3)) << lagged.failure();
+        const glm::dvec3 f = lagged.status().force;
+        const double tol = 1e-12 + 1e-9 * glm::length(own.status().force); // the reaction's atomic sums
+        if (between) {
+            EXPECT_TRUE(batches > 0 && glm::length(f - previous) <= tol && lagged.status().heldNodes == previousHeld)
+                << "batch " << batches << ": not the batch before's";
+            ++asBefore;
+        } else {
+            EXPECT_TRUE(glm::length(f - own.status().force) <= tol && lagged.status().heldNodes == own.status().heldNodes)
+                << "batch " << batches << ": a guarded batch, not its own";
+            ++asOwn;
+        }
+        maxForce = std::max(maxForce, glm::length(own.status().force));
+        previous = own.status().force;
+        previousHeld = own.status().heldNodes;
+        ++batches;
+    }
+    std::vector<glm::vec3> a, b;
+    own.positions(a);
+    lagged.positions(b);
+    double maxDiff = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) maxDiff = std::max(maxDiff, double(glm::length(a[i] - b[i])));
+    std::printf("late read-back: %d of %d batches one late, %d their own (guarded); positions %.3e mm apart; force up to %.3f N\n",
+                asBefore, batches, asOwn, maxDiff, maxForce);
+    EXPECT_GT(maxForce, 0.05);
+    EXPECT_GE(asBefore, batches / 3) << "many batches fall between guards";
+    EXPECT_GE(asOwn, 1) << "some are guarded";
+    EXPECT_LE(maxDiff, 1e-9) << "the read-back does not touch the physics";
 }

@@ -433,6 +433,60 @@ TEST(BrainContact, TheBackendsContactIsTheHostContactOverAScriptedPush) {
     test::expectAgreement(test::compareWithReference(s, test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)), "slab, onto a vertex");
 }
 
+TEST(BrainContact, AReadBackOneBatchLateIsTheBatchBeforesOwn) {
+    // fem::FemOptions::contactResultOneBatchLate (the GPU session's choice: the host queues the
+    // next batch while one runs) on the CPU backend, the solver's logic alone: between guards a
+    // batch hands back the batch before's read-back exactly, a guarded batch its own, and the
+    // physics is the same as with each batch's own read-back.
+    BrainSimulator s(slab(), glm::dvec3(30, 30, 30), cpuParams(0.0));
+    const BrainParams bp = s.params();
+    fem::FemOptions o;
+    o.stress.model = fem::MaterialModel::NeoHookean;
+    o.dampingAlpha = bp.dampingAlpha;
+    o.massScaledStep = float(bp.massScaledStepS);
+    o.dynamicMassScaling = true;
+    o.guardIntervalS = bp.guardIntervalS;
+    o.threads = 1;
+    fem::FemOptions late = o;
+    late.contactResultOneBatchLate = true;
+    fem::TledSolver own(s.region().mesh, {bp.tissue}, o, fem::makeCpuBackend()), lagged(s.region().mesh, {bp.tissue}, late, fem::makeCpuBackend());
+    for (fem::TledSolver* x : {&own, &lagged}) {
+        x->fixNodes(s.region().fixed);
+        x->setContactSurface(s.contactSurface());
+    }
+    fem::ContactResult previous;
+    int batches = 0, asBefore = 0, asOwn = 0;
+    double maxForce = 0;
+    for (const ToolSphere& t : test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)) {
+        fem::ContactTool tool;
+        tool.centre = t.centre;
+        tool.radius = t.radius;
+        tool.present = t.present ? 1 : 0;
+        tool.releaseMm = bp.releaseMm;
+        tool.maxMoveMm = bp.maxNodeSpeedMmPerS * bp.batchS;
+        fem::ContactResult a, b;
+        const bool between = lagged.betweenGuards(1e-3);
+        ASSERT_TRUE(own.advanceWithContact(1e-3, tool, a)) << own.status();
+        ASSERT_TRUE(lagged.advanceWithContact(1e-3, tool, b)) << lagged.status();
+        if (between) {
+            EXPECT_TRUE(b.force == previous.force && b.heldNodes == previous.heldNodes) << "batch " << batches << ": not the batch before's";
+            ++asBefore;
+        } else {
+            EXPECT_TRUE(b.force == a.force && b.heldNodes == a.heldNodes) << "batch " << batches << ": a guarded batch, not its own";
+            ++asOwn;
+        }
+        maxForce = std::max(maxForce, glm::length(a.force));
+        previous = a;
+        ++batches;
+    }
+    const auto da = own.displacementsMm(), db = lagged.displacementsMm();
+    EXPECT_EQ(da, db) << "the read-back does not touch the physics";
+    std::printf("late read-back: %d of %d batches one late, %d their own (guarded); force up to %.3f N\n", asBefore, batches, asOwn, maxForce);
+    EXPECT_GT(maxForce, 0.05);
+    EXPECT_GE(asBefore, batches / 3) << "many batches fall between guards";
+    EXPECT_GE(asOwn, 1) << "some are guarded";
+}
+
 TEST(BrainContact, ANanPlantedBetweenGuardsIsRolledBackAndNeverReachesTheHand) {
     // Between guards a batch reads back only the force; a NaN in the state (planted where the
     // backend keeps it) is found by the next guard (10 ms) and rolled back, and meanwhile the
