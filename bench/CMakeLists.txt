@@ -2,7 +2,7 @@
 # Benchmarks are programs: each prints a table and a final summary line.
 add_library(trephine_fem_bench STATIC fem_bench.cpp)
 target_include_directories(trephine_fem_bench PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(trephine_fem_bench PUBLIC trephine_fem)
+target_link_libraries(trephine_fem_bench PUBLIC trephine_fem trephine_integrated_bench) # --scene reads its brain
 trephine_warnings(trephine_fem_bench)
 
 add_executable(bench_fem bench_fem.cpp)

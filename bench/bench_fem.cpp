@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // bench_fem [--quick] [--no-cpu] [--no-gpu] [--validate] [--svg FILE] [--sizes N,N,...]
+//           [--scene DIR [--profile ASSEMBLY]] [--seconds S]
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
@@ -18,12 +19,16 @@ int main(int argc, char** argv) {
         else if (a == "--cantilever-study") o.cantileverStudy = true, o.sizes.clear(), o.agreement = false;
         else if (a == "--svg" && i + 1 < argc) o.svg = argv[++i];
         else if (a == "--cpu-max" && i + 1 < argc) o.cpuMaxTets = std::atoi(argv[++i]);
+        else if (a == "--scene" && i + 1 < argc) o.scene = argv[++i];
+        else if (a == "--profile" && i + 1 < argc) o.profileAssembly = argv[++i];
+        else if (a == "--seconds" && i + 1 < argc) o.seconds = std::atof(argv[++i]);
         else if (a == "--sizes" && i + 1 < argc) {
             o.sizes.clear();
             std::stringstream s(argv[++i]);
             for (std::string t; std::getline(s, t, ',');) o.sizes.push_back(std::atoi(t.c_str()));
         } else {
-            std::cerr << "usage: bench_fem [--quick] [--no-cpu] [--no-gpu] [--validate] [--svg FILE] [--sizes N,N,...] [--cpu-max N]\n";
+            std::cerr << "usage: bench_fem [--quick] [--no-cpu] [--no-gpu] [--validate] [--svg FILE] [--sizes N,N,...] [--cpu-max N]\n"
+                         "                 [--scene DIR [--profile ASSEMBLY]] [--seconds S]\n";
             return 2;
         }
     }

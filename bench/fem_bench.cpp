@@ -10,9 +10,11 @@
 #include <sstream>
 #include <thread>
 
+#include "bench/integrated_core.h"
 #include "simulation/common/atomic_file.h"
 #include "simulation/fem/tled.h"
 #include "simulation/fem/validation.h"
+#include "simulation/mesh/tet_mesh_order.h"
 
 namespace trephine::bench {
 using namespace trephine::fem;
@@ -53,9 +55,10 @@ void setUpScene(TledSolver& s, const TetMesh& m) {
     s.fixNodes(fixed);
 }
 
-Row measure(const TetMesh& mesh, Assembly a, bool gpu, double seconds) {
+Row measure(const TetMesh& mesh, Assembly a, bool gpu, double seconds, bool overlap = true) {
     FemOptions o;
     o.assembly = a;
+    o.overlapLaunches = overlap;
     o.dampingAlpha = 20;
     std::unique_ptr<FemBackend> be = gpu ? makeCudaBackend() : makeCpuBackend();
     TledSolver s(mesh, {Tissue{}}, o, std::move(be));
@@ -124,9 +127,53 @@ void writeSvg(const std::vector<Row>& rows, const std::string& path, const std::
     writeTextAtomically(path, s.str());
 }
 
+/// bench_fem --scene: the real brain's orders against a box of as many tets (FemBenchOptions::scene).
+int runSceneStudy(const FemBenchOptions& opt, std::ostream& out) {
+    if (!cudaBackendAvailable()) {
+        out << "scene study: no CUDA device here (" << cudaDeviceName() << "): nothing measured\n";
+        return 0;
+    }
+    const std::string device = cudaDeviceName();
+    const TetMesh brain = bench::loadBrainBenchScene(opt.scene).brain;
+    struct Variant {
+        std::string name;
+        TetMesh mesh;
+    };
+    std::vector<Variant> variants;
+    const bool profile = !opt.profileAssembly.empty();
+    if (!profile) variants.push_back({"brain, mesher's order", brain});
+    variants.push_back({"brain, renumbered (session)", reorderForLocality(brain)});
+    if (!profile) variants.push_back({"brain, Z-order alone", reorderForLocalityWindow(brain, nullptr, 0)});
+    variants.push_back({"box, as many tets", meshOfSize(int(brain.tetCount()))});
+    out << "TLED FEM on the scene's brain (" << opt.scene << "), CUDA on " << device << "\n";
+    out << std::left << std::setw(30) << "mesh" << std::setw(12) << "assembly" << std::setw(9) << "overlap" << std::right
+        << std::setw(9) << "tets" << std::setw(8) << "nodes" << std::setw(8) << "span" << std::setw(11) << "slots/c" << std::setw(11)
+        << "us/step" << "\n";
+    const double seconds = profile ? 0.002 : opt.seconds;
+    std::vector<Assembly> methods{Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll};
+    if (profile) methods = {assemblyFromString(opt.profileAssembly)};
+    for (const Variant& v : variants) {
+        const TledModel model = buildTledModel(v.mesh, {Tissue{}});
+        const double slotsPerCorner = double(model.slotCount(Assembly::SlicedEll)) / (4.0 * double(v.mesh.tetCount()));
+        std::vector<std::pair<Assembly, bool>> runs;
+        for (Assembly a : methods) runs.push_back({a, true});
+        if (!profile) runs.push_back({Assembly::SlicedEll, false});
+        for (const auto& [a, overlap] : runs) {
+            const Row r = measure(v.mesh, a, true, seconds, overlap);
+            out << std::left << std::setw(30) << v.name << std::setw(12) << r.method << std::setw(9) << (overlap ? "on" : "off")
+                << std::right << std::setw(9) << r.tets << std::setw(8) << r.nodes << std::setw(8) << std::setprecision(0)
+                << meanTetIndexSpan(v.mesh) << std::setw(11) << std::setprecision(2) << slotsPerCorner << std::setw(11) << r.usPerStep
+                << "\n";
+            out.flush();
+        }
+    }
+    return 0;
+}
+
 } // namespace
 
 int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
+    if (!opt.scene.empty()) return runSceneStudy(opt, out);
     int failures = 0;
     const bool haveGpu = opt.gpu && cudaBackendAvailable();
     const std::string device = haveGpu ? cudaDeviceName() : std::string("no GPU");

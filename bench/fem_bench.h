@@ -19,6 +19,14 @@ struct FemBenchOptions {
     bool validate = false;   ///< fine-mesh cantilever on the GPU (n = 16)
     bool cantileverStudy = false; ///< the cantilever's residual under both integrators and longer relaxation
     std::string svg;         ///< write a plot of ms/step vs tets here
+    /// An exported integrated scene (`trephine bench integrated --export DIR`): its brain in the
+    /// mesher's order, renumbered as the session does (reorderForLocality), in Z-order alone,
+    /// and a box of as many tets, each with every assembly on CUDA, and the sliced ELL with the
+    /// step kernels' overlapped launch off. Replaces the box sizes.
+    std::string scene;
+    /// With `scene`: only the renumbered brain and the box, this assembly, a few hundred steps
+    /// (a short run for a profiler).
+    std::string profileAssembly;
 };
 
 /// Prints the table and a final summary line; returns 0, or 1 when a check failed.

@@ -168,8 +168,8 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
     double autoRadius = o.femRadius;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
     out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
-        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | session us/step | kernel us/step | overhead | near-tool error mm | force N | guards (tightened, rolled back) |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | session us/step | kernel us/step | overhead | near-tool error mm (max, rms) | force N | added mass % (static, dynamic) | guards (tightened, rolled back) |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     double worstOverhead = 0, fullUsPerStep = 0, fullKernelUs = 0;
     std::vector<double> radii = o.radii;
     std::sort(radii.begin(), radii.end(), [](double a, double b) { return (a <= 0) != (b <= 0) ? a <= 0 : a < b; }); // whole first
@@ -177,15 +177,18 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
     double fullMsPerBatch = 0, guardedMs = 0;
     // Each region with the session's guards; the session's region also guarded every batch.
     // (radius, guard interval, the mesh in the file's order)
-    std::vector<std::tuple<double, double, bool>> rows;
+    // (radius, guard interval, the mesh in the file's order, each batch's read-back waited for)
+    std::vector<std::tuple<double, double, bool, bool>> rows;
     for (double r : radii) {
-        rows.emplace_back(r, o.guardS, false);
-        if (r <= 0) rows.emplace_back(r, o.guardS, true);
-        if (std::abs(r - o.femRadius) < 1e-9 && o.guardS > 0) rows.emplace_back(r, 0.0, false);
+        rows.emplace_back(r, o.guardS, false, false);
+        if (r <= 0) rows.emplace_back(r, o.guardS, true, false);
+        if (r <= 0 && o.gpu) rows.emplace_back(r, o.guardS, false, true);
+        if (std::abs(r - o.femRadius) < 1e-9 && o.guardS > 0) rows.emplace_back(r, 0.0, false, false);
     }
-    for (const auto& [r, guard, fileOrder] : rows) {
+    for (const auto& [r, guard, fileOrder, waitEach] : rows) {
         brainsim::BrainParams bp = params(o, r);
         bp.guardIntervalS = guard;
+        if (waitEach) bp.forceOneBatchLate = false;
         brainsim::BrainSimulator sim(fileOrder ? sceneIn.brain : scene.brain, scene.surface, bp);
         const auto t0 = clock_t_::now();
         const int batches = 1000;
@@ -201,22 +204,31 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         const double wall = since(t0);
         std::vector<glm::vec3> pos;
         sim.positions(pos);
-        double err = 0;
+        double err = 0, sq = 0;
+        int near = 0;
+        auto compare = [&] { // the nodes within 10 mm of the surface point under the tool
+            for (std::size_t v = 0; v < pos.size(); ++v)
+                if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0) {
+                    const double d = double(glm::length(pos[v] - reference[v]));
+                    err = std::max(err, d);
+                    sq += d * d;
+                    ++near;
+                }
+        };
         if (fileOrder) {
             // Back in the renumbered order to compare with the reference.
             std::vector<glm::vec3> p2(pos.size());
             for (std::size_t k = 0; k < oldOfNew.size(); ++k) p2[k] = pos[std::size_t(oldOfNew[k])];
             pos.swap(p2);
-            for (std::size_t v = 0; v < pos.size(); ++v)
-                if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
-                    err = std::max(err, double(glm::length(pos[v] - reference[v])));
-        } else if (r <= 0 && guard == o.guardS) reference = pos;
-        else if (!reference.empty())
-            for (std::size_t v = 0; v < pos.size(); ++v)
-                if (glm::length(glm::dvec3(scene.brain.positions[v]) - scene.surface) < 10.0)
-                    err = std::max(err, double(glm::length(pos[v] - reference[v])));
+            compare();
+        } else if (r <= 0 && guard == o.guardS && !waitEach) reference = pos;
+        else if (!reference.empty()) compare();
+        const double rms = near > 0 ? std::sqrt(sq / near) : 0.0;
+        char massCol[64];
+        std::snprintf(massCol, sizeof massCol, "%.2f, %.2f", 100.0 * sim.solver().model().addedMassFraction,
+                      100.0 * sim.solver().dynamicAddedMassFraction());
         const double msPerBatch = 1e3 * wall / batches;
-        if (r <= 0 && !fileOrder && guard == o.guardS) fullMsPerBatch = msPerBatch;
+        if (r <= 0 && !fileOrder && !waitEach && guard == o.guardS) fullMsPerBatch = msPerBatch;
         const double sessionUs = 1e6 * wall / std::max(1.0, double(sim.status().steps));
         // The bare kernels on the same state: steps and nothing else (no contact, guards or
         // read-back), what the session's batch would cost if the host around it were free.
@@ -228,29 +240,34 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         be.synchronize();
         const double kernelUs = 1e6 * since(k0) / kernelSteps;
         const double overhead = sessionUs / std::max(kernelUs, 1e-9);
-        if (guard == o.guardS && !fileOrder) worstOverhead = std::max(worstOverhead, overhead);
-        if (r <= 0 && !fileOrder && guard == o.guardS) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
+        if (guard == o.guardS && !fileOrder && !waitEach) worstOverhead = std::max(worstOverhead, overhead);
+        if (r <= 0 && !fileOrder && !waitEach && guard == o.guardS) fullUsPerStep = sessionUs, fullKernelUs = kernelUs;
         if (fileOrder) {
             char row[500];
-            std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f | %.3f | %lld (%d, %d) |\n",
+            std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f, %.5f | %.3f | %s | %lld (%d, %d) |\n",
                           sim.dynamicElements(), sim.solver().backendName(), sim.timeStep() * 1e3, double(sim.status().steps) / wall,
-                          1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead, err, glm::length(sim.status().force),
+                          1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead, err, rms, glm::length(sim.status().force), massCol,
                           sim.solver().guards(), sim.solver().guardTightenings(), sim.solver().guardRollbacks());
             out << row << "|  | (renumbering: " << std::setprecision(2) << msPerBatch / std::max(fullMsPerBatch, 1e-9) << "x faster a batch, "
                 << kernelUs / std::max(fullKernelUs, 1e-9) << "x the kernels) |||||||\n" << std::setprecision(3);
             continue;
         }
         char row[500];
-        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f | %lld (%d, %d) |\n",
-                      ((r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm") + (guard != o.guardS ? ", guarded every batch" : "")).c_str(),
+        char errCol[64];
+        std::snprintf(errCol, sizeof errCol, "%.3f, %.3f", err, rms);
+        std::snprintf(row, sizeof row, "| %s | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %s | %.3f | %s | %lld (%d, %d) |\n",
+                      ((r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm") + (guard != o.guardS ? ", guarded every batch" : "") +
+                       (waitEach ? ", each batch's read-back waited for" : "")).c_str(),
                       sim.dynamicElements(), sim.solver().backendName(),
                       sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead,
-                      r <= 0 ? "(reference)" : (std::to_string(err).substr(0, 5)).c_str(), glm::length(sim.status().force),
+                      r <= 0 && !waitEach ? "(reference)" : errCol, glm::length(sim.status().force), massCol,
                       sim.solver().guards(), sim.solver().guardTightenings(), sim.solver().guardRollbacks());
         out << row;
         if (guard != o.guardS && guardedMs > 0)
             out << "|  | (guards every " << o.guardS * 1e3 << " ms: " << std::setprecision(2) << msPerBatch / guardedMs << "x faster than every batch) |||||||\n" << std::setprecision(3);
         if (r > 0 && std::abs(r - o.femRadius) < 1e-9 && guard == o.guardS) guardedMs = msPerBatch;
+        if (waitEach && fullMsPerBatch > 0)
+            out << "|  | (the read-back one batch late: " << std::setprecision(2) << msPerBatch / fullMsPerBatch << "x faster a batch) |||||||\n" << std::setprecision(3);
         if (r > 0 && fullMsPerBatch > 0 && guard == o.guardS) out << "|  | (" << std::setprecision(1) << fullMsPerBatch / msPerBatch << "x faster than the whole brain) |||||||\n" << std::setprecision(3);
     }
     out << "# whole brain: " << std::setprecision(2) << fullUsPerStep << " us per step inside the session against " << fullKernelUs

@@ -45,6 +45,22 @@ for ph in "$@"; do
     study) tmo /tmp/b/bench/bench_tetray --svg "$OUT/study.svg" --csv "$OUT/study.csv" > "$OUT/study.txt" 2>&1; log "study rc=$?"; tail -3 "$OUT/study.txt" | tee -a "$OUT/log.txt";;
     crossover) S=""; [ -d "$G/scene" ] && S="--scene $G/scene"
       tmo /tmp/b/bench/bench_tetray --crossover --crossover-volumes 181,256,512 $S --csv "$OUT/crossover.csv" > "$OUT/crossover.txt" 2>&1; log "crossover rc=$?"; tail -3 "$OUT/crossover.txt" | tee -a "$OUT/log.txt";;
+    femstudy) for sc in "$G"/scene "$G"/scene?*; do [ -f "$sc/brain.bin" ] && tmo /tmp/b/bench/bench_fem --scene "$sc" --seconds ${FSECONDS:-0.3}; done > "$OUT/femstudy.txt" 2>&1
+      log "femstudy rc=$?"; cat "$OUT/femstudy.txt" >> "$OUT/log.txt";;
+    ncu) # the step kernels of the renumbered brain and of a box of as many tets (sliced ELL), counters and stall reasons
+      M=gpu__time_duration.sum,launch__registers_per_thread,sm__warps_active.avg.pct_of_peak_sustained_active,smsp__inst_executed.sum
+      M=$M,l1tex__t_requests_pipe_lsu_mem_global_op_ld.sum,l1tex__t_sectors_pipe_lsu_mem_global_op_ld.sum,l1tex__t_requests_pipe_lsu_mem_global_op_st.sum
+      M=$M,l1tex__t_sectors_pipe_lsu_mem_global_op_st.sum,l1tex__t_sector_hit_rate.pct,lts__t_sectors_op_read.sum,lts__t_sectors_op_write.sum,lts__t_sector_hit_rate.pct,dram__bytes_read.sum,dram__bytes_write.sum
+      for sk in ${NCU_SKIP:-120 380}; do tmo ncu --clock-control none -k regex:"elementKernel|nodeKernel" --launch-skip $sk --launch-count 2 --csv --metrics $M \
+        /tmp/b/bench/bench_fem --scene "${SCENE:-$G/scene}" --profile ${NCU_ASM:-sliced-ell}; done > "$OUT/ncu.csv" 2>&1; log "ncu metrics rc=$?"
+      for sk in ${NCU_SKIP:-120 380}; do tmo ncu --clock-control none -k regex:"elementKernel|nodeKernel" --launch-skip $sk --launch-count 2 \
+        --section SpeedOfLight --section MemoryWorkloadAnalysis --section WarpStateStats --section Occupancy --section SchedulerStats \
+        /tmp/b/bench/bench_fem --scene "${SCENE:-$G/scene}" --profile ${NCU_ASM:-sliced-ell}; done > "$OUT/ncu.txt" 2>&1; log "ncu sections rc=$?"
+      grep -E "elementKernel|nodeKernel|Duration|Registers|Achieved Occupancy|Warp Cycles Per Issued|L1/TEX Hit|L2 Hit|Mem Busy|Stall" "$OUT/ncu.txt" | head -60 >> "$OUT/log.txt";;
+    ncubatch) # how long each kernel of a whole-brain contact batch takes (the integrated bench's first FEM row, mid-push)
+      CAP=${CAP:-150} tmo ncu --clock-control none -k regex:"contact|elementKernel|nodeKernel" --launch-skip ${NCU_BSKIP:-4000} --launch-count 39 --csv \
+        --metrics gpu__time_duration.sum,launch__grid_size,launch__block_size /tmp/b/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds 0.2 > "$OUT/ncu_batch.txt" 2>&1
+      log "ncubatch rc=$?"; grep -E "contact|elementKernel|nodeKernel" "$OUT/ncu_batch.txt" | grep duration | awk -F'","' '{print $5, $(NF)}' | head -40 >> "$OUT/log.txt";;
     fem) tmo /tmp/b/bench/bench_fem --quick > "$OUT/fem.txt" 2>&1; log "fem rc=$?"; tail -3 "$OUT/fem.txt" | tee -a "$OUT/log.txt";;
     integrated) for t in ${ITREES:-b:new bo:tree-3226256 bp:tree-3e9f849}; do d=${t%%:*}; n=${t#*:}; echo "== $n"
         if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && [ "${IAUTO:-1}" = 1 ] && A="--auto-region"; A="$A ${IARGS:-}"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi
