@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The integrated simulator's core benchmark on a machine without VTK (the GPU machine):
-//   bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS] [--auto-region]
+//   bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS] [--settle S] [--auto-region]
 // SCENE_DIR comes from 'trephine bench integrated --export SCENE_DIR'.
 #include <cstdio>
 #include <cstdlib>
@@ -15,7 +15,7 @@
 int main(int argc, char** argv) {
     try {
         if (argc < 2) {
-            std::fprintf(stderr, "usage: bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS] [--auto-region]\n");
+            std::fprintf(stderr, "usage: bench_integrated_core SCENE_DIR [--cpu] [--seconds S] [--radius MM] [--batch-ms MS] [--guard-ms MS] [--settle S] [--auto-region]\n");
             return 2;
         }
         trephine::bench::IntegratedCoreOptions o;
@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
             else if (a == "--radius" && i + 1 < argc) o.femRadius = std::atof(argv[++i]);
             else if (a == "--batch-ms" && i + 1 < argc) o.batchS = 1e-3 * std::atof(argv[++i]);
             else if (a == "--guard-ms" && i + 1 < argc) o.guardS = 1e-3 * std::atof(argv[++i]);
+            else if (a == "--settle" && i + 1 < argc) o.settleS = std::atof(argv[++i]);
             else throw std::runtime_error("unknown argument " + a);
         }
         const auto scene = trephine::bench::loadBrainBenchScene(argv[1]);

@@ -167,7 +167,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         << " in the file's order, " << meanTetIndexSpan(scene.brain) << " after\n" << std::setprecision(3);
     double autoRadius = o.femRadius;
     // ---- FEM alone: the same push on regions of growing radius, against the whole brain.
-    out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said\n"
+    out << "\n## FEM alone: a 3 mm tool pushed 6 mm into the brain over 0.6 s, held 0.4 s (1 s simulated, as fast as it runs); solver guards every " << o.guardS * 1e3 << " ms unless said; errors and force after a further " << o.settleS << " s held (untimed)\n"
         << "| region | dynamic tets | backend | time step ms | FEM steps/s | x real time | ms per 1 ms batch | session us/step | kernel us/step | overhead | near-tool error mm (max, rms) | force N | added mass % (static, dynamic) | guards (tightened, rolled back) |\n"
         << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     double worstOverhead = 0, fullUsPerStep = 0, fullKernelUs = 0;
@@ -202,6 +202,8 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         }
         if (auto* fb = &sim.solver().backend()) fb->synchronize();
         const double wall = since(t0);
+        const long long timedSteps = sim.status().steps;
+        for (int k = 0; k < int(std::lround(o.settleS / 1e-3)) && sim.status().ok; ++k) sim.advance(1e-3); // held, untimed
         std::vector<glm::vec3> pos;
         sim.positions(pos);
         double err = 0, sq = 0;
@@ -229,7 +231,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
                       100.0 * sim.solver().dynamicAddedMassFraction());
         const double msPerBatch = 1e3 * wall / batches;
         if (r <= 0 && !fileOrder && !waitEach && guard == o.guardS) fullMsPerBatch = msPerBatch;
-        const double sessionUs = 1e6 * wall / std::max(1.0, double(sim.status().steps));
+        const double sessionUs = 1e6 * wall / std::max(1.0, double(timedSteps));
         // The bare kernels on the same state: steps and nothing else (no contact, guards or
         // read-back), what the session's batch would cost if the host around it were free.
         fem::FemBackend& be = sim.solver().backend();
@@ -245,7 +247,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
         if (fileOrder) {
             char row[500];
             std::snprintf(row, sizeof row, "| whole brain, the mesh file's order | %d | %s | %.3f | %.0f | %.2f | %.3f | %.2f | %.2f | %.2fx | %.5f, %.5f | %.3f | %s | %lld (%d, %d) |\n",
-                          sim.dynamicElements(), sim.solver().backendName(), sim.timeStep() * 1e3, double(sim.status().steps) / wall,
+                          sim.dynamicElements(), sim.solver().backendName(), sim.timeStep() * 1e3, double(timedSteps) / wall,
                           1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead, err, rms, glm::length(sim.status().force), massCol,
                           sim.solver().guards(), sim.solver().guardTightenings(), sim.solver().guardRollbacks());
             out << row << "|  | (renumbering: " << std::setprecision(2) << msPerBatch / std::max(fullMsPerBatch, 1e-9) << "x faster a batch, "
@@ -259,7 +261,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
                       ((r <= 0 ? std::string("whole brain") : std::to_string(int(r)) + " mm") + (guard != o.guardS ? ", guarded every batch" : "") +
                        (waitEach ? ", each batch's read-back waited for" : "")).c_str(),
                       sim.dynamicElements(), sim.solver().backendName(),
-                      sim.timeStep() * 1e3, double(sim.status().steps) / wall, 1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead,
+                      sim.timeStep() * 1e3, double(timedSteps) / wall, 1e-3 * batches / wall, msPerBatch, sessionUs, kernelUs, overhead,
                       r <= 0 && !waitEach ? "(reference)" : errCol, glm::length(sim.status().force), massCol,
                       sim.solver().guards(), sim.solver().guardTightenings(), sim.solver().guardRollbacks());
         out << row;

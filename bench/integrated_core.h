@@ -48,6 +48,10 @@ struct IntegratedCoreOptions {
     /// The session rows on the region a live session measures and chooses (brainsim::chooseRegion)
     /// instead of femRadius; the choice's table is printed either way.
     bool autoRegion = false;
+    /// FEM alone: after the timed second, the tool held this much longer (untimed) before the
+    /// regions' errors and forces are taken against the whole brain's: their truncation error
+    /// settled, not how far each has come to rest (a region is stiffer and settles sooner).
+    double settleS = 1.0;
     double guardS = brainsim::BrainParams{}.guardIntervalS; ///< the solver's guards (fem::FemOptions::guardIntervalS); the FEM table adds a row guarded every batch
 };
 
