@@ -51,8 +51,8 @@ for ph in "$@"; do
       M=gpu__time_duration.sum,launch__registers_per_thread,sm__warps_active.avg.pct_of_peak_sustained_active,smsp__inst_executed.sum
       M=$M,l1tex__t_requests_pipe_lsu_mem_global_op_ld.sum,l1tex__t_sectors_pipe_lsu_mem_global_op_ld.sum,l1tex__t_requests_pipe_lsu_mem_global_op_st.sum
       M=$M,l1tex__t_sectors_pipe_lsu_mem_global_op_st.sum,l1tex__t_sector_hit_rate.pct,lts__t_sectors_op_read.sum,lts__t_sectors_op_write.sum,lts__t_sector_hit_rate.pct,dram__bytes_read.sum,dram__bytes_write.sum
-      for sk in ${NCU_SKIP:-120 380}; do tmo ncu --clock-control none -k regex:"elementKernel|nodeKernel" --launch-skip $sk --launch-count 2 --csv --metrics $M \
-        /tmp/b/bench/bench_fem --scene "${SCENE:-$G/scene}" --profile ${NCU_ASM:-sliced-ell}; done > "$OUT/ncu.csv" 2>&1; log "ncu metrics rc=$?"
+      [ "${NCU_METRICS:-0}" = 1 ] && { for sk in ${NCU_SKIP:-120 380}; do tmo ncu --clock-control none -k regex:"elementKernel|nodeKernel" --launch-skip $sk --launch-count 2 --csv --metrics $M \
+        /tmp/b/bench/bench_fem --scene "${SCENE:-$G/scene}" --profile ${NCU_ASM:-sliced-ell}; done > "$OUT/ncu.csv" 2>&1; log "ncu metrics rc=$?"; }
       for sk in ${NCU_SKIP:-120 380}; do tmo ncu --clock-control none -k regex:"elementKernel|nodeKernel" --launch-skip $sk --launch-count 2 \
         --section SpeedOfLight --section MemoryWorkloadAnalysis --section WarpStateStats --section Occupancy --section SchedulerStats \
         /tmp/b/bench/bench_fem --scene "${SCENE:-$G/scene}" --profile ${NCU_ASM:-sliced-ell}; done > "$OUT/ncu.txt" 2>&1; log "ncu sections rc=$?"

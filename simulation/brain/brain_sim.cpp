@@ -137,16 +137,21 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
 
 BrainSimulator::~BrainSimulator() = default;
 
+fem::ContactTool contactToolFor(const ToolSphere& t, const BrainParams& p) {
+    fem::ContactTool tool;
+    tool.centre = t.centre;
+    tool.radius = t.radius;
+    tool.present = t.present ? 1 : 0;
+    tool.releaseMm = p.releaseMm;
+    tool.maxMoveMm = p.maxNodeSpeedMmPerS * p.batchS;
+    return tool;
+}
+
 bool BrainSimulator::advance(double seconds) {
     if (!m_status.ok) return false;
     // One batch where the state lives: the tool's contact, the FEM, and the read-back (the force
     // on the held nodes, the largest displacement, the held count). A GPU: one graph launch.
-    fem::ContactTool tool;
-    tool.centre = m_tool.centre;
-    tool.radius = m_tool.radius;
-    tool.present = m_tool.present ? 1 : 0;
-    tool.releaseMm = m_p.releaseMm;
-    tool.maxMoveMm = m_p.maxNodeSpeedMmPerS * m_p.batchS;
+    const fem::ContactTool tool = contactToolFor(m_tool, m_p);
     fem::ContactResult r;
     if (!m_solver->advanceWithContact(seconds, tool, r)) {
         m_status.ok = false;

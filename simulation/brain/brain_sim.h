@@ -99,6 +99,9 @@ struct BrainStatus {
     bool ok = true;                ///< false: the FEM failed (BrainSimulator::failure() says why); force is zero
 };
 
+/// The FEM's contact settings for one batch of `p.batchS` with the tool at `t`.
+fem::ContactTool contactToolFor(const ToolSphere& t, const BrainParams& p);
+
 /// The brain's FEM with tool contact, stepped by whoever owns it (one thread).
 class BrainSimulator {
   public:

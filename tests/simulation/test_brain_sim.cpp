@@ -458,12 +458,7 @@ TEST(BrainContact, AReadBackOneBatchLateIsTheBatchBeforesOwn) {
     int batches = 0, asBefore = 0, asOwn = 0;
     double maxForce = 0;
     for (const ToolSphere& t : test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)) {
-        fem::ContactTool tool;
-        tool.centre = t.centre;
-        tool.radius = t.radius;
-        tool.present = t.present ? 1 : 0;
-        tool.releaseMm = bp.releaseMm;
-        tool.maxMoveMm = bp.maxNodeSpeedMmPerS * bp.batchS;
+        const fem::ContactTool tool = contactToolFor(t, bp);
         fem::ContactResult a, b;
         const bool between = lagged.betweenGuards(1e-3);
         ASSERT_TRUE(own.advanceWithContact(1e-3, tool, a)) << own.status();
