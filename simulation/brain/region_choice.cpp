@@ -11,10 +11,12 @@
 namespace trephine::brainsim {
 
 const std::vector<RegionAccuracy>& defaultRegionAccuracy() {
-    // bench_integrated_core's FEM rows on the default brain (49,627 elements; 3 mm tool, 6 mm push;
-    // bench/results/integrated_core_dev_cpu.txt, the same to the digit on an H200 before): the
-    // largest near-tool error against the whole brain, and the force over the whole brain's 0.203 N.
-    static const std::vector<RegionAccuracy> t = {{20.0, 2.791, 0.581 / 0.203}, {35.0, 1.494, 0.332 / 0.203}, {50.0, 0.990, 0.277 / 0.203}};
+    // bench_integrated_core's FEM rows on the default brain (49,627 elements; 3 mm tool, 6 mm push,
+    // then held 1 s more so that each has settled: bench/results/integrated_core_dev_cpu.txt,
+    // 2026-12-22): the largest near-tool error against the whole brain, and the force over the
+    // whole brain's 0.188 N. (Taken at the end of the push's hold, as until 2026-12-21, the whole
+    // brain had not come to rest: 0.203 N, and the errors read 2.79 / 1.49 / 0.99 mm.)
+    static const std::vector<RegionAccuracy> t = {{20.0, 3.087, 0.581 / 0.188}, {35.0, 1.822, 0.332 / 0.188}, {50.0, 1.336, 0.277 / 0.188}};
     return t;
 }
 
@@ -64,7 +66,10 @@ std::string RegionChoice::summary() const {
         std::snprintf(line, sizeof line, "; near the tool about %.1f mm off the whole brain and %.1fx too stiff", a.nearToolErrorMm, a.forceRatio);
         s += line;
     } else if (radiusMm > 0) {
-        s += "; smaller than any region measured for accuracy: more than 2.8 mm off near the tool";
+        double worst = 0; // the smallest measured region's error: a smaller one is at least this far off
+        for (const RegionAccuracy& m : defaultRegionAccuracy()) worst = std::max(worst, m.nearToolErrorMm);
+        std::snprintf(line, sizeof line, "; smaller than any region measured for accuracy: more than %.1f mm off near the tool", worst);
+        s += line;
     }
     return s;
 }

@@ -368,7 +368,7 @@ TEST(BrainRegionChoice, TheWholeBrainWhereItFitsElseTheLargestRegionThatDoesAndI
     const std::string s = c.summary();
     EXPECT_NE(s.find("a 15 mm region"), std::string::npos) << s;
     EXPECT_NE(s.find("the whole brain ran 0.2x (needs 2.0x)"), std::string::npos) << s;
-    EXPECT_NE(s.find("more than 2.8 mm off near the tool"), std::string::npos) << "15 mm is below every measured radius: " << s;
+    EXPECT_NE(s.find("more than 3.1 mm off near the tool"), std::string::npos) << "15 mm is below every measured radius: " << s;
     // The held-still slab at rest after the measured batches (no tool touched it).
     double maxMm = 0;
     sim->solver().batchReaction({}, maxMm);
