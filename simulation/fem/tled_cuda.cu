@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <string>
@@ -747,12 +748,28 @@ class CudaBackend final : public FemBackend {
     template <class Graphs, class Key, class Record> void launchCached(Graphs& graphs, const Key& key, Record&& record) {
         auto it = graphs.find(key);
         if (it == graphs.end()) {
-            cudaGraph_t g;
+            cudaGraph_t g = nullptr;
+            cudaGraphExec_t exec = nullptr;
             TREPHINE_CUDA(cudaStreamBeginCapture(m_stream, cudaStreamCaptureModeThreadLocal));
-            record();
-            TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
-            cudaGraphExec_t exec;
-            TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
+            try {
+                record();
+                TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
+                TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
+            } catch (const Error& e) {
+                // A driver that cannot capture overlapped launches into a graph: end the capture,
+                // say so once, and capture the plain launches instead.
+                if (g) cudaGraphDestroy(g);
+                cudaGraph_t partial = nullptr;
+                cudaStreamEndCapture(m_stream, &partial);
+                if (partial) cudaGraphDestroy(partial);
+                cudaGetLastError();
+                if (!m_overlap) throw;
+                std::fprintf(stderr, "FEM (cuda): overlapped kernel launches could not be captured (%s); launching them one after another\n",
+                             e.what());
+                m_overlap = false;
+                launchCached(graphs, key, std::forward<Record>(record));
+                return;
+            }
             cudaGraphDestroy(g);
             it = graphs.emplace(key, exec).first;
         }
