@@ -182,7 +182,7 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
     for (double r : radii) {
         rows.emplace_back(r, o.guardS, false, false);
         if (r <= 0) rows.emplace_back(r, o.guardS, true, false);
-        if (r <= 0 && o.gpu) rows.emplace_back(r, o.guardS, false, true);
+        if (r <= 0 && o.gpu && fem::cudaBackendAvailable()) rows.emplace_back(r, o.guardS, false, true); // the lag is a GPU's
         if (std::abs(r - o.femRadius) < 1e-9 && o.guardS > 0) rows.emplace_back(r, 0.0, false, false);
     }
     for (const auto& [r, guard, fileOrder, waitEach] : rows) {

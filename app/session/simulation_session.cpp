@@ -197,6 +197,9 @@ drill::VoxelBox SimulationSession::takeBoneChanges() {
 std::unique_ptr<brainsim::BrainSimulator> SimulationSession::makeBrainSimulator(const TetMesh& mesh, bool live,
                                                                                  std::optional<brainsim::RegionChoice>* choice) const {
     brainsim::BrainParams p = m_options.brainParams;
+    // A replay's forces stay batch-aligned on every backend (a GPU live session takes the batch
+    // before's read-back, so that the host queues the next batch while one runs).
+    if (!live) p.forceOneBatchLate = false;
     if (p.threads <= 0) {
         // Leave a core to the haptic loop and one to rendering where there are few.
         const unsigned hw = std::max(1u, std::thread::hardware_concurrency());

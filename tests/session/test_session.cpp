@@ -493,8 +493,14 @@ TEST(Session, ALiveSessionMeasuresItsBrainRegionAndReportsTheChoiceAReplayDoesNo
     EXPECT_NE(r.femChoice.find("real time measured at start (forced)"), std::string::npos) << r.femChoice;
     EXPECT_NE(r.toJson().find("\"fem_choice\": \"brain FEM: the whole brain"), std::string::npos) << r.toJson();
     EXPECT_NE(r.text().find("brain FEM: the whole brain"), std::string::npos) << r.text();
+    // The live brain may take the batch before's read-back (a GPU's: the host queues the next
+    // batch meanwhile); a replay's forces stay batch-aligned on every backend.
+    ASSERT_NE(live.brainSimulator(), nullptr);
+    EXPECT_TRUE(live.brainSimulator()->params().forceOneBatchLate);
     SimulationSession replay(setup, o, [] { return brainBlock(); });
     const drill::SessionReport rr = replay.replay(press);
     EXPECT_FALSE(replay.regionChoice().has_value());
     EXPECT_TRUE(rr.femChoice.empty()) << rr.femChoice;
+    ASSERT_NE(replay.brainSimulator(), nullptr);
+    EXPECT_FALSE(replay.brainSimulator()->params().forceOneBatchLate);
 }
