@@ -14,7 +14,6 @@
 #include "simulation/common/atomic_file.h"
 #include "simulation/fem/tled.h"
 #include "simulation/fem/validation.h"
-#include "simulation/mesh/tet_mesh_order.h"
 
 namespace trephine::bench {
 using namespace trephine::fem;
@@ -143,7 +142,7 @@ int runSceneStudy(const FemBenchOptions& opt, std::ostream& out) {
     const bool profile = !opt.profileAssembly.empty();
     if (!profile) variants.push_back({"brain, mesher's order", brain});
     variants.push_back({"brain, renumbered (session)", reorderForLocality(brain)});
-    if (!profile) variants.push_back({"brain, Z-order alone", reorderForLocalityWindow(brain, nullptr, 0)});
+    if (!profile) variants.push_back({"brain, Z-order alone", reorderForLocality(brain, nullptr, 0)});
     variants.push_back({"box, as many tets", meshOfSize(int(brain.tetCount()))});
     out << "TLED FEM on the scene's brain (" << opt.scene << "), CUDA on " << device << "\n";
     out << std::left << std::setw(30) << "mesh" << std::setw(12) << "assembly" << std::setw(9) << "overlap" << std::right

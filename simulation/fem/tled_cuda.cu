@@ -548,7 +548,6 @@ class CudaBackend final : public FemBackend {
         for (int k = 0; k < 2; ++k) {
             if (!m_slotDone[k]) TREPHINE_CUDA(cudaEventCreateWithFlags(&m_slotDone[k], cudaEventDisableTiming));
             m_hostTool[k] = ContactTool{};
-            m_slotUsed[k] = false;
             m_readSlot[k] = -1;
             m_readCount[k] = 0;
         }
@@ -562,10 +561,11 @@ class CudaBackend final : public FemBackend {
         if (!m_haveContact) throw Error("FEM (cuda): a contact batch before the contact surface");
         // Two slots of pinned memory, alternating: the tool goes up from one and the result comes
         // back into it while the host fills the other (a batch may still be queued when the next
-        // one's tool is written). The slot's last batch is done before it is reused.
+        // one's tool is written). The slot's last batch is done before it is reused (an event
+        // never recorded counts as done).
         const int slot = m_slot;
         m_slot ^= 1;
-        if (m_slotUsed[slot]) TREPHINE_CUDA(cudaEventSynchronize(m_slotDone[slot]));
+        TREPHINE_CUDA(cudaEventSynchronize(m_slotDone[slot]));
         if (tool) m_hostTool[slot] = *tool; // the graph's first node copies it up
         launchCached(m_contactGraphs, std::make_tuple(tool != nullptr, n, c.dt, c.alpha, readBack, slot), [&] {
             const DeviceView d = view();
@@ -586,7 +586,6 @@ class CudaBackend final : public FemBackend {
             }
         });
         TREPHINE_CUDA(cudaEventRecord(m_slotDone[slot], m_stream));
-        m_slotUsed[slot] = true;
         if (readBack) {
             m_readSlot[1] = m_readSlot[0];
             m_readSlot[0] = slot;
@@ -595,7 +594,7 @@ class CudaBackend final : public FemBackend {
     }
     ContactResult contactResult() override { return resultOfSlot(m_readSlot[0]); }
     ContactResult contactResultBefore() override { return resultOfSlot(m_readSlot[1]); }
-    /// The read-back in `slot` (waits for its batch); the one before when none came yet.
+    /// The read-back in `slot` (waits for its batch); an empty result where none came yet (-1).
     ContactResult resultOfSlot(int slot) {
         if (slot < 0) return ContactResult{};
         if (m_readCount[slot] != m_resultOf) {
@@ -842,7 +841,6 @@ class CudaBackend final : public FemBackend {
     ContactTool* m_hostTool = nullptr; ///< two slots (pinned)
     DeviceSums* m_hostResult = nullptr; ///< two slots (pinned): each batch's read-back
     cudaEvent_t m_slotDone[2] = {nullptr, nullptr};
-    bool m_slotUsed[2] = {false, false};
     int m_slot = 0;
     int m_readSlot[2] = {-1, -1}; ///< the slots of the last read-back and of the one before
     long long m_readCount[2] = {0, 0}, m_readBacks = 0, m_resultOf = -1; ///< which read-back m_result holds

@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "simulation/mesh/tet_mesh.h"
-#include "simulation/mesh/tet_mesh_order.h"
 
 #include <algorithm>
 #include <array>
@@ -144,9 +143,7 @@ std::uint32_t spread3(std::uint32_t x) {
 }
 } // namespace
 
-TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew) { return reorderForLocalityWindow(m, oldOfNew, 512); }
-
-TetMesh reorderForLocalityWindow(const TetMesh& m, std::vector<int>* oldOfNew, int valenceWindow) {
+TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew, int valenceWindow) {
     const std::size_t V = m.positions.size(), T = m.tets.size();
     glm::vec3 lo(3e38f), hi(-3e38f);
     for (const glm::vec3& p : m.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
@@ -168,19 +165,19 @@ TetMesh reorderForLocalityWindow(const TetMesh& m, std::vector<int>* oldOfNew, i
     std::sort(order.begin(), order.end(), [&](int a, int b) {
         return key[std::size_t(a)] != key[std::size_t(b)] ? key[std::size_t(a)] < key[std::size_t(b)] : lexLess(a, b);
     });
-    // Within each window of kValenceWindow vertices in that order (a compact patch of the mesh),
+    // Within each window of valenceWindow vertices in that order (a compact patch of the mesh),
     // by valence, highest first: a GPU's sliced-ELL gather pads every 32 consecutive nodes to the
     // largest valence among them, and a mesher's valences vary 4-60 from node to node (2.1-2.4
     // slots per element corner in Z-order alone, ~1.1 sorted).
-    // (valenceWindow ≤ 1: Z-order alone, for the study in bench_fem --scene.)
-    const std::size_t window = std::size_t(std::max(1, valenceWindow));
-    std::vector<int> valence(V, 0);
-    for (const glm::ivec4& q : m.tets)
-        for (int k = 0; k < 4; ++k) ++valence[std::size_t(q[k])];
-    if (window > 1)
+    if (valenceWindow > 1) {
+        const std::size_t window = std::size_t(valenceWindow);
+        std::vector<int> valence(V, 0);
+        for (const glm::ivec4& q : m.tets)
+            for (int k = 0; k < 4; ++k) ++valence[std::size_t(q[k])];
         for (std::size_t w = 0; w < V; w += window)
             std::stable_sort(order.begin() + std::ptrdiff_t(w), order.begin() + std::ptrdiff_t(std::min(V, w + window)),
                              [&](int a, int b) { return valence[std::size_t(a)] > valence[std::size_t(b)]; });
+    }
     std::vector<int> newOf(V);
     for (std::size_t k = 0; k < V; ++k) newOf[std::size_t(order[k])] = int(k);
     TetMesh r;

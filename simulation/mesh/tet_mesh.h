@@ -71,8 +71,9 @@ TetMesh makeBoxMesh(int nx, int ny, int nz, const glm::vec3& size, const glm::ve
 /// element corner on the TetGen brains, 1.1 renumbered). The order depends only on the mesh
 /// (ties by position and corners), so renumbering twice gives the same mesh. Volume
 /// coordinates and labels follow; topology is rebuilt when `m` had it.
-/// `oldOfNew` (optional) receives, per new vertex, its old index.
-TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew = nullptr);
+/// `oldOfNew` (optional) receives, per new vertex, its old index. `valenceWindow` ≤ 1 keeps the
+/// vertices in Z-order alone (the study of orders in `bench_fem --scene`).
+TetMesh reorderForLocality(const TetMesh& m, std::vector<int>* oldOfNew = nullptr, int valenceWindow = 512);
 /// The mean, over the tets, of the largest difference between two of its vertex indices (a
 /// locality measure: small when a tet's nodes sit together in memory).
 double meanTetIndexSpan(const TetMesh& m);

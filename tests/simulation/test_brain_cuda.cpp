@@ -111,7 +111,7 @@ TEST(BrainCuda, TheForceHandedBackOneBatchLateIsTheBatchBeforesOwn) {
     if (!fem::cudaBackendAvailable())
         GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): the late read-back is the CUDA backend's pinned double "
                         "buffer; the CPU backend's keeps the batch before too and is checked by "
-                        "TledContact.AReadBackOneBatchLate… here";
+                        "BrainContact.AReadBackOneBatchLate…, which runs here";
     BrainParams late = gpuParams(0.0);
     late.forceOneBatchLate = true;
     BrainSimulator own(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0)), lagged(slab(), glm::dvec3(30, 30, 30), late);
