@@ -37,7 +37,7 @@ for ph in "$@"; do
     buildprevmain) # HEAD and the previous main (PREV, default b4043f4) for the same-call ratio
       P=${PREV:-b4043f4}; cfg "$ROOT" /tmp/b; cfg "$G/tree-$P" /tmp/bm
       ( tmo cmake --build /tmp/b -j10 --target bench_integrated_core bench_fem test_simulation_fem_cuda test_simulation_brain_cuda > "$OUT/build.txt" 2>&1; echo "new rc=$?" >> "$OUT/log.txt" ) &
-      ( tmo cmake --build /tmp/bm -j6 --target bench_integrated_core > "$OUT/buildprev.txt" 2>&1; echo "prev main rc=$?" >> "$OUT/log.txt" ) &
+      ( tmo cmake --build /tmp/bm -j6 --target ${PREVTARGETS:-bench_integrated_core} > "$OUT/buildprev.txt" 2>&1; echo "prev main rc=$?" >> "$OUT/log.txt" ) &
       wait; log "builds done"; tail -2 "$OUT/build.txt" | tee -a "$OUT/log.txt";;
     buildold) cfg "$G/tree-3226256" /tmp/bo && tmo cmake --build /tmp/bo -j16 --target bench_integrated_core > "$OUT/buildold.txt" 2>&1; log "buildold rc=$?"; tail -3 "$OUT/buildold.txt" | tee -a "$OUT/log.txt";;
     test) TREPHINE_GPU_SCENE=$G/scene tmo ctest --test-dir /tmp/b -L gpu --output-on-failure -V > "$OUT/tests.txt" 2>&1; log "gpu tests rc=$?"; tail -5 "$OUT/tests.txt" | tee -a "$OUT/log.txt";;
@@ -61,6 +61,8 @@ for ph in "$@"; do
       CAP=${CAP:-150} tmo ncu --clock-control none -k regex:"contact|elementKernel|nodeKernel" --launch-skip ${NCU_BSKIP:-4000} --launch-count 39 --csv \
         --metrics gpu__time_duration.sum,launch__grid_size,launch__block_size /tmp/b/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds 0.2 > "$OUT/ncu_batch.txt" 2>&1
       log "ncubatch rc=$?"; grep -E "contact|elementKernel|nodeKernel" "$OUT/ncu_batch.txt" | grep duration | awk -F'","' '{print $5, $(NF)}' | head -40 >> "$OUT/log.txt";;
+    femprev) # box meshes, HEAD against the previous main (PREVTARGETS must hold bench_fem), no scene needed
+      for d in b bm; do echo "== /tmp/$d"; tmo /tmp/$d/bench/bench_fem --quick --no-cpu; done > "$OUT/femprev.txt" 2>&1; log "femprev rc=$?"; cat "$OUT/femprev.txt" >> "$OUT/log.txt";;
     fem) tmo /tmp/b/bench/bench_fem --quick > "$OUT/fem.txt" 2>&1; log "fem rc=$?"; tail -3 "$OUT/fem.txt" | tee -a "$OUT/log.txt";;
     integrated) for t in ${ITREES:-b:new bo:tree-3226256 bp:tree-3e9f849}; do d=${t%%:*}; n=${t#*:}; echo "== $n"
         if [ -x /tmp/$d/bench/bench_integrated_core ]; then A=""; [ $d = b ] && [ "${IAUTO:-1}" = 1 ] && A="--auto-region"; A="$A ${IARGS:-}"; CAP=${ICAP:-150} tmo stdbuf -oL /tmp/$d/bench/bench_integrated_core "${SCENE:-$G/scene}" --seconds ${ISECONDS:-1} $A; else echo "(not built)"; fi

@@ -247,15 +247,21 @@ class CpuBackend final : public FemBackend {
     MassScaling rescaleMasses(float target, bool wasScaled) override {
         MassScaling r;
         if (elementSteps.size() != m->tets.size()) return r;
-        std::vector<float> next = m->baseMass;
+        // Per element, its corner share; per node, the gather the CUDA backend runs (the same sums).
+        cornerMass.resize(m->tets.size());
         for (std::size_t e = 0; e < m->tets.size(); ++e) {
             const double extra = dynamicExtraMass(elementSteps[e], target, m->elementMass[e], stepScale[e]);
-            if (!(elementSteps[e] < target)) continue; // needs none
-            for (int a = 0; a < 4; ++a) next[std::size_t(m->tets[e][a])] += float(extra / 4.0);
+            const bool needs = elementSteps[e] < target;
+            cornerMass[e] = needs ? float(extra / 4.0) : 0.0f;
+            if (!needs) continue;
             r.addedKg += extra;
             ++r.scaledElements;
         }
-        if (r.scaledElements > 0 || wasScaled) mass = std::move(next);
+        if (r.scaledElements > 0 || wasScaled) {
+            mass.resize(m->baseMass.size());
+            for (std::size_t n = 0; n < mass.size(); ++n)
+                mass[n] = scaledNodeMass(m->baseMass[n], m->incidenceOffset.data(), m->incidence.data(), cornerMass.data(), int(n));
+        }
         return r;
     }
     void updateBoundary(const std::vector<BoundaryEntry>& entries) override {
@@ -387,6 +393,7 @@ class CpuBackend final : public FemBackend {
     std::vector<unsigned> flags;
     std::vector<float> mass;         ///< in use (dynamic mass scaling changes it)
     std::vector<float> elementSteps; ///< the last guard's, when kept
+    std::vector<float> cornerMass;   ///< dynamic scaling: each element's extra mass per node
     std::vector<float> stepScale;    ///< each element's step factor from its dynamic mass
     HostContact contact;             ///< tool contact (sphere_contact.h), run in order
     ContactResult result, before; ///< the last read-back and the one before it

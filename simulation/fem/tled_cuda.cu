@@ -218,8 +218,8 @@ __global__ void guardElementKernel(DeviceView d, const glm::dvec3* u, bool probe
     }
 }
 
-__global__ void rescaleKernel(const glm::ivec4* tets, int E, const float* steps, float target, const float* elementMass, float* stepScale,
-                              float* mass, DeviceSums* out) {
+__global__ void rescaleKernel(int E, const float* steps, float target, const float* elementMass, float* stepScale, float* cornerMass,
+                              DeviceSums* out) {
     const int e = blockIdx.x * blockDim.x + threadIdx.x;
     double extra = 0;
     int scaled = 0;
@@ -227,11 +227,8 @@ __global__ void rescaleKernel(const glm::ivec4* tets, int E, const float* steps,
         float sc = 1.0f;
         extra = dynamicExtraMass(steps[e], target, elementMass[e], sc);
         stepScale[e] = sc;
-        if (steps[e] < target) {
-            scaled = 1;
-            const glm::ivec4 t = tets[e];
-            for (int a = 0; a < 4; ++a) atomicAdd(&mass[t[a]], float(extra / 4.0));
-        }
+        scaled = steps[e] < target ? 1 : 0;
+        cornerMass[e] = scaled ? float(extra / 4.0) : 0.0f;
     }
     extra = warpSum(extra);
     scaled = warpSum(scaled);
@@ -239,6 +236,13 @@ __global__ void rescaleKernel(const glm::ivec4* tets, int E, const float* steps,
         atomicAdd(&out->addedKg, extra);
         atomicAdd(&out->scaled, scaled);
     }
+}
+
+/// The node masses under dynamic scaling, gathered in element order (no float atomics).
+__global__ void scaledMassKernel(int N, const float* baseMass, const int* incOffset, const int* incidence, const float* cornerMass,
+                                 float* mass) {
+    const int n = blockIdx.x * blockDim.x + threadIdx.x;
+    if (n < N) mass[n] = scaledNodeMass(baseMass[n], incOffset, incidence, cornerMass, n);
 }
 
 __global__ void boundaryKernel(const BoundaryEntry* entries, int n, unsigned* flags, glm::dvec3* targets) {
@@ -422,7 +426,7 @@ class CudaBackend final : public FemBackend {
         m_stepScale.upload(std::vector<float>(E, 1.0f));
         m_keptSteps.allocate(E);
         m_haveKeptSteps = false;
-        m_massNext.allocate(N);
+        m_cornerMass.allocate(E);
         for (int k = 0; k < 2; ++k) {
             m_snapU[k].allocate(N);
             m_snapAux[k].allocate(N);
@@ -475,15 +479,15 @@ class CudaBackend final : public FemBackend {
         const int E = int(m_model->tets.size()), N = int(m_model->restPositions.size());
         constexpr int B = 256;
         initSums<<<1, 1, 0, m_stream>>>(m_sums);
-        TREPHINE_CUDA(cudaMemcpyAsync(m_massNext.ptr, m_baseMass.ptr, std::size_t(N) * sizeof(float), cudaMemcpyDeviceToDevice, m_stream));
-        rescaleKernel<<<(E + B - 1) / B, B, 0, m_stream>>>(m_tets.ptr, E, m_keptSteps.ptr, target, m_elementMass.ptr, m_stepScale.ptr,
-                                                           m_massNext.ptr, m_sums);
+        rescaleKernel<<<(E + B - 1) / B, B, 0, m_stream>>>(E, m_keptSteps.ptr, target, m_elementMass.ptr, m_stepScale.ptr, m_cornerMass.ptr,
+                                                           m_sums);
         const DeviceSums& h = readSums();
         r.addedKg = h.addedKg;
         r.scaledElements = h.scaled;
-        // Into the masses the step graphs read (their pointer stays).
+        // Straight into the masses the step graphs read (their pointer stays).
         if (r.scaledElements > 0 || wasScaled)
-            TREPHINE_CUDA(cudaMemcpyAsync(m_mass.ptr, m_massNext.ptr, std::size_t(N) * sizeof(float), cudaMemcpyDeviceToDevice, m_stream));
+            scaledMassKernel<<<(N + B - 1) / B, B, 0, m_stream>>>(N, m_baseMass.ptr, m_incOffset.ptr, m_incidence.ptr, m_cornerMass.ptr,
+                                                                  m_mass.ptr);
         return r;
     }
     void updateBoundary(const std::vector<BoundaryEntry>& entries) override {
@@ -821,7 +825,7 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<glm::dvec3> m_targets, m_u, m_aux;
     DeviceBuffer<glm::vec3> m_ext, m_nodeForce, m_elemForce, m_slots;
     // Guards: the element steps at rest, dynamic mass scaling's state, the snapshots, the sums.
-    DeviceBuffer<float> m_baseMass, m_elementMass, m_restStep, m_stepScale, m_keptSteps, m_massNext;
+    DeviceBuffer<float> m_baseMass, m_elementMass, m_restStep, m_stepScale, m_keptSteps, m_cornerMass;
     bool m_haveKeptSteps = false;
     DeviceBuffer<glm::dvec3> m_snapU[2], m_snapAux[2], m_gathered;
     DeviceBuffer<BoundaryEntry> m_entries;

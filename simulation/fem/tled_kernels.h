@@ -469,6 +469,16 @@ TREPHINE_HD double dynamicExtraMass(float step, float target, float elementMass,
     return double(elementMass) * grow;
 }
 
+/// Node n's mass under dynamic scaling: its base mass plus the corner shares of its elements,
+/// added in the incidence list's order (element order). A gather, not atomics: the same sum in
+/// the same order on every backend and every run, so a replay or a second simulator of the same
+/// push follows the same trajectory bit for bit (float atomics added in arrival order did not).
+TREPHINE_HD float scaledNodeMass(float base, const int* incOffset, const int* incidence, const float* cornerMass, int n) {
+    float m = base;
+    for (int k = incOffset[n]; k < incOffset[n + 1]; ++k) m += cornerMass[incidence[k] >> 2];
+    return m;
+}
+
 /// A prescribed node's new boundary entry (a sparse boundary update).
 struct BoundaryEntry {
     int node;

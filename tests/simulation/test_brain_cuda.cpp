@@ -128,11 +128,12 @@ TEST(BrainCuda, TheForceHandedBackOneBatchLateIsTheBatchBeforesOwn) {
         const double tol = 1e-12 + 1e-9 * glm::length(own.status().force); // the reaction's atomic sums
         if (between) {
             EXPECT_TRUE(batches > 0 && glm::length(f - previous) <= tol && lagged.status().heldNodes == previousHeld)
-                << "batch " << batches << ": not the batch before's";
+                << "batch " << batches << ": not the batch before's (off by " << glm::length(f - previous) << " N, tolerance " << tol << ")";
             ++asBefore;
         } else {
             EXPECT_TRUE(glm::length(f - own.status().force) <= tol && lagged.status().heldNodes == own.status().heldNodes)
-                << "batch " << batches << ": a guarded batch, not its own";
+                << "batch " << batches << ": a guarded batch, not its own (off by " << glm::length(f - own.status().force) << " N, tolerance "
+                << tol << ")";
             ++asOwn;
         }
         maxForce = std::max(maxForce, glm::length(own.status().force));
@@ -151,4 +152,40 @@ TEST(BrainCuda, TheForceHandedBackOneBatchLateIsTheBatchBeforesOwn) {
     EXPECT_GE(asBefore, batches / 3) << "many batches fall between guards";
     EXPECT_GE(asOwn, 1) << "some are guarded";
     EXPECT_LE(maxDiff, 1e-9) << "the read-back does not touch the physics";
+}
+
+TEST(BrainCuda, TwoBrainsGivenTheSamePushFollowTheSameTrajectoryBitForBit) {
+    // A replay on the GPU must redo the live session: two simulators of one push agree exactly,
+    // batch by batch (positions exactly), while dynamic mass scaling acts (its node masses were float atomics added
+    // in arrival order until 2026-12-22; they are a gather in element order now).
+    if (!fem::cudaBackendAvailable())
+        GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): the CPU backend runs in order and is deterministic by "
+                        "construction; the device's atomics are what this checks";
+    BrainSimulator a(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0)), b(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0));
+    int batches = 0, mismatched = 0, maxScaled = 0;
+    for (const ToolSphere& t : test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)) {
+        a.setTool(t);
+        b.setTool(t);
+        ASSERT_TRUE(a.advance(1e-3)) << a.failure();
+        ASSERT_TRUE(b.advance(1e-3)) << b.failure();
+        maxScaled = std::max(maxScaled, a.solver().dynamicScaledElements());
+        // The reaction is a double sum over warps in arrival order: equal to its last bits or so.
+        const double tol = 1e-15 + 1e-12 * glm::length(a.status().force);
+        if (glm::length(a.status().force - b.status().force) > tol || a.status().heldNodes != b.status().heldNodes) {
+            if (mismatched++ == 0)
+                ADD_FAILURE() << "batch " << batches << ": forces " << glm::length(a.status().force - b.status().force) << " N apart";
+        }
+        ++batches;
+    }
+    std::vector<glm::vec3> pa, pb;
+    a.positions(pa);
+    b.positions(pb);
+    ASSERT_EQ(pa.size(), pb.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < pa.size(); ++i) differ += pa[i] != pb[i] ? 1 : 0;
+    std::printf("same push twice: %d of %d batches' forces differ, %zu of %zu nodes' positions; up to %d elements mass-scaled\n",
+                mismatched, batches, differ, pa.size(), maxScaled);
+    EXPECT_EQ(mismatched, 0);
+    EXPECT_EQ(differ, 0u);
+    EXPECT_GT(maxScaled, 0) << "the push must make dynamic mass scaling act, or this checks nothing of it";
 }
