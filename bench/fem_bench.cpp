@@ -35,8 +35,15 @@ double peakBandwidth(const std::string& device) {
     return 0;
 }
 
+/// How a batch's steps are launched on CUDA (FemOptions::persistentSteps, overlapLaunches).
+struct Launch {
+    const char* name;
+    bool overlap, persistent;
+};
+constexpr Launch kPersistent{"persistent", true, true}, kOverlapped{"kernels+pdl", true, false}, kPlain{"kernels", false, false};
+
 struct Row {
-    std::string backend, method;
+    std::string backend, method, launch;
     std::size_t tets, nodes;
     double usPerStep, gbps, bytesPerElement;
 };
@@ -54,10 +61,11 @@ void setUpScene(TledSolver& s, const TetMesh& m) {
     s.fixNodes(fixed);
 }
 
-Row measure(const TetMesh& mesh, Assembly a, bool gpu, double seconds, bool overlap = true) {
+Row measure(const TetMesh& mesh, Assembly a, bool gpu, double seconds, const Launch& launch = kPersistent) {
     FemOptions o;
     o.assembly = a;
-    o.overlapLaunches = overlap;
+    o.overlapLaunches = launch.overlap;
+    o.persistentSteps = launch.persistent;
     o.dampingAlpha = 20;
     std::unique_ptr<FemBackend> be = gpu ? makeCudaBackend() : makeCpuBackend();
     TledSolver s(mesh, {Tissue{}}, o, std::move(be));
@@ -79,6 +87,7 @@ Row measure(const TetMesh& mesh, Assembly a, bool gpu, double seconds, bool over
     Row r;
     r.backend = gpu ? "cuda" : "cpu";
     r.method = toString(a);
+    r.launch = gpu ? launch.name : "-";
     r.tets = mesh.tetCount();
     r.nodes = mesh.vertexCount();
     r.usPerStep = elapsed / steps * 1e6;
@@ -112,7 +121,7 @@ void writeSvg(const std::vector<Row>& rows, const std::string& path, const std::
     s << "<text x='" << (W - mr) / 2 << "' y='" << H - 10 << "'>tetrahedra</text>\n";
     const char* colours[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
     std::map<std::string, std::vector<const Row*>> series;
-    for (const Row& r : rows) series[r.backend + " " + r.method].push_back(&r);
+    for (const Row& r : rows) series[r.backend + " " + r.method + (r.launch == "-" ? std::string() : " " + r.launch)].push_back(&r);
     int i = 0;
     for (const auto& [name, pts] : series) {
         const char* c = colours[i % 8];
@@ -145,7 +154,7 @@ int runSceneStudy(const FemBenchOptions& opt, std::ostream& out) {
     if (!profile) variants.push_back({"brain, Z-order alone", reorderForLocality(brain, nullptr, 0)});
     variants.push_back({"box, as many tets", meshOfSize(int(brain.tetCount()))});
     out << "TLED FEM on the scene's brain (" << opt.scene << "), CUDA on " << device << "\n";
-    out << std::left << std::setw(30) << "mesh" << std::setw(12) << "assembly" << std::setw(9) << "overlap" << std::right
+    out << std::left << std::setw(30) << "mesh" << std::setw(12) << "assembly" << std::setw(13) << "launch" << std::right
         << std::setw(9) << "tets" << std::setw(8) << "nodes" << std::setw(8) << "span" << std::setw(11) << "slots/c" << std::setw(11)
         << "us/step" << "\n";
     const double seconds = profile ? 0.002 : opt.seconds;
@@ -154,12 +163,12 @@ int runSceneStudy(const FemBenchOptions& opt, std::ostream& out) {
     for (const Variant& v : variants) {
         const TledModel model = buildTledModel(v.mesh, {Tissue{}});
         const double slotsPerCorner = double(model.slotCount(Assembly::SlicedEll)) / (4.0 * double(v.mesh.tetCount()));
-        std::vector<std::pair<Assembly, bool>> runs;
-        for (Assembly a : methods) runs.push_back({a, true});
-        if (!profile) runs.push_back({Assembly::SlicedEll, false});
-        for (const auto& [a, overlap] : runs) {
-            const Row r = measure(v.mesh, a, true, seconds, overlap);
-            out << std::left << std::setw(30) << v.name << std::setw(12) << r.method << std::setw(9) << (overlap ? "on" : "off")
+        std::vector<std::pair<Assembly, Launch>> runs;
+        for (Assembly a : methods) runs.push_back({a, kPersistent});
+        if (!profile) runs.push_back({Assembly::SlicedEll, kOverlapped}), runs.push_back({Assembly::SlicedEll, kPlain});
+        for (const auto& [a, launch] : runs) {
+            const Row r = measure(v.mesh, a, true, seconds, launch);
+            out << std::left << std::setw(30) << v.name << std::setw(12) << r.method << std::setw(13) << r.launch
                 << std::right << std::setw(9) << r.tets << std::setw(8) << r.nodes << std::setw(8) << std::setprecision(0)
                 << meanTetIndexSpan(v.mesh) << std::setw(11) << std::setprecision(2) << slotsPerCorner << std::setw(11) << r.usPerStep
                 << "\n";
@@ -178,7 +187,7 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
     const std::string device = haveGpu ? cudaDeviceName() : std::string("no GPU");
     const double peak = haveGpu ? peakBandwidth(device) : 0;
     out << "TLED FEM benchmark  (CPU: " << std::thread::hardware_concurrency() << " threads; GPU: " << device << ")\n";
-    out << std::left << std::setw(6) << "dev" << std::setw(12) << "assembly" << std::right << std::setw(9) << "tets"
+    out << std::left << std::setw(6) << "dev" << std::setw(12) << "assembly" << std::setw(13) << "launch" << std::right << std::setw(9) << "tets"
         << std::setw(9) << "nodes" << std::setw(12) << "us/step" << std::setw(10) << "GB/s" << std::setw(9) << "%peak"
         << std::setw(10) << "B/elem" << "\n";
     std::vector<Row> rows;
@@ -186,10 +195,13 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
         const TetMesh mesh = meshOfSize(target);
         for (bool gpu : {false, true}) {
             if (gpu ? !haveGpu : (!opt.cpu || int(mesh.tetCount()) > opt.cpuMaxTets)) continue;
-            for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll}) {
-                const Row r = measure(mesh, a, gpu, opt.seconds);
+            std::vector<std::pair<Assembly, Launch>> runs;
+            for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll}) runs.push_back({a, kPersistent});
+            if (gpu) runs.push_back({Assembly::SlicedEll, kOverlapped}); // the same run's two-kernels-a-step figure
+            for (const auto& [a, launch] : runs) {
+                const Row r = measure(mesh, a, gpu, opt.seconds, launch);
                 rows.push_back(r);
-                out << std::left << std::setw(6) << r.backend << std::setw(12) << r.method << std::right << std::setw(9)
+                out << std::left << std::setw(6) << r.backend << std::setw(12) << r.method << std::setw(13) << r.launch << std::right << std::setw(9)
                     << r.tets << std::setw(9) << r.nodes << std::setw(12) << std::fixed << std::setprecision(2) << r.usPerStep
                     << std::setw(10) << std::setprecision(1) << r.gbps << std::setw(9)
                     << (gpu && peak > 0 ? std::to_string(int(std::round(100 * r.gbps * 1e9 / peak))) : std::string("-"))
@@ -255,9 +267,9 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
     }
     if (small && large)
         out << "summary: " << small->backend << " " << small->tets << " tets " << std::setprecision(2) << small->usPerStep
-            << " us/step (" << small->method << "); " << large->tets << " tets " << std::setprecision(1) << large->gbps << " GB/s"
+            << " us/step (" << small->method << ", " << small->launch << "); " << large->tets << " tets " << std::setprecision(1) << large->gbps << " GB/s"
             << (peak > 0 ? " = " + std::to_string(int(std::round(100 * large->gbps * 1e9 / peak))) + " % of peak" : std::string())
-            << " (" << large->method << ") on " << (haveGpu ? device : std::string("CPU")) << "\n";
+            << " (" << large->method << ", " << large->launch << ") on " << (haveGpu ? device : std::string("CPU")) << "\n";
     return failures ? 1 : 0;
 }
 

@@ -21,8 +21,9 @@ struct FemBenchOptions {
     std::string svg;         ///< write a plot of ms/step vs tets here
     /// An exported integrated scene (`trephine bench integrated --export DIR`): its brain in the
     /// mesher's order, renumbered as the session does (reorderForLocality), in Z-order alone,
-    /// and a box of as many tets, each with every assembly on CUDA, and the sliced ELL with the
-    /// step kernels' overlapped launch off. Replaces the box sizes.
+    /// and a box of as many tets, each with every assembly on CUDA (a batch's steps as one
+    /// persistent kernel), and the sliced ELL as two kernels a step, overlapped and not.
+    /// Replaces the box sizes.
     std::string scene;
     /// With `scene`: only the renumbered brain and the box, this assembly, a few hundred steps
     /// (a short run for a profiler).

@@ -69,6 +69,14 @@ struct FemOptions {
     /// (programmatic dependent launch) and loads its share of the mesh meanwhile. The same
     /// arithmetic in the same order: only when the kernels start changes. The CPU ignores it.
     bool overlapLaunches = true;
+    /// CUDA: a batch's steps run as one cooperative kernel whose grid stays resident, with a
+    /// grid-wide barrier between the element and node phases instead of a kernel boundary, and
+    /// (where a thread has one element and one node) the constants kept in registers across the
+    /// steps. The same arithmetic in the same order. Off: two kernels per step. The CPU ignores it.
+    bool persistentSteps = true;
+    /// With persistentSteps: at most this many blocks (0: as many as can be resident). A test's
+    /// knob: a small grid makes each thread loop over several elements and nodes.
+    int persistentBlockCap = 0;
     /// advanceWithContact between guards hands back the read-back of the batch before, without
     /// waiting for the one it queues: on a GPU the host prepares the next batch while this one
     /// runs (the force the hand feels is one batch older). A guarded batch's read-back is its own.

@@ -2,6 +2,7 @@
 // The CUDA backend of the TLED solver: the same tled_kernels.h functions the CPU backend runs,
 // one thread per element and one per node, with the four race-free assembly methods. Sub-steps
 // are batched into CUDA graphs so that small meshes are not dominated by launch overhead.
+#include <cooperative_groups.h>
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -86,27 +87,48 @@ __device__ inline void letNextKernelStart() {
 #endif
 }
 
-template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) {
-    const int e = blockIdx.x * blockDim.x + threadIdx.x;
-    constexpr bool slotted = A == int(Assembly::Ell) || A == int(Assembly::SlicedEll);
-    const bool live = e < d.E;
-    ElementData m{};
-    int4 s{};
-    if (live) { // the mesh and its slots: never written by a batch
-        m = loadElement(d, e);
-        if constexpr (slotted) s = __ldg(reinterpret_cast<const int4*>(cornerSlots<A>(d.assembly, e)));
-    }
-    waitForPrecedingKernel();
-    letNextKernelStart();
-    if (!live) return;
+/// Element e's step constants that no batch writes: its slots (Ell, SlicedEll).
+template <int A> __device__ inline int4 elementSlots(const DeviceView& d, int e) {
+    if constexpr (A == int(Assembly::Ell) || A == int(Assembly::SlicedEll))
+        return __ldg(reinterpret_cast<const int4*>(cornerSlots<A>(d.assembly, e)));
+    else
+        return int4{};
+}
+
+/// The element phase of a step for element e, from its loaded constants.
+template <int A> __device__ inline void elementPhase(const DeviceView& d, const StressSettings& st, int e, const ElementData& m, const int4& s) {
     const glm::ivec4 t = m.t;
     const ElementForces f = elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], m.DmInv, m.V0, m.lame, st);
-    if constexpr (slotted) {
+    if constexpr (A == int(Assembly::Ell) || A == int(Assembly::SlicedEll)) {
         const int slot[4] = {s.x, s.y, s.z, s.w};
         storeCornerForces(d.assembly.matrix, slot, f);
     } else {
         scatterElementForces<A>(d.assembly, e, t, f);
     }
+}
+
+/// The node phase of a step for node n, from its mass and load.
+template <int A>
+__device__ inline void nodePhase(const DeviceView& d, const StepCoefficients& c, Integrator integ, int n, float mass, const glm::vec3& ext) {
+    glm::dvec3 x = d.u[n], aux = d.aux[n]; // issued before the gather's loads
+    const glm::vec3 f = gatherNodeForce<A>(d.assembly, n);
+    nodeUpdate(x, aux, f + ext, mass, d.flags[n], d.targets[n], c, integ);
+    d.u[n] = x;
+    d.aux[n] = aux;
+}
+
+template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) {
+    const int e = blockIdx.x * blockDim.x + threadIdx.x;
+    const bool live = e < d.E;
+    ElementData m{};
+    int4 s{};
+    if (live) { // the mesh and its slots: never written by a batch
+        m = loadElement(d, e);
+        s = elementSlots<A>(d, e);
+    }
+    waitForPrecedingKernel();
+    letNextKernelStart();
+    if (live) elementPhase<A>(d, st, e, m, s);
 }
 
 template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, Integrator integ) {
@@ -120,12 +142,47 @@ template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, In
     }
     waitForPrecedingKernel();
     letNextKernelStart();
-    if (!live) return;
-    glm::dvec3 x = d.u[n], aux = d.aux[n]; // issued before the gather's loads
-    const glm::vec3 f = gatherNodeForce<A>(d.assembly, n);
-    nodeUpdate(x, aux, f + ext, mass, d.flags[n], d.targets[n], c, integ);
-    d.u[n] = x;
-    d.aux[n] = aux;
+    if (live) nodePhase<A>(d, c, integ, n, mass, ext);
+}
+
+/// A batch's `steps` steps in one cooperative launch (FemOptions::persistentSteps): the grid stays
+/// resident and a grid-wide barrier stands where each kernel boundary stood, so a step costs two
+/// barriers instead of two launches. The same phases in the same order as elementKernel and
+/// nodeKernel: the same bits. Where every thread has at most one element and one node, their
+/// constants (the tet, Dm⁻¹, V0, Lamé, the slots, the mass, the load) stay in registers for the
+/// whole batch instead of being loaded again each step.
+template <int A> __global__ void __launch_bounds__(128) persistentStepsKernel(DeviceView d, StressSettings st, StepCoefficients c,
+                                                                            Integrator integ, int steps) {
+    cooperative_groups::grid_group grid = cooperative_groups::this_grid();
+    const int first = blockIdx.x * blockDim.x + threadIdx.x, stride = gridDim.x * blockDim.x;
+    if (d.E <= stride && d.N <= stride) {
+        const bool le = first < d.E, ln = first < d.N;
+        ElementData m{};
+        int4 s{};
+        float mass = 0.0f;
+        glm::vec3 ext(0.0f);
+        if (le) {
+            m = loadElement(d, first);
+            s = elementSlots<A>(d, first);
+        }
+        if (ln) {
+            mass = d.mass[first];
+            ext = d.ext[first];
+        }
+        for (int k = 0; k < steps; ++k) {
+            if (le) elementPhase<A>(d, st, first, m, s);
+            grid.sync();
+            if (ln) nodePhase<A>(d, c, integ, first, mass, ext);
+            if (k + 1 < steps) grid.sync();
+        }
+        return;
+    }
+    for (int k = 0; k < steps; ++k) {
+        for (int e = first; e < d.E; e += stride) elementPhase<A>(d, st, e, loadElement(d, e), elementSlots<A>(d, e));
+        grid.sync();
+        for (int n = first; n < d.N; n += stride) nodePhase<A>(d, c, integ, n, d.mass[n], d.ext[n]);
+        if (k + 1 < steps) grid.sync();
+    }
 }
 
 // ---- Guards, contact read-back and sparse boundary: reductions on the device ------------------
@@ -400,6 +457,9 @@ class CudaBackend final : public FemBackend {
         TREPHINE_CUDA(cudaGetDevice(&dev));
         TREPHINE_CUDA(cudaDeviceGetAttribute(&major, cudaDevAttrComputeCapabilityMajor, dev));
         m_overlap = o.overlapLaunches && major >= 9;
+        int coop = 0;
+        TREPHINE_CUDA(cudaDeviceGetAttribute(&coop, cudaDevAttrCooperativeLaunch, dev));
+        m_persistent = o.persistentSteps && coop != 0;
         m_tets.upload(m.tets);
         m_element.upload(packElements(m));
         m_mass.upload(m.mass);
@@ -426,6 +486,12 @@ class CudaBackend final : public FemBackend {
         m_stepScale.upload(std::vector<float>(E, 1.0f));
         m_keptSteps.allocate(E);
         m_haveKeptSteps = false;
+        if (m_persistent) switch (o.assembly) { // the occupancy query stays out of the graph captures
+            case Assembly::Atomic: m_persistentGrid = persistentGrid<0>(int(E), int(N)); break;
+            case Assembly::Gather: m_persistentGrid = persistentGrid<1>(int(E), int(N)); break;
+            case Assembly::Ell: m_persistentGrid = persistentGrid<2>(int(E), int(N)); break;
+            case Assembly::SlicedEll: m_persistentGrid = persistentGrid<3>(int(E), int(N)); break;
+            }
         m_cornerMass.allocate(E);
         for (int k = 0; k < 2; ++k) {
             m_snapU[k].allocate(N);
@@ -734,8 +800,42 @@ class CudaBackend final : public FemBackend {
         cfg.numAttrs = m_overlap ? 1 : 0;
         TREPHINE_CUDA(cudaLaunchKernelEx(&cfg, kernel, std::forward<Args>(args)...));
     }
+    /// The cooperative grid for persistentStepsKernel<A>: one thread per element (and node) where
+    /// that many blocks can be resident at once, else as many as can (the threads loop).
+    template <int A> int persistentGrid(int E, int N) {
+        constexpr int B = kPersistentBlock;
+        int perSm = 0, sms = 0, dev = 0;
+        TREPHINE_CUDA(cudaGetDevice(&dev));
+        TREPHINE_CUDA(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev));
+        TREPHINE_CUDA(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&perSm, persistentStepsKernel<A>, B, 0));
+        const int want = (std::max(E, N) + B - 1) / B;
+        int grid = std::min(want, perSm * sms);
+        if (m_opt.persistentBlockCap > 0) grid = std::min(grid, m_opt.persistentBlockCap);
+        return std::max(1, grid);
+    }
+    template <int A> void launchPersistent(const DeviceView& d, int n, const StepCoefficients& c) {
+        cudaLaunchConfig_t cfg{};
+        cfg.gridDim = dim3(unsigned(m_persistentGrid));
+        cfg.blockDim = dim3(unsigned(kPersistentBlock));
+        cfg.stream = m_stream;
+        cudaLaunchAttribute at[1];
+        at[0].id = cudaLaunchAttributeCooperative;
+        at[0].val.cooperative = 1;
+        cfg.attrs = at;
+        cfg.numAttrs = 1;
+        TREPHINE_CUDA(cudaLaunchKernelEx(&cfg, persistentStepsKernel<A>, d, m_opt.stress, c, m_opt.integrator, n));
+    }
     void launchSteps(int n, const StepCoefficients& c) {
         const DeviceView d = view();
+        if (m_persistent && n > 0) {
+            switch (m_opt.assembly) {
+            case Assembly::Atomic: launchPersistent<0>(d, n, c); break;
+            case Assembly::Gather: launchPersistent<1>(d, n, c); break;
+            case Assembly::Ell: launchPersistent<2>(d, n, c); break;
+            case Assembly::SlicedEll: launchPersistent<3>(d, n, c); break;
+            }
+            return;
+        }
         for (int i = 0; i < n; ++i) switch (m_opt.assembly) {
             case Assembly::Atomic: launchStep<0>(d, c); break;
             case Assembly::Gather: launchStep<1>(d, c); break;
@@ -759,17 +859,24 @@ class CudaBackend final : public FemBackend {
                 TREPHINE_CUDA(cudaStreamEndCapture(m_stream, &g));
                 TREPHINE_CUDA(cudaGraphInstantiate(&exec, g, 0));
             } catch (const Error& e) {
-                // A driver that cannot capture overlapped launches into a graph: end the capture,
-                // say so once, and capture the plain launches instead.
+                // A driver that cannot capture a cooperative or an overlapped launch into a graph: end
+                // the capture, say so once, and capture the plainer launches instead.
                 if (g) cudaGraphDestroy(g);
                 cudaGraph_t partial = nullptr;
                 cudaStreamEndCapture(m_stream, &partial);
                 if (partial) cudaGraphDestroy(partial);
                 cudaGetLastError();
-                if (!m_overlap) throw;
-                std::fprintf(stderr, "FEM (cuda): overlapped kernel launches could not be captured (%s); launching them one after another\n",
-                             e.what());
-                m_overlap = false;
+                if (m_persistent) { // first without the cooperative kernel, then without overlap
+                    std::fprintf(stderr, "FEM (cuda): a cooperative step kernel could not be captured (%s); launching the steps as kernels\n",
+                                 e.what());
+                    m_persistent = false;
+                } else if (m_overlap) {
+                    std::fprintf(stderr, "FEM (cuda): overlapped kernel launches could not be captured (%s); launching them one after another\n",
+                                 e.what());
+                    m_overlap = false;
+                } else {
+                    throw;
+                }
                 launchCached(graphs, key, std::forward<Record>(record));
                 return;
             }
@@ -815,6 +922,9 @@ class CudaBackend final : public FemBackend {
     const TledModel* m_model = nullptr;
     FemOptions m_opt;
     bool m_overlap = false; ///< step kernels launched with programmatic dependent launch
+    bool m_persistent = false; ///< a batch's steps as one cooperative kernel (FemOptions::persistentSteps)
+    int m_persistentGrid = 0;  ///< its grid, chosen at the first launch
+    static constexpr int kPersistentBlock = 128;
     cudaStream_t m_stream{};
     std::map<std::tuple<int, float, float>, cudaGraphExec_t> m_graphs;
     DeviceBuffer<glm::ivec4> m_tets;

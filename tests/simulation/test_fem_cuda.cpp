@@ -186,22 +186,34 @@ TEST(TledCuda, DeviceGuardsReadBackAndSparseBoundaryAreTheCpuBackends) {
     EXPECT_LT(diff, 1e-9) << "m";
 }
 
-TEST(TledCuda, OverlappedStepLaunchesChangeNoBitOfTheState) {
-    // Programmatic dependent launch only moves when each step kernel starts; every deterministic
-    // assembly must give the very same doubles with it as without, over guarded batches with a
-    // moving prescribed boundary (the kernels that read what the one before wrote are all there).
+TEST(TledCuda, OverlappedAndPersistentStepLaunchesChangeNoBitOfTheState) {
+    // Programmatic dependent launch only moves when each step kernel starts, and the persistent
+    // kernel only puts grid barriers where kernel boundaries were: every deterministic assembly
+    // must give the very same doubles in each launch mode, over guarded batches with a moving
+    // prescribed boundary (the kernels that read what the one before wrote are all there). The
+    // persistent kernel runs twice: one element per thread (constants in registers) and a grid of
+    // 3 blocks (each thread loops over ~30 elements).
     if (!cudaBackendAvailable())
         GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none (CI machines have none): it compares the CUDA backend "
-                        "with itself, launches overlapped and not. Run it on the GPU machine (ctest -L gpu)";
+                        "with itself in each launch mode. Run it on the GPU machine (ctest -L gpu)";
     const TetMesh mesh = makeBoxMesh(16, 12, 10, glm::vec3(80, 60, 50));
+    struct Mode {
+        const char* name;
+        bool overlap, persistent;
+        int cap;
+    };
+    const Mode modes[] = {{"plain", false, false, 0}, {"overlapped", true, false, 0}, {"persistent", false, true, 0},
+                          {"persistent, 3 blocks", false, true, 3}};
     for (Assembly a : {Assembly::Gather, Assembly::Ell, Assembly::SlicedEll}) {
-        std::vector<glm::dvec3> u[2];
-        for (int overlap = 0; overlap < 2; ++overlap) {
+        std::vector<glm::dvec3> u[4];
+        for (int k = 0; k < 4; ++k) {
             FemOptions o;
             o.assembly = a;
             o.dampingAlpha = 20;
             o.guardIntervalS = 0.01;
-            o.overlapLaunches = overlap == 1;
+            o.overlapLaunches = modes[k].overlap;
+            o.persistentSteps = modes[k].persistent;
+            o.persistentBlockCap = modes[k].cap;
             TledSolver s(mesh, {Tissue{}}, o, makeCudaBackend());
             std::vector<int> fixed, pushed;
             for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
@@ -213,17 +225,19 @@ TEST(TledCuda, OverlappedStepLaunchesChangeNoBitOfTheState) {
                 for (int n : pushed) s.prescribe(n, mesh.positions[std::size_t(n)] + glm::vec3(0, 0, -0.1f * float(b)));
                 ASSERT_TRUE(s.advance(1e-3)) << s.status();
             }
-            s.backend().getDisplacements(u[overlap]);
+            s.backend().getDisplacements(u[k]);
         }
-        ASSERT_EQ(u[0].size(), u[1].size());
         double maxU = 0;
-        std::size_t differ = 0;
-        for (std::size_t i = 0; i < u[0].size(); ++i) {
-            maxU = std::max(maxU, glm::length(u[0][i]));
-            if (u[0][i] != u[1][i]) ++differ;
-        }
-        std::printf("%-10s: %zu of %zu nodes differ; largest |u| %.4f mm\n", toString(a), differ, u[0].size(), maxU * 1e3);
+        for (const glm::dvec3& x : u[0]) maxU = std::max(maxU, glm::length(x));
         EXPECT_GT(maxU * 1e3, 1.0) << "the push moves the tissue";
-        EXPECT_EQ(differ, 0u) << toString(a);
+        for (int k = 1; k < 4; ++k) {
+            ASSERT_EQ(u[0].size(), u[k].size());
+            std::size_t differ = 0;
+            for (std::size_t i = 0; i < u[0].size(); ++i)
+                if (u[0][i] != u[k][i]) ++differ;
+            std::printf("%-10s %-22s: %zu of %zu nodes differ from plain launches; largest |u| %.4f mm\n", toString(a), modes[k].name,
+                        differ, u[0].size(), maxU * 1e3);
+            EXPECT_EQ(differ, 0u) << toString(a) << ", " << modes[k].name;
+        }
     }
 }
