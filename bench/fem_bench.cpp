@@ -158,7 +158,7 @@ int runSceneStudy(const FemBenchOptions& opt, std::ostream& out) {
         << std::setw(9) << "tets" << std::setw(8) << "nodes" << std::setw(8) << "span" << std::setw(11) << "slots/c" << std::setw(11)
         << "us/step" << "\n";
     const double seconds = profile ? 0.002 : opt.seconds;
-    std::vector<Assembly> methods{Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll};
+    std::vector<Assembly> methods{Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll, Assembly::Tiled};
     if (profile) methods = {assemblyFromString(opt.profileAssembly)};
     for (const Variant& v : variants) {
         const TledModel model = buildTledModel(v.mesh, {Tissue{}});
@@ -196,7 +196,8 @@ int runFemBench(const FemBenchOptions& opt, std::ostream& out) {
         for (bool gpu : {false, true}) {
             if (gpu ? !haveGpu : (!opt.cpu || int(mesh.tetCount()) > opt.cpuMaxTets)) continue;
             std::vector<std::pair<Assembly, Launch>> runs;
-            for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll}) runs.push_back({a, kPersistent});
+            for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll, Assembly::Tiled})
+                runs.push_back({a, kPersistent});
             if (gpu) runs.push_back({Assembly::SlicedEll, kOverlapped}); // the same run's two-kernels-a-step figure
             for (const auto& [a, launch] : runs) {
                 const Row r = measure(mesh, a, gpu, opt.seconds, launch);

@@ -73,6 +73,7 @@ brainsim::BrainParams params(const IntegratedCoreOptions& o, double radius) {
     p.threads = o.cpuThreads > 0 ? o.cpuThreads : int(hw <= 4 ? 1 : hw - 2);
     p.batchS = o.batchS;
     p.guardIntervalS = o.guardS;
+    p.gpuAssembly = o.gpuAssembly;
     return p;
 }
 
@@ -333,12 +334,15 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
     if (o.gpu) {
         std::unique_ptr<fem::FemBackend> cuda = fem::makeCudaBackend();
         if (cuda) {
-            fem::TledSolver solver(scene.brain, {fem::Tissue{}}, fem::FemOptions{}, std::move(cuda));
+            // The brain's own FEM settings (damping, mass scaling, guards, the GPU assembly): until
+            // 2026-12-22 this row ran default options (undamped, no mass scaling) and the 500k
+            // brain drew 484 ms a frame after the push against 4.5 ms at rest with 8 tets per
+            // traced ray: the boundary faces' rasterisation, not the traversal. The row now says
+            // how far the push moved the tissue and how many elements it inverted.
+            const brainsim::BrainParams bp = params(o, 0.0);
+            fem::TledSolver solver(scene.brain, {bp.tissue}, brainsim::femOptionsFor(bp, true), std::move(cuda));
             // A 6 mm push on the nodes under the opening, the rest free, ramped over 0.3 s of tissue
-            // time as a tool would, then held 0.1 s. (Until 2026-12-21 this row stepped 6 mm in
-            // 20 ms and drew 438 ms a frame on an H100 against 5 ms undeformed, both paths alike;
-            // not understood yet: suspected inverted elements that rays cross to the traversal's
-            // limit. The tets per traced ray, now printed, will say.)
+            // time as a tool would, then held 0.1 s.
             std::vector<int> nodes;
             for (int i = 0; i < int(scene.brain.vertexCount()); ++i)
                 if (glm::length(glm::dvec3(scene.brain.positions[std::size_t(i)]) - scene.surface) < 6.0) nodes.push_back(i);
@@ -353,6 +357,9 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
             }
             solver.advance(0.1);
             solver.backend().synchronize();
+            double maxMm = 0;
+            for (const glm::vec3& d : solver.displacementsMm()) maxMm = std::max(maxMm, double(glm::length(d)));
+            const int inverted = solver.inversionReport().second;
             double tetsPerRay = 0;
             auto timeFrames = [&](bool direct) {
                 tetray::Image img;
@@ -373,11 +380,12 @@ int runIntegratedCore(const BrainBenchScene& sceneIn, const IntegratedCoreOption
             };
             timeFrames(false);
             const double hostMs = timeFrames(false), directMs = timeFrames(true);
-            char row[400];
+            char row[640];
             std::snprintf(row, sizeof row,
-                          "| deformed (whole brain on the GPU FEM, %d nodes pushed 6 mm over 0.3 s): positions through the host | %.3f | %.1f | | |\n"
+                          "| deformed (whole brain on the GPU FEM, %d nodes pushed 6 mm over 0.3 s: largest displacement %.2f mm, %d elements "
+                          "inverted): positions through the host | %.3f | %.1f | | |\n"
                           "| the same, drawn straight from the FEM's device buffer (zero copy; %.0f tets per traced ray) | %.3f | %.1f | | |\n",
-                          pushed, hostMs, 1e3 / hostMs, tetsPerRay, directMs, 1e3 / directMs);
+                          pushed, maxMm, inverted, hostMs, 1e3 / hostMs, tetsPerRay, directMs, 1e3 / directMs);
             // The solver (and its device buffer) goes with this block: back to the rest positions.
             ren->setPositions(scene.brain.positions);
             out << row << "# zero-copy deformation saves " << std::setprecision(3) << hostMs - directMs << " ms per frame at " << scene.width

@@ -52,6 +52,7 @@ struct IntegratedCoreOptions {
     /// regions' errors and forces are taken against the whole brain's: their truncation error
     /// settled, not how far each has come to rest (a region is stiffer and settles sooner).
     double settleS = 1.0;
+    fem::Assembly gpuAssembly = brainsim::BrainParams{}.gpuAssembly; ///< the brain FEM's assembly on a GPU
     double guardS = brainsim::BrainParams{}.guardIntervalS; ///< the solver's guards (fem::FemOptions::guardIntervalS); the FEM table adds a row guarded every batch
 };
 

@@ -88,14 +88,7 @@ Region makeRegion(const TetMesh& brain, const glm::dvec3& centre, double radiusM
     return r;
 }
 
-BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCentre, const BrainParams& params,
-                               std::unique_ptr<fem::FemBackend> backend)
-    : m_p(params), m_rest(brain.positions), m_brainTets(brain.tetCount()) {
-    if (!(params.batchS > 0) || !std::isfinite(params.batchS)) throw Error("brain: the FEM batch must be a positive time");
-    TetMesh scratch; // the brain's topology, built once for both uses
-    const TetMesh& b = withTopology(brain, scratch);
-    m_region = makeRegion(b, openingCentre, params.regionRadiusMm, skullBaseVertices(b, params.baseFraction));
-    m_wholeNumbering = m_region.sharesBrainNumbering(brain.vertexCount());
+fem::FemOptions femOptionsFor(const BrainParams& params, bool gpu) {
     fem::FemOptions o;
     o.stress.model = fem::MaterialModel::NeoHookean;
     o.dampingAlpha = params.dampingAlpha;
@@ -105,10 +98,22 @@ BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCe
     // Under a tool the compressed elements beside it would shrink the whole brain's step 25-fold
     // (0.2 ms to 8 µs at a 6 mm push on the default brain); they get heavier instead.
     o.dynamicMassScaling = params.massScaledStepS > 0;
+    o.assembly = gpu ? params.gpuAssembly : fem::Assembly::Gather;
+    o.contactResultOneBatchLate = gpu && params.forceOneBatchLate;
+    return o;
+}
+
+BrainSimulator::BrainSimulator(const TetMesh& brain, const glm::dvec3& openingCentre, const BrainParams& params,
+                               std::unique_ptr<fem::FemBackend> backend)
+    : m_p(params), m_rest(brain.positions), m_brainTets(brain.tetCount()) {
+    if (!(params.batchS > 0) || !std::isfinite(params.batchS)) throw Error("brain: the FEM batch must be a positive time");
+    TetMesh scratch; // the brain's topology, built once for both uses
+    const TetMesh& b = withTopology(brain, scratch);
+    m_region = makeRegion(b, openingCentre, params.regionRadiusMm, skullBaseVertices(b, params.baseFraction));
+    m_wholeNumbering = m_region.sharesBrainNumbering(brain.vertexCount());
     if (!backend && params.preferGpu) backend = fem::makeCudaBackend();
     const bool gpu = backend && std::string(backend->name()) != "cpu";
-    o.assembly = gpu ? fem::Assembly::SlicedEll : fem::Assembly::Gather; // the fastest of each (bench/results/fem_h100.txt)
-    o.contactResultOneBatchLate = gpu && params.forceOneBatchLate;
+    const fem::FemOptions o = femOptionsFor(params, gpu);
     m_solver = std::make_unique<fem::TledSolver>(m_region.mesh, std::vector<fem::Tissue>{params.tissue}, o, std::move(backend));
     m_solver->fixNodes(m_region.fixed);
     const std::size_t N = m_region.mesh.vertexCount();

@@ -61,6 +61,10 @@ struct BrainParams {
     /// simulated seconds instead of every batch (fem::FemOptions::guardIntervalS; 0: every batch).
     double guardIntervalS = 0.01;
     int threads = 0;              ///< CPU backend's threads (0: all cores)
+    /// The FEM's force assembly on a GPU (the CPU backend uses the gather, its fastest). Tiled:
+    /// 8.1 µs a step on the default brain against 16 for the sliced ELL, 44 against 140 on the
+    /// 500k brain (H100, bench_fem --scene, 2026-12-22).
+    fem::Assembly gpuAssembly = fem::Assembly::Tiled;
     /// On a GPU: advance() hands back the read-back (force, held nodes, largest displacement) of
     /// the batch before, so the host prepares the next batch while this one runs; the force is
     /// one batch (batchS) older. A guarded batch's read-back is its own. The CPU ignores it.
@@ -101,6 +105,9 @@ struct BrainStatus {
 
 /// The FEM's contact settings for one batch of `p.batchS` with the tool at `t`.
 fem::ContactTool contactToolFor(const ToolSphere& t, const BrainParams& p);
+/// The FEM's options for the brain under `params` on a GPU backend or not (what BrainSimulator
+/// runs; a benchmark that drives the solver itself takes the same).
+fem::FemOptions femOptionsFor(const BrainParams& params, bool gpu);
 
 /// The brain's FEM with tool contact, stepped by whoever owns it (one thread).
 class BrainSimulator {

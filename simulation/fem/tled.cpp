@@ -19,14 +19,15 @@ const char* toString(Assembly a) {
     case Assembly::Gather: return "gather";
     case Assembly::Ell: return "ell";
     case Assembly::SlicedEll: return "sliced-ell";
+    case Assembly::Tiled: return "tiled";
     }
     return "?";
 }
 
 Assembly assemblyFromString(const std::string& s) {
-    for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll})
+    for (Assembly a : {Assembly::Atomic, Assembly::Gather, Assembly::Ell, Assembly::SlicedEll, Assembly::Tiled})
         if (s == toString(a)) return a;
-    throw Error("unknown assembly '" + s + "' (atomic, gather, ell, sliced-ell)");
+    throw Error("unknown assembly '" + s + "' (atomic, gather, ell, sliced-ell, tiled)");
 }
 
 std::size_t TledModel::slotCount(Assembly a) const {
@@ -35,6 +36,7 @@ std::size_t TledModel::slotCount(Assembly a) const {
     case Assembly::Gather: return tets.size() * 4;
     case Assembly::Ell: return std::size_t(ellWidth) * restPositions.size();
     case Assembly::SlicedEll: return sliceOffset.empty() ? 0 : std::size_t(sliceOffset.back());
+    case Assembly::Tiled: return tileOffset.empty() ? 0 : std::size_t(tileOffset.back());
     }
     return 0;
 }
@@ -47,6 +49,7 @@ double TledModel::bytesPerElement(Assembly a) const {
     case Assembly::Gather: bytes += E * 4 * 12 + (N + 1) * 4 + E * 4 * 4; break;
     case Assembly::Ell: bytes += double(slotCount(a)) * 12 + E * 4 * 4; break;
     case Assembly::SlicedEll: bytes += double(slotCount(a)) * 12 + E * 4 * 4 + double(sliceOffset.size() + sliceWidth.size()) * 4; break;
+    case Assembly::Tiled: bytes += double(slotCount(a)) * (12 + 4 + 4) + E * 4 * 4 + double(tileOffset.size() + N + 1) * 4; break;
     }
     return bytes / E;
 }
@@ -63,9 +66,49 @@ double TledModel::bytesPerStep(Assembly a) const {
     case Assembly::Gather: bytes += E * 4 * (12 + 4) + N * 4; break;
     case Assembly::Ell: bytes += double(slotCount(a)) * 12 + E * 4 * 4; break;
     case Assembly::SlicedEll: bytes += double(slotCount(a)) * 12 + E * 4 * 4 + N / 32 * 8; break;
+    // Partials written and read, their corner lists and the nodes' partial lists read.
+    case Assembly::Tiled: bytes += double(slotCount(a)) * (12 + 12 + 4 + 4) + E * 4 * 4 + N * 4; break;
     }
     return bytes;
 }
+
+namespace {
+/// Tiled assembly: per tile its distinct nodes in ascending order (one partial each) with their
+/// local corners in element order, and per node its partials in tile order. Each node's force is
+/// then its corners summed tile by tile in element order.
+void buildTiles(TledModel& m) {
+    const std::size_t E = m.tets.size(), N = m.restPositions.size(), tiles = (E + kTileElements - 1) / kTileElements;
+    m.tileOffset.assign(tiles + 1, 0);
+    m.partialCornerOffset.assign(1, 0);
+    m.partialCorner.clear();
+    m.partialCorner.reserve(E * 4);
+    std::vector<std::int32_t> partialNode;
+    std::vector<std::pair<std::int32_t, std::int32_t>> corners; // (node, local corner)
+    for (std::size_t t = 0; t < tiles; ++t) {
+        corners.clear();
+        const std::size_t e0 = t * kTileElements, e1 = std::min(E, e0 + kTileElements);
+        for (std::size_t e = e0; e < e1; ++e)
+            for (int k = 0; k < 4; ++k) corners.push_back({m.tets[e][k], std::int32_t((e - e0) * 4 + std::size_t(k))});
+        std::sort(corners.begin(), corners.end()); // by node, then local corner (element order)
+        for (std::size_t i = 0; i < corners.size(); ++i) {
+            if (i == 0 || corners[i].first != corners[i - 1].first) {
+                if (i > 0) m.partialCornerOffset.push_back(std::int32_t(m.partialCorner.size()));
+                partialNode.push_back(corners[i].first);
+            }
+            m.partialCorner.push_back(corners[i].second);
+        }
+        if (!corners.empty()) m.partialCornerOffset.push_back(std::int32_t(m.partialCorner.size()));
+        m.tileOffset[t + 1] = std::int32_t(partialNode.size());
+    }
+    const std::size_t P = partialNode.size();
+    m.nodePartialOffset.assign(N + 1, 0);
+    for (std::int32_t n : partialNode) ++m.nodePartialOffset[std::size_t(n) + 1];
+    for (std::size_t n = 0; n < N; ++n) m.nodePartialOffset[n + 1] += m.nodePartialOffset[n];
+    m.nodePartial.assign(P, 0);
+    std::vector<std::int32_t> fill(m.nodePartialOffset.begin(), m.nodePartialOffset.end() - 1);
+    for (std::size_t p = 0; p < P; ++p) m.nodePartial[std::size_t(fill[std::size_t(partialNode[p])]++)] = std::int32_t(p);
+}
+} // namespace
 
 TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues, float massScaledStep) {
     if (tissues.empty()) throw Error("FEM: no tissue parameters");
@@ -167,6 +210,7 @@ TledModel buildTledModel(const TetMesh& mesh, const std::vector<Tissue>& tissues
         const auto n = std::size_t(m.tets[c / 4][int(c % 4)]);
         m.slicedSlot[c] = m.sliceOffset[n / 32] + rank[c] * 32 + std::int32_t(n % 32);
     }
+    buildTiles(m);
     return m;
 }
 
@@ -183,6 +227,7 @@ class CpuBackend final : public FemBackend {
         const std::size_t N = model.restPositions.size(), E = model.tets.size();
         nodeForce.assign(N, glm::vec3(0));
         elemForce.assign(opt.assembly == Assembly::Gather ? E * 4 : 0, glm::vec3(0));
+        partial.assign(opt.assembly == Assembly::Tiled ? model.slotCount(Assembly::Tiled) : 0, glm::vec3(0));
         slots.assign(opt.assembly == Assembly::Ell || opt.assembly == Assembly::SlicedEll ? model.slotCount(opt.assembly) : 0,
                      glm::vec3(0));
         flags.assign(N, kNodeFree);
@@ -349,12 +394,33 @@ class CpuBackend final : public FemBackend {
         v.sliceWidth = m->sliceWidth.data();
         v.ellWidth = m->ellWidth;
         v.N = int(m->restPositions.size());
+        v.partial = partial.data();
+        v.tileOffset = m->tileOffset.data();
+        v.partialCornerOffset = m->partialCornerOffset.data();
+        v.partialCorner = m->partialCorner.data();
+        v.nodePartialOffset = m->nodePartialOffset.data();
+        v.nodePartial = m->nodePartial.data();
         return v;
     }
     // The same scatter and gather as the CUDA kernels (tled_kernels.h), dispatched once per phase.
     template <int A> void elementPhaseOf() {
         const AssemblyView v = assemblyView();
         const auto E = std::int64_t(m->tets.size());
+        if constexpr (A == int(Assembly::Tiled)) {
+            // A tile's corners into a local array, then its partials: what a GPU block does.
+            const auto tiles = std::int64_t(m->tileOffset.size()) - 1;
+#pragma omp parallel for schedule(static)
+            for (std::int64_t t = 0; t < tiles; ++t) {
+                glm::vec3 corners[4 * kTileElements];
+                const std::int64_t e0 = t * kTileElements, e1 = std::min(E, e0 + kTileElements);
+                for (std::int64_t e = e0; e < e1; ++e) {
+                    const ElementForces f = forcesOf(std::size_t(e));
+                    for (int k = 0; k < 4; ++k) corners[(e - e0) * 4 + k] = f.f[k];
+                }
+                for (int p = v.tileOffset[t]; p < v.tileOffset[t + 1]; ++p) v.partial[p] = tilePartialSum(v, corners, p);
+            }
+            return;
+        }
 #pragma omp parallel for schedule(static)
         for (std::int64_t e = 0; e < E; ++e) scatterElementForces<A>(v, int(e), m->tets[std::size_t(e)], forcesOf(std::size_t(e)));
     }
@@ -373,6 +439,7 @@ class CpuBackend final : public FemBackend {
         case Assembly::Gather: elementPhaseOf<int(Assembly::Gather)>(); break;
         case Assembly::Ell: elementPhaseOf<int(Assembly::Ell)>(); break;
         case Assembly::SlicedEll: elementPhaseOf<int(Assembly::SlicedEll)>(); break;
+        case Assembly::Tiled: elementPhaseOf<int(Assembly::Tiled)>(); break;
         }
     }
     void nodePhase(const StepCoefficients& c) {
@@ -381,6 +448,7 @@ class CpuBackend final : public FemBackend {
         case Assembly::Gather: nodePhaseOf<int(Assembly::Gather)>(c); break;
         case Assembly::Ell: nodePhaseOf<int(Assembly::Ell)>(c); break;
         case Assembly::SlicedEll: nodePhaseOf<int(Assembly::SlicedEll)>(c); break;
+        case Assembly::Tiled: nodePhaseOf<int(Assembly::Tiled)>(c); break;
         }
     }
 
@@ -388,7 +456,7 @@ class CpuBackend final : public FemBackend {
     FemOptions o;
     FemState s;
     FemState snap[2]; ///< Snapshot::Before, Snapshot::Checkpoint
-    std::vector<glm::vec3> nodeForce, elemForce, slots, ext;
+    std::vector<glm::vec3> nodeForce, elemForce, slots, partial, ext;
     std::vector<glm::dvec3> targets;
     std::vector<unsigned> flags;
     std::vector<float> mass;         ///< in use (dynamic mass scaling changes it)

@@ -99,6 +99,8 @@ struct TledModel {
     std::vector<std::int32_t> slicedSlot;    ///< SlicedEll: absolute slot index
     std::vector<std::int32_t> sliceOffset;   ///< SlicedEll: start of slice s (32 nodes)
     std::vector<std::int32_t> sliceWidth;    ///< SlicedEll: width of slice s
+    // Tiled (AssemblyView says what each holds): P partials over all tiles.
+    std::vector<std::int32_t> tileOffset, partialCornerOffset, partialCorner, nodePartialOffset, nodePartial;
     float criticalTimeStep = 0.0f;           ///< s, the smallest element's stable step
     std::vector<float> elementCriticalStep;  ///< s, per element, at rest
     float minEdge = 0.0f;                    ///< m

@@ -117,7 +117,35 @@ __device__ inline void nodePhase(const DeviceView& d, const StepCoefficients& c,
     d.aux[n] = aux;
 }
 
+/// Tiled: the element phase of tile `tile` by the whole block (kTileElements threads, every one
+/// calls it): the corners into shared memory, then the tile's partials, written contiguously.
+/// `live`: this thread's element exists (the last tile may be short).
+__device__ inline void tiledElementPhase(const DeviceView& d, const StressSettings& st, int tile, bool live, const ElementData& m,
+                                         glm::vec3* corners) {
+    if (live) {
+        const glm::ivec4 t = m.t;
+        const ElementForces f = elementForces(d.u[t.x], d.u[t.y], d.u[t.z], d.u[t.w], m.DmInv, m.V0, m.lame, st);
+        for (int k = 0; k < 4; ++k) corners[threadIdx.x * 4 + k] = f.f[k];
+    }
+    __syncthreads();
+    const int p1 = d.assembly.tileOffset[tile + 1];
+    for (int p = d.assembly.tileOffset[tile] + int(threadIdx.x); p < p1; p += kTileElements)
+        d.assembly.partial[p] = tilePartialSum(d.assembly, corners, p);
+    __syncthreads(); // the corners are read before the next tile or step overwrites them
+}
+
 template <int A> __global__ void elementKernel(DeviceView d, StressSettings st) {
+    if constexpr (A == int(Assembly::Tiled)) { // launched with kTileElements threads a block: one tile each
+        __shared__ glm::vec3 corners[4 * kTileElements];
+        const int e = blockIdx.x * kTileElements + threadIdx.x;
+        const bool live = e < d.E;
+        ElementData m{};
+        if (live) m = loadElement(d, e);
+        waitForPrecedingKernel();
+        letNextKernelStart();
+        tiledElementPhase(d, st, int(blockIdx.x), live, m, corners);
+        return;
+    }
     const int e = blockIdx.x * blockDim.x + threadIdx.x;
     const bool live = e < d.E;
     ElementData m{};
@@ -153,8 +181,40 @@ template <int A> __global__ void nodeKernel(DeviceView d, StepCoefficients c, In
 /// whole batch instead of being loaded again each step.
 template <int A> __global__ void __launch_bounds__(128) persistentStepsKernel(DeviceView d, StressSettings st, StepCoefficients c,
                                                                             Integrator integ, int steps) {
+    static_assert(kTileElements == 128, "a persistent block runs one tile at a time");
     cooperative_groups::grid_group grid = cooperative_groups::this_grid();
     const int first = blockIdx.x * blockDim.x + threadIdx.x, stride = gridDim.x * blockDim.x;
+    if constexpr (A == int(Assembly::Tiled)) {
+        __shared__ glm::vec3 corners[4 * kTileElements];
+        const int tiles = (d.E + kTileElements - 1) / kTileElements;
+        const bool resident = tiles <= int(gridDim.x) && d.N <= stride;
+        ElementData m{};
+        float mass = 0.0f;
+        glm::vec3 ext(0.0f);
+        if (resident && first < d.E) m = loadElement(d, first);
+        if (resident && first < d.N) {
+            mass = d.mass[first];
+            ext = d.ext[first];
+        }
+        for (int k = 0; k < steps; ++k) {
+            if (resident) {
+                if (int(blockIdx.x) < tiles) tiledElementPhase(d, st, int(blockIdx.x), first < d.E, m, corners);
+            } else {
+                for (int t = int(blockIdx.x); t < tiles; t += int(gridDim.x)) {
+                    const int e = t * kTileElements + int(threadIdx.x);
+                    tiledElementPhase(d, st, t, e < d.E, e < d.E ? loadElement(d, e) : ElementData{}, corners);
+                }
+            }
+            grid.sync();
+            if (resident) {
+                if (first < d.N) nodePhase<A>(d, c, integ, first, mass, ext);
+            } else {
+                for (int n = first; n < d.N; n += stride) nodePhase<A>(d, c, integ, n, d.mass[n], d.ext[n]);
+            }
+            if (k + 1 < steps) grid.sync();
+        }
+        return;
+    }
     if (d.E <= stride && d.N <= stride) {
         const bool le = first < d.E, ln = first < d.N;
         ElementData m{};
@@ -469,6 +529,13 @@ class CudaBackend final : public FemBackend {
         m_slicedSlot.upload(o.assembly == Assembly::SlicedEll ? m.slicedSlot : std::vector<std::int32_t>{});
         m_sliceOffset.upload(m.sliceOffset);
         m_sliceWidth.upload(m.sliceWidth);
+        const bool tiled = o.assembly == Assembly::Tiled;
+        m_tileOffset.upload(tiled ? m.tileOffset : std::vector<std::int32_t>{});
+        m_partialCornerOffset.upload(tiled ? m.partialCornerOffset : std::vector<std::int32_t>{});
+        m_partialCorner.upload(tiled ? m.partialCorner : std::vector<std::int32_t>{});
+        m_nodePartialOffset.upload(tiled ? m.nodePartialOffset : std::vector<std::int32_t>{});
+        m_nodePartial.upload(tiled ? m.nodePartial : std::vector<std::int32_t>{});
+        m_partial.allocate(tiled ? m.slotCount(Assembly::Tiled) : 0);
         const std::size_t N = m.restPositions.size(), E = m.tets.size();
         m_u.allocate(N);
         m_aux.allocate(N);
@@ -491,6 +558,7 @@ class CudaBackend final : public FemBackend {
             case Assembly::Gather: m_persistentGrid = persistentGrid<1>(int(E), int(N)); break;
             case Assembly::Ell: m_persistentGrid = persistentGrid<2>(int(E), int(N)); break;
             case Assembly::SlicedEll: m_persistentGrid = persistentGrid<3>(int(E), int(N)); break;
+            case Assembly::Tiled: m_persistentGrid = persistentGrid<4>(int(E), int(N)); break;
             }
         m_cornerMass.allocate(E);
         for (int k = 0; k < 2; ++k) {
@@ -774,6 +842,12 @@ class CudaBackend final : public FemBackend {
         d.assembly.nodeForce = m_nodeForce.ptr;
         d.assembly.elemForce = m_elemForce.ptr;
         d.assembly.matrix = m_slots.ptr;
+        d.assembly.partial = m_partial.ptr;
+        d.assembly.tileOffset = m_tileOffset.ptr;
+        d.assembly.partialCornerOffset = m_partialCornerOffset.ptr;
+        d.assembly.partialCorner = m_partialCorner.ptr;
+        d.assembly.nodePartialOffset = m_nodePartialOffset.ptr;
+        d.assembly.nodePartial = m_nodePartial.ptr;
         d.assembly.ellWidth = m_model->ellWidth;
         d.E = int(m_model->tets.size());
         d.N = int(m_model->restPositions.size());
@@ -781,8 +855,8 @@ class CudaBackend final : public FemBackend {
         return d;
     }
     template <int A> void launchStep(const DeviceView& d, const StepCoefficients& c) {
-        constexpr int B = 256;
-        launchStepKernel(elementKernel<A>, (d.E + B - 1) / B, B, d, m_opt.stress);
+        constexpr int B = 256, BE = A == int(Assembly::Tiled) ? kTileElements : B; // Tiled: a block per tile
+        launchStepKernel(elementKernel<A>, (d.E + BE - 1) / BE, BE, d, m_opt.stress);
         launchStepKernel(nodeKernel<A>, (d.N + B - 1) / B, B, d, c, m_opt.integrator);
     }
     /// A batch's kernel, overlapping the one before it (programmatic dependent launch) where the
@@ -833,6 +907,7 @@ class CudaBackend final : public FemBackend {
             case Assembly::Gather: launchPersistent<1>(d, n, c); break;
             case Assembly::Ell: launchPersistent<2>(d, n, c); break;
             case Assembly::SlicedEll: launchPersistent<3>(d, n, c); break;
+            case Assembly::Tiled: launchPersistent<4>(d, n, c); break;
             }
             return;
         }
@@ -841,6 +916,7 @@ class CudaBackend final : public FemBackend {
             case Assembly::Gather: launchStep<1>(d, c); break;
             case Assembly::Ell: launchStep<2>(d, c); break;
             case Assembly::SlicedEll: launchStep<3>(d, c); break;
+            case Assembly::Tiled: launchStep<4>(d, c); break;
             }
     }
     void launchGraph(int n, const StepCoefficients& c) {
@@ -931,6 +1007,8 @@ class CudaBackend final : public FemBackend {
     DeviceBuffer<float4> m_element; ///< loadElement's layout
     DeviceBuffer<float> m_mass;
     DeviceBuffer<std::int32_t> m_incOffset, m_incidence, m_ellSlot, m_slicedSlot, m_sliceOffset, m_sliceWidth;
+    DeviceBuffer<std::int32_t> m_tileOffset, m_partialCornerOffset, m_partialCorner, m_nodePartialOffset, m_nodePartial; ///< Tiled
+    DeviceBuffer<glm::vec3> m_partial; ///< Tiled: one force per (tile, node)
     DeviceBuffer<unsigned> m_flags;
     DeviceBuffer<glm::dvec3> m_targets, m_u, m_aux;
     DeviceBuffer<glm::vec3> m_ext, m_nodeForce, m_elemForce, m_slots;

@@ -235,7 +235,16 @@ enum class Assembly : int {
     Gather = 1,    ///< elements write per-element forces; nodes gather through a CSR incidence list (Fig. 5.8)
     Ell = 2,       ///< the reference's coalesced per-node matrix, one global width (Fig. 5.9)
     SlicedEll = 3, ///< the same with a width per slice of 32 nodes: far less wasted memory
+    /// Tiles of kTileElements consecutive elements: a tile sums its corners per node on chip (a
+    /// GPU block's shared memory) in a fixed order and writes one partial per (tile, node),
+    /// contiguously; a node gathers its few partials. An unstructured mesh's corners scatter the
+    /// sliced ELL's stores over the whole matrix; a tile of a renumbered mesh touches ~half as
+    /// many nodes as it has corners, and its writes coalesce.
+    Tiled = 4,
 };
+
+/// Elements per tile of the tiled assembly (a GPU block of this many threads runs one tile).
+constexpr int kTileElements = 128;
 
 /// Where an assembly keeps the element phase's forces until the node phase sums them: host
 /// pointers for the CPU backend, device pointers for the CUDA one; only the chosen assembly's
@@ -253,7 +262,23 @@ struct AssemblyView {
     const int* sliceWidth = nullptr;  ///< SlicedEll: columns of each slice
     int ellWidth = 0;               ///< Ell: the global width
     int N = 0;                      ///< nodes
+    // Tiled: tile t's partials are [tileOffset[t], tileOffset[t+1]); partial p sums the tile's
+    // local corners partialCorner[partialCornerOffset[p] .. +1) (local corner = i·4 + k for the
+    // tile's i-th element); node n sums partials nodePartial[nodePartialOffset[n] .. +1).
+    glm::vec3* partial = nullptr;
+    const int* tileOffset = nullptr;
+    const int* partialCornerOffset = nullptr;
+    const int* partialCorner = nullptr;
+    const int* nodePartialOffset = nullptr;
+    const int* nodePartial = nullptr;
 };
+
+/// Tiled: partial p of a tile from its corners' forces (`corners`: the tile's, local index).
+TREPHINE_HD glm::vec3 tilePartialSum(const AssemblyView& v, const glm::vec3* corners, int p) {
+    glm::vec3 f(0.0f);
+    for (int k = v.partialCornerOffset[p]; k < v.partialCornerOffset[p + 1]; ++k) f += corners[v.partialCorner[k]];
+    return f;
+}
 
 /// *p += v from many threads: CUDA's atomic add on the device, OpenMP's on the host.
 TREPHINE_HD void atomicAddTo(float* p, float v) {
@@ -307,6 +332,8 @@ template <int A> TREPHINE_HD glm::vec3 gatherNodeForce(const AssemblyView& v, in
         v.nodeForce[n] = glm::vec3(0.0f);
     } else if constexpr (A == int(Assembly::Gather)) {
         for (int k = v.incOffset[n]; k < v.incOffset[n + 1]; ++k) f += v.elemForce[v.incidence[k]];
+    } else if constexpr (A == int(Assembly::Tiled)) {
+        for (int k = v.nodePartialOffset[n]; k < v.nodePartialOffset[n + 1]; ++k) f += v.partial[v.nodePartial[k]];
     } else if constexpr (A == int(Assembly::Ell)) {
         for (int k = 0; k < v.ellWidth; ++k) f += v.matrix[k * v.N + n];
     } else {

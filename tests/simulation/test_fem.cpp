@@ -188,10 +188,58 @@ TEST(TledModel, LumpedMassCriticalStepAndLayouts) {
     EXPECT_THROW(buildTledModel(mesh, {Tissue{3000, 0.5f, 1040}}), Error);
 }
 
+TEST(TledModel, TiledAssemblyHoldsEveryCornerOnceAndFewerPartialsThanCorners) {
+    // The tiled layout: every corner of a tile in exactly one of its partials, a partial's corners
+    // all of one node and in element order, a node's partials its own and in tile order; and the
+    // point of it, far fewer partials than corners (a short last tile included: 9,504 tets).
+    const TetMesh mesh = makeBoxMesh(12, 12, 11, glm::vec3(30, 30, 27.5f));
+    const TledModel m = buildTledModel(mesh, {Tissue{}});
+    const std::size_t E = m.tets.size(), N = m.restPositions.size(), tiles = (E + kTileElements - 1) / kTileElements;
+    ASSERT_EQ(m.tileOffset.size(), tiles + 1);
+    ASSERT_NE(E % kTileElements, 0u) << "the last tile is short";
+    const std::size_t P = m.slotCount(Assembly::Tiled);
+    ASSERT_EQ(m.partialCornerOffset.size(), P + 1);
+    ASSERT_EQ(m.nodePartial.size(), P);
+    ASSERT_EQ(m.partialCorner.size(), E * 4);
+    std::vector<int> partialNode(P, -1);
+    for (std::size_t t = 0; t < tiles; ++t) {
+        const std::size_t e0 = t * kTileElements, n0 = std::min(E, e0 + kTileElements) - e0;
+        std::vector<int> seen(n0 * 4, 0);
+        for (int p = m.tileOffset[t]; p < m.tileOffset[t + 1]; ++p) {
+            ASSERT_LT(m.partialCornerOffset[std::size_t(p)], m.partialCornerOffset[std::size_t(p) + 1]) << "partial " << p << " is empty";
+            for (int k = m.partialCornerOffset[std::size_t(p)]; k < m.partialCornerOffset[std::size_t(p) + 1]; ++k) {
+                const int c = m.partialCorner[std::size_t(k)];
+                ASSERT_GE(c, 0);
+                ASSERT_LT(std::size_t(c), n0 * 4) << "tile " << t;
+                ++seen[std::size_t(c)];
+                const int node = m.tets[e0 + std::size_t(c / 4)][c % 4];
+                if (k == m.partialCornerOffset[std::size_t(p)]) partialNode[std::size_t(p)] = node;
+                else {
+                    EXPECT_EQ(node, partialNode[std::size_t(p)]) << "partial " << p << " mixes nodes";
+                    EXPECT_GT(c, m.partialCorner[std::size_t(k) - 1]) << "partial " << p << " out of element order";
+                }
+            }
+        }
+        for (std::size_t c = 0; c < seen.size(); ++c) ASSERT_EQ(seen[c], 1) << "tile " << t << " corner " << c;
+    }
+    ASSERT_EQ(m.nodePartialOffset.size(), N + 1);
+    for (std::size_t n = 0; n < N; ++n) {
+        ASSERT_LT(m.nodePartialOffset[n], m.nodePartialOffset[n + 1]) << "node " << n << " has no partial";
+        for (int k = m.nodePartialOffset[n]; k < m.nodePartialOffset[n + 1]; ++k) {
+            EXPECT_EQ(partialNode[std::size_t(m.nodePartial[std::size_t(k)])], int(n));
+            if (k > m.nodePartialOffset[n]) EXPECT_GT(m.nodePartial[std::size_t(k)], m.nodePartial[std::size_t(k) - 1]);
+        }
+    }
+    const double perCorner = double(P) / double(4 * E);
+    std::printf("tiles of %d: %zu partials for %zu corners (%.2f a corner), %.2f partials a node\n", kTileElements, P, 4 * E, perCorner,
+                double(P) / double(N));
+    EXPECT_LT(perCorner, 0.5);
+}
+
 TEST(TledSolver, AllAssemblyMethodsAgree) {
     TetMesh mesh = makeBoxMesh(4, 3, 3, glm::vec3(20, 15, 15));
     std::vector<std::vector<glm::vec3>> results;
-    for (Assembly a : {Assembly::Gather, Assembly::Atomic, Assembly::Ell, Assembly::SlicedEll}) {
+    for (Assembly a : {Assembly::Gather, Assembly::Atomic, Assembly::Ell, Assembly::SlicedEll, Assembly::Tiled}) {
         FemOptions o = damped(MaterialModel::NeoHookean, 20.0f);
         o.assembly = a;
         TledSolver s(mesh, {Tissue{}}, o);
@@ -203,8 +251,9 @@ TEST(TledSolver, AllAssemblyMethodsAgree) {
     float maxDisp = 0;
     for (std::size_t i = 0; i < results[0].size(); ++i) maxDisp = std::max(maxDisp, glm::length(results[0][i] - mesh.positions[i]));
     EXPECT_GT(maxDisp, 0.05f) << "the tip moved";
-    // Gather, ELL and sliced ELL sum in the same order: equal to rounding. Atomics sum in
-    // whatever order threads arrive: equal to a small fraction of the motion.
+    // Gather, ELL and sliced ELL sum in the same order, the tiles in element order grouped by
+    // tile: equal to rounding. Atomics sum in whatever order threads arrive: equal to a small
+    // fraction of the motion.
     for (std::size_t r = 1; r < results.size(); ++r)
         for (std::size_t i = 0; i < results[0].size(); ++i)
             EXPECT_LT(glm::length(results[r][i] - results[0][i]), (r == 1 ? 1e-3f : 1e-5f) * maxDisp) << "method " << r << " node " << i;

@@ -44,7 +44,7 @@ TEST(TledCuda, AgreesWithTheCpuBackendWithin1e5) {
     if (!cudaBackendAvailable()) GTEST_SKIP() << "no CUDA device here (CI machines have none); run on the GPU machine";
     std::printf("device: %s\n", cudaDeviceName().c_str());
     for (MaterialModel model : {MaterialModel::NeoHookean, MaterialModel::StVenantKirchhoff})
-        for (Assembly a : {Assembly::Gather, Assembly::Ell, Assembly::SlicedEll, Assembly::Atomic}) {
+        for (Assembly a : {Assembly::Gather, Assembly::Ell, Assembly::SlicedEll, Assembly::Tiled, Assembly::Atomic}) {
             const double rel = relativeDifferenceAfter1000Steps(a, model);
             std::printf("%-10s model %d: relative difference %.3e\n", toString(a), int(model), rel);
             EXPECT_LE(rel, 1e-5) << toString(a) << " model " << int(model);
@@ -204,7 +204,7 @@ TEST(TledCuda, OverlappedAndPersistentStepLaunchesChangeNoBitOfTheState) {
     };
     const Mode modes[] = {{"plain", false, false, 0}, {"overlapped", true, false, 0}, {"persistent", false, true, 0},
                           {"persistent, 3 blocks", false, true, 3}};
-    for (Assembly a : {Assembly::Gather, Assembly::Ell, Assembly::SlicedEll}) {
+    for (Assembly a : {Assembly::Gather, Assembly::Ell, Assembly::SlicedEll, Assembly::Tiled}) {
         std::vector<glm::dvec3> u[4];
         for (int k = 0; k < 4; ++k) {
             FemOptions o;
