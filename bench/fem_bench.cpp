@@ -87,7 +87,7 @@ Row measure(const TetMesh& mesh, Assembly a, bool gpu, double seconds, const Lau
     Row r;
     r.backend = gpu ? "cuda" : "cpu";
     r.method = toString(a);
-    r.launch = gpu ? launch.name : "-";
+    r.launch = gpu ? s.backend().stepLaunch() : "-"; // what ran (a mesh too big to be resident gets kernels)
     r.tets = mesh.tetCount();
     r.nodes = mesh.vertexCount();
     r.usPerStep = elapsed / steps * 1e6;

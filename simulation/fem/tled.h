@@ -72,7 +72,9 @@ struct FemOptions {
     /// CUDA: a batch's steps run as one cooperative kernel whose grid stays resident, with a
     /// grid-wide barrier between the element and node phases instead of a kernel boundary, and
     /// (where a thread has one element and one node) the constants kept in registers across the
-    /// steps. The same arithmetic in the same order. Off: two kernels per step. The CPU ignores it.
+    /// steps. The same arithmetic in the same order. Off: two kernels per step. Only where the
+    /// grid of one thread per element and node can be resident at once (the default brain; not
+    /// the 500k brain, which gets two kernels a step). The CPU ignores it.
     bool persistentSteps = true;
     /// With persistentSteps: at most this many blocks (0: as many as can be resident). A test's
     /// knob: a small grid makes each thread loop over several elements and nodes.
@@ -151,6 +153,9 @@ class FemBackend {
   public:
     virtual ~FemBackend() = default;
     virtual const char* name() const = 0;
+    /// How a batch's steps are launched: "persistent", "kernels+pdl" or "kernels" on CUDA (what
+    /// the options asked for and the device and mesh allow), "host" on the CPU.
+    virtual const char* stepLaunch() const { return "host"; }
     virtual void upload(const TledModel& model, const FemOptions& opt) = 0;
     virtual void setState(const FemState& s) = 0;
     virtual void getState(FemState& s) = 0;

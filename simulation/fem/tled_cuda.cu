@@ -509,6 +509,7 @@ class CudaBackend final : public FemBackend {
         cudaStreamDestroy(m_stream);
     }
     const char* name() const override { return "cuda"; }
+    const char* stepLaunch() const override { return m_persistent ? "persistent" : m_overlap ? "kernels+pdl" : "kernels"; }
 
     void upload(const TledModel& m, const FemOptions& o) override {
         m_model = &m;
@@ -560,6 +561,13 @@ class CudaBackend final : public FemBackend {
             case Assembly::SlicedEll: m_persistentGrid = persistentGrid<3>(int(E), int(N)); break;
             case Assembly::Tiled: m_persistentGrid = persistentGrid<4>(int(E), int(N)); break;
             }
+        // Only a mesh whose every element and node has its own resident thread runs persistent: a
+        // larger one would hold every SM for the whole batch (a cooperative grid cannot share the
+        // GPU with the renderer's kernels: the 500k brain's session drew 50 FPS against 62 with
+        // two kernels a step), and its threads' loops were no faster than two kernels a step
+        // (bench_fem --scene on the 500k brain, H100/H200, 2026-12-22). A test's block cap
+        // forces the looping kernel.
+        if (m_persistentGrid <= 0) m_persistent = false;
         m_cornerMass.allocate(E);
         for (int k = 0; k < 2; ++k) {
             m_snapU[k].allocate(N);
@@ -883,6 +891,7 @@ class CudaBackend final : public FemBackend {
         TREPHINE_CUDA(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev));
         TREPHINE_CUDA(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&perSm, persistentStepsKernel<A>, B, 0));
         const int want = (std::max(E, N) + B - 1) / B;
+        if (want > perSm * sms && m_opt.persistentBlockCap <= 0) return 0; // does not fit resident: kernels (see upload)
         int grid = std::min(want, perSm * sms);
         if (m_opt.persistentBlockCap > 0) grid = std::min(grid, m_opt.persistentBlockCap);
         return std::max(1, grid);
