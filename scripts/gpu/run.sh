@@ -1,7 +1,8 @@
 #!/bin/bash
 # The GPU machine's driver for the device tool: builds the core trees (HEAD, and the older trees
 # under .gpu/ for same-call comparisons) and runs the GPU tests and benchmarks. Phases run in the
-# order given; outputs go to $OUT (log.txt, tests.txt, integrated.txt, crossover.txt, risk.txt, study.*, governor.txt).
+# order given; outputs go to $OUT (log.txt, tests.txt, integrated.txt, crossover.txt, risk.txt, study.*, governor.txt,
+# femstudy.txt, femprev.txt). IARGS passes options to bench_integrated_core (e.g. --assembly sliced-ell).
 #   DEADLINE=secs bash scripts/gpu/run.sh buildall test integrated crossover risk study fem
 # (prepare .gpu/ here first with scripts/gpu/prepare; the device run carries [".gpu"])
 # Needs .gpu/glm, .gpu/googletest; the older trees .gpu/tree-3226256 and .gpu/tree-3e9f849 for
