@@ -871,19 +871,26 @@ class CudaBackend final : public FemBackend {
     /// options ask for it and the device has it (sm_90). Each such kernel waits for the one
     /// before it (waitForPrecedingKernel) before it reads anything a batch writes.
     template <class... P, class... Args> void launchStepKernel(void (*kernel)(P...), int grid, int block, Args&&... args) {
+        cudaLaunchAttribute at{};
+        at.id = cudaLaunchAttributeProgrammaticStreamSerialization;
+        at.val.programmaticStreamSerializationAllowed = 1;
+        launchWith(at, m_overlap, kernel, grid, block, std::forward<Args>(args)...);
+    }
+    /// `kernel` on the FEM's stream, with the launch attribute `at` where `use` says.
+    template <class... P, class... Args>
+    void launchWith(const cudaLaunchAttribute& at, bool use, void (*kernel)(P...), int grid, int block, Args&&... args) {
         cudaLaunchConfig_t cfg{};
         cfg.gridDim = dim3(unsigned(grid));
         cfg.blockDim = dim3(unsigned(block));
         cfg.stream = m_stream;
-        cudaLaunchAttribute at[1];
-        at[0].id = cudaLaunchAttributeProgrammaticStreamSerialization;
-        at[0].val.programmaticStreamSerializationAllowed = 1;
-        cfg.attrs = at;
-        cfg.numAttrs = m_overlap ? 1 : 0;
+        cudaLaunchAttribute attrs[1] = {at};
+        cfg.attrs = attrs;
+        cfg.numAttrs = use ? 1 : 0;
         TREPHINE_CUDA(cudaLaunchKernelEx(&cfg, kernel, std::forward<Args>(args)...));
     }
     /// The cooperative grid for persistentStepsKernel<A>: one thread per element (and node) where
-    /// that many blocks can be resident at once, else as many as can (the threads loop).
+    /// that many blocks can be resident at once, else 0 (two kernels a step instead); a test's
+    /// block cap makes a smaller grid whose threads loop.
     template <int A> int persistentGrid(int E, int N) {
         constexpr int B = kPersistentBlock;
         int perSm = 0, sms = 0, dev = 0;
@@ -897,16 +904,10 @@ class CudaBackend final : public FemBackend {
         return std::max(1, grid);
     }
     template <int A> void launchPersistent(const DeviceView& d, int n, const StepCoefficients& c) {
-        cudaLaunchConfig_t cfg{};
-        cfg.gridDim = dim3(unsigned(m_persistentGrid));
-        cfg.blockDim = dim3(unsigned(kPersistentBlock));
-        cfg.stream = m_stream;
-        cudaLaunchAttribute at[1];
-        at[0].id = cudaLaunchAttributeCooperative;
-        at[0].val.cooperative = 1;
-        cfg.attrs = at;
-        cfg.numAttrs = 1;
-        TREPHINE_CUDA(cudaLaunchKernelEx(&cfg, persistentStepsKernel<A>, d, m_opt.stress, c, m_opt.integrator, n));
+        cudaLaunchAttribute at{};
+        at.id = cudaLaunchAttributeCooperative;
+        at.val.cooperative = 1;
+        launchWith(at, true, persistentStepsKernel<A>, m_persistentGrid, kPersistentBlock, d, m_opt.stress, c, m_opt.integrator, n);
     }
     void launchSteps(int n, const StepCoefficients& c) {
         const DeviceView d = view();
