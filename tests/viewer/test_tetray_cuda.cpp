@@ -4,6 +4,9 @@
 // from the FEM's device buffer.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "simulation/fem/tled.h"
 #include "viewer/tetray/study.h"
 #include "viewer/tetray/tetray.h"
@@ -51,6 +54,85 @@ TEST(TetRayCuda, AgreesWithTheCpuBackend) {
                 EXPECT_EQ(a.pixelsTraced, b.pixelsTraced);
                 EXPECT_GE(psnr(a, b), 40.0) << "mode " << int(mode) << " smooth ray " << sr << " smooth gradients " << sg;
             }
+}
+
+namespace {
+/// Two lit-sphere styles by hand: a shaded one (colour from the normal) and a rim-only one
+/// (central transparency: alpha = 1 - n_z), over the phantom's values 0.5..1 with a blend.
+struct HandStyles {
+    std::vector<glm::vec4> maps, lut;
+    StyleView view;
+    HandStyles() {
+        constexpr int N = 32, L = 64;
+        for (int k = 0; k < 2; ++k)
+            for (int y = 0; y < N; ++y)
+                for (int x = 0; x < N; ++x) {
+                    const float nx = (float(x) + 0.5f) / N * 2 - 1, ny = 1 - (float(y) + 0.5f) / N * 2;
+                    const float nz = std::sqrt(std::max(0.0f, 1 - nx * nx - ny * ny));
+                    const glm::vec3 c = k == 0 ? glm::vec3(0.5f + 0.5f * nx, 0.5f + 0.5f * ny, 0.3f + 0.7f * nz) : glm::vec3(1.0f, 0.3f, 0.2f);
+                    const float a = k == 0 ? 1.0f : 1.0f - nz;
+                    maps.push_back(glm::vec4(c * a, a));
+                }
+        for (int i = 0; i < L; ++i) {
+            const float v = float(i) / float(L - 1); // 0..1
+            const float w = glm::clamp((v - 0.6f) / 0.3f, 0.0f, 1.0f);
+            lut.push_back(v < 0.5f ? glm::vec4(-1, -1, 0, 0) : glm::vec4(0, 1, w, 0.05f + 0.1f * v));
+        }
+        view.maps = maps.data();
+        view.mapSize = N;
+        view.count = 2;
+        view.lut = lut.data();
+        view.lutSize = L;
+        view.lo = 0.0f;
+        view.hi = 1.0f;
+    }
+};
+} // namespace
+
+TEST(TetRayCuda, LitSphereStylesAgreeWithTheCpuBackend) {
+    // The same styled view of the deformed phantom on both backends, both modes: the CUDA backend
+    // runs the CPU's lookup on device copies of the maps and the table (#21). And the styles take
+    // effect there: the styled frame is far from the unstyled one.
+    auto gpu = makeCudaRenderer();
+    if (!gpu) GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none; the CPU backend's styled renders are checked by "
+                               "the stylefx tests here, and this comparison runs with `ctest -L gpu` on the GPU machine";
+    auto cpu = makeCpuRenderer();
+    const study::Phantom ph = study::makePhantom(kN);
+    const TetMesh mesh = study::makeCubeMesh(8, kN, glm::vec3(0.0f), glm::vec3(float(kN - 1)));
+    const std::vector<glm::vec3> pos = study::deformed(mesh, study::defaultPush(kN));
+    const PreparedMesh pm = prepareMesh(mesh);
+    const HandStyles styles;
+    const Camera cam = study::studyCamera(kN, 160, 160);
+    Image plain;
+    gpu->setMesh(pm);
+    gpu->setVolume(ph.voxels, ph.dims);
+    gpu->setTransferFunction(study::phantomTransfer());
+    gpu->setPositions(pos);
+    gpu->render(cam, params(Mode::Fvr, 0, 0), plain);
+    for (Renderer* r : {cpu.get(), gpu.get()}) {
+        r->setMesh(pm);
+        r->setVolume(ph.voxels, ph.dims);
+        r->setTransferFunction(study::phantomTransfer());
+        r->setPositions(pos);
+        r->setStyles(styles.view);
+    }
+    for (int sg : {0, 1}) {
+        Image a, b;
+        cpu->render(cam, params(Mode::Fvr, 0, sg), a);
+        gpu->render(cam, params(Mode::Fvr, 0, sg), b);
+        EXPECT_EQ(a.pixelsTraced, b.pixelsTraced);
+        const double agree = psnr(a, b), differ = psnr(b, plain);
+        std::printf("styled, smooth gradients %d: CPU vs CUDA %.1f dB; styled vs unstyled (CUDA) %.1f dB\n", sg, agree, differ);
+        EXPECT_GE(agree, 40.0) << "smooth gradients " << sg;
+        EXPECT_LT(differ, 25.0) << "the styles change the picture";
+    }
+    StyleView bad = styles.view;
+    bad.lutSize = 1;
+    EXPECT_THROW(gpu->setStyles(bad), Error);
+    gpu->setStyles(std::nullopt);
+    Image back;
+    gpu->render(cam, params(Mode::Fvr, 0, 0), back);
+    EXPECT_GE(psnr(back, plain), 60.0) << "styles off: the transfer function's picture again";
 }
 
 TEST(TetRayCuda, ReadsTheDeformationStraightFromTheFemDeviceBuffer) {

@@ -5,6 +5,7 @@
 // displacement buffer.
 #include <cuda_runtime.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -174,7 +175,33 @@ class CudaRenderer final : public Renderer {
         m_hi = tf.hi();
     }
     void setStyles(const std::optional<StyleView>& styles) override {
-        if (styles) throw Error("tetray: lit-sphere styles run on the CPU backend only in this build");
+        // The sphere maps and the style table go to device memory once; the lookup is the CPU
+        // backend's own (tetray_kernels.h, bilinear in code, not in the texture unit), so both
+        // backends shade a styled sample alike.
+        m_styles.reset();
+        if (!styles) return;
+        const StyleView& s = *styles;
+        if (!s.maps || !s.lut || s.mapSize < 2 || s.count < 1 || s.lutSize < 2 || !(s.hi > s.lo))
+            throw Error("tetray: a style view needs sphere maps (at least 2x2, one or more), a table of two or more entries and hi > lo");
+        m_styleMaps.upload(std::vector<glm::vec4>(s.maps, s.maps + std::size_t(s.count) * std::size_t(s.mapSize) * std::size_t(s.mapSize)));
+        m_styleLut.upload(std::vector<glm::vec4>(s.lut, s.lut + s.lutSize));
+        StyleView d = s;
+        d.maps = m_styleMaps.ptr;
+        d.lut = m_styleLut.ptr;
+        m_styles = d;
+    }
+    /// The transfer function, with the styles (device copies, this frame's eye basis) where set.
+    TransferView transferView(const Camera& cam) {
+        TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
+        if (m_styles) {
+            StyleView sv = *m_styles;
+            sv.eyeRight = cam.right;
+            sv.eyeUp = cam.up;
+            sv.eyeBack = -cam.forward;
+            m_styleView.upload(std::vector<StyleView>(1, sv));
+            tf.styles = m_styleView.ptr;
+        }
+        return tf;
     }
     void setPositions(const std::vector<glm::vec3>& world) override {
         if (int(world.size()) != m_nv) throw Error("tetray: positions do not match the mesh's vertices");
@@ -217,7 +244,9 @@ class CudaRenderer final : public Renderer {
             m_opaque.upload(*opaque);
         }
         MeshView m = view();
-        if (const std::vector<float>* sc = m_classifier.scales(m_hostTable, m_lo, m_hi, p)) {
+        const TransferView tf = transferView(cam); // before the frame's kernels (a small synchronous copy)
+        // Under styles the colours come from the style table: no classifier scales (as on the CPU).
+        if (const std::vector<float>* sc = m_styles ? nullptr : m_classifier.scales(m_hostTable, m_lo, m_hi, p)) {
             if (m_uploadedScales != m_classifier.version()) {
                 m_tetStep.upload(*sc);
                 m_uploadedScales = m_classifier.version();
@@ -233,7 +262,6 @@ class CudaRenderer final : public Renderer {
         }
         TREPHINE_CUDA(cudaMemsetAsync(m_layers.ptr, 0xff, std::size_t(slotCount) * std::size_t(npix) * sizeof(std::uint64_t)));
         rasterKernel<<<m_nbf, 32>>>(m, cam, slotCount, p.arbitraryOrientation, m_layers.ptr);
-        const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
         // One specialisation per (smooth ray, smooth gradients, mode): the Basic kernel carries
         // none of the smooth paths' state (255 registers and spills when all share one kernel).
@@ -265,7 +293,7 @@ class CudaRenderer final : public Renderer {
         m_depth.allocate(std::size_t(npix));
         const TextureVolume vol{s.sampleGrid ? m_gridTex.tex : m_volume.tex};
         if (!vol.tex) throw Error("tetray: nothing to sample (no volume or no resampled grid)");
-        const TransferView tf{m_table.ptr, m_tfSize, m_lo, m_hi};
+        const TransferView tf = transferView(cam);
         const dim3 block(16, 8), grid((cam.width + 15) / 16, (cam.height + 7) / 8);
         TREPHINE_CUDA(cudaMemset(m_counters.ptr, 0, sizeof(Counters)));
         TREPHINE_CUDA(cudaEventRecord(m_start));
@@ -329,6 +357,9 @@ class CudaRenderer final : public Renderer {
     Texture3D m_volume, m_gridTex;
     const glm::dvec3* m_disp = nullptr;
     double m_dispScale = 1000.0;
+    std::optional<StyleView> m_styles; ///< with device pointers
+    DeviceBuffer<glm::vec4> m_styleMaps, m_styleLut;
+    DeviceBuffer<StyleView> m_styleView;
     bool m_usePositions = false;
     int m_nt = 0, m_nv = 0, m_nbf = 0, m_tfSize = 0;
     float m_lo = 0, m_hi = 1;
