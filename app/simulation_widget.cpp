@@ -52,6 +52,11 @@ SimulationWidget::SimulationWidget(QWidget* parent) : QWidget(parent) {
     m_overlay->move(12, 12);
     m_overlay->setText("No session: plan an entry, then Plan ▸ Start simulation.");
     m_overlay->adjustSize();
+    m_tintLegend = new QLabel(m_view);
+    m_tintLegend->setObjectName("displacementTintLegend");
+    m_tintLegend->setStyleSheet("QLabel { background: qlineargradient(x1:0, y1:0, x2:1, y2:0, stop:0 rgba(120, 120, 120, 200), "
+                                "stop:1 rgba(230, 46, 20, 230)); color: white; padding: 4px 8px; border-radius: 4px; font: 12px; }");
+    m_tintLegend->hide();
     // The skull's knobs for the frame budget (the main window's View ▸ Quality settings, taken
     // at each start), the readout top right.
     m_quality = new QualityController(m_view, nullptr, nullptr, this);
@@ -74,6 +79,7 @@ void SimulationWidget::stopSession() {
     if (m_session) m_session->stop();
     if (m_brainLayer) m_brainLayer->detach();
     m_brainLayer.reset();
+    if (m_tintLegend) m_tintLegend->hide();
 }
 
 void SimulationWidget::setHidBackend(std::unique_ptr<devices::HidBackend> b) {
@@ -93,6 +99,19 @@ void SimulationWidget::liftFlap() {
 void SimulationWidget::setSkinVisible(bool on) {
     m_skin = on;
     if (m_scene) m_scene->setPreset(viewer::builtinPreset(on ? "CT-Skin" : "CT-Bone"));
+    if (m_view) m_view->requestRender();
+}
+
+void SimulationWidget::setDisplacementTint(double mm) {
+    m_tintMm = std::max(0.0, mm);
+    if (m_brainLayer) m_brainLayer->params().tintMm = float(m_tintMm);
+    if (m_tintMm > 0) {
+        // The ray caster blends toward its tint colour by up to 80 % at kTintMm and more.
+        m_tintLegend->setText(QString("brain moved:  0 mm  \u2192  %1 mm and more  (D: off)").arg(m_tintMm, 0, 'f', 0));
+        m_tintLegend->adjustSize();
+        m_tintLegend->move(12, m_overlay->y() + m_overlay->height() + 8);
+    }
+    m_tintLegend->setVisible(m_tintMm > 0 && m_brainLayer);
     if (m_view) m_view->requestRender();
 }
 
@@ -396,7 +415,9 @@ void SimulationWidget::frame() {
             // (no positions through the host each frame); else the positions the FEM publishes.
             const auto buffer = m_session->brainDisplacementBuffer();
             if (layer->readDisplacementBuffer(buffer.u, buffer.onDevice)) m_session->stopPublishingBrainPositions();
+            layer->params().tintMm = float(m_tintMm);
             m_brainLayer = std::move(layer);
+            setDisplacementTint(m_tintMm); // the legend, where the tint is on
         } catch (const std::exception& e) {
             m_brainMessage = QString("The brain cannot be drawn: %1").arg(e.what());
         }
@@ -435,7 +456,7 @@ void SimulationWidget::frame() {
     if (!m_flapMessage.isEmpty()) warn += m_flapMessage + "\n";
     if (m_spaceMouse) warn += "device: " + QString::fromStdString(m_spaceMouse->status()) + "\n";
     m_overlay->setText(QString("%1  [%2]   drill %3\nforce %4 N  %5\nbone removed %9 mm³   time %6 s   press %7 mm\n"
-                               "(mouse: aim, wheel: press, Space: drill, Tab/1-9: burr, F: lift flap, K: skin, "
+                               "(mouse: aim, wheel: press, Space: drill, Tab/1-9: burr, F: lift flap, K: skin, D: brain tint, "
                                "right-drag/arrows: view, Home: reset, End: finish, Esc: planning)\n%8")
                            .arg(QString::fromStdString(drill::standardBurr(m_burr).name))
                            .arg(m_burr + 1)
@@ -447,6 +468,7 @@ void SimulationWidget::frame() {
                            .arg(warn)
                            .arg(m_removed, 0, 'f', 0));
     m_overlay->adjustSize();
+    if (m_tintLegend->isVisible()) m_tintLegend->move(12, m_overlay->y() + m_overlay->height() + 8);
     // A slow renderer (software OpenGL: seconds a frame) would hold the GUI thread all the time
     // and the pointer's moves and keys would wait for it: render at most half the time.
     if (!m_renderPacer.isValid() || double(m_renderPacer.elapsed()) >= 2.0 * m_view->lastRenderMs()) {
@@ -511,6 +533,7 @@ bool SimulationWidget::eventFilter(QObject* watched, QEvent* event) {
         if (e->key() == Qt::Key_Tab) openMenu();
         else if (e->key() == Qt::Key_F) liftFlap();
         else if (e->key() == Qt::Key_K) setSkinVisible(!m_skin);
+        else if (e->key() == Qt::Key_D) setDisplacementTint(m_tintMm > 0 ? 0.0 : kTintMm);
         else if (e->key() == Qt::Key_Space) setDrillOn(!m_drillOn);
         else if (e->key() >= Qt::Key_1 && e->key() <= Qt::Key_9) setBurr(std::size_t(e->key() - Qt::Key_1));
         else if (e->key() == Qt::Key_BracketLeft) setBurr(m_burr > 0 ? m_burr - 1 : 0);

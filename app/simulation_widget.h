@@ -109,6 +109,11 @@ class SimulationWidget : public QWidget {
     /// Skin shown translucent over the bone (CT-Skin) or hidden (CT-Bone, the default).
     void setSkinVisible(bool on);
     bool skinVisible() const { return m_skin; }
+    /// Training: the brain coloured by how far the tool has pushed it, red from 0 to `mm` and
+    /// more (0: off; D toggles kTintMm), with a legend under the overlay.
+    void setDisplacementTint(double mm);
+    double displacementTint() const { return m_tintMm; }
+    static constexpr double kTintMm = 4.0;
     BurrMenu* burrMenu() const { return m_menu; }
     /// The HID backend the next start() looks for a SpaceMouse with (default: hidapi; tests give
     /// a scripted one; nullptr: mouse and keyboard only).
@@ -169,6 +174,8 @@ class SimulationWidget : public QWidget {
     viewer::VtkViewWidget* m_view = nullptr;
     QualityController* m_quality = nullptr;
     QLabel* m_overlay = nullptr;
+    QLabel* m_tintLegend = nullptr; ///< the displacement tint's colour bar (shown while it is on)
+    double m_tintMm = 0.0;
     QTimer* m_timer = nullptr;
     std::unique_ptr<viewer::VolumeScene> m_scene;
     std::unique_ptr<CraniotomySetup> m_setup;

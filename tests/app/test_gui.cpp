@@ -976,15 +976,61 @@ class TestGui : public QObject {
         wheel(at, int(std::lround(-sim->pressMm() / 0.5))); // back to the surface: press 0
         move(at);
         QTest::qWait(300);
+        // Before the press, with and without the displacement tint (D): the view's own pixels.
+        twoFrames();
+        const QImage before = sim->view()->grabFramebuffer();
+        key(Qt::Key_D);
+        QCOMPARE(sim->displacementTint(), trephine::app::SimulationWidget::kTintMm);
+        twoFrames();
+        const QImage beforeTint = sim->view()->grabFramebuffer();
+        key(Qt::Key_D);
+        QCOMPARE(sim->displacementTint(), 0.0);
         for (int i = 0; i < 12; ++i) { // 0.5 mm a notch
             wheel(at, 1);
             QTest::qWait(150);
         }
-        QVERIFY(sim->overlayText().contains("press 6.0 mm"));
+        // The overlay follows at the view's next tick (a software frame can hold the loop seconds).
+        QTRY_VERIFY2_WITH_TIMEOUT(sim->overlayText().contains("press 6.0 mm"), qPrintable(sim->overlayText()), 30000);
         QTRY_VERIFY_WITH_TIMEOUT(sim->brainThread()->stats().maxDisplacementMm > 2.0, 60000);
         twoFrames();
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-4-brain-dent.png"));
-        sim->view()->grabFramebuffer().save(QDir::temp().filePath("trephine-test-gui-" + shots + "-4-brain-dent-view.png"));
+        const QImage after = sim->view()->grabFramebuffer();
+        after.save(QDir::temp().filePath("trephine-test-gui-" + shots + "-4-brain-dent-view.png"));
+        key(Qt::Key_D);
+        twoFrames();
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-4b-brain-dent-tint.png"));
+        const QImage afterTint = sim->view()->grabFramebuffer();
+        {   // Is the dent visible? The mean change of the pixels around the tool (a ring from just
+            // outside the burr's own disk to three burr radii), before against after the press,
+            // without the tint and with it (#21: the tint must show it several times as clearly;
+            // 10.2 against 34.9 of 255 on llvmpipe, 2026-12-22).
+            const double rMm = 0.5 * trephine::viewer::standardBurrs()[sim->burr()].diameterMm;
+            glm::dvec3 u, v;
+            trephine::drill::circleFrame(setup.outward, u, v);
+            const double dpr = sim->view()->devicePixelRatioF();
+            const QPointF c = at * dpr;
+            const double rPx = QLineF(c, screenOf(*surf + u * rMm) * dpr).length();
+            auto ringChange = [&](const QImage& a0, const QImage& b0) {
+                const QImage a = a0.convertToFormat(QImage::Format_RGB32), b = b0.convertToFormat(QImage::Format_RGB32);
+                double sum = 0;
+                long n = 0;
+                for (int y = 0; y < std::min(a.height(), b.height()); ++y)
+                    for (int x = 0; x < std::min(a.width(), b.width()); ++x) {
+                        const double d = QLineF(c, QPointF(x + 0.5, y + 0.5)).length();
+                        if (d < 1.5 * rPx || d > 3.0 * rPx) continue;
+                        const QRgb p = a.pixel(x, y), q = b.pixel(x, y);
+                        sum += (std::abs(qRed(p) - qRed(q)) + std::abs(qGreen(p) - qGreen(q)) + std::abs(qBlue(p) - qBlue(q))) / 3.0;
+                        ++n;
+                    }
+                return n > 0 ? sum / double(n) : 0.0;
+            };
+            const double plain = ringChange(before, after), tinted = ringChange(beforeTint, afterTint);
+            qInfo("dent around the tool (ring %.0f-%.0f px): mean change %.2f of 255 without the tint, %.2f with it (%.1fx)", 1.5 * rPx,
+                  3.0 * rPx, plain, tinted, tinted / std::max(plain, 1e-9));
+            QVERIFY2(rPx > 3.0, "the burr spans some pixels");
+            QVERIFY2(tinted > 2.5 * plain && tinted > 4.0, // 3.4x on llvmpipe (2026-12-22)
+                     qPrintable(QString("the tint shows the dent: %1 against %2 without").arg(tinted).arg(plain)));
+        }
         QVERIFY(sim->overlayText().contains("brain: force"));
         // The push is along the view: the arrow keys turn the view about the entry to see the
         // dent from the side (the burr held where it is); Home goes back.
@@ -997,6 +1043,9 @@ class TestGui : public QObject {
         for (int i = 0; i < 7; ++i) key(Qt::Key_Left);
         key(Qt::Key_Up);
         QVERIFY2(glm::length(eye() - eye0) > 80.0, "the view turned 35° about the entry (190 mm away)");
+        twoFrames();
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-5-brain-dent-side-tint.png"));
+        key(Qt::Key_D); // the tint off again
         twoFrames();
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-5-brain-dent-side.png"));
         {   // still pressed: turning the view moved nothing

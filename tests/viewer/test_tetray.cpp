@@ -412,3 +412,44 @@ TEST(TetRayScene, BadInputIsRefusedWithAClearMessage) {
     auto r = makeCpuRenderer();
     EXPECT_THROW(r->setVolume(std::vector<float>(10), glm::ivec3(3, 3, 3)), Error);
 }
+
+TEST(TetRayTint, TheDisplacementTintColoursWhereTheMeshMovedAndNowhereElse) {
+    // Training's displacement tint (#21): on the rest mesh it changes no bit; on a pushed mesh it
+    // reddens the pixels whose rays cross displaced tissue, the more the further it moved, in FVR
+    // and as an isosurface, C⁰ and smooth rays.
+    Scene s(study::makePhantom(kN), study::makeCubeMesh(6, kN, kLo, kHi), study::phantomTransfer());
+    const Camera cam = study::studyCamera(kN, 80, 80);
+    const std::vector<glm::vec3> pushed = study::deformed(s.mesh, study::defaultPush(kN));
+    double maxU = 0;
+    for (std::size_t i = 0; i < pushed.size(); ++i) maxU = std::max(maxU, double(glm::length(pushed[i] - s.mesh.positions[i])));
+    ASSERT_GT(maxU, 1.0) << "the push moves the mesh";
+    for (Mode mode : {Mode::Fvr, Mode::Isosurface})
+        for (int smooth : {0, 1}) {
+            Params off = baseParams(mode), on = off;
+            off.smoothRay = on.smoothRay = smooth;
+            on.tintMm = float(maxU);
+            Image restOff, restOn, pushOff, pushOn;
+            s.r->setPositions(s.mesh.positions);
+            s.r->render(cam, off, restOff);
+            s.r->render(cam, on, restOn);
+            s.r->setPositions(pushed);
+            s.r->render(cam, off, pushOff);
+            s.r->render(cam, on, pushOn);
+            int restChanged = 0, redder = 0, bluer = 0, lit = 0;
+            for (std::size_t i = 0; i < restOff.rgba.size(); ++i) {
+                if (restOff.rgba[i] != restOn.rgba[i]) ++restChanged;
+                const glm::vec4 a = pushOff.rgba[i], b = pushOn.rgba[i];
+                if (a.w < 0.05f) continue;
+                ++lit;
+                const float ra = a.x - 0.5f * (a.y + a.z), rb = b.x - 0.5f * (b.y + b.z); // redness
+                if (rb > ra + 0.02f) ++redder;
+                if (rb < ra - 1e-4f) ++bluer;
+            }
+            std::printf("mode %d, smooth %d: rest pixels changed %d; pushed: %d of %d lit pixels redder, %d less red\n", int(mode), smooth,
+                        restChanged, redder, lit, bluer);
+            EXPECT_EQ(restChanged, 0) << "no displacement, no tint";
+            EXPECT_GT(redder, lit / 20) << "the pushed region shows";
+            EXPECT_EQ(bluer, 0) << "the tint only adds red";
+            EXPECT_FALSE(anyNaN(pushOn));
+        }
+}

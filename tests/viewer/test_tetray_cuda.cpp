@@ -54,6 +54,20 @@ TEST(TetRayCuda, AgreesWithTheCpuBackend) {
                 EXPECT_EQ(a.pixelsTraced, b.pixelsTraced);
                 EXPECT_GE(psnr(a, b), 40.0) << "mode " << int(mode) << " smooth ray " << sr << " smooth gradients " << sg;
             }
+    // The displacement tint (#21) on both backends: the same reddened frame.
+    for (Mode mode : {Mode::Fvr, Mode::Isosurface})
+        for (int sr : {0, 1}) {
+            Params p = params(mode, sr, 0);
+            p.tintMm = 3.0f;
+            Image a, b, plain;
+            cpu->render(cam, p, a);
+            gpu->render(cam, p, b);
+            gpu->render(cam, params(mode, sr, 0), plain);
+            const double agree = psnr(a, b), differ = psnr(b, plain);
+            std::printf("tint, mode %d, smooth ray %d: CPU vs CUDA %.1f dB; tinted vs plain %.1f dB\n", int(mode), sr, agree, differ);
+            EXPECT_GE(agree, 40.0) << "tint, mode " << int(mode) << " smooth ray " << sr;
+            EXPECT_LT(differ, 35.0) << "the tint shows";
+        }
 }
 
 namespace {

@@ -132,6 +132,11 @@ struct Params {
     int refineIterations = 4;   ///< Eq. 3.6–3.7
     glm::vec3 isoColour{0.9f, 0.8f, 0.7f};
     float jitter = 0.0f;        ///< ray-start offset, fraction of a step (0 = off)
+    /// Displacement tint (training, #21): > 0 blends each sample's colour toward tintColour by
+    /// its displacement from the rest mesh, fully (80 %) at this many world units (mm) and more;
+    /// 0: off. The displacement is exact per tet (affine), interpolated along the ray.
+    float tintMm = 0.0f;
+    glm::vec3 tintColour{1.0f, 0.15f, 0.05f};
     unsigned frame = 0;         ///< jitter seed
     float epsilon = 0.0f;       ///< Alg. 4.2 ε, relative to the tet's largest side value
     int layers = 5;             ///< K entry layers
@@ -487,8 +492,10 @@ template <class Sampler> struct RayContext {
 /// One sample at volume position v (world w, ray t) weighing `len` volume units.
 template <class Sampler>
 TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const glm::vec3& v, const glm::vec3& w, float t,
-                            float len, const ShadeFrame& fr) {
+                            float len, const ShadeFrame& fr, float uMm = -1.0f) {
     if (t > c.maxDepth) { it.done = true; return; }
+    // The displacement tint's weight at this sample (0: none).
+    const float tint = uMm >= 0.0f && c.p.tintMm > 0.0f ? 0.8f * glm::clamp(uMm / c.p.tintMm, 0.0f, 1.0f) : 0.0f;
     const float val = c.vol(v);
     ++it.samples;
     if (c.p.mode == Mode::Isosurface) {
@@ -516,7 +523,7 @@ TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const 
                 ht = it.prevT + (t - it.prevT) * f;
             }
             if (ht > c.maxDepth) { it.done = true; return; }
-            it.colour = shadeSample(c.p, c.vol, hv, c.p.isoColour, fr, c.Lw, c.Vw);
+            it.colour = glm::mix(shadeSample(c.p, c.vol, hv, c.p.isoColour, fr, c.Lw, c.Vw), c.p.tintColour, tint);
             it.alpha = 1.0f;
             it.depth = ht;
             it.done = true;
@@ -546,7 +553,8 @@ TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const 
         if (e.y >= 0.0f && e.z > 0.0f) m = m * (1.0f - e.z) + lookupSphere(sv, int(e.y), ne) * e.z;
         const float as = a * m.w; // the map's alpha: central transparency, contours
         if (it.alpha < 0.01f && it.alpha + (1.0f - it.alpha) * as >= 0.01f) it.depth = t;
-        it.colour += (1.0f - it.alpha) * a * glm::vec3(m); // m is premultiplied by its alpha
+        // m is premultiplied by its alpha (and so is the tint blended into it).
+        it.colour += (1.0f - it.alpha) * a * glm::mix(glm::vec3(m), c.p.tintColour * m.w, tint);
         it.alpha += (1.0f - it.alpha) * as;
         if (it.alpha >= c.p.earlyTermination) it.done = true;
         return;
@@ -555,7 +563,7 @@ TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const 
     if (!(tfv.w > 0.0f) || !(len > 0.0f)) return;
     const float a = 1.0f - glm::pow(glm::max(1.0f - tfv.w, 0.0f), len);
     if (a < 1e-5f) return;
-    const glm::vec3 col = shadeSample(c.p, c.vol, v, glm::vec3(tfv), fr, c.Lw, c.Vw);
+    const glm::vec3 col = glm::mix(shadeSample(c.p, c.vol, v, glm::vec3(tfv), fr, c.Lw, c.Vw), c.p.tintColour, tint);
     if (it.alpha < 0.01f && it.alpha + (1.0f - it.alpha) * a >= 0.01f) it.depth = t;
     it.colour += (1.0f - it.alpha) * a * col;
     it.alpha += (1.0f - it.alpha) * a;
@@ -570,18 +578,29 @@ TREPHINE_HD ShadeFrame frameFromA(const glm::mat3& A, const glm::vec3& Lw, const
     return {A, A * Lw, A * Vw};
 }
 
+/// The displacement (world units) at volume position v in tet `tet` (vertices tv, deformed world
+/// positions tw): each vertex's deformed minus rest position, weighted by v's barycentric
+/// coordinates (the deformation is affine in a tet).
+TREPHINE_HD glm::vec3 displacementAt(const MeshView& m, int tet, const glm::ivec4& tv, const glm::vec3 (&tw)[4], const glm::vec3& v) {
+    const glm::vec3 q = m.volToBary[tet] * (v - m.vol[tv.x]);
+    return (1.0f - q.x - q.y - q.z) * (tw[0] - m.rest[tv.x]) + q.x * (tw[1] - m.rest[tv.y]) + q.y * (tw[2] - m.rest[tv.z]) +
+           q.z * (tw[3] - m.rest[tv.w]);
+}
+
 /// Samples the straight segment n0→n1 of tet `tet` (C⁰ rays).
 template <class Sampler>
 TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, const RayNode& n0, const RayNode& n1,
-                                 const ShadeFrame& tetFrame, float step) {
+                                 const ShadeFrame& tetFrame, float step, const glm::vec3* u01 = nullptr) {
     const glm::vec3 dv = n1.v - n0.v;
     const float len = glm::length(dv);
     auto frameAt = [&](float f) { return c.p.smoothGradient ? lerpFrame(n0.frame, n1.frame, f) : tetFrame; };
+    // The displacement tint: the displacement is affine in the tet, so linear along the segment.
+    auto uAt = [&](float f) { return u01 ? glm::length(u01[0] + (u01[1] - u01[0]) * f) : -1.0f; };
     if (c.p.rounding == Rounding::Floor) {
         float s = it.carry;
         while (s <= len && !it.done) {
             const float f = len > 0.0f ? s / len : 0.0f;
-            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step, frameAt(f));
+            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step, frameAt(f), uAt(f));
             s += step;
         }
         it.carry = s - len;
@@ -605,7 +624,7 @@ TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, c
             if (it.done) return;
             const float f = len > 0.0f ? s / len : 1.0f;
             takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, step,
-                       frameAt(glm::clamp(f, 0.0f, 1.0f)));
+                       frameAt(glm::clamp(f, 0.0f, 1.0f)), uAt(f));
             if (s >= len) break;
             s += step;
         }
@@ -619,7 +638,7 @@ TREPHINE_HD void integrateLinear(const RayContext<Sampler>& c, Integrator& it, c
         for (int k = 0; k < n && !it.done; ++k) {
             const float s0 = step * float(k), w = glm::min(step, len - s0);
             const float f = len > 0.0f ? (s0 + u * w) / len : 0.0f;
-            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, w, frameAt(f));
+            takeSample(c, it, n0.v + dv * f, n0.w + (n1.w - n0.w) * f, n0.t + (n1.t - n0.t) * f, w, frameAt(f), uAt(f));
         }
     }
 }
@@ -666,7 +685,10 @@ TREPHINE_HD void integrateSmooth(const RayContext<Sampler>& c, Integrator& it, c
             fr.l = q.x * vf[0].l + q.y * vf[1].l + q.z * vf[2].l + q.w * vf[3].l;
             fr.v = q.x * vf[0].v + q.y * vf[1].v + q.z * vf[2].v + q.w * vf[3].v;
         }
-        takeSample(c, it, v, w, rt, c.p.step, fr);
+        float uMm = -1.0f;
+        if (c.p.tintMm > 0.0f) // the displacement where the sample lies: barycentric in the tet
+            uMm = glm::length(w - (q.x * c.m.rest[tv.x] + q.y * c.m.rest[tv.y] + q.z * c.m.rest[tv.z] + q.w * c.m.rest[tv.w]));
+        takeSample(c, it, v, w, rt, c.p.step, fr, uMm);
         dist = c.p.step;
     }
 }
@@ -813,8 +835,14 @@ TREPHINE_HD PixelResult renderPixel(const MeshView& m, const Sampler& vol, const
             out.length += glm::length(exitNode.v - node.v);
             if (!p.smoothRay) {
                 const float scale = m.tetStep ? m.tetStep[tet] : 1.0f;
-                if (scale > 0.0f) integrateLinear(c, it, node, exitNode, tetFrameOf(tet), p.step * scale);
-                else skipLinear(it);
+                if (scale > 0.0f && p.tintMm > 0.0f) {
+                    const glm::vec3 u01[2] = {displacementAt(m, tet, tv, tw, node.v), displacementAt(m, tet, tv, tw, exitNode.v)};
+                    integrateLinear(c, it, node, exitNode, tetFrameOf(tet), p.step * scale, u01);
+                } else if (scale > 0.0f) {
+                    integrateLinear(c, it, node, exitNode, tetFrameOf(tet), p.step * scale);
+                } else {
+                    skipLinear(it);
+                }
             } else {
                 if (havePending) { // draw the pending segment n0→n1 now that its successor is known
                     drawSmooth(n0, n1, havePrevNode ? &nPrev.v : nullptr, &exitNode.v);
