@@ -20,6 +20,7 @@
 #include <itkRegularStepGradientDescentOptimizerv4.h>
 #include <itkSimilarity3DTransform.h>
 #include <itkHDF5TransformIOFactory.h>
+#include <itkMultiThreaderBase.h>
 #include <itkTransformFactory.h>
 #include <itkTxtTransformIOFactory.h>
 #include <itkTransformFileReader.h>
@@ -133,6 +134,16 @@ RegistrationResult registerMriToCt(const Image& ct, const Image& cavity, const I
                                    const RegistrationOptions& opt,
                                    const std::function<void(double, const std::string&)>& progress) {
     const auto t0 = std::chrono::steady_clock::now();
+    // The registration's ITK objects run on one thread: threaded, ITK 5.2's Mattes metric adds
+    // its threads' parts in arrival order, the transform differed in its 8th digit from run to
+    // run, and the brain mask resampled through it gave TetGen another mesh (the default case
+    // built twice on one machine: 47,895 and 49,627 brain tets, 2026-12-22). A case must not
+    // depend on the scheduler or the core count; on the 2-core VM the case build took as long.
+    struct OneItkThread {
+        const int saved = int(itk::MultiThreaderBase::GetGlobalDefaultNumberOfThreads());
+        OneItkThread() { itk::MultiThreaderBase::SetGlobalDefaultNumberOfThreads(1); }
+        ~OneItkThread() { itk::MultiThreaderBase::SetGlobalDefaultNumberOfThreads(itk::ThreadIdType(saved)); }
+    } oneThread;
     RegistrationResult res;
     std::ostringstream log;
     try {

@@ -339,6 +339,10 @@ TEST(Registration, SamePatientRigidWithMutualInformation) {
     RegistrationOptions opt;
     opt.samePatient = true;
     const RegistrationResult r = registerMriToCt(ct, cavity, mri, mask, opt);
+    // Run again: the very same transform, to the last bit (a case must not depend on threads).
+    const RegistrationResult again = registerMriToCt(ct, cavity, mri, mask, opt);
+    for (int c = 0; c < 4; ++c)
+        for (int k = 0; k < 4; ++k) EXPECT_EQ(r.ctToMri[c][k], again.ctToMri[c][k]) << "column " << c << " row " << k;
     double maxErr = 0;
     for (const glm::dvec3& p : {glm::dvec3(0), glm::dvec3(25, 0, 0), glm::dvec3(0, 20, 0), glm::dvec3(0, 0, 18)})
         maxErr = std::max(maxErr, glm::length(glm::dvec3(r.ctToMri * glm::dvec4(p, 1)) - glm::dvec3(truth * glm::dvec4(p, 1))));
