@@ -35,12 +35,12 @@ double peakBandwidth(const std::string& device) {
     return 0;
 }
 
-/// How a batch's steps are launched on CUDA (FemOptions::persistentSteps, overlapLaunches).
+/// How a batch's steps are asked to launch on CUDA (FemOptions::overlapLaunches, persistentSteps);
+/// the row names what ran (FemBackend::stepLaunch).
 struct Launch {
-    const char* name;
     bool overlap, persistent;
 };
-constexpr Launch kPersistent{"persistent", true, true}, kOverlapped{"kernels+pdl", true, false}, kPlain{"kernels", false, false};
+constexpr Launch kPersistent{true, true}, kOverlapped{true, false}, kPlain{false, false};
 
 struct Row {
     std::string backend, method, launch;

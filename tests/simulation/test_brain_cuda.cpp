@@ -160,7 +160,8 @@ TEST(BrainCuda, TwoBrainsGivenTheSamePushFollowTheSameTrajectoryBitForBit) {
     // in arrival order until 2026-12-22; they are a gather in element order now).
     if (!fem::cudaBackendAvailable())
         GTEST_SKIP() << "no NVIDIA GPU on this machine (CI has none): the CPU backend runs in order and is deterministic by "
-                        "construction; the device's atomics are what this checks";
+                        "construction; the device's atomics are what this checks, with `ctest -L gpu` on the GPU machine "
+                        "(passed on an H100 and an H200, 2026-12-22)";
     BrainSimulator a(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0)), b(slab(), glm::dvec3(30, 30, 30), gpuParams(0.0));
     int batches = 0, mismatched = 0, maxScaled = 0;
     for (const ToolSphere& t : test::scriptedPush(glm::dvec3(30, 30, 30), 4.0, 5.0, 80)) {
