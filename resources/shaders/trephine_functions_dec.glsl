@@ -78,13 +78,102 @@ vec4 trephine_shade(vec4 scalar, float opacity, vec3 texPos)
   return c;
 }
 
+// ---- Lit-sphere styles (reference 3.3.3; the CPU twin is lookupSphere and the styled branch of
+// takeSample in viewer/tetray/tetray_kernels.h, which these follow line by line so that the
+// renderers agree).
+
+// The raw scalar (e.g. HU) of a normalised one.
+float trephine_raw(float normalised)
+{
+  vec2 r = in_scalarsRange[0];
+  return r.x + (r.y - r.x) * normalised;
+}
+
+// The scalar at a texture position, trilinear from the eight voxels with full-precision weights
+// (the texture unit's are 8-bit on some GPUs and on llvmpipe); single-block volumes only.
+float trephine_scalarExact(vec3 texPos)
+{
+  vec3 x = clamp(texPos * trephine_volumeDims - 0.5, vec3(0.0), trephine_volumeDims - 1.0);
+  ivec3 i = min(ivec3(x), ivec3(trephine_volumeDims) - 2);
+  vec3 f = x - vec3(i);
+  float c000 = texelFetch(in_volume[0], i, 0).r, c100 = texelFetch(in_volume[0], i + ivec3(1, 0, 0), 0).r;
+  float c010 = texelFetch(in_volume[0], i + ivec3(0, 1, 0), 0).r, c110 = texelFetch(in_volume[0], i + ivec3(1, 1, 0), 0).r;
+  float c001 = texelFetch(in_volume[0], i + ivec3(0, 0, 1), 0).r, c101 = texelFetch(in_volume[0], i + ivec3(1, 0, 1), 0).r;
+  float c011 = texelFetch(in_volume[0], i + ivec3(0, 1, 1), 0).r, c111 = texelFetch(in_volume[0], i + ivec3(1, 1, 1), 0).r;
+  float v = mix(mix(mix(c000, c100, f.x), mix(c010, c110, f.x), f.y), mix(mix(c001, c101, f.x), mix(c011, c111, f.x), f.y), f.z);
+  return v * in_volume_scale[0].r + in_volume_bias[0].r;
+}
+
+float trephine_sample(vec3 p, bool exact) { return exact ? trephine_scalarExact(p) : trephine_scalar(p); }
+
+// The index-space gradient (raw units per voxel): central differences half a voxel either side.
+// `exact`: full-precision trilinear weights (where one gradient is taken per pixel: the
+// isosurface; at a thin plate the two sides nearly cancel and 8-bit weights would show).
+vec3 trephine_indexGradient(vec3 p, bool exact)
+{
+  vec3 h = 0.5 / trephine_volumeDims;
+  vec2 r = in_scalarsRange[0];
+  return (r.y - r.x) * vec3(trephine_sample(p + vec3(h.x, 0.0, 0.0), exact) - trephine_sample(p - vec3(h.x, 0.0, 0.0), exact),
+                            trephine_sample(p + vec3(0.0, h.y, 0.0), exact) - trephine_sample(p - vec3(0.0, h.y, 0.0), exact),
+                            trephine_sample(p + vec3(0.0, 0.0, h.z), exact) - trephine_sample(p - vec3(0.0, 0.0, h.z), exact));
+}
+
+// The style table's entry at a raw scalar (nearest: style indices do not interpolate).
+vec4 trephine_styleEntry(float raw)
+{
+  float n = trephine_styleRange.z;
+  float x = clamp((raw - trephine_styleRange.x) / (trephine_styleRange.y - trephine_styleRange.x) * (n - 1.0), 0.0, n - 1.0);
+  return texelFetch(trephine_styleTable, ivec2(int(x + 0.5), 0), 0);
+}
+
+// Sphere map k at an eye-space unit normal (the side facing the viewer), bilinear by hand (the
+// CPU's weights, not the texture unit's 8-bit ones).
+vec4 trephine_sphere(int k, vec3 n)
+{
+  if (n.z < 0.0) n = -n;
+  int N = int(trephine_styleRange.w);
+  float r = sqrt(n.x * n.x + n.y * n.y), lim = 1.0 - 1.0 / float(N);
+  float q = r > lim ? lim / r : 1.0;
+  float fx = 0.5 * (n.x * q + 1.0) * float(N) - 0.5, fy = 0.5 * (1.0 - n.y * q) * float(N) - 0.5;
+  int x0 = clamp(int(floor(fx)), 0, N - 1), y0 = clamp(int(floor(fy)), 0, N - 1);
+  int x1 = min(x0 + 1, N - 1), y1 = min(y0 + 1, N - 1);
+  float ax = clamp(fx - float(x0), 0.0, 1.0), ay = clamp(fy - float(y0), 0.0, 1.0);
+  vec4 c00 = texelFetch(trephine_styleMaps, ivec3(x0, y0, k), 0), c10 = texelFetch(trephine_styleMaps, ivec3(x1, y0, k), 0);
+  vec4 c01 = texelFetch(trephine_styleMaps, ivec3(x0, y1, k), 0), c11 = texelFetch(trephine_styleMaps, ivec3(x1, y1, k), 0);
+  return (c00 * (1.0 - ax) + c10 * ax) * (1.0 - ay) + (c01 * (1.0 - ax) + c11 * ax) * ay;
+}
+
+// The styled colour (premultiplied) of a table entry at a texture position with index gradient
+// g: the outward normal of a dense material is -gradient, looked up in eye space; the received
+// shadow dims the map (its lighting is baked in: ambient and direct alike).
+vec4 trephine_styleShade(vec4 e, vec3 texPos, vec3 g)
+{
+  vec3 ge = trephine_gradientToEye * g;
+  float gl = length(ge);
+  vec3 n = gl > 1e-6 ? -ge / gl : vec3(0.0, 0.0, 1.0);
+  vec4 m = trephine_sphere(int(e.x), n);
+  if (e.y >= 0.0 && e.z > 0.0) m = m * (1.0 - e.z) + trephine_sphere(int(e.y), n) * e.z;
+  if (trephine_shadowMode != 0) m.rgb *= trephine_lightFraction(texPos);
+  return m;
+}
+
 // A crossing of `iso` at a texture position: shaded there, composited under what the ray has
 // gathered; the first hit that makes the pixel opaque gives the depth.
 void trephine_compositeCrossing(vec3 p, float iso)
 {
   vec4 vs = vec4(iso);
-  vec4 c = trephine_shade(vs, computeOpacity(vs), p);
-  c.rgb *= c.a;
+  vec4 c;
+  vec4 e = trephine_styles == 1 ? trephine_styleEntry(trephine_raw(iso)) : vec4(-1.0);
+  if (e.x >= 0.0)
+  {
+    // The style the style transfer function gives this isovalue, under the isovalue's opacity.
+    c = computeOpacity(vs) * trephine_styleShade(e, p, trephine_indexGradient(p, trephine_singleBlock == 1));
+  }
+  else
+  {
+    c = trephine_shade(vs, computeOpacity(vs), p);
+    c.rgb *= c.a;
+  }
   g_fragColor = (1.0 - g_fragColor.a) * c + g_fragColor;
   if (!trephine_hit && g_fragColor.a >= 0.5)
   {

@@ -18,3 +18,10 @@ uniform vec3 trephine_brickScale;        // texture coordinate -> brick texture 
 uniform vec3 trephine_brickOffset;
 uniform int trephine_exactCells;         // 1: flagged steps solved exactly cell by cell (no sub-steps)
 uniform vec3 trephine_volumeDims;        // voxels per axis of the (single-block) volume texture
+uniform int trephine_styles;             // 1: lit-sphere styles shade the samples (stylefx)
+uniform sampler3D trephine_styleMaps;    // the styles' sphere maps, one per layer (premultiplied RGBA, row 0 on top)
+uniform sampler2D trephine_styleTable;   // scalar -> (style A, style B, weight of B, opacity per voxel)
+uniform vec4 trephine_styleRange;        // table lo, hi (raw scalar units), table size, map size
+uniform vec2 trephine_styleEmphasis;     // FVR: opacity x smoothstep(x, y, |gradient| per voxel); y <= x: off
+uniform mat3 trephine_gradientToEye;     // index-space gradient -> eye-space gradient
+uniform int trephine_singleBlock;        // 1: the volume is one texture block (texelFetch addresses it)

@@ -200,16 +200,24 @@ TREPHINE_HD bool firstGridCrossing(const glm::ivec3& dims, const glm::dvec3& ori
         const double tExit = glm::min(glm::min(tNext.x, tNext.y), glm::min(tNext.z, t1));
         double v[8];
         for (int c = 0; c < 8; ++c) v[c] = value(cell.x + (c & 1), cell.y + ((c >> 1) & 1), cell.z + ((c >> 2) & 1));
-        // The cubic in the cell's own coordinates, over this stretch of the ray.
-        const glm::dvec3 local = origin - glm::dvec3(cell);
-        const Cubic f = alongRay(v, local, dir);
-        if (firstCrossing(f, iso, tEnter, tExit, tHit, sign)) return true;
-        if (tExit >= t1) return false;
-        const double fe = f(tExit) - iso;
-        if (fe != 0.0) sign = fe < 0.0 ? -1.0 : 1.0;
-        else if (sign == 0.0) {
-            const double fs = f(tEnter) - iso;
-            sign = fs < 0.0 ? -1.0 : fs > 0.0 ? 1.0 : 0.0;
+        double lo = v[0], hi = v[0];
+        for (int c = 1; c < 8; ++c) lo = v[c] < lo ? v[c] : lo, hi = v[c] > hi ? v[c] : hi;
+        if (hi < iso || lo > iso) {
+            // Every corner on one side: the trilinear field (a convex blend of them) stays there.
+            if (tExit >= t1) return false;
+            sign = hi < iso ? -1.0 : 1.0;
+        } else {
+            // The cubic in the cell's own coordinates, over this stretch of the ray.
+            const glm::dvec3 local = origin - glm::dvec3(cell);
+            const Cubic f = alongRay(v, local, dir);
+            if (firstCrossing(f, iso, tEnter, tExit, tHit, sign)) return true;
+            if (tExit >= t1) return false;
+            const double fe = f(tExit) - iso;
+            if (fe != 0.0) sign = fe < 0.0 ? -1.0 : 1.0;
+            else if (sign == 0.0) {
+                const double fs = f(tEnter) - iso;
+                sign = fs < 0.0 ? -1.0 : fs > 0.0 ? 1.0 : 0.0;
+            }
         }
         // Into the next cell along the axis whose face comes first.
         int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : tNext.y <= tNext.z ? 1 : 2;

@@ -123,6 +123,26 @@ StyleBlend StyleLibrary::blend(const StyleTransfer& tf, float v) const {
     return b;
 }
 
+StyleTable tabulate(const StyleLibrary& lib, const StyleTransfer& tf, int size) {
+    if (tf.ranges.empty()) throw Error("styles: the style transfer function has no ranges");
+    if (size < 2 || size > 65536) throw Error("styles: table size " + std::to_string(size) + " is out of range (2..65536)");
+    StyleTable t;
+    t.lo = 3e38f;
+    t.hi = -3e38f;
+    for (const StyleRange& r : tf.ranges) {
+        t.lo = std::min(t.lo, r.lo - r.ramp);
+        t.hi = std::max(t.hi, r.hi + r.ramp);
+    }
+    if (!(t.hi > t.lo)) t.hi = t.lo + 1.0f;
+    t.entries.resize(std::size_t(size));
+    for (int i = 0; i < size; ++i) {
+        const float v = t.lo + (t.hi - t.lo) * float(i) / float(size - 1);
+        const StyleBlend b = lib.blend(tf, v);
+        t.entries[std::size_t(i)] = glm::vec4(float(b.styleA), float(b.styleB), b.weightB, b.styleA >= 0 ? b.opacity : 0.0f);
+    }
+    return t;
+}
+
 std::optional<glm::vec3> sphereNormal(int x, int y, int size) {
     const float u = (2.0f * float(x) + 1.0f) / float(size) - 1.0f, v = 1.0f - (2.0f * float(y) + 1.0f) / float(size);
     const float r2 = u * u + v * v;

@@ -106,6 +106,16 @@ SphereMap synthesize(const Style& style, const glm::vec3& light, int size);
 /// All styles of a library under its shared light.
 std::vector<SphereMap> synthesizeAll(const StyleLibrary& lib, int size);
 
+/// A style transfer function tabulated for the renderers: `size` entries evenly over [lo, hi]
+/// (the ranges and their ramps), each (style A, style B, weight of B, opacity; −1 = no style,
+/// opacity 0). Looked up nearest (style indices do not interpolate), by the CPU and CUDA ray
+/// casters and by RigidVolumeMapper's shader alike. Throws Error when the function has no ranges.
+struct StyleTable {
+    std::vector<glm::vec4> entries;
+    float lo = 0.0f, hi = 1.0f;
+};
+StyleTable tabulate(const StyleLibrary& lib, const StyleTransfer& tf, int size = 1024);
+
 /// JSON (schema "trephine-styles"); textures are referenced by relative path and loaded by the
 /// caller (stylefx/io), so the core stays free of image codecs.
 std::string toJson(const StyleLibrary& lib);

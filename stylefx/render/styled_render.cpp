@@ -4,28 +4,23 @@
 #include <algorithm>
 #include <cmath>
 
+#include <thread>
+
+#include "simulation/image/cell_crossing.h"
+#include "viewer/tetray/host_volume.h"
 #include "viewer/tetray/tetray.h"
 
 namespace trephine::stylefx {
 
 void pack(const StyleLibrary& lib, const StyleTransfer& tf, int mapSize, PackedStyles& out) {
-    if (tf.ranges.empty()) throw Error("styles: the style transfer function has no ranges");
     lib.validate("styles");
     const std::vector<SphereMap> maps = synthesizeAll(lib, mapSize);
     out.maps.clear();
     for (const SphereMap& m : maps) out.maps.insert(out.maps.end(), m.rgba.begin(), m.rgba.end());
-    float lo = 3e38f, hi = -3e38f;
-    for (const StyleRange& r : tf.ranges) {
-        lo = std::min(lo, r.lo - r.ramp);
-        hi = std::max(hi, r.hi + r.ramp);
-    }
-    constexpr int n = 1024;
-    out.lut.resize(n);
-    for (int i = 0; i < n; ++i) {
-        const float v = lo + (hi - lo) * float(i) / float(n - 1);
-        const StyleBlend b = lib.blend(tf, v);
-        out.lut[std::size_t(i)] = glm::vec4(float(b.styleA), float(b.styleB), b.weightB, b.styleA >= 0 ? b.opacity : 0.0f);
-    }
+    StyleTable table = tabulate(lib, tf);
+    const float lo = table.lo, hi = table.hi;
+    const int n = int(table.entries.size());
+    out.lut = std::move(table.entries);
     out.view = {};
     out.view.maps = out.maps.data();
     out.view.mapSize = mapSize;
@@ -36,14 +31,29 @@ void pack(const StyleLibrary& lib, const StyleTransfer& tf, int mapSize, PackedS
     out.view.hi = hi;
 }
 
-viewer::RgbImage renderStyledCt(const Image& ct, const StyleLibrary& lib, const StyledRenderOptions& o) {
-    if (lib.ct.ranges.empty()) throw Error("styles: the library has no CT style transfer function");
+StyledCamera frontCamera(const Image& ct) {
+    const auto [blo, bhi] = ct.geometry().patientBounds();
+    const glm::vec3 c = glm::vec3(0.5 * (blo + bhi));
+    const float radius = 0.5f * glm::length(glm::vec3(bhi - blo));
+    StyledCamera cam;
+    cam.fovDeg = 30.0f;
+    const float dist = radius / std::sin(glm::radians(cam.fovDeg) * 0.5f) * 0.92f;
+    // LPS: anterior is −y; superior up.
+    cam.eye = c + glm::vec3(0.0f, -dist, 0.0f);
+    cam.focal = c;
+    cam.up = glm::vec3(0, 0, 1);
+    return cam;
+}
+
+tetray::Image renderStyled(const Image& volume, const StyleLibrary& lib, const StyleTransfer& tf, const StyledCamera& camera,
+                           const StyledRenderOptions& o) {
     if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192) throw Error("styles: render size out of range (16..8192)");
+    if (!(o.stepMm > 0.0f)) throw Error("styles: the step must be positive (got " + std::to_string(o.stepMm) + " mm)");
     PackedStyles packed;
-    pack(lib, lib.ct, o.mapSize, packed);
-    const ImageGeometry& g = ct.geometry();
+    pack(lib, tf, o.mapSize, packed);
+    const ImageGeometry& g = volume.geometry();
     std::vector<float> voxels(std::size_t(g.voxelCount()));
-    std::visit([&](const auto& v) { for (std::size_t i = 0; i < voxels.size(); ++i) voxels[i] = float(v[i]); }, ct.buffer());
+    std::visit([&](const auto& v) { for (std::size_t i = 0; i < voxels.size(); ++i) voxels[i] = float(v[i]); }, volume.buffer());
     auto r = tetray::makeCpuRenderer();
     r->setVolume(voxels, g.dims);
     tetray::TransferFunction dummy;
@@ -63,19 +73,66 @@ viewer::RgbImage renderStyledCt(const Image& ct, const StyleLibrary& lib, const 
     s.bmin = glm::vec3(blo);
     s.bmax = glm::vec3(bhi);
     s.worldStep = o.stepMm;
-    // From the front (LPS: anterior is −y), superior up, the head's bounding sphere in view.
-    const glm::vec3 c = glm::vec3(0.5 * (blo + bhi));
-    const float radius = 0.5f * glm::length(glm::vec3(bhi - blo));
-    const float fov = 30.0f;
-    const float dist = radius / std::sin(glm::radians(fov) * 0.5f) * 0.92f;
-    const tetray::Camera cam = tetray::lookAt(c + glm::vec3(0.0f, -dist, 0.0f), c, glm::vec3(0, 0, 1), fov, o.width, o.height);
+    const tetray::Camera cam = tetray::lookAt(camera.eye, camera.focal, camera.up, camera.fovDeg, o.width, o.height);
+    if (o.isosurface) {
+        // The exact first crossing per pixel (cell_crossing.h: the cubic of each cell the ray
+        // passes), so a grazing ray meets a lens of bone however thin, as the GPU path's exact
+        // crossings do; shaded by the style the style transfer function gives the isovalue.
+        tetray::StyleView sv = packed.view;
+        sv.eyeRight = cam.right;
+        sv.eyeUp = cam.up;
+        sv.eyeBack = -cam.forward;
+        const glm::vec4 e = tetray::styleEntry(sv, o.isovalue);
+        const tetray::HostVolume vol{voxels.data(), g.dims.x, g.dims.y, g.dims.z};
+        const glm::dmat3 Ad = glm::inverse(M);
+        const glm::mat3 A(Ad);
+        tetray::Image img;
+        img.width = o.width;
+        img.height = o.height;
+        img.rgba.assign(std::size_t(o.width) * std::size_t(o.height), glm::vec4(0.0f));
+        img.depth.assign(img.rgba.size(), 3.0e38f);
+        const auto rows = [&](int y0, int y1) {
+            for (int y = y0; y < y1; ++y)
+                for (int x = 0; x < o.width; ++x) {
+                    const glm::vec3 d = tetray::pixelRay(cam, float(x) + 0.5f, float(y) + 0.5f);
+                    const glm::dvec3 oi = Ad * (glm::dvec3(cam.eye) - g.origin), di = Ad * glm::dvec3(d);
+                    double tHit = 0;
+                    if (!cellx::firstGridCrossing(g.dims, oi, di, 0.0, 1e9, double(o.isovalue),
+                                           [&](int i, int j, int k) { return double(vol.at(i, j, k)); }, tHit))
+                        continue;
+                    const std::size_t idx = std::size_t(y) * std::size_t(o.width) + std::size_t(x);
+                    glm::vec4 c;
+                    const glm::vec3 hv(oi + di * tHit);
+                    if (e.x >= 0.0f) {
+                        c = tetray::styleShade(sv, e, tetray::volumeGradient(vol, hv), A, d);
+                    } else { // no style at the isovalue: flat white, as a marker
+                        c = glm::vec4(1.0f);
+                    }
+                    img.rgba[idx] = c;
+                    img.depth[idx] = float(tHit);
+                }
+        };
+        const int n = int(std::max(1u, std::min(16u, std::thread::hardware_concurrency())));
+        std::vector<std::thread> pool;
+        for (int i = 0; i < n; ++i) pool.emplace_back(rows, o.height * i / n, o.height * (i + 1) / n);
+        for (std::thread& t : pool) t.join();
+        return img;
+    }
     tetray::Params p;
-    p.mode = tetray::Mode::Fvr;
+    p.mode = o.isosurface ? tetray::Mode::Isosurface : tetray::Mode::Fvr;
+    p.isovalue = o.isovalue;
     p.step = 1.0f; // unused by the straight path's sampling, which takes worldStep
     p.illumination = tetray::Illumination::GradientCorrection;
-    p.earlyTermination = 0.98f;
+    p.earlyTermination = o.earlyTermination;
+    p.jitter = o.jitter;
     tetray::Image img;
     r->renderStraight(s, cam, p, img);
+    return img;
+}
+
+viewer::RgbImage renderStyledCt(const Image& ct, const StyleLibrary& lib, const StyledRenderOptions& o) {
+    if (lib.ct.ranges.empty()) throw Error("styles: the library has no CT style transfer function");
+    const tetray::Image img = renderStyled(ct, lib, lib.ct, frontCamera(ct), o);
     viewer::RgbImage out;
     out.width = o.width;
     out.height = o.height;

@@ -384,6 +384,51 @@ TEST(RigidMapper, PolygonCastsShadowOnTheVolumeHardAndSoftInBothModes) {
     }
 }
 
+// Styles keep the received shadow: the same slab and caster, the slab drawn as a refined
+// isosurface shaded by a lit-sphere style instead of VTK's lighting.
+TEST(RigidMapper, StyledIsosurfaceStillReceivesTheShadow) {
+    Scene s(240, 240);
+    auto vol = slabVolume(64, 40, 24);
+    s.setInput(vol);
+    s.setSampleDistance(0.5);
+    auto light = vtkSmartPointer<vtkLight>::New();
+    light->SetLightTypeToSceneLight();
+    light->SetPositional(false);
+    light->SetPosition(-1, 0, 1);
+    light->SetFocalPoint(0, 0, 0);
+    s.renderer()->RemoveAllLights();
+    s.renderer()->AddLight(light);
+    auto ball = sphereActor({24, 32, 40}, 6);
+    s.renderer()->AddActor(ball);
+    s.mapper()->AddShadowCaster(ball);
+    s.mapper()->SetShadowMapResolution(64);
+    s.mapper()->SetShadowStrength(0.8);
+    s.lookAt({32, 32, 150}, {32, 32, 24}, {0, 1, 0});
+    s.setIsosurfaces({400}, {{0.95, 0.92, 0.85}});
+    trephine::stylefx::StyleLibrary lib;
+    lib.styles.push_back({});
+    lib.styles[0].name = "bone";
+    lib.styles[0].colour = {0.2f, 0.6f, 0.9f}; // unlike VTK's isosurface colour
+    lib.ct.ranges.push_back({"bone", 300.0f, 3000.0f, 1.0f, 0.0f});
+    s.mapper()->SetStyleLibrary(lib);
+    s.mapper()->StyleRenderingOn();
+    s.mapper()->SetShadowModeToOff();
+    const Frame none = s.render();
+    EXPECT_TRUE(s.mapper()->GetLastRenderStyled());
+    s.mapper()->SetShadowModeToHard();
+    const Frame hard = s.render();
+    keep(hard, "rigid_shadow_hard_iso_styled");
+    const ShadowMeasure mn = measureShadow(s, none), mh = measureShadow(s, hard);
+    std::printf("styled iso: no shadow in/out %.3f/%.3f; hard %.3f/%.3f\n", mn.inside, mn.outside, mh.inside, mh.outside);
+    EXPECT_NEAR(mn.inside, mn.outside, 0.05 * mn.outside) << "no shadow: the slab is evenly lit";
+    EXPECT_NEAR(mh.inside, 0.2 * mh.outside, 0.05 * mh.outside) << "strength 0.8: a fifth of the styled colour stays";
+    EXPECT_NEAR(mh.outside, mn.outside, 0.02) << "outside the disc the shadow changes nothing";
+    // The style's colour, not VTK's: blue dominates the lit slab.
+    const auto p = pixelOf(s.renderer(), {50, 50, 24});
+    const std::size_t i = 3 * (std::size_t(p[1]) * std::size_t(none.width) + std::size_t(p[0]));
+    EXPECT_GT(none.rgb[i + 2], none.rgb[i] + 0.2f) << "rgb " << none.rgb[i] << " " << none.rgb[i + 1] << " " << none.rgb[i + 2];
+}
+
 TEST(RigidMapper, OpaquePolygonHalfInsideTheIsosurfaceIsCutByIt) {
     // Sphere r = 20 about (32,32,32), camera on −y; a green quad at y = 22 facing the camera.
     // The sphere's front is nearer than the quad within ρ < √(20² − 10²) ≈ 17.3 of the axis.

@@ -21,6 +21,7 @@
 #include <vtkImageData.h>
 #include <vtkLight.h>
 #include <vtkLightCollection.h>
+#include <vtkMatrix3x3.h>
 #include <vtkMatrix4x4.h>
 #include <vtkObjectFactory.h>
 #include <vtkOpenGLFramebufferObject.h>
@@ -43,7 +44,10 @@
 #include <vtkVolumeProperty.h>
 #include <vtkVolumeTexture.h>
 
+#include <glm/gtc/matrix_inverse.hpp>
+
 #include "resources/resources.h"
+#include "simulation/common/error.h"
 
 namespace trephine::viewer {
 
@@ -134,7 +138,9 @@ void RigidVolumeMapper::PrintSelf(ostream& os, vtkIndent indent) {
        << indent << "Jitter: " << Jitter << "\n"
        << indent << "WriteDepth: " << WriteDepth << "\n"
        << indent << "ShadowMode: " << ShadowMode << " (soft offset " << SoftShadowOffset << " texels, strength "
-       << ShadowStrength << ", " << ShadowCasters.size() << " casters, " << ShadowMapResolution << "^2)\n";
+       << ShadowStrength << ", " << ShadowCasters.size() << " casters, " << ShadowMapResolution << "^2)\n"
+       << indent << "StyleRendering: " << StyleRendering << " (" << (StyleLibrary ? StyleLibrary->styles.size() : 0)
+       << " styles, " << (StyleMri ? "MRI" : "CT") << " transfer, maps " << StyleMapSize << "^2)\n";
 }
 
 void RigidVolumeMapper::AddShadowCaster(vtkActor* actor) {
@@ -165,7 +171,109 @@ void RigidVolumeMapper::SetShadowLight(vtkLight* light) {
 
 vtkLight* RigidVolumeMapper::GetShadowLight() const { return ShadowLight; }
 
+void RigidVolumeMapper::SetStyleLibrary(const stylefx::StyleLibrary& library, bool mri) {
+    library.validate("RigidVolumeMapper style library");
+    const stylefx::StyleTransfer& tf = mri ? library.mri : library.ct;
+    if (tf.ranges.empty())
+        throw Error(std::string("RigidVolumeMapper: the style library has no ") + (mri ? "MRI" : "CT") + " style transfer function");
+    StyleLibrary = library;
+    StyleMri = mri;
+    StylesDirty = true;
+    Modified();
+}
+
+void RigidVolumeMapper::RemoveStyleLibrary() {
+    StyleLibrary.reset();
+    StylesDirty = true;
+    Modified();
+}
+
+void RigidVolumeMapper::UploadStyles(vtkOpenGLRenderWindow* rw, bool styles) {
+    const bool have = styles && StyleLibrary;
+    if (StyleMaps && StyleTable && !StylesDirty && (!have || StylesBuiltSize == StyleMapSize)) return;
+    auto make = [&](vtkSmartPointer<vtkTextureObject>& t) {
+        if (!t) {
+            t = vtkSmartPointer<vtkTextureObject>::New();
+            t->SetContext(rw);
+        }
+        t->SetWrapS(vtkTextureObject::ClampToEdge);
+        t->SetWrapT(vtkTextureObject::ClampToEdge);
+        t->SetWrapR(vtkTextureObject::ClampToEdge);
+        t->SetMinificationFilter(vtkTextureObject::Nearest);
+        t->SetMagnificationFilter(vtkTextureObject::Nearest);
+    };
+    make(StyleMaps);
+    make(StyleTable);
+    if (!have) { // the samplers need textures of their own units even when unused
+        float none[4] = {0, 0, 0, 0};
+        StyleMaps->Create3DFromRaw(1, 1, 1, 4, VTK_FLOAT, none);
+        float entry[4] = {-1, -1, 0, 0};
+        StyleTable->Create2DFromRaw(1, 1, 4, VTK_FLOAT, entry);
+        StyleRange[0] = 0, StyleRange[1] = 1, StyleRange[2] = 1, StyleRange[3] = 1;
+        StylesBuiltSize = 0;
+        StylesDirty = StyleLibrary.has_value(); // build when first used
+        return;
+    }
+    const stylefx::StyleLibrary& lib = *StyleLibrary;
+    const std::vector<stylefx::SphereMap> maps = stylefx::synthesizeAll(lib, StyleMapSize);
+    std::vector<float> texels;
+    texels.reserve(maps.size() * std::size_t(StyleMapSize) * std::size_t(StyleMapSize) * 4);
+    for (const stylefx::SphereMap& m : maps)
+        for (const glm::vec4& c : m.rgba) texels.insert(texels.end(), {c.x, c.y, c.z, c.w});
+    StyleMaps->Create3DFromRaw(unsigned(StyleMapSize), unsigned(StyleMapSize), unsigned(maps.size()), 4, VTK_FLOAT, texels.data());
+    stylefx::StyleTable table = stylefx::tabulate(lib, StyleMri ? lib.mri : lib.ct);
+    StyleTable->Create2DFromRaw(unsigned(table.entries.size()), 1, 4, VTK_FLOAT, &table.entries[0].x);
+    StyleRange[0] = table.lo;
+    StyleRange[1] = table.hi;
+    StyleRange[2] = float(table.entries.size());
+    StyleRange[3] = float(StyleMapSize);
+    StylesBuiltSize = StyleMapSize;
+    StylesDirty = false;
+}
+
+void RigidVolumeMapper::SetStyleUniforms(vtkRenderer* ren, vtkVolume* vol, bool styles) {
+    vtkUniforms* fu = vol->GetShaderProperty()->GetFragmentCustomUniforms();
+    fu->SetUniformi("trephine_styles", styles ? 1 : 0);
+    fu->SetUniform4f("trephine_styleRange", StyleRange);
+    const float emphasis[2] = {float(StyleEmphasis[0]), float(StyleEmphasis[1])};
+    fu->SetUniform2f("trephine_styleEmphasis", emphasis);
+    // Index-space gradient -> eye space: the inverse transpose of index -> eye (view × prop ×
+    // the image's direction × spacing).
+    glm::dmat3 L(1.0);
+    auto* image = vtkImageData::SafeDownCast(GetInput());
+    if (image && ren && ren->GetActiveCamera()) {
+        vtkMatrix4x4* view = ren->GetActiveCamera()->GetViewTransformMatrix();
+        vtkMatrix4x4* prop = vol->GetMatrix();
+        vtkMatrix3x3* dir = image->GetDirectionMatrix();
+        double sp[3];
+        image->GetSpacing(sp);
+        glm::dmat3 V, P, D;
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) {
+                V[c][r] = view->GetElement(r, c);
+                P[c][r] = prop->GetElement(r, c);
+                D[c][r] = dir ? dir->GetElement(r, c) : (r == c ? 1.0 : 0.0);
+            }
+        L = V * P * D * glm::dmat3(glm::dvec3(sp[0], 0, 0), glm::dvec3(0, sp[1], 0), glm::dvec3(0, 0, sp[2]));
+    }
+    const double det = glm::determinant(L);
+    const glm::mat3 G = std::abs(det) > 1e-30 ? glm::mat3(glm::transpose(glm::inverse(L))) : glm::mat3(1.0f);
+    float g[9];
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r) g[c * 3 + r] = G[c][r]; // column-major, as GL takes it
+    fu->SetUniformMatrix3x3("trephine_gradientToEye", g);
+    StyleMaps->Activate();
+    fu->SetUniformi("trephine_styleMaps", StyleMaps->GetTextureUnit());
+    StyleTable->Activate();
+    fu->SetUniformi("trephine_styleTable", StyleTable->GetTextureUnit());
+}
+
 void RigidVolumeMapper::ReleaseGraphicsResources(vtkWindow* window) {
+    if (StyleMaps) StyleMaps->ReleaseGraphicsResources(window);
+    if (StyleTable) StyleTable->ReleaseGraphicsResources(window);
+    StyleMaps = nullptr;
+    StyleTable = nullptr;
+    StylesDirty = true;
     if (ShadowDepth) ShadowDepth->ReleaseGraphicsResources(window);
     if (ShadowColour) ShadowColour->ReleaseGraphicsResources(window);
     if (ShadowFbo) ShadowFbo->ReleaseGraphicsResources(window);
@@ -249,11 +357,11 @@ void RigidVolumeMapper::UploadBricks(vtkOpenGLRenderWindow* rw) {
     BricksDirty = false;
 }
 
-void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadows) {
+void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadows, bool styles) {
     const int nIso = vol->GetProperty()->GetIsoSurfaceValues()->GetNumberOfContours();
     const bool composite = GetBlendMode() == COMPOSITE_BLEND;
     const std::string key = std::to_string(iso) + "/" + std::to_string(nIso) + "/" + std::to_string(shadows) + "/" +
-                            std::to_string(composite);
+                            std::to_string(composite) + "/" + std::to_string(styles);
     if (key == ReplacementKey) return;
     ReplacementKey = key;
     vtkShaderProperty* sp = vol->GetShaderProperty();
@@ -273,6 +381,8 @@ void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadow
         std::string impl = shaderSnippet("trephine_iso_impl.glsl");
         replaceAll(impl, "TREPHINE_NISO", std::to_string(std::max(1, nIso)));
         sp->AddFragmentShaderReplacement(kTagShading, true, impl, false);
+    } else if (styles && composite) {
+        sp->AddFragmentShaderReplacement(kTagShading, true, shaderSnippet("trephine_styled_impl.glsl"), false);
     } else if (shadows && composite) {
         sp->AddFragmentShaderReplacement(kTagShading, true, shaderSnippet("trephine_composite_impl.glsl"), false);
     }
@@ -421,7 +531,10 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
         ShadowDepth->SetContext(rw);
         ShadowDepth->AllocateDepth(1, 1, vtkTextureObject::Float32);
     }
-    UpdateReplacements(vol, iso, shadows);
+    const bool styles = single && StyleRendering && StyleLibrary && (iso || blend == COMPOSITE_BLEND);
+    UpdateReplacements(vol, iso, shadows, styles);
+    UploadStyles(rw, styles);
+    LastRenderStyled = styles;
 
     // Thin-surface-safe stepping: the brick grid, rebuilt when the input changed.
     auto* image = vtkImageData::SafeDownCast(GetInput());
@@ -453,15 +566,17 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
             brickOffset[k] = float(-0.5 / span);
         }
 
-    // Exact crossings read voxels by texelFetch: only where the volume is one texture block.
-    bool exact = iso && SubStepping && ExactCrossings && dims && dims[0] > 1 && dims[1] > 1 && dims[2] > 1;
-    if (exact && !AssembledInputs.empty()) {
+    // Exact crossings (and exact gradients) read voxels by texelFetch: only where the volume is
+    // one texture block.
+    bool singleBlock = dims && dims[0] > 1 && dims[1] > 1 && dims[2] > 1;
+    if (singleBlock && !AssembledInputs.empty()) {
         vtkVolumeTexture* vt = AssembledInputs.begin()->second.Texture;
         if (vt) {
             const auto& parts = vt->GetPartitions();
-            exact = parts[0] * parts[1] * parts[2] <= 1;
+            singleBlock = parts[0] * parts[1] * parts[2] <= 1;
         }
     }
+    const bool exact = iso && SubStepping && ExactCrossings && singleBlock;
     const float volumeDims[3] = {dims ? float(dims[0]) : 1.0f, dims ? float(dims[1]) : 1.0f, dims ? float(dims[2]) : 1.0f};
 
     const bool writeDepth = iso && WriteDepth;
@@ -480,11 +595,13 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     fu->SetUniform3f("trephine_brickScale", brickScale);
     fu->SetUniform3f("trephine_brickOffset", brickOffset);
     fu->SetUniformi("trephine_exactCells", exact ? 1 : 0);
+    fu->SetUniformi("trephine_singleBlock", singleBlock ? 1 : 0);
     fu->SetUniform3f("trephine_volumeDims", volumeDims);
     ShadowDepth->Activate();
     fu->SetUniformi("trephine_shadowMap", ShadowDepth->GetTextureUnit());
     BrickTexture->Activate();
     fu->SetUniformi("trephine_bricks", BrickTexture->GetTextureUnit());
+    SetStyleUniforms(ren, vol, styles);
 
     vtkOpenGLState* ost = rw->GetState();
     if (writeDepth) {
@@ -502,6 +619,8 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     } else {
         Superclass::GPURender(ren, vol);
     }
+    StyleTable->Deactivate();
+    StyleMaps->Deactivate();
     BrickTexture->Deactivate();
     ShadowDepth->Deactivate();
 }

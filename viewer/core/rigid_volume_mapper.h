@@ -20,6 +20,13 @@
 ///   the camera's upper left) into a depth map; every shaded sample looks it up: hard (one
 ///   compare) or soft (5×5 percentage-closer taps SoftShadowOffset texels apart). Volumes cast
 ///   none. ShadowStrength scales the direct light lost in shadow.
+/// - **Lit-sphere styles** (SetStyleLibrary, StyleRendering; reference 3.3.3, stylefx): the
+///   library's sphere maps (one coherent light) shade the samples by their eye-space normal; the
+///   style transfer function gives each scalar its styles and opacity. In composite mode it
+///   replaces the transfer functions (with boundary emphasis, StyleEmphasis); in the refined
+///   isosurface each isovalue takes the style the style transfer function gives it (isovalues it
+///   leaves unstyled keep VTK's shading) under the isovalue's opacity. Shadows and jittering
+///   apply as without styles. The CPU twin is the tetrahedral ray caster's styled path.
 /// - **Partial updates** (UpdateSubExtent): after voxels of the input changed in place in a
 ///   sub-box, only that box is re-uploaded to the 3D texture (glTexSubImage3D); the input is not
 ///   marked modified, so VTK does not re-upload the volume.
@@ -27,11 +34,14 @@
 /// Refinement, shadows in composite mode and the depth output apply to single-component scalar
 /// volumes (CT, MR), the only ones Trephine renders; other inputs render as the stock mapper does.
 /// In composite mode with shadows the sample compositing is ours (gradient opacity is ignored).
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <vtkOpenGLGPUVolumeRayCastMapper.h>
 #include <vtkSmartPointer.h>
+
+#include "stylefx/core/style.h"
 
 class vtkActor;
 class vtkLight;
@@ -136,6 +146,30 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     void SetShadowLight(vtkLight* light);
     vtkLight* GetShadowLight() const;
 
+    ///@{
+    /// Lit-sphere styles: the library whose sphere maps and style transfer function (its CT one,
+    /// or its MRI one with `mri`) shade the volume while StyleRendering is on (default off).
+    /// Validates the library (throws trephine::Error naming the problem; the mapper keeps the
+    /// previous one). The maps are synthesised at the next render.
+    void SetStyleLibrary(const stylefx::StyleLibrary& library, bool mri = false);
+    void RemoveStyleLibrary();
+    bool HasStyleLibrary() const { return StyleLibrary.has_value(); }
+    const stylefx::StyleLibrary* GetStyleLibrary() const { return StyleLibrary ? &*StyleLibrary : nullptr; }
+    vtkSetMacro(StyleRendering, bool);
+    vtkGetMacro(StyleRendering, bool);
+    vtkBooleanMacro(StyleRendering, bool);
+    /// Sphere-map resolution (default 128).
+    vtkSetClampMacro(StyleMapSize, int, 8, 1024);
+    vtkGetMacro(StyleMapSize, int);
+    /// Boundary emphasis in composite mode: opacity × smoothstep(low, high, |∇scalar| per voxel)
+    /// (default 40..160, for CT in HU); high ≤ low: off.
+    vtkSetVector2Macro(StyleEmphasis, double);
+    vtkGetVector2Macro(StyleEmphasis, double);
+    /// Whether the last render shaded with styles (a library, StyleRendering on, a scalar volume,
+    /// composite or refined isosurface).
+    vtkGetMacro(LastRenderStyled, bool);
+    ///@}
+
     /// Re-uploads the voxels of `extent` (xmin,xmax,ymin,ymax,zmin,zmax, inclusive, in the input's
     /// structured extent, clamped to it) from the input's scalars to the 3D texture. Returns false
     /// (and does nothing) when no texture exists yet (before the first render) or the texture is
@@ -153,7 +187,9 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     void GPURender(vtkRenderer* ren, vtkVolume* vol) override;
 
   private:
-    void UpdateReplacements(vtkVolume* vol, bool iso, bool shadows);
+    void UpdateReplacements(vtkVolume* vol, bool iso, bool shadows, bool styles);
+    void UploadStyles(vtkOpenGLRenderWindow* rw, bool styles);
+    void SetStyleUniforms(vtkRenderer* ren, vtkVolume* vol, bool styles);
     void BuildBricks(const int* extent); // nullptr: all; else the bricks a voxel box touches
     void UploadBricks(vtkOpenGLRenderWindow* rw);
     bool RenderShadowMap(vtkRenderer* ren, vtkVolume* vol);
@@ -178,6 +214,16 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     double ShadowBias = 0.002;
     int ShadowMapResolution = 1024;
     long long SubExtentVoxelsUploaded = 0;
+    std::optional<stylefx::StyleLibrary> StyleLibrary;
+    bool StyleMri = false;
+    bool StyleRendering = false;
+    int StyleMapSize = 128;
+    double StyleEmphasis[2] = {40.0, 160.0};
+    bool LastRenderStyled = false;
+    bool StylesDirty = true;
+    int StylesBuiltSize = 0;
+    float StyleRange[4] = {0, 1, 2, 2};
+    vtkSmartPointer<vtkTextureObject> StyleMaps, StyleTable;
     std::vector<vtkSmartPointer<vtkActor>> ShadowCasters;
     vtkSmartPointer<vtkLight> ShadowLight;
 

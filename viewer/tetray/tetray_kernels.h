@@ -114,6 +114,26 @@ TREPHINE_HD glm::vec4 lookupSphere(const StyleView& s, int k, glm::vec3 n) {
     return (at(x0, y0) * (1.0f - ax) + at(x1, y0) * ax) * (1.0f - ay) + (at(x0, y1) * (1.0f - ax) + at(x1, y1) * ax) * ay;
 }
 
+/// The style table's entry at a scalar value (nearest: style indices do not interpolate).
+TREPHINE_HD glm::vec4 styleEntry(const StyleView& s, float value) {
+    float x = (value - s.lo) / (s.hi - s.lo) * float(s.lutSize - 1);
+    x = glm::clamp(x, 0.0f, float(s.lutSize - 1));
+    return s.lut[int(x + 0.5f)];
+}
+
+/// The styled colour (premultiplied RGBA) of table entry `e` where the volume-space gradient is
+/// `g` (A: volume per world, d: the ray's world direction): the outward normal of a dense
+/// material is −gradient, looked up in eye space; styles A and B blended by the entry's weight.
+TREPHINE_HD glm::vec4 styleShade(const StyleView& s, const glm::vec4& e, const glm::vec3& g, const glm::mat3& A, const glm::vec3& d) {
+    const glm::vec3 nw = glm::transpose(A) * g; // world gradient
+    const float gl = glm::length(nw);
+    const glm::vec3 n = gl > 1e-6f ? -nw / gl : -d;
+    const glm::vec3 ne(glm::dot(n, s.eyeRight), glm::dot(n, s.eyeUp), glm::dot(n, s.eyeBack));
+    glm::vec4 m = lookupSphere(s, int(e.x), ne);
+    if (e.y >= 0.0f && e.z > 0.0f) m = m * (1.0f - e.z) + lookupSphere(s, int(e.y), ne) * e.z;
+    return m;
+}
+
 /// Everything that selects the speed/accuracy trade of one frame.
 struct Params {
     Mode mode = Mode::Fvr;
@@ -523,8 +543,15 @@ TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const 
                 ht = it.prevT + (t - it.prevT) * f;
             }
             if (ht > c.maxDepth) { it.done = true; return; }
-            it.colour = glm::mix(shadeSample(c.p, c.vol, hv, c.p.isoColour, fr, c.Lw, c.Vw), c.p.tintColour, tint);
-            it.alpha = 1.0f;
+            const glm::vec4 e = c.tf.styles ? styleEntry(*c.tf.styles, c.p.isovalue) : glm::vec4(-1.0f);
+            if (e.x >= 0.0f) { // the style the style transfer function gives the isovalue
+                const glm::vec4 m = styleShade(*c.tf.styles, e, volumeGradient(c.vol, hv), fr.A, c.d);
+                it.colour = glm::mix(glm::vec3(m), c.p.tintColour * m.w, tint);
+                it.alpha = m.w;
+            } else {
+                it.colour = glm::mix(shadeSample(c.p, c.vol, hv, c.p.isoColour, fr, c.Lw, c.Vw), c.p.tintColour, tint);
+                it.alpha = 1.0f;
+            }
             it.depth = ht;
             it.done = true;
             return;
@@ -535,22 +562,14 @@ TREPHINE_HD void takeSample(const RayContext<Sampler>& c, Integrator& it, const 
     }
     if (c.tf.styles) { // style transfer function: the sphere maps carry the lighting
         const StyleView& sv = *c.tf.styles;
-        float x = (val - sv.lo) / (sv.hi - sv.lo) * float(sv.lutSize - 1);
-        x = glm::clamp(x, 0.0f, float(sv.lutSize - 1));
-        const glm::vec4 e = sv.lut[int(x + 0.5f)]; // nearest: style indices do not interpolate
+        const glm::vec4 e = styleEntry(sv, val);
         if (!(e.w > 0.0f) || e.x < 0.0f || !(len > 0.0f)) return;
         float a = 1.0f - glm::pow(glm::max(1.0f - e.w, 0.0f), len);
         if (a < 1e-5f) return;
         const glm::vec3 g = volumeGradient(c.vol, v);
         if (sv.gradHi > sv.gradLo) a *= glm::smoothstep(sv.gradLo, sv.gradHi, glm::length(g));
         if (a < 1e-5f) return;
-        const glm::vec3 nw = glm::transpose(fr.A) * g; // world gradient
-        const float gl = glm::length(nw);
-        // The outward normal of a dense material is −gradient; in eye space for the lookup.
-        const glm::vec3 n = gl > 1e-6f ? -nw / gl : -c.d;
-        const glm::vec3 ne(glm::dot(n, sv.eyeRight), glm::dot(n, sv.eyeUp), glm::dot(n, sv.eyeBack));
-        glm::vec4 m = lookupSphere(sv, int(e.x), ne);
-        if (e.y >= 0.0f && e.z > 0.0f) m = m * (1.0f - e.z) + lookupSphere(sv, int(e.y), ne) * e.z;
+        const glm::vec4 m = styleShade(sv, e, g, fr.A, c.d);
         const float as = a * m.w; // the map's alpha: central transparency, contours
         if (it.alpha < 0.01f && it.alpha + (1.0f - it.alpha) * as >= 0.01f) it.depth = t;
         // m is premultiplied by its alpha (and so is the tint blended into it).
