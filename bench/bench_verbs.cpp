@@ -14,6 +14,7 @@
 #include "bench/governor_bench.h"
 #include "bench/integrated_desktop.h"
 #include "bench/rigid_bench.h"
+#include "bench/style_bench.h"
 #include "bench/risk_bench.h"
 #include "bench/tetray_bench.h"
 #include "planning/brain/risk_structures.h"
@@ -142,6 +143,19 @@ void addBenchVerbs(CLI::App& app, int& rc) {
         }
         o.analytic = !rg->noAnalytic;
         rc = runRigidStudy(o, std::cout);
+    });
+
+    auto st = std::make_shared<StyleStudyOptions>();
+    CLI::App* benchStyles = benchCmd->add_subcommand(
+        "styles", "Lit-sphere styles through the VTK path: frame time against VTK's shading, agreement with the CPU, the designer's drag");
+    benchStyles->add_option("--case", st->caseDir, "Case folder whose CT to draw")->required();
+    benchStyles->add_option("--sizes", st->sizes, "Viewport edges (default 512 1000)");
+    benchStyles->add_option("--step", st->stepMm, "Sample distance, mm (default 0.5)");
+    benchStyles->add_option("--frames", st->frames, "Timed frames per configuration (median)");
+    benchStyles->add_option("--csv", st->csv, "Write the rows as CSV");
+    benchStyles->callback([st, &rc] {
+        if (!viewer::haveOffscreenGL()) throw Error("bench styles: " + viewer::noOffscreenGLReason());
+        rc = runStyleStudy(*st, std::cout);
     });
 
     struct BurrHole {

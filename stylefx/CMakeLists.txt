@@ -14,7 +14,7 @@ add_library(trephine_stylefx_io STATIC io/library_io.cpp)
 target_link_libraries(trephine_stylefx_io PUBLIC trephine_stylefx PRIVATE trephine_viewer_vtk trephine_resources)
 trephine_warnings(trephine_stylefx_io)
 
-add_library(trephine_stylefx_render STATIC render/styled_render.cpp)
+add_library(trephine_stylefx_render STATIC render/styled_render.cpp render/style_preview.cpp)
 target_link_libraries(trephine_stylefx_render PUBLIC trephine_stylefx trephine_image trephine_tetray trephine_viewer_vtk)
 trephine_warnings(trephine_stylefx_render)
 

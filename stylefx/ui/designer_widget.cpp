@@ -20,12 +20,15 @@
 #include <QSlider>
 #include <QTableWidget>
 #include <QRegularExpression>
+#include <QTimer>
 #include <QVBoxLayout>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "stylefx/io/library_io.h"
+#include "stylefx/render/style_preview.h"
 #include "stylefx/render/styled_render.h"
 
 namespace trephine::stylefx {
@@ -114,9 +117,13 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     m_preview->setObjectName("stylePreview");
     m_preview->setFixedSize(kPreview, kPreview);
     m_preview->setAlignment(Qt::AlignCenter);
+    m_preview->setToolTip("The case's CT drawn by the 3D view's renderer with this library; follows every edit");
     auto* previewB = new QPushButton("Preview the case");
     connect(previewB, &QPushButton::clicked, this, [this] { renderPreview(); });
+    m_previewInfo = new QLabel;
+    m_previewInfo->setObjectName("stylePreviewInfo");
     mid->addWidget(m_preview);
+    mid->addWidget(m_previewInfo);
     mid->addWidget(previewB);
     mid->addStretch(1);
     top->addLayout(mid);
@@ -169,6 +176,7 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     m_ambient = slider(0, 200);
     m_diffuse = slider(0, 200);
     m_specular = slider(0, 200);
+    m_specular->setObjectName("styleSpecular");
     m_shininess = slider(1, 200);
     form->addRow("Ambient", m_ambient);
     form->addRow("Diffuse", m_diffuse);
@@ -196,8 +204,10 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     fxf->addRow(m_central);
     fxf->addRow("Amount", m_centralAmount);
     fxf->addRow("Softness", m_centralSoftness);
-    // One handler for every slider and check box: read the editors into the selected style.
-    auto readEditors = [this] {
+    // One handler for every slider and check box: read the editors into the selected style. While
+    // a slider is held, its moves amend one edit (one undo step per drag) and the views follow
+    // live; the release ends the edit.
+    auto readEditors = [this](bool live) {
         if (m_updating || m_selected < 0) return;
         StyleLibrary n = lib();
         Style& s = n.styles[std::size_t(m_selected)];
@@ -211,13 +221,27 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
         s.central.on = m_central->isChecked();
         s.central.amount = float(m_centralAmount->value()) / 100.0f;
         s.central.softness = float(m_centralSoftness->value()) / 100.0f;
-        apply(n);
+        if (live) {
+            if (m_doc.amend(n, "change a material")) edited();
+        } else {
+            m_doc.endAmend();
+            apply(n);
+        }
     };
-    for (QSlider* s : {m_ambient, m_diffuse, m_specular, m_shininess, m_contourWidth, m_centralAmount, m_centralSoftness})
-        connect(s, &QSlider::sliderReleased, this, readEditors), connect(s, &QSlider::valueChanged, this, [this, s, readEditors] {
-            if (!s->isSliderDown()) readEditors();
+    for (QSlider* s : {m_ambient, m_diffuse, m_specular, m_shininess, m_contourWidth, m_centralAmount, m_centralSoftness}) {
+        connect(s, &QSlider::sliderPressed, this, [this] {
+            m_doc.endAmend();
+            m_interacting = true;
         });
-    for (QCheckBox* c : {m_shaded, m_contour, m_central}) connect(c, &QCheckBox::toggled, this, readEditors);
+        connect(s, &QSlider::sliderReleased, this, [this, readEditors] {
+            readEditors(true);
+            m_doc.endAmend();
+            m_interacting = false;
+            schedulePreview(); // at the full sample distance
+        });
+        connect(s, &QSlider::valueChanged, this, [s, readEditors] { readEditors(s->isSliderDown()); });
+    }
+    for (QCheckBox* c : {m_shaded, m_contour, m_central}) connect(c, &QCheckBox::toggled, this, [readEditors] { readEditors(false); });
     right->addWidget(props);
     right->addWidget(fx);
 
@@ -283,7 +307,21 @@ void DesignerWidget::setLibrary(const StyleLibrary& lib, const QString& path) {
 
 void DesignerWidget::setPreviewVolume(const Image* ct) {
     m_ct = ct;
+    m_gpuPreview.reset(); // built for the new CT at the next preview
+    m_gpuUnavailable.clear();
     refresh();
+    schedulePreview();
+}
+
+void DesignerWidget::schedulePreview() {
+    // Coalesced: however many edits arrive meanwhile (a drag's moves), one render per turn of the
+    // event loop, of the library as it is then.
+    if (!m_ct || m_previewPending) return;
+    m_previewPending = true;
+    QTimer::singleShot(0, this, [this] {
+        m_previewPending = false;
+        renderPreview();
+    });
 }
 
 void DesignerWidget::select(int i) {
@@ -294,6 +332,7 @@ void DesignerWidget::select(int i) {
 void DesignerWidget::edited() {
     if (m_selected >= int(lib().styles.size())) m_selected = int(lib().styles.size()) - 1;
     refresh();
+    schedulePreview();
     emit libraryChanged();
 }
 
@@ -320,6 +359,7 @@ bool DesignerWidget::dragLightTo(const QPoint& pos) {
     // one press is one edit (the document amends it until the release).
     m_doc.dragLight(*n);
     refresh();
+    schedulePreview();
     emit libraryChanged();
     return true;
 }
@@ -328,6 +368,7 @@ bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
     if (watched == m_big) {
         if (event->type() == QEvent::MouseButtonPress) {
             m_doc.endAmend(); // a new press is a new edit
+            m_interacting = true;
             dragLightTo(static_cast<QMouseEvent*>(event)->position().toPoint());
             return true;
         }
@@ -337,6 +378,7 @@ bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
         }
         if (event->type() == QEvent::MouseButtonRelease) {
             m_doc.endAmend();
+            m_interacting = false;
             if (m_ct) renderPreview();
             return true;
         }
@@ -415,11 +457,33 @@ bool DesignerWidget::exportSphereMaps(const QString& folder) {
 bool DesignerWidget::renderPreview() {
     if (!m_ct) return false;
     try {
-        StyledRenderOptions o;
-        o.width = o.height = kPreview;
-        const viewer::RgbImage img = renderStyledCt(*m_ct, lib(), o);
+        viewer::RgbImage img;
+        // The GPU path (the 3D view's renderer, off screen) where this machine has OpenGL; else
+        // the CPU reference, said under the preview.
+        if (!m_gpuPreview && m_gpuUnavailable.isEmpty()) {
+            try {
+                m_gpuPreview = std::make_unique<StylePreview>(*m_ct, kPreview);
+            } catch (const std::exception& e) {
+                m_gpuUnavailable = QString::fromStdString(e.what());
+            }
+        }
+        if (m_gpuPreview) {
+            img = m_gpuPreview->render(lib(), m_interacting);
+            m_previewMs = m_gpuPreview->lastMs();
+            m_previewPath = "GPU";
+        } else {
+            const auto t0 = std::chrono::steady_clock::now();
+            StyledRenderOptions o;
+            o.width = o.height = kPreview;
+            img = renderStyledCt(*m_ct, lib(), o);
+            m_previewMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            m_previewPath = "CPU";
+        }
         m_previewImage = QImage(img.rgb.data(), img.width, img.height, img.width * 3, QImage::Format_RGB888).copy();
         m_preview->setPixmap(QPixmap::fromImage(m_previewImage));
+        ++m_previewCount;
+        m_previewInfo->setText(m_previewPath == "GPU" ? QString("3D view's renderer: %1 ms").arg(m_previewMs, 0, 'f', 0)
+                                                      : QString("CPU reference (%1): %2 ms").arg(m_gpuUnavailable).arg(m_previewMs, 0, 'f', 0));
         return true;
     } catch (const std::exception& e) {
         fail(QString::fromStdString(e.what()));

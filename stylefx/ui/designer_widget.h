@@ -9,11 +9,13 @@
 #include <QImage>
 #include <QWidget>
 
+#include <memory>
 #include <vector>
 
 #include "simulation/image/image.h"
 #include "stylefx/core/library_document.h"
 #include "stylefx/core/style.h"
+#include "stylefx/render/style_preview.h"
 
 class QListWidget;
 class QLabel;
@@ -54,8 +56,14 @@ class DesignerWidget : public QWidget {
     bool open(const QString& path);
     bool saveAs(const QString& path);
     bool exportSphereMaps(const QString& folder);
-    /// Renders the preview now (the CT with the library); returns false without a CT.
+    /// Renders the preview now (the CT with the library, through the GPU path where there is
+    /// OpenGL, else the CPU reference); returns false without a CT. Every edit (a light drag's
+    /// moves, a held slider) schedules one, coalesced to one per turn of the event loop.
     bool renderPreview();
+    /// The preview's last render: wall ms, the path ("GPU" or "CPU"), renders so far.
+    double lastPreviewMs() const { return m_previewMs; }
+    QString previewPath() const { return m_previewPath; }
+    int previewCount() const { return m_previewCount; }
     /// Asks to save unsaved changes; false when the user cancels.
     bool maybeSave();
 
@@ -74,6 +82,7 @@ class DesignerWidget : public QWidget {
   private:
     void refresh();
     void refreshEditors();
+    void schedulePreview();
     void fail(const QString& message);
     QImage toImage(const SphereMap& m) const;
 
@@ -86,9 +95,15 @@ class DesignerWidget : public QWidget {
     const Image* m_ct = nullptr;
     std::vector<QImage> m_icons;
     QImage m_previewImage;
+    std::unique_ptr<StylePreview> m_gpuPreview;
+    QString m_gpuUnavailable, m_previewPath;
+    bool m_previewPending = false;
+    bool m_interacting = false; ///< a light drag or a held slider: the preview's interactive frames
+    double m_previewMs = 0.0;
+    int m_previewCount = 0;
 
     QListWidget* m_list = nullptr;
-    QLabel *m_big = nullptr, *m_preview = nullptr, *m_histogram = nullptr;
+    QLabel *m_big = nullptr, *m_preview = nullptr, *m_previewInfo = nullptr, *m_histogram = nullptr;
     QLineEdit* m_name = nullptr;
     QPushButton *m_colour = nullptr, *m_contourColour = nullptr;
     QSlider *m_ambient = nullptr, *m_diffuse = nullptr, *m_specular = nullptr, *m_shininess = nullptr;

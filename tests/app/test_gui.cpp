@@ -1261,8 +1261,17 @@ class TestGui : public QObject {
         const QPoint a(128, 128), b(40, 150);
         QMouseEvent press(QEvent::MouseButtonPress, a, big->mapToGlobal(a), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
         QApplication::sendEvent(big, &press);
+        QTRY_VERIFY(d->previewCount() > 0); // opening the case previewed it
+        const int previewsBefore = d->previewCount();
+        const QImage previewBefore = d->previewImage();
         QMouseEvent move(QEvent::MouseMove, b, big->mapToGlobal(b), Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
         QApplication::sendEvent(big, &move);
+        // Mid-drag (the button still down): the preview follows through the 3D view's renderer.
+        QTRY_VERIFY(d->previewCount() > previewsBefore);
+        QCOMPARE(d->previewPath(), QString("GPU"));
+        QVERIFY2(d->previewImage() != previewBefore, "the preview shows the moved light before the release");
+        qInfo("designer preview mid-drag: %s path, %.0f ms at 256^2", qPrintable(d->previewPath()), d->lastPreviewMs());
+        d->grab().save(QDir::temp().filePath("trephine-test-gui-designer-middrag.png"));
         QMouseEvent release(QEvent::MouseButtonRelease, b, big->mapToGlobal(b), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
         QApplication::sendEvent(big, &release);
         const glm::vec3 light1 = d->library().light;
@@ -1276,6 +1285,23 @@ class TestGui : public QObject {
         d->undo();
         QVERIFY(glm::length(d->library().light - light0) < 1e-6f);
         d->redo();
+        // A held material slider updates the sphere and the preview live, as one undo step.
+        {
+            d->select(2);
+            auto* spec = d->findChild<QSlider*>("styleSpecular");
+            QVERIFY(spec != nullptr);
+            const float specBefore = d->library().styles[2].specular;
+            const int n0 = d->previewCount();
+            spec->setSliderDown(true);
+            spec->setValue(10);
+            spec->setValue(20);
+            QTRY_VERIFY(d->previewCount() > n0);
+            QVERIFY(std::abs(d->library().styles[2].specular - 0.2f) < 1e-6f);
+            spec->setSliderDown(false);
+            d->undo();
+            QVERIFY2(std::abs(d->library().styles[2].specular - specBefore) < 1e-6f, "the held slider's moves are one edit");
+            d->redo();
+        }
         QTemporaryDir dir;
         QVERIFY(d->saveAs(dir.filePath("lib.json")));
         QVERIFY(!d->isModified());
