@@ -157,6 +157,15 @@ void MainWindow::buildMenus() {
     });
 
     viewMenu->addSeparator();
+    // Lit-sphere styles (the style designer's library, one coherent light): the 3D pane's skin
+    // and skull, the simulator's skull and brain. Follows every edit in the designer.
+    m_stylesAction = viewMenu->addAction("&Styles (the style designer's library)");
+    m_stylesAction->setCheckable(true);
+    m_stylesAction->setObjectName("stylesAction");
+    connect(m_stylesAction, &QAction::toggled, this, [this](bool on) { applyStyles(on); });
+    connect(m_designer, &stylefx::DesignerWidget::libraryChanged, this, [this] {
+        if (m_stylesAction->isChecked()) applyStyles(true);
+    });
     // The skull in 3D: full volume rendering (jittered) or the preset's refined isosurface.
     QAction* skullIso = viewMenu->addAction("Skull as refined &surface (isosurface)");
     skullIso->setCheckable(true);
@@ -1107,6 +1116,29 @@ bool MainWindow::resumeUnfinishedSession() {
     return ok;
 }
 
+void MainWindow::applyStyles(bool on) {
+    const stylefx::StyleLibrary& lib = m_designer->library();
+    try {
+        m_volumeScene->setStyles(on ? &lib : nullptr);
+    } catch (const std::exception& e) {
+        const QSignalBlocker block(m_stylesAction);
+        m_stylesAction->setChecked(false);
+        m_volumeScene->setStyles(nullptr);
+        statusBar()->showMessage(QString("Styles are off: %1").arg(e.what()));
+        on = false;
+    }
+    if (m_simWidget) m_simWidget->setStyles(on ? std::optional<stylefx::StyleLibrary>(lib) : std::nullopt);
+    if (m_brainLayer) {
+        try {
+            m_brainLayer->setStyles(on && !lib.mri.ranges.empty() ? &lib : nullptr);
+        } catch (const std::exception& e) {
+            statusBar()->showMessage(QString("Brain styles are off: %1").arg(e.what()));
+        }
+    }
+    if (on) statusBar()->showMessage(QString("Styles on: %1 styles under one light (edit them in the style designer)").arg(lib.styles.size()));
+    m_view3d->requestRender();
+}
+
 bool MainWindow::showBrainVolume(bool on, bool isosurface) {
     try {
         if (!on) {
@@ -1135,6 +1167,7 @@ bool MainWindow::showBrainVolume(bool on, bool isosurface) {
             m_view3d->renderer()->ResetCameraClippingRange();
             layer->attach(m_view3d->renderer());
             m_brainLayer = std::move(layer);
+            if (m_stylesAction && m_stylesAction->isChecked()) applyStyles(true);
         }
         m_brainLayer->params().mode = isosurface ? tetray::Mode::Isosurface : tetray::Mode::Fvr;
         if (m_brainAction && !m_brainAction->isChecked()) {

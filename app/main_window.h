@@ -69,6 +69,7 @@ class MainWindow : public QMainWindow {
     Mode mode() const;
     QStringList modeNames() const;
     viewer::VtkViewWidget* view3d() const { return m_view3d; }
+    viewer::VolumeScene* volumeScene() const { return m_volumeScene.get(); }
     QualityController* quality() const { return m_quality; }
     viewer::RigidVolumeMapper* volumeSceneMapper() const; ///< the 3D pane's skull mapper (tests)
     viewer::VtkViewWidget* sliceView(int i) const { return m_sliceViews[std::size_t(i)]; }
@@ -79,6 +80,9 @@ class MainWindow : public QMainWindow {
     bool showBrainVolume(bool on, bool isosurface = false);
     const viewer::BrainLayer* brainLayer() const { return m_brainLayer.get(); }
     stylefx::DesignerWidget* styleDesigner() const { return m_designer; }
+    /// View ▸ Styles: the designer's library shades the 3D pane and the simulator (on/off).
+    void applyStyles(bool on);
+    QAction* stylesAction() const { return m_stylesAction; }
 
     // ---- Planning: every edit goes through the plan document (undo/redo, autosave) ----------
     plan::PlanDocument& planDocument() { return m_plan; }
@@ -204,6 +208,7 @@ class MainWindow : public QMainWindow {
     std::string m_caseFolder;
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     QAction* m_brainAction = nullptr;
+    QAction* m_stylesAction = nullptr;
     QString m_caseName, m_lastError;
     plan::PlanDocument m_plan;
     Placing m_placing = Placing::None;

@@ -115,6 +115,21 @@ void SimulationWidget::setDisplacementTint(double mm) {
     if (m_view) m_view->requestRender();
 }
 
+void SimulationWidget::setStyles(const std::optional<stylefx::StyleLibrary>& library) {
+    m_styles = library;
+    applyStyles();
+}
+
+void SimulationWidget::applyStyles() {
+    try {
+        if (m_scene) m_scene->setStyles(m_styles ? &*m_styles : nullptr);
+        if (m_brainLayer) m_brainLayer->setStyles(m_styles && !m_styles->mri.ranges.empty() ? &*m_styles : nullptr);
+    } catch (const std::exception& e) {
+        m_brainMessage = QString("Styles cannot be used: %1").arg(e.what());
+    }
+    if (m_view) m_view->requestRender();
+}
+
 void SimulationWidget::openMenu() {
     m_menu->open(int(m_burr));
 }
@@ -165,6 +180,7 @@ void SimulationWidget::start(const CraniotomySetup& setup, const std::string& re
     m_scene->setImage(m_session->drilledCt(), viewer::builtinPreset(m_skin ? "CT-Skin" : "CT-Bone"));
     m_scene->setMode(viewer::VolumeMode::Isosurface);
     m_scene->setSampleDistance(1.0);
+    applyStyles();
     m_quality->setScene(m_scene.get());
     if (m_setup->craniotomy) {
         viewer::TrajectoryOverlay o;
@@ -417,6 +433,7 @@ void SimulationWidget::frame() {
             if (layer->readDisplacementBuffer(buffer.u, buffer.onDevice)) m_session->stopPublishingBrainPositions();
             layer->params().tintMm = float(m_tintMm);
             m_brainLayer = std::move(layer);
+            applyStyles();
             setDisplacementTint(m_tintMm); // the legend, where the tint is on
         } catch (const std::exception& e) {
             m_brainMessage = QString("The brain cannot be drawn: %1").arg(e.what());

@@ -23,6 +23,8 @@
 #include <QElapsedTimer>
 #include <QWidget>
 
+#include "stylefx/core/style.h"
+
 #include "app/session/simulation_session.h"
 
 class QLabel;
@@ -113,6 +115,11 @@ class SimulationWidget : public QWidget {
     /// more (0: off; D toggles kTintMm), with a legend under the overlay.
     void setDisplacementTint(double mm);
     double displacementTint() const { return m_tintMm; }
+    /// Lit-sphere styles (View ▸ Styles): the skull with the library's CT styles (each isovalue
+    /// its style: bone), the brain with its MRI styles; nullopt: the presets and VTK's lighting.
+    /// Applies now and to the views a later start() builds.
+    void setStyles(const std::optional<stylefx::StyleLibrary>& library);
+    bool styled() const { return m_styles.has_value(); }
     static constexpr double kTintMm = 4.0;
     BurrMenu* burrMenu() const { return m_menu; }
     /// The HID backend the next start() looks for a SpaceMouse with (default: hidapi; tests give
@@ -216,6 +223,8 @@ class SimulationWidget : public QWidget {
     std::optional<drill::Trajectory> m_script, m_prelude;
     // The brain, once the session opened it: the tetrahedral ray caster's layer.
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
+    std::optional<stylefx::StyleLibrary> m_styles;
+    void applyStyles();
     double m_brainRadius = -1.0;
     QString m_brainMessage;
     glm::dvec3 m_brainForce{0.0};

@@ -51,7 +51,7 @@ add_test(NAME gui.MainWindow COMMAND test_app_gui startsWithThreeModes threeDVie
   badFileShowsADialogAndKeepsTheCase screenshotIsWritten brainVolumeIsDrawnByTheTetrahedralRayCaster
   planningPlacesTargetAndEntryByClicksAndUndoes planningDragPickLayoutAndZoom planningShowsClearanceAndSuggestsAnEntry
   anUnfinishedSessionIsOfferedAndNotLostWhenDeclined qualityGovernorSetsThe3DPaneFromTheBudget
-  styleDesignerLightDragUpdatesEveryStyleAndThePreview)
+  styleDesignerLightDragUpdatesEveryStyleAndThePreview viewStylesShadeThe3DPaneWithTheDesignersLibrary)
 # The session in the GUI, default tier: the craniotomy replayed at full speed as the session's
 # prelude, then live with the mouse into the brain (the session's behaviour itself is tested
 # without a display in test_session).

@@ -150,6 +150,72 @@ std::optional<glm::vec3> sphereNormal(int x, int y, int size) {
     return glm::vec3(u, v, std::sqrt(std::max(0.0f, 1.0f - r2)));
 }
 
+namespace {
+
+// Lattice value noise in [0, 1] from an integer hash, smoothly interpolated (period `period`).
+float hashUnit(int x, int y, unsigned seed) {
+    unsigned h = unsigned(x) * 374761393u + unsigned(y) * 668265263u + seed * 2246822519u;
+    h = (h ^ (h >> 13)) * 1274126177u;
+    h ^= h >> 16;
+    return float(h & 0xffffffu) / 16777215.0f;
+}
+
+float valueNoise(float x, float y, int period, unsigned seed) {
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    const float fx = x - float(x0), fy = y - float(y0);
+    const float sx = fx * fx * (3.0f - 2.0f * fx), sy = fy * fy * (3.0f - 2.0f * fy);
+    auto at = [&](int i, int j) { return hashUnit(((i % period) + period) % period, ((j % period) + period) % period, seed); };
+    return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), sx), glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), sx), sy);
+}
+
+std::shared_ptr<const Texture> makeBoneTexture() {
+    constexpr int N = 256;
+    auto t = std::make_shared<Texture>();
+    t->width = t->height = N;
+    t->rgb.resize(std::size_t(N) * N);
+    const glm::vec3 ivory(0.91f, 0.86f, 0.74f), warm(0.80f, 0.70f, 0.52f), pore(0.42f, 0.33f, 0.24f);
+    for (int y = 0; y < N; ++y)
+        for (int x = 0; x < N; ++x) {
+            const float u = float(x), v = float(y);
+            // Mottling: four octaves of value noise.
+            float m = 0.0f, amp = 0.5f;
+            for (int o = 0; o < 4; ++o) {
+                const int cells = 4 << o;
+                m += amp * valueNoise(u * float(cells) / N, v * float(cells) / N, cells, 11u + unsigned(o));
+                amp *= 0.5f;
+            }
+            // Lamellar grain: fine streaks along one direction, wavy.
+            const float grain = 0.5f + 0.5f * std::sin(0.55f * (u + 9.0f * valueNoise(u / 32.0f, v / 32.0f, 8, 97u)) + 0.08f * v);
+            glm::vec3 c = glm::mix(ivory, warm, glm::smoothstep(0.35f, 0.85f, m));
+            c *= 0.94f + 0.06f * grain;
+            // Vascular pores: one candidate per 12-pixel cell, a dark dot of 1–2 px.
+            const int cx = x / 12, cy = y / 12;
+            for (int j = -1; j <= 1; ++j)
+                for (int i = -1; i <= 1; ++i) {
+                    const int gx = cx + i, gy = cy + j;
+                    if (hashUnit(gx, gy, 5u) > 0.45f) continue;
+                    const float px = (float(gx) + hashUnit(gx, gy, 6u)) * 12.0f, py = (float(gy) + hashUnit(gx, gy, 7u)) * 12.0f;
+                    const float r = 0.8f + 1.2f * hashUnit(gx, gy, 8u);
+                    const float d = std::hypot(u - px, v - py);
+                    c = glm::mix(c, pore, 0.8f * (1.0f - glm::smoothstep(r - 0.6f, r + 0.6f, d)));
+                }
+            t->rgb[std::size_t(y) * N + std::size_t(x)] = glm::clamp(c, 0.0f, 1.0f);
+        }
+    return t;
+}
+
+} // namespace
+
+bool isBuiltinTexture(const std::string& path) { return path.rfind("builtin:", 0) == 0; }
+
+std::shared_ptr<const Texture> builtinTexture(const std::string& name) {
+    if (name == "builtin:bone") {
+        static const std::shared_ptr<const Texture> bone = makeBoneTexture();
+        return bone;
+    }
+    throw Error("unknown built-in texture '" + name + "' (known: builtin:bone)");
+}
+
 SphereMap synthesize(const Style& s, const glm::vec3& lightIn, int size) {
     if (size < 2 || size > 4096) throw Error("sphere map size " + std::to_string(size) + " is out of range (2..4096)");
     SphereMap m;
@@ -247,6 +313,7 @@ StyleLibrary fromJson(const std::string& text, const std::string& what) {
             s.name = js.at("name").get<std::string>();
             s.colour = readVec(js.at("colour"), what + ": style '" + s.name + "' colour");
             s.texturePath = js.value("texture", "");
+            if (isBuiltinTexture(s.texturePath)) s.texture = builtinTexture(s.texturePath);
             s.ambient = js.value("ambient", s.ambient);
             s.diffuse = js.value("diffuse", s.diffuse);
             s.specular = js.value("specular", s.specular);

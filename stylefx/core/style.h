@@ -90,6 +90,14 @@ struct StyleLibrary {
     bool operator==(const StyleLibrary&) const = default;
 };
 
+/// Textures the project makes itself, named "builtin:NAME" as a style's texturePath (library
+/// files keep the name; readers resolve it here, so the built-in library needs no image files):
+/// "builtin:bone" — cortical bone as a photograph of it shows: ivory with warm mottling, the
+/// fine lamellar grain and scattered vascular pores (value noise, deterministic, 256²; made for
+/// Trephine, same licence as the code). Throws Error for an unknown name.
+std::shared_ptr<const Texture> builtinTexture(const std::string& name);
+bool isBuiltinTexture(const std::string& path);
+
 /// A sphere map: N×N premultiplied RGBA, row 0 on top; outside the disc transparent.
 struct SphereMap {
     int size = 0;

@@ -14,7 +14,7 @@ namespace {
 
 void loadTextures(StyleLibrary& lib, const std::filesystem::path& base, const std::string& what) {
     for (Style& s : lib.styles) {
-        if (s.texturePath.empty()) continue;
+        if (s.texturePath.empty() || isBuiltinTexture(s.texturePath)) continue; // resolved by the reader
         const std::filesystem::path p = std::filesystem::path(s.texturePath).is_absolute() ? std::filesystem::path(s.texturePath)
                                                                                             : base / s.texturePath;
         try {

@@ -12,25 +12,6 @@
 
 namespace trephine::stylefx {
 
-void pack(const StyleLibrary& lib, const StyleTransfer& tf, int mapSize, PackedStyles& out) {
-    lib.validate("styles");
-    const std::vector<SphereMap> maps = synthesizeAll(lib, mapSize);
-    out.maps.clear();
-    for (const SphereMap& m : maps) out.maps.insert(out.maps.end(), m.rgba.begin(), m.rgba.end());
-    StyleTable table = tabulate(lib, tf);
-    const float lo = table.lo, hi = table.hi;
-    const int n = int(table.entries.size());
-    out.lut = std::move(table.entries);
-    out.view = {};
-    out.view.maps = out.maps.data();
-    out.view.mapSize = mapSize;
-    out.view.count = int(maps.size());
-    out.view.lut = out.lut.data();
-    out.view.lutSize = n;
-    out.view.lo = lo;
-    out.view.hi = hi;
-}
-
 StyledCamera frontCamera(const Image& ct) {
     const auto [blo, bhi] = ct.geometry().patientBounds();
     const glm::vec3 c = glm::vec3(0.5 * (blo + bhi));

@@ -11,18 +11,12 @@
 
 #include "simulation/image/image.h"
 #include "stylefx/core/style.h"
+#include "stylefx/render/packed_styles.h"
 #include "viewer/core/offscreen.h"
 #include "viewer/tetray/tetray.h"
 #include "viewer/tetray/tetray_kernels.h"
 
 namespace trephine::stylefx {
-
-/// A library packed for the renderers: sphere maps side by side and a value → blend table.
-struct PackedStyles {
-    std::vector<glm::vec4> maps, lut;
-    tetray::StyleView view; ///< points into maps and lut (keep this object alive and unmoved)
-};
-void pack(const StyleLibrary& lib, const StyleTransfer& tf, int mapSize, PackedStyles& out);
 
 struct StyledRenderOptions {
     int width = 512, height = 512;

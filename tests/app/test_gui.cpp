@@ -44,6 +44,7 @@
 #include "app/session/craniotomy_setup.h"
 #include "simulation/brain/brain_sim.h"
 #include "simulation/drill/trajectory.h"
+#include "stylefx/io/library_io.h"
 #include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
 #include "viewer/core/offscreen.h"
@@ -1317,6 +1318,61 @@ class TestGui : public QObject {
         if (auto* box = d->findChild<QMessageBox*>("styleError")) box->accept();
         QCOMPARE(QString::fromStdString(trephine::stylefx::toJson(d->library())), QString::fromStdString(saved));
         m_window->setMode(Mode::Planning);
+    }
+
+    void viewStylesShadeThe3DPaneWithTheDesignersLibrary() {
+        QVERIFY(m_window->openCase(m_case));
+        m_window->setMode(Mode::Planning);
+        auto* v = m_window->view3d();
+        m_window->styleDesigner()->setLibrary(trephine::stylefx::defaultLibrary());
+        QAction* styles = m_window->stylesAction();
+        QVERIFY(styles != nullptr);
+        styles->setChecked(false);
+        m_window->volumeScene()->resetCamera();
+        auto frame = [&] {
+            const int n = v->renderCount();
+            v->requestRender();
+            [&] { QTRY_VERIFY_WITH_TIMEOUT(v->renderCount() > n, 30000); }();
+            return v->grabFramebuffer();
+        };
+        const QImage plain = frame();
+        QVERIFY(!m_window->volumeScene()->mapper()->GetLastRenderStyled());
+        styles->setChecked(true);
+        const QImage styled = frame();
+        QVERIFY2(m_window->volumeScene()->mapper()->GetLastRenderStyled(), "View > Styles shades the 3D pane with the library");
+        styled.save(QDir::temp().filePath("trephine-test-gui-3d-styles.png"));
+        m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-planning-styles.png"));
+        auto meanDiff = [](const QImage& a, const QImage& b) {
+            double s = 0;
+            const QImage x = a.convertToFormat(QImage::Format_RGB888), y = b.convertToFormat(QImage::Format_RGB888);
+            for (int r = 0; r < x.height(); ++r)
+                for (int c = 0; c < x.width() * 3; ++c) s += std::abs(int(x.constScanLine(r)[c]) - int(y.constScanLine(r)[c]));
+            return s / (3.0 * x.width() * x.height());
+        };
+        const double dStyles = meanDiff(plain, styled);
+        qInfo("View > Styles: mean |difference| %.1f of 255 over the 3D pane", dStyles);
+        QVERIFY2(dStyles > 3.0, qPrintable(QString("styles changed the picture by %1").arg(dStyles)));
+        // An edit in the designer reaches the 3D pane: the skin turned green.
+        auto* d = m_window->styleDesigner();
+        auto lib = d->library();
+        lib.styles[std::size_t(lib.indexOf("skin"))].colour = glm::vec3(0.1f, 0.9f, 0.1f);
+        d->apply(lib);
+        const QImage green = frame();
+        auto greenness = [](const QImage& im) {
+            double g = 0;
+            const QImage x = im.convertToFormat(QImage::Format_RGB888);
+            for (int r = 0; r < x.height(); ++r)
+                for (int c = 0; c < x.width(); ++c) {
+                    const uchar* p = x.constScanLine(r) + 3 * c;
+                    g += std::max(0, int(p[1]) - std::max(int(p[0]), int(p[2])));
+                }
+            return g / (x.width() * x.height());
+        };
+        QVERIFY2(greenness(green) > greenness(styled) + 1.0, "the designer's edit shows in the 3D pane");
+        d->undo();
+        styles->setChecked(false);
+        frame();
+        QVERIFY(!m_window->volumeScene()->mapper()->GetLastRenderStyled());
     }
 
     void cleanupTestCase() { m_window.reset(); }

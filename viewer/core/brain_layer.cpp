@@ -66,6 +66,20 @@ bool BrainLayer::readDisplacementBuffer(const glm::dvec3* u, bool onDevice) {
     return true;
 }
 
+void BrainLayer::setStyles(const stylefx::StyleLibrary* library) {
+    if (!library) {
+        m_renderer->setStyles(std::nullopt);
+        m_styled = false;
+        return;
+    }
+    if (library->mri.ranges.empty()) throw Error("brain styles: the style library has no MRI style transfer function");
+    stylefx::pack(*library, library->mri, 128, m_styles);
+    // No boundary emphasis: the brain's boundary is where the MRI's opacity starts, and the
+    // gradient there is its normal.
+    m_renderer->setStyles(m_styles.view);
+    m_styled = true;
+}
+
 void BrainLayer::setOccluder(const Image& ct, float isoHu, std::optional<double> keepXAbove) {
     const ImageGeometry& g = ct.geometry();
     if (!m_occluder) m_occluder = makeBest();

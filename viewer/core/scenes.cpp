@@ -236,6 +236,17 @@ void VolumeScene::setMode(VolumeMode mode) {
     m_impl->mode = mode;
 }
 
+void VolumeScene::setStyles(const stylefx::StyleLibrary* library) {
+    if (library) {
+        m_impl->mapper->SetStyleLibrary(*library); // validates, throws for a bad one
+        m_impl->mapper->StyleRenderingOn();
+    } else {
+        m_impl->mapper->StyleRenderingOff();
+    }
+}
+
+bool VolumeScene::styled() const { return m_impl->mapper->GetStyleRendering() && m_impl->mapper->HasStyleLibrary(); }
+
 void VolumeScene::setDrill(const BurrSpec& burr, const std::optional<glm::dmat4>& toolToPatient) {
     if (!toolToPatient) {
         if (m_impl->drill) m_impl->drill->SetVisibility(false);
