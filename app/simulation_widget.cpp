@@ -120,6 +120,9 @@ void SimulationWidget::setStyles(const std::optional<stylefx::StyleLibrary>& lib
     applyStyles();
 }
 
+bool SimulationWidget::skullStyled() const { return m_scene && m_scene->mapper()->GetLastRenderStyled(); }
+bool SimulationWidget::brainStyled() const { return m_brainLayer && m_brainLayer->styled(); }
+
 void SimulationWidget::applyStyles() {
     try {
         if (m_scene) m_scene->setStyles(m_styles ? &*m_styles : nullptr);

@@ -120,6 +120,9 @@ class SimulationWidget : public QWidget {
     /// Applies now and to the views a later start() builds.
     void setStyles(const std::optional<stylefx::StyleLibrary>& library);
     bool styled() const { return m_styles.has_value(); }
+    /// Whether the last frame drew the skull with styles, and the brain (once open).
+    bool skullStyled() const;
+    bool brainStyled() const;
     static constexpr double kTintMm = 4.0;
     BurrMenu* burrMenu() const { return m_menu; }
     /// The HID backend the next start() looks for a SpaceMouse with (default: hidapi; tests give

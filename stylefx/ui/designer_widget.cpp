@@ -35,6 +35,8 @@ namespace trephine::stylefx {
 namespace {
 
 constexpr int kIcon = 64, kBig = 256, kPreview = 256;
+constexpr int kHistogramWidth = 420;
+constexpr float kHistogramLo = -1000.0f, kHistogramHi = 2000.0f; // HU across the histogram
 
 QSlider* slider(int lo, int hi) {
     auto* s = new QSlider(Qt::Horizontal);
@@ -250,6 +252,9 @@ DesignerWidget::DesignerWidget(QWidget* parent) : QWidget(parent) {
     m_histogram = new QLabel;
     m_histogram->setObjectName("styleHistogram");
     m_histogram->setFixedHeight(90);
+    m_histogram->setAlignment(Qt::AlignLeft | Qt::AlignTop);
+    m_histogram->installEventFilter(this);
+    m_histogram->setToolTip("Drag a range's edge to move it, or its middle to shift it (HU)");
     stfl->addWidget(m_histogram);
     m_ranges = new QTableWidget(0, 5);
     m_ranges->setObjectName("styleRanges");
@@ -364,6 +369,36 @@ bool DesignerWidget::dragLightTo(const QPoint& pos) {
     return true;
 }
 
+int DesignerWidget::histogramX(float hu) {
+    return int(std::lround((hu - kHistogramLo) / (kHistogramHi - kHistogramLo) * float(kHistogramWidth)));
+}
+
+bool DesignerWidget::dragRange(const RangeDrag& drag, float hu) {
+    if (drag.range < 0 || drag.range >= int(lib().ct.ranges.size())) return false;
+    StyleLibrary n = lib();
+    std::vector<StyleRange>& rs = n.ct.ranges;
+    StyleRange& r = rs[std::size_t(drag.range)];
+    // Neighbours bound the range (with their ramps), so the ranges stay ascending and apart.
+    const float floorHu = drag.range > 0 ? rs[std::size_t(drag.range - 1)].hi + rs[std::size_t(drag.range - 1)].ramp + r.ramp : -4000.0f;
+    const float ceilHu =
+        drag.range + 1 < int(rs.size()) ? rs[std::size_t(drag.range + 1)].lo - rs[std::size_t(drag.range + 1)].ramp - r.ramp : 8000.0f;
+    constexpr float kMinWidth = 5.0f;
+    if (drag.what == RangeDrag::Lo) r.lo = std::clamp(hu, floorHu, r.hi - kMinWidth);
+    else if (drag.what == RangeDrag::Hi) r.hi = std::clamp(hu, r.lo + kMinWidth, ceilHu);
+    else {
+        const float width = r.hi - r.lo;
+        r.lo = std::clamp(hu - drag.grab, floorHu, ceilHu - width);
+        r.hi = r.lo + width;
+    }
+    try {
+        n.validate("style transfer function");
+    } catch (const std::exception&) {
+        return false; // a neighbour's ramp leaves no room: the range stays
+    }
+    if (m_doc.amend(n, "drag a style range")) edited();
+    return true;
+}
+
 bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
     if (watched == m_big) {
         if (event->type() == QEvent::MouseButtonPress) {
@@ -380,6 +415,44 @@ bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {
             m_doc.endAmend();
             m_interacting = false;
             if (m_ct) renderPreview();
+            return true;
+        }
+    }
+    if (watched == m_histogram) {
+        const auto huAt = [](const QPoint& p) {
+            return kHistogramLo + (kHistogramHi - kHistogramLo) * float(std::clamp(p.x(), 0, kHistogramWidth)) / float(kHistogramWidth);
+        };
+        const auto xOf = [](float hu) { return (hu - kHistogramLo) / (kHistogramHi - kHistogramLo) * float(kHistogramWidth); };
+        if (event->type() == QEvent::MouseButtonPress) {
+            const QPoint p = static_cast<QMouseEvent*>(event)->position().toPoint();
+            m_doc.endAmend();
+            m_rangeDrag = {};
+            // The nearest edge within 5 pixels, else the range under the pointer (shifted whole).
+            float best = 5.5f;
+            const auto& ranges = lib().ct.ranges;
+            for (int i = 0; i < int(ranges.size()); ++i)
+                for (int e = 0; e < 2; ++e) {
+                    const float d = std::abs(float(p.x()) - xOf(e == 0 ? ranges[std::size_t(i)].lo : ranges[std::size_t(i)].hi));
+                    if (d < best) best = d, m_rangeDrag = {i, e == 0 ? RangeDrag::Lo : RangeDrag::Hi, 0.0f};
+                }
+            if (m_rangeDrag.range < 0)
+                for (int i = 0; i < int(ranges.size()); ++i)
+                    if (huAt(p) >= ranges[std::size_t(i)].lo && huAt(p) <= ranges[std::size_t(i)].hi)
+                        m_rangeDrag = {i, RangeDrag::Both, huAt(p) - ranges[std::size_t(i)].lo};
+            m_interacting = m_rangeDrag.range >= 0;
+            return true;
+        }
+        if (event->type() == QEvent::MouseMove && m_rangeDrag.range >= 0 &&
+            (static_cast<QMouseEvent*>(event)->buttons() & Qt::LeftButton)) {
+            dragRange(m_rangeDrag, std::round(huAt(static_cast<QMouseEvent*>(event)->position().toPoint()) / 5.0f) * 5.0f);
+            return true;
+        }
+        if (event->type() == QEvent::MouseButtonRelease) {
+            const bool dragged = m_rangeDrag.range >= 0;
+            m_rangeDrag = {};
+            m_doc.endAmend();
+            m_interacting = false;
+            if (dragged) schedulePreview(); // at the full sample distance
             return true;
         }
     }
@@ -556,11 +629,11 @@ void DesignerWidget::refreshEditors() {
         for (int c = 0; c < 5; ++c) m_ranges->setItem(r, c, new QTableWidgetItem(cells[c]));
     }
     // The CT histogram (log counts, −1000…2000 HU) with each range as a band of its style's colour.
-    const int W = 420, H = 90;
+    const int W = kHistogramWidth, H = 90;
     QImage hist(W, H, QImage::Format_RGB32);
     hist.fill(QColor(30, 32, 38));
     QPainter p(&hist);
-    const float lo = -1000.0f, hi = 2000.0f;
+    const float lo = kHistogramLo, hi = kHistogramHi;
     for (const StyleRange& x : lib().ct.ranges) {
         const int i = lib().indexOf(x.style);
         if (i < 0) continue;

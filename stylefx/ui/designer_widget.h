@@ -67,6 +67,19 @@ class DesignerWidget : public QWidget {
     /// Asks to save unsaved changes; false when the user cancels.
     bool maybeSave();
 
+    /// A drag on the histogram: a range's lower or upper edge, or the whole range (grabbed
+    /// `grab` HU above its lower edge). dragRange moves it to `hu`, bounded by its neighbours
+    /// (ramps included); a drag's moves amend one edit. False when nothing moved.
+    struct RangeDrag {
+        int range = -1;
+        enum What { Lo, Hi, Both } what = Lo;
+        float grab = 0.0f;
+    };
+    bool dragRange(const RangeDrag& drag, float hu);
+    QLabel* histogram() const { return m_histogram; }
+    /// The histogram's x (label pixels) of a value in HU.
+    static int histogramX(float hu);
+
     QLabel* bigSphere() const { return m_big; }
     QListWidget* styleList() const { return m_list; }
     const QImage& previewImage() const { return m_previewImage; }
@@ -98,6 +111,7 @@ class DesignerWidget : public QWidget {
     std::unique_ptr<StylePreview> m_gpuPreview;
     QString m_gpuUnavailable, m_previewPath;
     bool m_previewPending = false;
+    RangeDrag m_rangeDrag;
     bool m_interacting = false; ///< a light drag or a held slider: the preview's interactive frames
     double m_previewMs = 0.0;
     int m_previewCount = 0;

@@ -1049,6 +1049,27 @@ class TestGui : public QObject {
         key(Qt::Key_D); // the tint off again
         twoFrames();
         m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-5-brain-dent-side.png"));
+        {   // View > Styles in the simulator: the skull in the bone style, the brain in the brain
+            // style (contour and highlight), the dent still pressed.
+            const QImage plainSide = sim->view()->grabFramebuffer();
+            m_window->styleDesigner()->setLibrary(trephine::stylefx::defaultLibrary());
+            m_window->stylesAction()->setChecked(true);
+            QVERIFY(sim->styled());
+            twoFrames();
+            QVERIFY2(sim->skullStyled(), "the simulator's skull is drawn with the bone style");
+            QVERIFY2(sim->brainStyled(), "the brain is drawn with the brain style");
+            m_window->saveScreenshot(QDir::temp().filePath("trephine-test-gui-" + shots + "-6-brain-dent-side-styles.png"));
+            const QImage styledSide = sim->view()->grabFramebuffer();
+            double diff = 0;
+            const QImage a = plainSide.convertToFormat(QImage::Format_RGB888), b = styledSide.convertToFormat(QImage::Format_RGB888);
+            for (int y = 0; y < std::min(a.height(), b.height()); ++y)
+                for (int x = 0; x < std::min(a.width(), b.width()) * 3; ++x) diff += std::abs(int(a.constScanLine(y)[x]) - int(b.constScanLine(y)[x]));
+            diff /= 3.0 * a.width() * a.height();
+            qInfo("simulator with styles: mean |difference| %.1f of 255 against the plain frame", diff);
+            QVERIFY2(diff > 2.0, qPrintable(QString("styles changed the simulator's picture by %1").arg(diff)));
+            m_window->stylesAction()->setChecked(false);
+            QVERIFY(!sim->styled());
+        }
         {   // still pressed: turning the view moved nothing
             const QRegularExpressionMatch m = QRegularExpression("brain: force ([0-9.]+) N").match(sim->overlayText());
             QVERIFY2(m.hasMatch() && m.captured(1).toDouble() > 0.1, qPrintable(sim->overlayText()));
@@ -1286,6 +1307,28 @@ class TestGui : public QObject {
         d->undo();
         QVERIFY(glm::length(d->library().light - light0) < 1e-6f);
         d->redo();
+        // A range dragged on the histogram: the bone range's lower edge from 250 to 320 HU, as one
+        // edit, the preview following.
+        {
+            QLabel* h = d->histogram();
+            const int n0 = d->previewCount();
+            const QPoint p0(trephine::stylefx::DesignerWidget::histogramX(250.0f), 40), p1(trephine::stylefx::DesignerWidget::histogramX(320.0f), 40);
+            QMouseEvent hp(QEvent::MouseButtonPress, p0, h->mapToGlobal(p0), Qt::LeftButton, Qt::LeftButton, Qt::NoModifier);
+            QApplication::sendEvent(h, &hp);
+            for (const QPoint q : {QPoint((p0.x() + p1.x()) / 2, 40), p1}) {
+                QMouseEvent hm(QEvent::MouseMove, q, h->mapToGlobal(q), Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
+                QApplication::sendEvent(h, &hm);
+            }
+            QMouseEvent hr(QEvent::MouseButtonRelease, p1, h->mapToGlobal(p1), Qt::LeftButton, Qt::NoButton, Qt::NoModifier);
+            QApplication::sendEvent(h, &hr);
+            const auto& bone = d->library().ct.ranges[1];
+            QVERIFY2(std::abs(bone.lo - 320.0f) < 0.01f && std::abs(bone.hi - 3000.0f) < 0.01f,
+                     qPrintable(QString("bone range %1..%2 after the drag").arg(bone.lo).arg(bone.hi)));
+            QTRY_VERIFY(d->previewCount() > n0);
+            d->undo();
+            QVERIFY2(std::abs(d->library().ct.ranges[1].lo - 250.0f) < 0.01f, "the drag is one edit");
+            d->redo();
+        }
         // A held material slider updates the sphere and the preview live, as one undo step.
         {
             d->select(2);
