@@ -150,7 +150,8 @@ void addBenchVerbs(CLI::App& app, int& rc) {
         "styles", "Lit-sphere styles through the VTK path: frame time against VTK's shading, agreement with the CPU, the designer's drag");
     benchStyles->add_option("--case", st->caseDir, "Case folder whose CT to draw")->required();
     benchStyles->add_option("--sizes", st->sizes, "Viewport edges (default 512 1000)");
-    benchStyles->add_option("--step", st->stepMm, "Sample distance, mm (default 0.5)");
+    benchStyles->add_option("--step", st->stepMm, "FVR sample distance, mm (default 0.5)");
+    benchStyles->add_option("--iso-step", st->isoStepMm, "Isosurface sample distance, mm (default 2)");
     benchStyles->add_option("--frames", st->frames, "Timed frames per configuration (median)");
     benchStyles->add_option("--csv", st->csv, "Write the rows as CSV");
     benchStyles->callback([st, &rc] {

@@ -57,8 +57,9 @@ int runStyleStudy(const StyleStudyOptions& opt, std::ostream& out) {
     std::ostringstream csv;
     csv << "mode,size,unstyled_ms,styled_ms,overhead_pct,psnr_vs_cpu_db\n";
     out << "Styles through the VTK path (RigidVolumeMapper) on the default CT from the front, sample distance " << opt.stepMm
-        << " mm, median of " << opt.frames << " frames; unstyled = VTK's shading in the same mapper (CT-Bone preset for FVR, "
-        << "the refined 400 HU isosurface); dB = styled frame against the CPU reference (stylefx/render).\n\n"
+        << " mm (FVR) and " << opt.isoStepMm << " mm (isosurface, exact crossings), median of " << opt.frames
+        << " frames; unstyled = VTK's shading in the same mapper (CT-Bone preset for FVR, the refined 400 HU isosurface); "
+        << "dB = styled frame against the CPU reference (stylefx/render), single samples per pixel.\n\n"
         << "| mode | size | unstyled ms | styled ms | styles cost | styled vs CPU |\n|---|---:|---:|---:|---:|---:|\n";
     double worstOverhead = 0;
     for (const int size : opt.sizes) {
@@ -66,13 +67,13 @@ int runStyleStudy(const StyleStudyOptions& opt, std::ostream& out) {
         s.setInput(vtkImage);
         s.volume()->SetUserMatrix(viewer::patientMatrix(ct.geometry()));
         s.lookAt({cam.eye.x, cam.eye.y, cam.eye.z}, {cam.focal.x, cam.focal.y, cam.focal.z}, {cam.up.x, cam.up.y, cam.up.z});
-        s.setSampleDistance(opt.stepMm);
         s.mapper()->SetStyleLibrary(lib);
         for (const bool iso : {false, true}) {
             if (iso)
                 s.setIsosurfaces({400}, {{0.95, 0.92, 0.85}});
             else
                 s.setComposite("CT-Bone");
+            s.setSampleDistance(iso ? opt.isoStepMm : opt.stepMm);
             s.mapper()->StyleRenderingOff();
             const Frame plain = s.render(opt.frames);
             s.mapper()->StyleRenderingOn();

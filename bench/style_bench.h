@@ -16,7 +16,8 @@ namespace trephine::bench {
 struct StyleStudyOptions {
     std::string caseDir;               ///< the case whose CT to draw
     std::vector<int> sizes = {512, 1000};
-    double stepMm = 0.5;               ///< sample distance of the timed frames
+    double stepMm = 0.5;               ///< sample distance of the FVR frames
+    double isoStepMm = 2.0;            ///< of the isosurface frames (exact crossings: thin bone is found at any step)
     int frames = 3;                    ///< timed frames per configuration (median)
     int drags = 12;                    ///< light positions of the designer's drag
     std::string csv;

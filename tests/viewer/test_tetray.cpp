@@ -453,3 +453,47 @@ TEST(TetRayTint, TheDisplacementTintColoursWhereTheMeshMovedAndNowhereElse) {
             EXPECT_FALSE(anyNaN(pushOn));
         }
 }
+
+TEST(TetRayStyles, AnIsosurfaceTakesTheStyleOfItsIsovalueAndKeepsItsShadingWhereNoneIsGiven) {
+    // #21: in the isosurface mode each isovalue takes the style the style transfer function gives
+    // it; an isovalue the function leaves unstyled is shaded as without styles, bit for bit.
+    Scene s(study::makePhantom(kN), study::makeCubeMesh(6, kN, kLo, kHi), study::phantomTransfer());
+    const Camera cam = study::studyCamera(kN, 80, 80);
+    constexpr int N = 16;
+    std::vector<glm::vec4> maps(std::size_t(N) * N, glm::vec4(0.1f, 0.8f, 0.2f, 1.0f)); // one flat green style
+    std::vector<glm::vec4> lut;
+    for (int i = 0; i < 32; ++i) lut.push_back(float(i) / 31.0f < 0.5f ? glm::vec4(-1, -1, 0, 0) : glm::vec4(0, -1, 0, 0.2f));
+    StyleView sv;
+    sv.maps = maps.data();
+    sv.mapSize = N;
+    sv.count = 1;
+    sv.lut = lut.data();
+    sv.lutSize = int(lut.size());
+    sv.lo = 0.0f;
+    sv.hi = 1.0f;
+    for (const float iso : {0.3f, 0.6f}) {
+        Params p = baseParams(Mode::Isosurface);
+        p.isovalue = iso;
+        Image plain, styled;
+        s.r->setStyles(std::nullopt);
+        s.r->render(cam, p, plain);
+        s.r->setStyles(sv);
+        s.r->render(cam, p, styled);
+        int hits = 0, green = 0, changed = 0;
+        for (std::size_t i = 0; i < plain.rgba.size(); ++i) {
+            if (plain.rgba[i] != styled.rgba[i]) ++changed;
+            if (plain.rgba[i].w < 0.5f) continue;
+            ++hits;
+            const glm::vec4 c = styled.rgba[i];
+            if (std::abs(c.x - 0.1f) < 1e-5f && std::abs(c.y - 0.8f) < 1e-5f && std::abs(c.z - 0.2f) < 1e-5f) ++green;
+        }
+        std::printf("isovalue %.1f: %d surface pixels, %d in the style's colour, %d changed\n", iso, hits, green, changed);
+        ASSERT_GT(hits, 100);
+        if (iso < 0.5f) {
+            EXPECT_EQ(changed, 0) << "an unstyled isovalue keeps its shading";
+        } else {
+            EXPECT_EQ(green, hits) << "every surface pixel takes the style (a flat map: its colour exactly)";
+        }
+    }
+    s.r->setStyles(std::nullopt);
+}

@@ -141,6 +141,25 @@ TEST(TetRayCuda, LitSphereStylesAgreeWithTheCpuBackend) {
         EXPECT_GE(agree, 40.0) << "smooth gradients " << sg;
         EXPECT_LT(differ, 25.0) << "the styles change the picture";
     }
+    // The isosurface: an isovalue the table styles (0.55) takes its style on both backends; one
+    // it leaves unstyled (0.3, the phantom's) keeps the plain shading.
+    for (const float iso : {0.3f, 0.55f}) {
+        Params p = params(Mode::Isosurface, 0, 0);
+        p.isovalue = iso;
+        Image a, b, plainIso;
+        gpu->setStyles(std::nullopt);
+        gpu->render(cam, p, plainIso);
+        gpu->setStyles(styles.view);
+        cpu->render(cam, p, a);
+        gpu->render(cam, p, b);
+        const double agree = psnr(a, b), differ = psnr(b, plainIso);
+        std::printf("styled isosurface at %.2f: CPU vs CUDA %.1f dB; styled vs unstyled (CUDA) %.1f dB\n", iso, agree, differ);
+        EXPECT_GE(agree, 40.0) << "isovalue " << iso;
+        if (iso < 0.5f)
+            EXPECT_GE(differ, 60.0) << "an unstyled isovalue keeps its shading";
+        else
+            EXPECT_LT(differ, 25.0) << "the styled isovalue changes the picture";
+    }
     StyleView bad = styles.view;
     bad.lutSize = 1;
     EXPECT_THROW(gpu->setStyles(bad), Error);
