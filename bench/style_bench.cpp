@@ -31,19 +31,6 @@ double msSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-Frame fromCpu(const tetray::Image& img) {
-    Frame f;
-    f.width = img.width;
-    f.height = img.height;
-    f.rgb.resize(std::size_t(3) * img.rgba.size());
-    for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x)
-            for (int k = 0; k < 3; ++k)
-                f.rgb[3 * (std::size_t(y) * img.width + std::size_t(x)) + std::size_t(k)] =
-                    std::clamp(img.rgba[std::size_t(img.height - 1 - y) * img.width + std::size_t(x)][k], 0.0f, 1.0f);
-    return f;
-}
-
 } // namespace
 
 int runStyleStudy(const StyleStudyOptions& opt, std::ostream& out) {
@@ -84,7 +71,7 @@ int runStyleStudy(const StyleStudyOptions& opt, std::ostream& out) {
             o.isosurface = iso;
             o.isovalue = 400.0f;
             o.earlyTermination = 1.0f - 1.0f / 255.0f;
-            const double db = viewer::rigid::psnr(styled, fromCpu(stylefx::renderStyled(ct, lib, lib.ct, cam, o)));
+            const double db = viewer::rigid::psnr(styled, viewer::rigid::frameOf(stylefx::renderStyled(ct, lib, lib.ct, cam, o)));
             const double overhead = 100.0 * (styled.ms / plain.ms - 1.0);
             worstOverhead = std::max(worstOverhead, overhead);
             std::snprintf(line, sizeof line, "| %s | %d² | %.0f | %.0f | %+.0f %% | %.1f dB |\n", iso ? "isosurface" : "FVR", size, plain.ms,

@@ -336,10 +336,9 @@ ShadowMeasure measureShadow(Scene& s, const Frame& f) {
 
 } // namespace
 
-TEST(RigidMapper, PolygonCastsShadowOnTheVolumeHardAndSoftInBothModes) {
-    Scene s(240, 240);
-    auto vol = slabVolume(64, 40, 24);
-    s.setInput(vol);
+// The shadow scene of measureShadow: the slab, one light along (1, 0, −1), the caster sphere.
+void setUpShadowScene(Scene& s, vtkImageData* slab, double strength) {
+    s.setInput(slab);
     s.setSampleDistance(0.5);
     auto light = vtkSmartPointer<vtkLight>::New();
     light->SetLightTypeToSceneLight();
@@ -352,8 +351,14 @@ TEST(RigidMapper, PolygonCastsShadowOnTheVolumeHardAndSoftInBothModes) {
     s.renderer()->AddActor(ball);
     s.mapper()->AddShadowCaster(ball);
     s.mapper()->SetShadowMapResolution(64);
-    s.mapper()->SetShadowStrength(1.0);
+    s.mapper()->SetShadowStrength(strength);
     s.lookAt({32, 32, 150}, {32, 32, 24}, {0, 1, 0});
+}
+
+TEST(RigidMapper, PolygonCastsShadowOnTheVolumeHardAndSoftInBothModes) {
+    Scene s(240, 240);
+    auto vol = slabVolume(64, 40, 24);
+    setUpShadowScene(s, vol, 1.0);
     for (const bool iso : {true, false}) {
         if (iso)
             s.setIsosurfaces({400}, {{0.95, 0.92, 0.85}});
@@ -389,21 +394,7 @@ TEST(RigidMapper, PolygonCastsShadowOnTheVolumeHardAndSoftInBothModes) {
 TEST(RigidMapper, StyledIsosurfaceStillReceivesTheShadow) {
     Scene s(240, 240);
     auto vol = slabVolume(64, 40, 24);
-    s.setInput(vol);
-    s.setSampleDistance(0.5);
-    auto light = vtkSmartPointer<vtkLight>::New();
-    light->SetLightTypeToSceneLight();
-    light->SetPositional(false);
-    light->SetPosition(-1, 0, 1);
-    light->SetFocalPoint(0, 0, 0);
-    s.renderer()->RemoveAllLights();
-    s.renderer()->AddLight(light);
-    auto ball = sphereActor({24, 32, 40}, 6);
-    s.renderer()->AddActor(ball);
-    s.mapper()->AddShadowCaster(ball);
-    s.mapper()->SetShadowMapResolution(64);
-    s.mapper()->SetShadowStrength(0.8);
-    s.lookAt({32, 32, 150}, {32, 32, 24}, {0, 1, 0});
+    setUpShadowScene(s, vol, 0.8);
     s.setIsosurfaces({400}, {{0.95, 0.92, 0.85}});
     trephine::stylefx::StyleLibrary lib;
     lib.styles.push_back({});

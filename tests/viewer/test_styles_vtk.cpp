@@ -36,21 +36,6 @@ void keep(const Frame& f, const char* name) {
     }
 }
 
-// The CPU frame (row 0 on top, premultiplied over black) as a VTK frame (bottom-up rows).
-Frame toFrame(const tetray::Image& img) {
-    Frame f;
-    f.width = img.width;
-    f.height = img.height;
-    f.rgb.resize(std::size_t(3) * img.rgba.size());
-    for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x) {
-            const glm::vec4 c = img.rgba[std::size_t(img.height - 1 - y) * std::size_t(img.width) + std::size_t(x)];
-            for (int k = 0; k < 3; ++k)
-                f.rgb[3 * (std::size_t(y) * std::size_t(img.width) + std::size_t(x)) + std::size_t(k)] = std::clamp(c[k], 0.0f, 1.0f);
-        }
-    return f;
-}
-
 struct CtScene {
     Image ct;
     vtkSmartPointer<vtkImageData> image;
@@ -114,7 +99,7 @@ TEST(StyledVtk, FullVolumeRenderingAgreesWithTheCpuReferenceOnTheDefaultCt) {
     o.height = H;
     o.stepMm = 0.5f;
     o.earlyTermination = kVtkOpacityThreshold;
-    const Frame cpu = toFrame(renderStyled(s.ct, lib, lib.ct, s.camera, o));
+    const Frame cpu = viewer::rigid::frameOf(renderStyled(s.ct, lib, lib.ct, s.camera, o));
     keep(gpu, "styles_vtk_fvr");
     keep(cpu, "styles_cpu_fvr");
     const double db = viewer::rigid::psnr(gpu, cpu), dbPlain = viewer::rigid::psnr(plain, cpu);
@@ -140,7 +125,8 @@ TEST(StyledVtk, RefinedIsosurfaceWithTheBoneStyleAgreesWithTheCpuReferenceOnTheD
     // Rendered at 400² and compared box-filtered to 200²: at single samples the silhouettes of
     // thin bone are ill-conditioned below a pixel (the CPU reference against itself with the
     // camera moved by 0.09 pixel: 40.2 dB, 34 pixels off by more than 30 of 255), so two exact
-    // renderers differ there by more than they differ anywhere else (single-sample at 200²: 38.7 dB,
+    // renderers differ there by more than they differ anywhere else (single-sample at 200², the bone
+    // style untextured: 38.7 dB,
     // 74 such pixels, with 9,029 of 9,034 hit depths within 0.05 mm of each other).
     const int W = 400, H = 400;
     CtScene s(W, H);
@@ -156,7 +142,7 @@ TEST(StyledVtk, RefinedIsosurfaceWithTheBoneStyleAgreesWithTheCpuReferenceOnTheD
     // The CPU reference finds each pixel's first crossing exactly, cell by cell, as the GPU path does.
     o.isosurface = true;
     o.isovalue = 400.0f;
-    const Frame cpu = toFrame(renderStyled(s.ct, lib, lib.ct, s.camera, o));
+    const Frame cpu = viewer::rigid::frameOf(renderStyled(s.ct, lib, lib.ct, s.camera, o));
     keep(gpu, "styles_vtk_iso");
     keep(cpu, "styles_cpu_iso");
     const double db = viewer::rigid::psnr(downsample(gpu, 2), downsample(cpu, 2)), dbSingle = viewer::rigid::psnr(gpu, cpu);

@@ -240,6 +240,20 @@ Frame Scene::render(int timed) {
     return f;
 }
 
+Frame frameOf(const tetray::Image& img) {
+    Frame f;
+    f.width = img.width;
+    f.height = img.height;
+    f.rgb.resize(std::size_t(3) * img.rgba.size());
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const glm::vec4 c = img.rgba[std::size_t(img.height - 1 - y) * std::size_t(img.width) + std::size_t(x)];
+            for (int k = 0; k < 3; ++k)
+                f.rgb[3 * (std::size_t(y) * std::size_t(img.width) + std::size_t(x)) + std::size_t(k)] = std::clamp(c[k], 0.0f, 1.0f);
+        }
+    return f;
+}
+
 void writePng(const Frame& f, const std::string& path) {
     auto im = vtkSmartPointer<vtkImageData>::New();
     im->SetDimensions(f.width, f.height, 1);

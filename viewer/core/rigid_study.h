@@ -12,6 +12,7 @@
 #include <vtkSmartPointer.h>
 
 #include "viewer/core/rigid_volume_mapper.h"
+#include "viewer/tetray/tetray.h"
 
 class vtkImageData;
 class vtkRenderWindow;
@@ -77,6 +78,10 @@ class Scene {
     vtkSmartPointer<vtkOpenGLGPUVolumeRayCastMapper> m_stock;
     vtkSmartPointer<vtkShaderProperty> m_oursShader, m_stockShader; // replacements live in the property
 };
+
+/// A frame of the CPU renderers (tetray::Image: premultiplied RGBA over black, row 0 on top) as
+/// a VTK frame (RGB clamped to [0, 1], bottom-up rows; no depth).
+Frame frameOf(const tetray::Image& image);
 
 /// Writes a frame as an 8-bit RGB PNG (throws Error naming the file when it cannot).
 void writePng(const Frame& f, const std::string& path);
