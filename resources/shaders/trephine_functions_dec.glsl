@@ -316,3 +316,97 @@ bool trephine_cubicRoot(vec4 c, float side, float s0, float s1, out float sHit)
   }
   return false;
 }
+
+// One step of the refined isosurface: the segment from a0 (value va0) to b0 (value vb0), texture
+// coordinates. Crossings of the isovalues (normValues, the current interval `initialIndex`) are
+// found — exactly cell by cell, or in sub-steps, where the bricks say one may lie — refined and
+// composited. The ray's steps call it, and once more for the tail from the last step to where
+// the ray ends (else a surface within the last partial step is lost: silhouettes at the
+// volume's far faces).
+void trephine_isoSegment(vec3 a0, float va0, vec3 b0, float vb0, inout int initialIndex, float normValues[TREPHINE_NISO + 2])
+{
+      {
+        // The common case first, cheaply: no crossing at this sample, and (sub-stepping) none
+        // possible in this brick's neighbourhood.
+        int i0 = clamp(initialIndex, 0, TREPHINE_NISO);
+        bool crossing = vb0 > normValues[i0 + 1] || vb0 < normValues[i0];
+        if (!crossing && (trephine_fineSteps > 1 || trephine_exactCells == 1))
+          crossing = trephine_mayCross(b0, normValues[i0], normValues[i0 + 1]);
+        if (crossing && trephine_exactCells == 1)
+        {
+        // Exact: walk the cells this step crosses (3D DDA in voxel index space) and solve each
+        // cell's cubic for the first crossing of either isovalue around the current interval.
+        vec3 A = a0 * trephine_volumeDims - 0.5;
+        vec3 D = b0 * trephine_volumeDims - 0.5 - A;
+        ivec3 hiCell = ivec3(trephine_volumeDims) - 2;
+        ivec3 cell = clamp(ivec3(floor(A)), ivec3(0), hiCell);
+        ivec3 stepDir = ivec3(sign(D));
+        vec3 tNext, tDelta;
+        for (int k = 0; k < 3; ++k)
+        {
+          if (D[k] > 1e-12) { tNext[k] = (float(cell[k] + 1) - A[k]) / D[k]; tDelta[k] = 1.0 / D[k]; }
+          else if (D[k] < -1e-12) { tNext[k] = (float(cell[k]) - A[k]) / D[k]; tDelta[k] = -1.0 / D[k]; }
+          else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
+        }
+        float s = 0.0;
+        for (int guard = 0; guard < 96; ++guard)
+        {
+          float sExit = max(s, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+          // The cubic over this cell's stretch of the step only (u in [0, 1]: s to sExit).
+          float len = max(sExit - s, 1e-12);
+          vec4 cub = trephine_cellCubic(cell, A + s * D - vec3(cell), len * D);
+          float sCell = s;
+          for (int k = 0; k < TREPHINE_NISO; ++k)
+          {
+            int idx = clamp(initialIndex, 0, TREPHINE_NISO);
+            float up = normValues[idx + 1], lo = normValues[idx];
+            float sUp, sLo;
+            float u0 = (s - sCell) / len;
+            bool hu = trephine_cubicRoot(cub - vec4(up, 0.0, 0.0, 0.0), -1.0, u0, 1.0, sUp);
+            bool hl = trephine_cubicRoot(cub - vec4(lo, 0.0, 0.0, 0.0), 1.0, u0, 1.0, sLo);
+            if (!hu && !hl) break;
+            float iso;
+            int next;
+            if (hu && (!hl || sUp <= sLo)) { s = sCell + sUp * len; iso = up; next = idx + 1; }
+            else { s = sCell + sLo * len; iso = lo; next = idx - 1; }
+            trephine_compositeCrossing(mix(a0, b0, s), iso);
+            initialIndex = next;
+            if (g_fragColor.a > g_opacityThreshold) break;
+          }
+          if (g_fragColor.a > g_opacityThreshold || sExit >= 1.0) break;
+          s = sExit;
+          int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
+          cell[axis] += stepDir[axis];
+          if (cell[axis] < 0 || cell[axis] > hiCell[axis]) break;
+          tNext[axis] += tDelta[axis];
+        }
+        }
+        else if (crossing)
+        {
+        // Where a crossing may be near, walk this step in sub-steps (thin bone is not skipped);
+        // elsewhere the step is taken whole.
+        vec3 a = a0;
+        float va = va0;
+        for (int j = 1; j <= trephine_fineSteps; ++j)
+        {
+          vec3 b = j == trephine_fineSteps ? b0 : mix(a0, b0, float(j) / float(trephine_fineSteps));
+          float vb = j == trephine_fineSteps ? vb0 : trephine_scalar(b);
+          for (int k = 0; k < TREPHINE_NISO; ++k)
+          {
+            int idx = clamp(initialIndex, 0, TREPHINE_NISO);
+            float iso;
+            int next;
+            if (vb > normValues[idx + 1]) { iso = normValues[idx + 1]; next = idx + 1; }
+            else if (vb < normValues[idx]) { iso = normValues[idx]; next = idx - 1; }
+            else break;
+            trephine_compositeCrossing(trephine_refine(a, va, b, vb, iso), iso);
+            initialIndex = next;
+            if (g_fragColor.a > g_opacityThreshold) break;
+          }
+          if (g_fragColor.a > g_opacityThreshold) break;
+          a = b;
+          va = vb;
+        }
+        }
+      }
+}

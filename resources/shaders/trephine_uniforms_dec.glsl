@@ -25,3 +25,4 @@ uniform vec4 trephine_styleRange;        // table lo, hi (raw scalar units), tab
 uniform vec2 trephine_styleEmphasis;     // FVR: opacity x smoothstep(x, y, |gradient| per voxel); y <= x: off
 uniform mat3 trephine_gradientToEye;     // index-space gradient -> eye-space gradient
 uniform int trephine_singleBlock;        // 1: the volume is one texture block (texelFetch addresses it)
+uniform int trephine_isoTail;            // 1: the isosurface's last partial step is searched too

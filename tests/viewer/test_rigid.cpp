@@ -420,6 +420,33 @@ TEST(RigidMapper, StyledIsosurfaceStillReceivesTheShadow) {
     EXPECT_GT(none.rgb[i + 2], none.rgb[i] + 0.2f) << "rgb " << none.rgb[i] << " " << none.rgb[i + 1] << " " << none.rgb[i + 2];
 }
 
+TEST(RigidMapper, ASurfaceWithinTheRaysLastPartialStepIsFound) {
+    // A slab whose top lies 0.3 voxel above the volume's bottom face, seen from above at a 4 mm
+    // step: the ray's last whole step lands above the surface almost everywhere, and VTK's loop
+    // ends there. The isosurface searches the tail to the face too (IsoTail).
+    Scene s(160, 160);
+    auto vol = slabVolume(64, 40, 0.3);
+    s.setInput(vol);
+    s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+    s.setSampleDistance(4.0);
+    s.lookAt({32, 32, 150}, {32, 32, 0}, {0, 1, 0});
+    auto coverage = [&] {
+        const Frame f = s.render(0);
+        int hit = 0, n = 0;
+        for (int y = 50; y < 110; ++y)
+            for (int x = 50; x < 110; ++x, ++n) hit += f.depth[std::size_t(y) * std::size_t(f.width) + std::size_t(x)] < 1.0f;
+        return double(hit) / n;
+    };
+    s.mapper()->IsoTailOff();
+    const double off = coverage();
+    s.mapper()->IsoTailOn();
+    const double on = coverage();
+    std::printf("surface 0.3 voxel above the far face at a 4 mm step: %.1f %% of pixels hit without the tail, %.1f %% with it\n",
+                100 * off, 100 * on);
+    EXPECT_LT(off, 0.5) << "the case the tail is for (else the test proves nothing)";
+    EXPECT_GE(on, 1.0) << "every pixel finds the surface";
+}
+
 TEST(RigidMapper, OpaquePolygonHalfInsideTheIsosurfaceIsCutByIt) {
     // Sphere r = 20 about (32,32,32), camera on −y; a green quad at y = 22 facing the camera.
     // The sphere's front is nearer than the quad within ρ < √(20² − 10²) ≈ 17.3 of the axis.

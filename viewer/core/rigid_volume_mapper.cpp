@@ -75,6 +75,7 @@ constexpr const char* kTagJitter = "//VTK::Cropping::Init";
 constexpr const char* kTagDepthInit = "//VTK::RenderToImage::Init";
 constexpr const char* kTagShading = "//VTK::Shading::Impl";
 constexpr const char* kTagDepthExit = "//VTK::DepthPass::Exit";
+constexpr const char* kTagShadingExit = "//VTK::Shading::Exit";
 
 bool singleComponent(vtkImageData* image) {
     if (!image) return false;
@@ -365,12 +366,13 @@ void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadow
     if (key == ReplacementKey) return;
     ReplacementKey = key;
     vtkShaderProperty* sp = vol->GetShaderProperty();
-    for (const char* tag : {kTagUniforms, kTagFunctions, kTagJitter, kTagDepthInit, kTagShading, kTagDepthExit})
+    for (const char* tag : {kTagUniforms, kTagFunctions, kTagJitter, kTagDepthInit, kTagShading, kTagDepthExit, kTagShadingExit})
         sp->ClearFragmentShaderReplacement(tag, true);
     const std::string keep = "\n";
     sp->AddFragmentShaderReplacement(kTagUniforms, true, shaderSnippet("trephine_uniforms_dec.glsl"), false);
-    sp->AddFragmentShaderReplacement(kTagFunctions, true,
-                                     shaderSnippet("trephine_functions_dec.glsl") + keep + kTagFunctions, false);
+    std::string functions = shaderSnippet("trephine_functions_dec.glsl");
+    replaceAll(functions, "TREPHINE_NISO", std::to_string(std::max(1, nIso)));
+    sp->AddFragmentShaderReplacement(kTagFunctions, true, functions + keep + kTagFunctions, false);
     sp->AddFragmentShaderReplacement(kTagJitter, true, shaderSnippet("trephine_jitter_init.glsl") + keep + kTagJitter,
                                      false);
     sp->AddFragmentShaderReplacement(kTagDepthInit, true,
@@ -381,6 +383,8 @@ void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadow
         std::string impl = shaderSnippet("trephine_iso_impl.glsl");
         replaceAll(impl, "TREPHINE_NISO", std::to_string(std::max(1, nIso)));
         sp->AddFragmentShaderReplacement(kTagShading, true, impl, false);
+        sp->AddFragmentShaderReplacement(kTagShadingExit, true, shaderSnippet("trephine_iso_exit.glsl") + keep + kTagShadingExit,
+                                         false);
     } else if (styles && composite) {
         sp->AddFragmentShaderReplacement(kTagShading, true, shaderSnippet("trephine_styled_impl.glsl"), false);
     } else if (shadows && composite) {
@@ -596,6 +600,7 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     fu->SetUniform3f("trephine_brickOffset", brickOffset);
     fu->SetUniformi("trephine_exactCells", exact ? 1 : 0);
     fu->SetUniformi("trephine_singleBlock", singleBlock ? 1 : 0);
+    fu->SetUniformi("trephine_isoTail", IsoTail ? 1 : 0);
     fu->SetUniform3f("trephine_volumeDims", volumeDims);
     ShadowDepth->Activate();
     fu->SetUniformi("trephine_shadowMap", ShadowDepth->GetTextureUnit());

@@ -100,6 +100,14 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     vtkBooleanMacro(ExactCrossings, bool);
     ///@}
     ///@{
+    /// The refined isosurface searches the ray's last partial step too, from the last whole step
+    /// to where the ray ends (default on); off: VTK's loop as it is, which ends at the last
+    /// whole step (surfaces in between are lost: silhouettes at the volume's far faces).
+    vtkSetMacro(IsoTail, bool);
+    vtkGetMacro(IsoTail, bool);
+    vtkBooleanMacro(IsoTail, bool);
+    ///@}
+    ///@{
     /// Jitter of the ray start in sample steps (0 = off, default; 1 = up to a whole step).
     vtkSetClampMacro(Jitter, double, 0.0, 1.0);
     vtkGetMacro(Jitter, double);
@@ -197,6 +205,7 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     bool Refinement = true;
     bool SubStepping = true;
     bool ExactCrossings = true;
+    bool IsoTail = true;
     double SubStepVoxels = 0.5;
     static constexpr int BrickSize = 4;
     int BrickDilation = 1; // in bricks: covers one step
