@@ -322,6 +322,11 @@ void DesignerWidget::schedulePreview() {
     // Coalesced: however many edits arrive meanwhile (a drag's moves), one render per turn of the
     // event loop, of the library as it is then.
     if (!m_ct || m_previewPending) return;
+    if (!isVisible()) { // another mode is on screen: render when the designer is shown again
+        m_previewStale = true;
+        return;
+    }
+    m_previewStale = false;
     m_previewPending = true;
     QTimer::singleShot(0, this, [this] {
         m_previewPending = false;
@@ -397,6 +402,11 @@ bool DesignerWidget::dragRange(const RangeDrag& drag, float hu) {
     }
     if (m_doc.amend(n, "drag a style range")) edited();
     return true;
+}
+
+void DesignerWidget::showEvent(QShowEvent* event) {
+    QWidget::showEvent(event);
+    if (m_previewStale) schedulePreview();
 }
 
 bool DesignerWidget::eventFilter(QObject* watched, QEvent* event) {

@@ -58,7 +58,8 @@ class DesignerWidget : public QWidget {
     bool exportSphereMaps(const QString& folder);
     /// Renders the preview now (the CT with the library, through the GPU path where there is
     /// OpenGL, else the CPU reference); returns false without a CT. Every edit (a light drag's
-    /// moves, a held slider) schedules one, coalesced to one per turn of the event loop.
+    /// moves, a held slider) schedules one, coalesced to one per turn of the event loop; while
+    /// the designer is hidden (another mode on screen) none renders until it is shown again.
     bool renderPreview();
     /// The preview's last render: wall ms, the path ("GPU" or "CPU"), renders so far.
     double lastPreviewMs() const { return m_previewMs; }
@@ -91,6 +92,7 @@ class DesignerWidget : public QWidget {
 
   protected:
     bool eventFilter(QObject* watched, QEvent* event) override;
+    void showEvent(QShowEvent* event) override; ///< renders a preview that went stale while hidden
 
   private:
     void refresh();
@@ -111,6 +113,7 @@ class DesignerWidget : public QWidget {
     std::unique_ptr<StylePreview> m_gpuPreview;
     QString m_gpuUnavailable, m_previewPath;
     bool m_previewPending = false;
+    bool m_previewStale = false; ///< edits arrived while the designer was hidden
     RangeDrag m_rangeDrag;
     bool m_interacting = false; ///< a light drag or a held slider: the preview's interactive frames
     double m_previewMs = 0.0;
