@@ -49,6 +49,7 @@
 #include "planning/brain/surface.h"
 #include "planning/case/patient_case.h"
 #include "simulation/common/atomic_file.h"
+#include "stylefx/render/packed_styles.h"
 #include "stylefx/ui/designer_widget.h"
 #include "viewer/core/brain_layer.h"
 #include "viewer/core/offscreen.h"
@@ -1119,7 +1120,12 @@ bool MainWindow::resumeUnfinishedSession() {
 void MainWindow::applyStyles(bool on) {
     const stylefx::StyleLibrary& lib = m_designer->library();
     try {
-        m_volumeScene->setStyles(on ? &lib : nullptr);
+        if (on) {
+            const tetray::PackedStyles ct = stylefx::pack(lib, lib.ct); // throws for a library without CT styles
+            m_volumeScene->setStyles(&ct);
+        } else {
+            m_volumeScene->setStyles(nullptr);
+        }
     } catch (const std::exception& e) {
         const QSignalBlocker block(m_stylesAction);
         m_stylesAction->setChecked(false);
@@ -1130,7 +1136,12 @@ void MainWindow::applyStyles(bool on) {
     if (m_simWidget) m_simWidget->setStyles(on ? std::optional<stylefx::StyleLibrary>(lib) : std::nullopt);
     if (m_brainLayer) {
         try {
-            m_brainLayer->setStyles(on && !lib.mri.ranges.empty() ? &lib : nullptr);
+            if (on && !lib.mri.ranges.empty()) {
+                const tetray::PackedStyles mri = stylefx::pack(lib, lib.mri);
+                m_brainLayer->setStyles(&mri);
+            } else {
+                m_brainLayer->setStyles(nullptr);
+            }
         } catch (const std::exception& e) {
             statusBar()->showMessage(QString("Brain styles are off: %1").arg(e.what()));
         }

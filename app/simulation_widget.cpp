@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "app/simulation_widget.h"
+
+#include "stylefx/render/packed_styles.h"
 #include "app/training/history.h"
 
 #include <algorithm>
@@ -117,6 +119,14 @@ void SimulationWidget::setDisplacementTint(double mm) {
 
 void SimulationWidget::setStyles(const std::optional<stylefx::StyleLibrary>& library) {
     m_styles = library;
+    m_ctStyles.reset();
+    m_mriStyles.reset();
+    try {
+        if (library && !library->ct.ranges.empty()) m_ctStyles = stylefx::pack(*library, library->ct);
+        if (library && !library->mri.ranges.empty()) m_mriStyles = stylefx::pack(*library, library->mri);
+    } catch (const std::exception& e) {
+        m_brainMessage = QString("Styles cannot be used: %1").arg(e.what());
+    }
     applyStyles();
 }
 
@@ -125,8 +135,8 @@ bool SimulationWidget::brainStyled() const { return m_brainLayer && m_brainLayer
 
 void SimulationWidget::applyStyles() {
     try {
-        if (m_scene) m_scene->setStyles(m_styles ? &*m_styles : nullptr);
-        if (m_brainLayer) m_brainLayer->setStyles(m_styles && !m_styles->mri.ranges.empty() ? &*m_styles : nullptr);
+        if (m_scene) m_scene->setStyles(m_ctStyles ? &*m_ctStyles : nullptr);
+        if (m_brainLayer) m_brainLayer->setStyles(m_mriStyles ? &*m_mriStyles : nullptr);
     } catch (const std::exception& e) {
         m_brainMessage = QString("Styles cannot be used: %1").arg(e.what());
     }

@@ -24,6 +24,7 @@
 #include <QWidget>
 
 #include "stylefx/core/style.h"
+#include "viewer/tetray/packed_styles.h"
 
 #include "app/session/simulation_session.h"
 
@@ -227,6 +228,7 @@ class SimulationWidget : public QWidget {
     // The brain, once the session opened it: the tetrahedral ray caster's layer.
     std::unique_ptr<viewer::BrainLayer> m_brainLayer;
     std::optional<stylefx::StyleLibrary> m_styles;
+    std::optional<tetray::PackedStyles> m_ctStyles, m_mriStyles; ///< packed for the skull and the brain
     void applyStyles();
     double m_brainRadius = -1.0;
     QString m_brainMessage;

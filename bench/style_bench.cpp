@@ -15,6 +15,7 @@
 #include "simulation/common/atomic_file.h"
 #include "simulation/common/error.h"
 #include "stylefx/io/library_io.h"
+#include "stylefx/render/packed_styles.h"
 #include "stylefx/render/style_preview.h"
 #include "stylefx/render/styled_render.h"
 #include "viewer/core/rigid_study.h"
@@ -54,7 +55,7 @@ int runStyleStudy(const StyleStudyOptions& opt, std::ostream& out) {
         s.setInput(vtkImage);
         s.volume()->SetUserMatrix(viewer::patientMatrix(ct.geometry()));
         s.lookAt({cam.eye.x, cam.eye.y, cam.eye.z}, {cam.focal.x, cam.focal.y, cam.focal.z}, {cam.up.x, cam.up.y, cam.up.z});
-        s.mapper()->SetStyleLibrary(lib);
+        s.mapper()->SetStyleLibrary(stylefx::pack(lib, lib.ct));
         for (const bool iso : {false, true}) {
             if (iso)
                 s.setIsosurfaces({400}, {{0.95, 0.92, 0.85}});

@@ -79,7 +79,7 @@ trephine_gtest(test_planning_brain SOURCES planning/test_brain.cpp NEEDS_CASE LI
 trephine_gtest(test_planning_plan SOURCES planning/test_plan.cpp LIBS trephine_plan nlohmann_json::nlohmann_json)
 trephine_gtest(test_planning_risk_case SOURCES planning/test_risk_case.cpp NEEDS_CASE LIBS trephine_brain nlohmann_json::nlohmann_json)
 trephine_gtest(test_stylefx SOURCES stylefx/test_style.cpp NEEDS_CASE LIBS trephine_stylefx_io trephine_stylefx_render trephine_case trephine_viewer_vtk)
-trephine_gtest(test_viewer_rigid SOURCES viewer/test_rigid.cpp NEEDS_DISPLAY LIBS trephine_viewer_vtk)
+trephine_gtest(test_viewer_rigid SOURCES viewer/test_rigid.cpp NEEDS_DISPLAY LIBS trephine_viewer_vtk trephine_stylefx)
 trephine_gtest(test_viewer_styles SOURCES viewer/test_styles_vtk.cpp NEEDS_CASE NEEDS_DISPLAY
   LIBS trephine_stylefx_io trephine_stylefx_render trephine_case trephine_viewer_vtk)
 trephine_gtest(test_planning_faults SOURCES planning/test_faults.cpp LIBS trephine_case trephine_plan trephine_stylefx_io)

@@ -14,7 +14,7 @@ find_package(OpenGL REQUIRED) # RigidVolumeMapper calls GL 1.x entry points dire
 find_package(X11 REQUIRED)    # one shared X connection for off-screen windows
 find_package(OpenMP REQUIRED COMPONENTS CXX) # the brain layer's per-pixel depth and blend loops
 target_link_libraries(trephine_viewer_vtk
-  PUBLIC trephine_image trephine_mesh trephine_tetray trephine_drill trephine_stylefx ${VTK_LIBRARIES} OpenGL::GL X11::X11
+  PUBLIC trephine_image trephine_mesh trephine_tetray trephine_drill ${VTK_LIBRARIES} OpenGL::GL X11::X11
   PRIVATE trephine_resources nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} OpenMP::OpenMP_CXX)
 # gl_context.cpp wraps glewInit for EGL windows: the executable must export it so that VTK's
 # libraries bind to it (the wrapper calls GLEW's own through RTLD_NEXT).

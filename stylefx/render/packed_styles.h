@@ -1,39 +1,27 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 /// @file
-/// A style library packed for the tetrahedral ray caster (CPU and CUDA backends): the sphere maps
-/// side by side and the style table, with the StyleView pointing into them. Header-only over
-/// stylefx's core and the ray caster's kernels, so the viewer's brain layer and stylefx's
-/// renderers share it without a library between them.
-#include <vector>
-
+/// A style library packed for the renderers (tetray::PackedStyles: the sphere maps side by side
+/// and the style table). Header-only over stylefx's core.
 #include "stylefx/core/style.h"
-#include "viewer/tetray/tetray_kernels.h"
+#include "viewer/tetray/packed_styles.h"
 
 namespace trephine::stylefx {
 
-struct PackedStyles {
-    std::vector<glm::vec4> maps, lut;
-    tetray::StyleView view; ///< points into maps and lut (keep this object alive and unmoved)
-};
-
 /// Packs `lib` under the style transfer function `tf` with maps of mapSize². Throws Error for an
 /// invalid library or an empty transfer function.
-inline void pack(const StyleLibrary& lib, const StyleTransfer& tf, int mapSize, PackedStyles& out) {
+inline tetray::PackedStyles pack(const StyleLibrary& lib, const StyleTransfer& tf, int mapSize = 128) {
     lib.validate("styles");
     StyleTable table = tabulate(lib, tf);
     const std::vector<SphereMap> maps = synthesizeAll(lib, mapSize);
-    out.maps.clear();
+    tetray::PackedStyles out;
     for (const SphereMap& m : maps) out.maps.insert(out.maps.end(), m.rgba.begin(), m.rgba.end());
     out.lut = std::move(table.entries);
-    out.view = {};
-    out.view.maps = out.maps.data();
-    out.view.mapSize = mapSize;
-    out.view.count = int(maps.size());
-    out.view.lut = out.lut.data();
-    out.view.lutSize = int(out.lut.size());
-    out.view.lo = table.lo;
-    out.view.hi = table.hi;
+    out.mapSize = mapSize;
+    out.count = int(maps.size());
+    out.lo = table.lo;
+    out.hi = table.hi;
+    return out;
 }
 
 } // namespace trephine::stylefx

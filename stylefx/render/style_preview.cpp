@@ -8,6 +8,7 @@
 #include <vtkMatrix4x4.h>
 #include <vtkVolume.h>
 
+#include "stylefx/render/packed_styles.h"
 #include "stylefx/render/styled_render.h"
 #include "viewer/core/rigid_study.h"
 #include "viewer/core/vtk_image.h"
@@ -40,7 +41,7 @@ StylePreview::~StylePreview() = default;
 viewer::RgbImage StylePreview::render(const StyleLibrary& lib, bool interactive) {
     const auto t0 = std::chrono::steady_clock::now();
     viewer::rigid::Scene& s = m_impl->scene;
-    s.mapper()->SetStyleLibrary(lib);
+    s.mapper()->SetStyleLibrary(pack(lib, lib.ct));
     s.setSampleDistance(interactive ? 2.0 * m_step : m_step);
     const viewer::rigid::Frame f = s.render(0);
     viewer::RgbImage out;

@@ -30,8 +30,7 @@ tetray::Image renderStyled(const Image& volume, const StyleLibrary& lib, const S
                            const StyledRenderOptions& o) {
     if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192) throw Error("styles: render size out of range (16..8192)");
     if (!(o.stepMm > 0.0f)) throw Error("styles: the step must be positive (got " + std::to_string(o.stepMm) + " mm)");
-    PackedStyles packed;
-    pack(lib, tf, o.mapSize, packed);
+    const tetray::PackedStyles packed = pack(lib, tf, o.mapSize);
     const ImageGeometry& g = volume.geometry();
     std::vector<float> voxels(std::size_t(g.voxelCount()));
     std::visit([&](const auto& v) { for (std::size_t i = 0; i < voxels.size(); ++i) voxels[i] = float(v[i]); }, volume.buffer());
@@ -40,7 +39,7 @@ tetray::Image renderStyled(const Image& volume, const StyleLibrary& lib, const S
     tetray::TransferFunction dummy;
     dummy.points = {{-2000.0f, {0, 0, 0}, 0.0f}, {4000.0f, {0, 0, 0}, 0.0f}};
     r->setTransferFunction(dummy);
-    tetray::StyleView view = packed.view;
+    tetray::StyleView view = packed.view();
     view.gradLo = o.gradLoHu;
     view.gradHi = o.gradHiHu;
     r->setStyles(view);
@@ -59,7 +58,7 @@ tetray::Image renderStyled(const Image& volume, const StyleLibrary& lib, const S
         // The exact first crossing per pixel (cell_crossing.h: the cubic of each cell the ray
         // passes), so a grazing ray meets a lens of bone however thin, as the GPU path's exact
         // crossings do; shaded by the style the style transfer function gives the isovalue.
-        tetray::StyleView sv = packed.view;
+        tetray::StyleView sv = packed.view();
         sv.eyeRight = cam.right;
         sv.eyeUp = cam.up;
         sv.eyeBack = -cam.forward;

@@ -447,7 +447,11 @@ class TestGui : public QObject {
         std::map<std::string, int> kinds;
         const auto t0 = std::chrono::steady_clock::now();
         long long n = 0;
-        while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < budget) {
+        // At least kMinEvents whatever the machine's speed (a loaded CI machine draws a software
+        // frame in seconds): the budget is a duration, the events are what the test is about.
+        constexpr long long kMinEvents = 80;
+        auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+        while ((elapsed() < budget || n < kMinEvents) && elapsed() < budget + 180.0) { // within Qt's 300 s per test function
             const int kind = uni(0, 99);
             std::string what;
             const QPoint at(uni(0, std::max(1, m_window->width() - 1)), uni(0, std::max(1, m_window->height() - 1)));
@@ -503,9 +507,9 @@ class TestGui : public QObject {
         closer.stop();
         m_window->setMode(Mode::Planning);
         QApplication::processEvents();
-        qInfo("monkey: %lld events in %.0f s (keys %d, clicks %d, drags %d, wheels %d, menus %d, modes %d, resizes %d)", n, budget, kinds["key"],
+        qInfo("monkey: %lld events in %.0f s (keys %d, clicks %d, drags %d, wheels %d, menus %d, modes %d, resizes %d)", n, elapsed(), kinds["key"],
               kinds["click"], kinds["drag"], kinds["wheel"], kinds["menu"], kinds["mode"], kinds["resize"]);
-        QVERIFY(n > 50);
+        QVERIFY2(n >= kMinEvents, qPrintable(QString("only %1 events in %2 s").arg(n).arg(elapsed(), 0, 'f', 0)));
         // What it wrote loads: the plan (autosaved after every edit) and a style library saved now.
         const std::string planPath = m_window->planDocument().autosavePath();
         if (std::filesystem::exists(planPath)) {

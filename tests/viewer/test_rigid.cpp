@@ -20,6 +20,7 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 
+#include "stylefx/render/packed_styles.h"
 #include "viewer/core/rigid_study.h"
 #include "viewer/core/tool_model.h"
 
@@ -401,7 +402,7 @@ TEST(RigidMapper, StyledIsosurfaceStillReceivesTheShadow) {
     lib.styles[0].name = "bone";
     lib.styles[0].colour = {0.2f, 0.6f, 0.9f}; // unlike VTK's isosurface colour
     lib.ct.ranges.push_back({"bone", 300.0f, 3000.0f, 1.0f, 0.0f});
-    s.mapper()->SetStyleLibrary(lib);
+    s.mapper()->SetStyleLibrary(trephine::stylefx::pack(lib, lib.ct));
     s.mapper()->StyleRenderingOn();
     s.mapper()->SetShadowModeToOff();
     const Frame none = s.render();

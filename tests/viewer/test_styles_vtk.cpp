@@ -17,6 +17,7 @@
 
 #include "planning/case/patient_case.h"
 #include "stylefx/io/library_io.h"
+#include "stylefx/render/packed_styles.h"
 #include "stylefx/render/styled_render.h"
 #include "tests/support/test_data.h"
 #include "viewer/core/rigid_study.h"
@@ -90,7 +91,7 @@ TEST(StyledVtk, FullVolumeRenderingAgreesWithTheCpuReferenceOnTheDefaultCt) {
     s.scene.setComposite("CT-Bone");
     s.scene.setSampleDistance(0.5);
     const Frame plain = s.scene.render();
-    s.scene.mapper()->SetStyleLibrary(lib);
+    s.scene.mapper()->SetStyleLibrary(pack(lib, lib.ct));
     s.scene.mapper()->StyleRenderingOn();
     const Frame gpu = s.scene.render();
     EXPECT_TRUE(s.scene.mapper()->GetLastRenderStyled());
@@ -119,6 +120,12 @@ TEST(StyledVtk, FullVolumeRenderingAgreesWithTheCpuReferenceOnTheDefaultCt) {
     const Frame off = s.scene.render();
     EXPECT_FALSE(s.scene.mapper()->GetLastRenderStyled());
     EXPECT_GT(viewer::rigid::psnr(off, plain), 60.0) << "styles off: the plain rendering again";
+    // A packed library whose sizes disagree is refused with the sizes named; the mapper keeps its own.
+    tetray::PackedStyles bad = pack(lib, lib.ct);
+    bad.maps.pop_back();
+    const std::string e = test::errorOf([&] { s.scene.mapper()->SetStyleLibrary(bad); });
+    EXPECT_NE(e.find("sizes disagree"), std::string::npos) << e;
+    EXPECT_TRUE(s.scene.mapper()->HasStyleLibrary());
 }
 
 TEST(StyledVtk, RefinedIsosurfaceWithTheBoneStyleAgreesWithTheCpuReferenceOnTheDefaultCt) {
@@ -133,7 +140,7 @@ TEST(StyledVtk, RefinedIsosurfaceWithTheBoneStyleAgreesWithTheCpuReferenceOnTheD
     const StyleLibrary lib = defaultLibrary();
     s.scene.setIsosurfaces({400}, {{1.0, 1.0, 1.0}});
     s.scene.setSampleDistance(0.5);
-    s.scene.mapper()->SetStyleLibrary(lib);
+    s.scene.mapper()->SetStyleLibrary(pack(lib, lib.ct));
     s.scene.mapper()->StyleRenderingOn();
     const Frame gpu = s.scene.render(0);
     StyledRenderOptions o;
@@ -169,7 +176,7 @@ struct SphereScene {
         scene.lookAt({32, 32, 32 + 250}, {32, 32, 32}, {0, 1, 0});
     }
     Frame render(const StyleLibrary& lib) {
-        scene.mapper()->SetStyleLibrary(lib);
+        scene.mapper()->SetStyleLibrary(pack(lib, lib.ct));
         scene.mapper()->StyleRenderingOn();
         return scene.render();
     }
@@ -266,7 +273,7 @@ TEST(StyledVtk, CentralTransparencyOnTheSkinShowsTheSkullOfTheDefaultCt) {
     s.scene.setSampleDistance(1.0);
     s.scene.mapper()->StyleRenderingOn();
     auto render = [&](const StyleLibrary& l) {
-        s.scene.mapper()->SetStyleLibrary(l);
+        s.scene.mapper()->SetStyleLibrary(pack(l, l.ct));
         return s.scene.render();
     };
     const Frame seeThrough = render(lib);

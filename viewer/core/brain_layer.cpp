@@ -66,17 +66,18 @@ bool BrainLayer::readDisplacementBuffer(const glm::dvec3* u, bool onDevice) {
     return true;
 }
 
-void BrainLayer::setStyles(const stylefx::StyleLibrary* library) {
-    if (!library) {
+void BrainLayer::setStyles(const tetray::PackedStyles* styles) {
+    if (!styles) {
         m_renderer->setStyles(std::nullopt);
         m_styled = false;
         return;
     }
-    if (library->mri.ranges.empty()) throw Error("brain styles: the style library has no MRI style transfer function");
-    stylefx::pack(*library, library->mri, 128, m_styles);
+    if (!styles->consistent()) throw Error("brain styles: the packed styles' sizes disagree");
+    m_styles = *styles;
     // No boundary emphasis: the brain's boundary is where the MRI's opacity starts, and the
     // gradient there is its normal.
-    m_renderer->setStyles(m_styles.view);
+    m_styles.gradLo = m_styles.gradHi = 0.0f;
+    m_renderer->setStyles(m_styles.view());
     m_styled = true;
 }
 

@@ -20,7 +20,7 @@
 
 #include "simulation/image/image.h"
 #include "simulation/mesh/tet_mesh.h"
-#include "stylefx/render/packed_styles.h"
+#include "viewer/tetray/packed_styles.h"
 #include "viewer/tetray/tetray.h"
 
 class vtkRenderer;
@@ -50,11 +50,11 @@ class BrainLayer {
     /// (the VTK volume is cut away below it). Without an occluder only VTK's z-buffer hides.
     void setOccluder(const Image& ct, float isoHu, std::optional<double> keepXAbove);
     tetray::Params& params() { return m_params; }
-    /// Lit-sphere styles for the brain: the library's MRI style transfer function and sphere maps
-    /// in place of the MRI transfer function (nullptr: the transfer function again). Throws Error
-    /// for a library without an MRI style transfer function. The ray caster's backend keeps a
-    /// copy (device memory on CUDA).
-    void setStyles(const stylefx::StyleLibrary* library);
+    /// Lit-sphere styles for the brain (a library's MRI style transfer function and sphere maps,
+    /// stylefx::pack) in place of the MRI transfer function (nullptr: the transfer function
+    /// again). Throws Error for inconsistent sizes. The ray caster's backend keeps a copy (device
+    /// memory on CUDA).
+    void setStyles(const tetray::PackedStyles* styles);
     bool styled() const { return m_styled; }
 
     /// Ray casts the brain for `renderer`'s camera and viewport and composites it over the
@@ -105,7 +105,7 @@ class BrainLayer {
     Timing m_timing;
     PixelRect m_lastRect;
     unsigned long m_observer = 0;
-    stylefx::PackedStyles m_styles;
+    tetray::PackedStyles m_styles;
     bool m_styled = false;
 };
 

@@ -140,8 +140,8 @@ void RigidVolumeMapper::PrintSelf(ostream& os, vtkIndent indent) {
        << indent << "WriteDepth: " << WriteDepth << "\n"
        << indent << "ShadowMode: " << ShadowMode << " (soft offset " << SoftShadowOffset << " texels, strength "
        << ShadowStrength << ", " << ShadowCasters.size() << " casters, " << ShadowMapResolution << "^2)\n"
-       << indent << "StyleRendering: " << StyleRendering << " (" << (StyleLibrary ? StyleLibrary->styles.size() : 0)
-       << " styles, " << (StyleMri ? "MRI" : "CT") << " transfer, maps " << StyleMapSize << "^2)\n";
+       << indent << "StyleRendering: " << StyleRendering << " (" << (StyleLibrary ? StyleLibrary->count : 0) << " styles, maps "
+       << (StyleLibrary ? StyleLibrary->mapSize : 0) << "^2)\n";
 }
 
 void RigidVolumeMapper::AddShadowCaster(vtkActor* actor) {
@@ -172,13 +172,12 @@ void RigidVolumeMapper::SetShadowLight(vtkLight* light) {
 
 vtkLight* RigidVolumeMapper::GetShadowLight() const { return ShadowLight; }
 
-void RigidVolumeMapper::SetStyleLibrary(const stylefx::StyleLibrary& library, bool mri) {
-    library.validate("RigidVolumeMapper style library");
-    const stylefx::StyleTransfer& tf = mri ? library.mri : library.ct;
-    if (tf.ranges.empty())
-        throw Error(std::string("RigidVolumeMapper: the style library has no ") + (mri ? "MRI" : "CT") + " style transfer function");
+void RigidVolumeMapper::SetStyleLibrary(const tetray::PackedStyles& library) {
+    if (!library.consistent())
+        throw Error("RigidVolumeMapper: the style library's sizes disagree (" + std::to_string(library.count) + " maps of " +
+                    std::to_string(library.mapSize) + "², " + std::to_string(library.maps.size()) + " texels, a table of " +
+                    std::to_string(library.lut.size()) + ")");
     StyleLibrary = library;
-    StyleMri = mri;
     StylesDirty = true;
     Modified();
 }
@@ -191,7 +190,7 @@ void RigidVolumeMapper::RemoveStyleLibrary() {
 
 void RigidVolumeMapper::UploadStyles(vtkOpenGLRenderWindow* rw, bool styles) {
     const bool have = styles && StyleLibrary;
-    if (StyleMaps && StyleTable && !StylesDirty && (!have || StylesBuiltSize == StyleMapSize)) return;
+    if (StyleMaps && StyleTable && !StylesDirty) return;
     auto make = [&](vtkSmartPointer<vtkTextureObject>& t) {
         if (!t) {
             t = vtkSmartPointer<vtkTextureObject>::New();
@@ -211,24 +210,16 @@ void RigidVolumeMapper::UploadStyles(vtkOpenGLRenderWindow* rw, bool styles) {
         float entry[4] = {-1, -1, 0, 0};
         StyleTable->Create2DFromRaw(1, 1, 4, VTK_FLOAT, entry);
         StyleRange[0] = 0, StyleRange[1] = 1, StyleRange[2] = 1, StyleRange[3] = 1;
-        StylesBuiltSize = 0;
         StylesDirty = StyleLibrary.has_value(); // build when first used
         return;
     }
-    const stylefx::StyleLibrary& lib = *StyleLibrary;
-    const std::vector<stylefx::SphereMap> maps = stylefx::synthesizeAll(lib, StyleMapSize);
-    std::vector<float> texels;
-    texels.reserve(maps.size() * std::size_t(StyleMapSize) * std::size_t(StyleMapSize) * 4);
-    for (const stylefx::SphereMap& m : maps)
-        for (const glm::vec4& c : m.rgba) texels.insert(texels.end(), {c.x, c.y, c.z, c.w});
-    StyleMaps->Create3DFromRaw(unsigned(StyleMapSize), unsigned(StyleMapSize), unsigned(maps.size()), 4, VTK_FLOAT, texels.data());
-    stylefx::StyleTable table = stylefx::tabulate(lib, StyleMri ? lib.mri : lib.ct);
-    StyleTable->Create2DFromRaw(unsigned(table.entries.size()), 1, 4, VTK_FLOAT, &table.entries[0].x);
-    StyleRange[0] = table.lo;
-    StyleRange[1] = table.hi;
-    StyleRange[2] = float(table.entries.size());
-    StyleRange[3] = float(StyleMapSize);
-    StylesBuiltSize = StyleMapSize;
+    tetray::PackedStyles& lib = *StyleLibrary;
+    StyleMaps->Create3DFromRaw(unsigned(lib.mapSize), unsigned(lib.mapSize), unsigned(lib.count), 4, VTK_FLOAT, &lib.maps[0].x);
+    StyleTable->Create2DFromRaw(unsigned(lib.lut.size()), 1, 4, VTK_FLOAT, &lib.lut[0].x);
+    StyleRange[0] = lib.lo;
+    StyleRange[1] = lib.hi;
+    StyleRange[2] = float(lib.lut.size());
+    StyleRange[3] = float(lib.mapSize);
     StylesDirty = false;
 }
 

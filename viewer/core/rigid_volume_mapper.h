@@ -41,7 +41,7 @@
 #include <vtkOpenGLGPUVolumeRayCastMapper.h>
 #include <vtkSmartPointer.h>
 
-#include "stylefx/core/style.h"
+#include "viewer/tetray/packed_styles.h"
 
 class vtkActor;
 class vtkLight;
@@ -155,20 +155,16 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     vtkLight* GetShadowLight() const;
 
     ///@{
-    /// Lit-sphere styles: the library whose sphere maps and style transfer function (its CT one,
-    /// or its MRI one with `mri`) shade the volume while StyleRendering is on (default off).
-    /// Validates the library (throws trephine::Error naming the problem; the mapper keeps the
-    /// previous one). The maps are synthesised at the next render.
-    void SetStyleLibrary(const stylefx::StyleLibrary& library, bool mri = false);
+    /// Lit-sphere styles: a style library packed for the renderers (its sphere maps and style
+    /// table; stylefx::pack of the CT or MRI style transfer function) shades the volume while
+    /// StyleRendering is on (default off). Throws trephine::Error for inconsistent sizes (the
+    /// mapper keeps the previous library). Uploaded at the next render.
+    void SetStyleLibrary(const tetray::PackedStyles& library);
     void RemoveStyleLibrary();
     bool HasStyleLibrary() const { return StyleLibrary.has_value(); }
-    const stylefx::StyleLibrary* GetStyleLibrary() const { return StyleLibrary ? &*StyleLibrary : nullptr; }
     vtkSetMacro(StyleRendering, bool);
     vtkGetMacro(StyleRendering, bool);
     vtkBooleanMacro(StyleRendering, bool);
-    /// Sphere-map resolution (default 128).
-    vtkSetClampMacro(StyleMapSize, int, 8, 1024);
-    vtkGetMacro(StyleMapSize, int);
     /// Boundary emphasis in composite mode: opacity × smoothstep(low, high, |∇scalar| per voxel)
     /// (default 40..160, for CT in HU); high ≤ low: off.
     vtkSetVector2Macro(StyleEmphasis, double);
@@ -223,14 +219,11 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     double ShadowBias = 0.002;
     int ShadowMapResolution = 1024;
     long long SubExtentVoxelsUploaded = 0;
-    std::optional<stylefx::StyleLibrary> StyleLibrary;
-    bool StyleMri = false;
+    std::optional<tetray::PackedStyles> StyleLibrary;
     bool StyleRendering = false;
-    int StyleMapSize = 128;
     double StyleEmphasis[2] = {40.0, 160.0};
     bool LastRenderStyled = false;
     bool StylesDirty = true;
-    int StylesBuiltSize = 0;
     float StyleRange[4] = {0, 1, 2, 2};
     vtkSmartPointer<vtkTextureObject> StyleMaps, StyleTable;
     std::vector<vtkSmartPointer<vtkActor>> ShadowCasters;

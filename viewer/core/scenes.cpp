@@ -236,9 +236,9 @@ void VolumeScene::setMode(VolumeMode mode) {
     m_impl->mode = mode;
 }
 
-void VolumeScene::setStyles(const stylefx::StyleLibrary* library) {
-    if (library) {
-        m_impl->mapper->SetStyleLibrary(*library); // validates, throws for a bad one
+void VolumeScene::setStyles(const tetray::PackedStyles* styles) {
+    if (styles) {
+        m_impl->mapper->SetStyleLibrary(*styles); // throws for inconsistent sizes
         m_impl->mapper->StyleRenderingOn();
     } else {
         m_impl->mapper->StyleRenderingOff();

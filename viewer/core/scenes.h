@@ -65,10 +65,10 @@ class VolumeScene {
     /// Error when it has none). Refinement can be switched off on mapper() for comparisons.
     void setMode(VolumeMode mode);
     VolumeMode mode() const;
-    /// Lit-sphere styles (the library's CT style transfer function: skin, bone, …; in the
+    /// Lit-sphere styles (a library's CT styles packed by stylefx: skin, bone, …; in the
     /// isosurface each isovalue takes its style) in place of the preset's colours and VTK's
-    /// lighting; nullptr: the preset again. Throws Error for a library without a CT one.
-    void setStyles(const stylefx::StyleLibrary* library);
+    /// lighting; nullptr: the preset again. Throws Error for inconsistent sizes.
+    void setStyles(const tetray::PackedStyles* styles);
     bool styled() const;
     /// Shows the drill at `toolToPatient` (tool frame of tool_model.h → LPS mm), casting a soft
     /// shadow on the volume; nullopt hides it.
