@@ -163,13 +163,17 @@ void trephine_compositeCrossing(vec3 p, float iso)
 {
   vec4 vs = vec4(iso);
   vec4 c;
-  vec4 e = trephine_styles == 1 ? trephine_styleEntry(trephine_raw(iso)) : vec4(-1.0);
+#ifdef TREPHINE_STYLES
+  // Compiled in only while styles are on (the mapper's replacement key): on llvmpipe the style
+  // path in this function made the unstyled isosurface 2.4x slower.
+  vec4 e = trephine_styleEntry(trephine_raw(iso));
   if (e.x >= 0.0)
   {
     // The style the style transfer function gives this isovalue, under the isovalue's opacity.
     c = computeOpacity(vs) * trephine_styleShade(e, p, trephine_indexGradient(p, trephine_singleBlock == 1));
   }
   else
+#endif
   {
     c = trephine_shade(vs, computeOpacity(vs), p);
     c.rgb *= c.a;

@@ -361,7 +361,7 @@ void RigidVolumeMapper::UpdateReplacements(vtkVolume* vol, bool iso, bool shadow
         sp->ClearFragmentShaderReplacement(tag, true);
     const std::string keep = "\n";
     sp->AddFragmentShaderReplacement(kTagUniforms, true, shaderSnippet("trephine_uniforms_dec.glsl"), false);
-    std::string functions = shaderSnippet("trephine_functions_dec.glsl");
+    std::string functions = (styles ? std::string("#define TREPHINE_STYLES 1\n") : std::string()) + shaderSnippet("trephine_functions_dec.glsl");
     replaceAll(functions, "TREPHINE_NISO", std::to_string(std::max(1, nIso)));
     sp->AddFragmentShaderReplacement(kTagFunctions, true, functions + keep + kTagFunctions, false);
     sp->AddFragmentShaderReplacement(kTagJitter, true, shaderSnippet("trephine_jitter_init.glsl") + keep + kTagJitter,
