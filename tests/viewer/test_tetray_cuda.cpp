@@ -109,8 +109,9 @@ TEST(TetRayCuda, LitSphereStylesAgreeWithTheCpuBackend) {
     // effect there: the styled frame is far from the unstyled one.
     auto gpu = makeCudaRenderer();
     if (!gpu) GTEST_SKIP() << "needs an NVIDIA GPU and this machine has none (CI machines have none): it compares the CUDA "
-                               "backend's styled frame with the CPU backend's, whose styled renders the stylefx tests check here; "
-                               "it runs with `ctest -L gpu` on the GPU machine (passed on an H100, 2026-12-22)";
+                               "backend's styled frames (volume rendering and isosurface) with the CPU backend's, whose styled "
+                               "renders TetRayStyles and the stylefx tests check here; it runs with `ctest -L gpu` on the GPU "
+                               "machine (passed on an H100, 2026-12-22: bench/results/gpu_2026-12-22b)";
     auto cpu = makeCpuRenderer();
     const study::Phantom ph = study::makePhantom(kN);
     const TetMesh mesh = study::makeCubeMesh(8, kN, glm::vec3(0.0f), glm::vec3(float(kN - 1)));
