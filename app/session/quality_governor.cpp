@@ -128,6 +128,7 @@ void QualityGovernor::setTables(std::vector<TradeTable> tables) {
     m_current.clear();
     m_currentComponents.clear();
     m_overrun.clear();
+    m_firstOverrun.clear();
     m_lastObserved.clear();
 }
 
@@ -303,8 +304,19 @@ GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands
 void QualityGovernor::observeFrame(const GovernorChoice& ran, double measuredMs) {
     if (!(measuredMs > 0) || !std::isfinite(measuredMs) || !(ran.predictedMs > 0)) return;
     // An overrun counts from a setting's second frame on: its first may hold one-off work (a
-    // shader rebuilt for the new knobs, a texture resized).
-    if (measuredMs > ran.budgetMs && ran.point == m_lastObserved) m_overrun[ran.point] = m_frame;
+    // shader rebuilt for the new knobs, a texture resized). A first frame that overran again
+    // within the memory counts too: one-off work is not done twice, and a choice alternating
+    // between a cheap setting and a dear one (the feedback's scale pulled up by the dear one's
+    // frame, down by the cheap one's) has no second frames at all.
+    if (measuredMs > ran.budgetMs) {
+        if (ran.point == m_lastObserved) {
+            m_overrun[ran.point] = m_frame;
+        } else {
+            const auto f = m_firstOverrun.find(ran.point);
+            if (f != m_firstOverrun.end() && m_frame - f->second < kOverrunMemory) m_overrun[ran.point] = m_frame;
+            m_firstOverrun[ran.point] = m_frame;
+        }
+    }
     m_lastObserved = ran.point;
     const double raw = ran.predictedMs / m_scale; // the tables' prediction before the feedback
     double ratio = measuredMs / raw;

@@ -147,7 +147,9 @@ class QualityGovernor {
     void setFeedbackGain(double g) { m_gain = g; } ///< 0 … 1, default 0.5 per frame
     /// A step up waits while the better setting would use more than (1 − h) of the budget
     /// (default 0.02), or while it overran the budget within the last kOverrunMemory frames (on
-    /// its second frame or later: a first frame may hold a shader rebuild).
+    /// its second frame or later: a first frame may hold a shader rebuild; but a setting whose
+    /// first frame overran twice within the memory is held back too, else a choice alternating
+    /// between two settings would never show its overrun on a second frame).
     void setHysteresis(double h) { m_hysteresis = h; }
     static constexpr long kOverrunMemory = 30;
     /// True while a step up to `point` waits because it overran the budget lately.
@@ -170,6 +172,7 @@ class QualityGovernor {
     int m_stillFrames = 0;
     std::vector<int> m_current; // the last choice's points (for hysteresis)
     std::map<std::vector<int>, long> m_overrun; // choices that overran the budget → the frame they did
+    std::map<std::vector<int>, long> m_firstOverrun; // first frames (after another choice) that overran → when
     std::vector<int> m_lastObserved;            // the previous observed frame's choice
     long m_frame = 0;
     std::vector<std::string> m_currentComponents;

@@ -309,6 +309,38 @@ TEST(QualityGovernor, ASettingThatOverranWaitsBeforeItIsTriedAgainSoTheChoiceDoe
     EXPECT_EQ(framesOnB, int(QualityGovernor::kOverrunMemory)); // held for the memory (from the overrun), then tried again
 }
 
+// The pattern the real renderer showed under load (CI, QualityRender): the table underestimates
+// the dear setting and overestimates the cheap one, so the one feedback scale rises after each
+// dear frame and falls after each cheap one, and the choice alternates. No dear frame is ever a
+// second frame, so the overrun memory must count a first frame that overran twice.
+TEST(QualityGovernor, ASettingWhoseFirstFramesOverranTwiceIsHeldBackThoughTheChoiceAlternates) {
+    QualityGovernor g;
+    g.setInterpolation(0);
+    g.setTables({knownFront()});
+    g.setHysteresis(0);
+    g.setFeedbackGain(1);
+    g.setBudgetMs(42);
+    const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 1}};
+    GovernorChoice c = g.next(frame);
+    ASSERT_EQ(label(g, c), "c");
+    g.observeFrame(c, 60); // c's first frame overran: maybe one-off work, tried again
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "b");
+    g.observeFrame(c, 12); // b cheaper than its table says: the scale falls below 1
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "c");
+    EXPECT_FALSE(g.heldBack(c.point));
+    g.observeFrame(c, 60); // overran again on a first frame: held back now
+    EXPECT_TRUE(g.heldBack(c.point));
+    int framesOnB = 0;
+    for (int f = 0; f < 20; ++f) {
+        c = g.next(frame);
+        if (label(g, c) == "b") ++framesOnB;
+        g.observeFrame(c, label(g, c) == "b" ? 12 : 60);
+    }
+    EXPECT_EQ(framesOnB, 20) << "the choice went back to the setting that overran";
+}
+
 // Between measured sample distances: a budget between two measured costs buys a setting between
 // them (cost ~ a + b/step, error linear in log step), never worse than the measured one below it,
 // and the interpolated settings' cost and error lie between their neighbours'.
