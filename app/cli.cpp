@@ -377,6 +377,7 @@ void chooseRenderQuality(const PatientCase& c, double budgetMs, viewer::RenderOp
         else if (k == "jitter") ro.jitter = v;
         else if (k == "refine") ro.refine = v != 0;
         else if (k == "substep_vox") ro.subStepVoxels = v;
+        else if (k == "whole_ray") ro.wholeRay = v != 0;
         else if (k == "image_sample") ro.imageSampleDistance = v;
     }
 }

@@ -33,7 +33,8 @@ inline constexpr const char* kSkullIso = "skull.iso";
 const char* skullComponent(viewer::VolumeMode mode);
 
 /// Sets the knobs a trade point names on the scene's mapper: sample_mm (sample distance),
-/// jitter (steps), refine (0/1), substep_vox (≤ 0: sub-stepping off), image_sample (VTK's image
+/// jitter (steps), refine (0/1), substep_vox (≤ 0: sub-stepping off), whole_ray (0/1: the exact
+/// isosurface's whole-ray brick traversal), image_sample (VTK's image
 /// sample distance: the volume drawn at 1/v of the pixels, 1 … 8). Unknown knobs: Error.
 void applyKnobs(viewer::VolumeScene& scene, const std::map<std::string, double>& knobs);
 

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
         else if (a == "--no-analytic") o.analytic = false;
         else if (a == "--frames") o.frames = std::atoi(next().c_str());
         else if (a == "--reference") o.referenceStep = std::atof(next().c_str());
+        else if (a == "--iso-reference") o.isoReferenceStep = std::atof(next().c_str());
         else if (a == "--csv") o.csv = next();
         else if (a == "--svg") o.svg = next();
         else if (a == "--images") o.images = next();
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
             for (std::string t; std::getline(s, t, ',');) o.steps.push_back(std::atof(t.c_str()));
         } else {
             std::cerr << "usage: bench_rigid [--quick] [--size N] [--case DIR] [--no-analytic] [--frames N] "
-                         "[--steps a,b,...] [--reference MM] [--csv FILE] [--svg FILE] [--images DIR] [--staircase-only]\n";
+                         "[--steps a,b,...] [--reference MM] [--iso-reference MM] [--csv FILE] [--svg FILE] [--images DIR] [--staircase-only]\n";
             return 2;
         }
     }

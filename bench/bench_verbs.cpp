@@ -130,6 +130,9 @@ void addBenchVerbs(CLI::App& app, int& rc) {
     benchRigid->add_flag("--no-analytic", rg->noAnalytic, "Only the CT (no sphere, no Menger sponge)");
     benchRigid->add_option("--size", rg->o.size, "Viewport edge in pixels (default 1000)");
     benchRigid->add_option("--frames", rg->o.frames, "Timed frames per configuration (median)");
+    benchRigid->add_option("--reference", rg->o.referenceStep, "Stock VTK's and FVR's reference step, mm (default 0.05)");
+    benchRigid->add_option("--iso-reference", rg->o.isoReferenceStep,
+                           "Our converged isosurface's reference step, mm (default 0.2: llvmpipe ends finer per-step rays early)");
     benchRigid->add_option("--svg", rg->o.svg, "Write a plot of PSNR vs sample distance");
     benchRigid->add_option("--csv", rg->o.csv, "Write the rows as CSV");
     benchRigid->add_option("--images", rg->o.images, "Write the 2 mm isosurfaces and the drill's shadow as PNGs here");

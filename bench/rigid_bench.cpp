@@ -51,7 +51,8 @@ struct Measure {
 
 struct Row {
     double step = 0;
-    Measure stock, plain, sub, ours, fvr, fvrJitter; ///< plain: refined without sub-steps; sub: half-voxel sub-steps; ours: exact crossings
+    Measure stock, plain, sub, exactStep, ours, fvr, fvrJitter; ///< plain: refined without sub-steps; sub: half-voxel sub-steps;
+                                                             ///< exactStep: exact crossings in the flagged steps; ours: exact, whole ray through the bricks
 };
 
 std::array<double, 3> centreOf(vtkImageData* im) {
@@ -83,7 +84,7 @@ Measure measure(Scene& s, const Frame& ref, int frames, Frame* keep = nullptr, c
     return m;
 }
 
-void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps = true, bool exact = true) {
+void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps = true, bool exact = true, bool wholeRay = true) {
     s.setIsosurfaces(d.iso, boneColours(d.iso.size()));
     s.useStockMapper(stock);
     s.setSampleDistance(step);
@@ -93,6 +94,7 @@ void setIso(Scene& s, const Dataset& d, bool stock, double step, bool subSteps =
     s.mapper()->SetSubStepping(subSteps);
     s.mapper()->SetSubStepVoxels(0.5);
     s.mapper()->SetExactCrossings(exact);
+    s.mapper()->SetBrickTraversal(wholeRay);
 }
 
 void setFvr(Scene& s, const Dataset& d, bool stock, double step, double jitter) {
@@ -127,15 +129,15 @@ void writeSvg(const std::string& path, const std::vector<std::pair<std::string, 
     s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
       << "' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n";
     s << "<text x='10' y='18' font-size='14'>Rigid rendering: PSNR vs sample distance (" << device << ")</text>\n";
-    const char* colours[6] = {"#c0392b", "#e59866", "#85c1e9", "#2471a3", "#7d3c98", "#229954"};
-    const char* labels[6] = {"stock VTK isosurface", "refined, no sub-steps", "refined + half-voxel sub-steps",
-                             "refined, exact crossings (ours)", "FVR", "FVR + jitter"};
+    const char* colours[7] = {"#c0392b", "#e59866", "#85c1e9", "#5dade2", "#2471a3", "#7d3c98", "#229954"};
+    const char* labels[7] = {"stock VTK isosurface", "refined, no sub-steps", "refined + half-voxel sub-steps",
+                             "exact crossings per step", "exact, whole ray (ours)", "FVR", "FVR + jitter"};
     for (std::size_t p = 0; p < all.size(); ++p) {
         const int x0 = 10 + int(p) * panelW + left, y0 = top;
         const auto& rows = all[p].second;
         double lo = 1e9, hi = -1e9;
         for (const Row& r : rows)
-            for (const Measure* m : {&r.stock, &r.plain, &r.sub, &r.ours, &r.fvr, &r.fvrJitter})
+            for (const Measure* m : {&r.stock, &r.plain, &r.sub, &r.exactStep, &r.ours, &r.fvr, &r.fvrJitter})
                 if (std::isfinite(m->db)) lo = std::min(lo, m->db), hi = std::max(hi, m->db);
         lo = std::floor(lo / 5) * 5, hi = std::ceil(hi / 5) * 5 + 1e-9;
         const double smin = rows.front().step, smax = rows.back().step;
@@ -148,10 +150,10 @@ void writeSvg(const std::string& path, const std::vector<std::pair<std::string, 
         for (const Row& r : rows)
             s << "<text x='" << X(r.step) - 10 << "' y='" << y0 + plotH + 16 << "'>" << r.step << "</text>\n";
         s << "<text x='" << x0 + plotW / 2 - 60 << "' y='" << y0 + plotH + 32 << "'>sample distance (mm)</text>\n";
-        for (int k = 0; k < 6; ++k) {
+        for (int k = 0; k < 7; ++k) {
             s << "<polyline fill='none' stroke-width='2' stroke='" << colours[k] << "' points='";
             for (const Row& r : rows) {
-                const Measure& m = k == 0 ? r.stock : k == 1 ? r.plain : k == 2 ? r.sub : k == 3 ? r.ours : k == 4 ? r.fvr : r.fvrJitter;
+                const Measure& m = k == 0 ? r.stock : k == 1 ? r.plain : k == 2 ? r.sub : k == 3 ? r.exactStep : k == 4 ? r.ours : k == 5 ? r.fvr : r.fvrJitter;
                 s << X(r.step) << "," << Y(m.db) << " ";
             }
             s << "'/>\n";
@@ -182,7 +184,8 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
     std::string device = "VTK GPU ray caster";
     std::ostringstream csv;
     csv << "dataset,step_mm,stock_db,stock_db_vs_stock_ref,stock_ms,refined_db,refined_db_vs_stock_ref,refined_ms,"
-           "refined_sub_db,refined_sub_db_vs_stock_ref,refined_sub_ms,exact_db,exact_db_vs_stock_ref,exact_ms,fvr_db,fvr_ms,"
+           "refined_sub_db,refined_sub_db_vs_stock_ref,refined_sub_ms,exact_step_db,exact_step_db_vs_stock_ref,exact_step_ms,"
+           "whole_ray_db,whole_ray_db_vs_stock_ref,whole_ray_ms,fvr_db,fvr_ms,"
            "fvr_jitter_db,fvr_jitter_ms\n";
     std::vector<std::pair<std::string, std::vector<Row>>> all;
     std::vector<std::string> summaries;
@@ -201,10 +204,10 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
                 if (p != std::string::npos) device = caps.substr(p + 24, caps.find('\n', p) - p - 24);
             }
             out << "Rigid rendering study, " << opt.size << "x" << opt.size << ", renderer: " << device << "\n"
-                << "PSNR (dB) against references rendered at a " << opt.referenceStep
-                << " mm step: isosurfaces against the converged surface (dB: our refined march at that step, no exact"
-                << " crossings: converged on the trilinear isosurface, shaded on it) and against VTK's stock isosurface"
-                << " (dB*); FVR"
+                << "PSNR (dB): isosurfaces against the converged surface (dB: our refined march at a " << opt.isoReferenceStep
+                << " mm step with half-voxel sub-steps, no exact crossings: converged on the trilinear isosurface, shaded on it;"
+                << " not finer on llvmpipe, whose 65,535-iteration loop budget per fragment ends its longest rays early)"
+                << " and against VTK's stock isosurface at " << opt.referenceStep << " mm (dB*); FVR at " << opt.referenceStep << " mm"
                 << " against stock FVR without jitter. ms/frame: median of " << opt.frames << ".\n";
         }
         // Isosurface references at the reference step: converged (our refined surface with
@@ -212,20 +215,25 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
         // The reference: a plain refined march at the reference step (no exact crossings: it does not
         // grade them against themselves). A 0.05-voxel sub-step march was tried as the reference and
         // capped every method at 34.6 dB on the CT, even at 0.25 mm: it is the odd one out there.
-        setIso(s, d, false, opt.referenceStep, true, false);
+        setIso(s, d, false, opt.isoReferenceStep, true, false);
         const Frame refIso = s.render(1);
         setIso(s, d, true, opt.referenceStep);
         const Frame refStock = s.render(1);
         const double agreement = viewer::rigid::psnr(refStock, refIso);
+        if (!opt.images.empty()) {
+            const std::string base = opt.images + "/" + std::string(1, char('a' + all.size()));
+            viewer::rigid::writePng(refIso, base + "_reference_iso.png");
+            viewer::rigid::writePng(refStock, base + "_reference_stock_iso.png");
+        }
         setFvr(s, d, true, opt.referenceStep, 0.0);
         const Frame refFvr = s.render(1);
         out << "\n== " << d.name << " (" << d.image->GetDimensions()[0] << "x" << d.image->GetDimensions()[1] << "x"
             << d.image->GetDimensions()[2] << " voxels; references " << refIso.ms << " / " << refStock.ms << " / "
             << refFvr.ms << " ms; the two isosurface references agree to " << agreement << " dB) ==\n";
         char line[512];
-        std::snprintf(line, sizeof line, "%7s | %-22s | %-22s | %-22s | %-22s | %-14s | %-14s\n", "step mm",
-                      "stock iso dB/dB* ms", "refined dB/dB* ms", "refined+sub dB/dB* ms", "exact dB/dB* ms", "FVR dB ms",
-                      "FVR+jit dB ms");
+        std::snprintf(line, sizeof line, "%7s | %-22s | %-22s | %-22s | %-22s | %-22s | %-14s | %-14s\n", "step mm",
+                      "stock iso dB/dB* ms", "refined dB/dB* ms", "refined+sub dB/dB* ms", "exact/step dB/dB* ms",
+                      "whole ray dB/dB* ms", "FVR dB ms", "FVR+jit dB ms");
         out << line;
         std::vector<Row> rows;
         std::vector<double> steps = opt.steps;
@@ -240,6 +248,8 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             r.plain = measure(s, refIso, opt.frames, nullptr, &refStock);
             setIso(s, d, false, step, true, false);
             r.sub = measure(s, refIso, opt.frames, nullptr, &refStock);
+            setIso(s, d, false, step, true, true, false);
+            r.exactStep = measure(s, refIso, opt.frames, nullptr, &refStock);
             setIso(s, d, false, step);
             r.ours = measure(s, refIso, opt.frames, &keepOurs, &refStock);
             setFvr(s, d, false, step, 0.0);
@@ -247,12 +257,13 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             setFvr(s, d, false, step, 1.0);
             r.fvrJitter = measure(s, refFvr, opt.frames);
             std::snprintf(line, sizeof line,
-                          "%7.2f | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f %7.0f  | %5.1f %7.0f\n",
+                          "%7.2f | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f/%5.1f %7.0f    | %5.1f %7.0f  | %5.1f %7.0f\n",
                           step, r.stock.db, r.stock.db2, r.stock.ms, r.plain.db, r.plain.db2, r.plain.ms, r.sub.db, r.sub.db2,
-                          r.sub.ms, r.ours.db, r.ours.db2, r.ours.ms, r.fvr.db, r.fvr.ms, r.fvrJitter.db, r.fvrJitter.ms);
+                          r.sub.ms, r.exactStep.db, r.exactStep.db2, r.exactStep.ms, r.ours.db, r.ours.db2, r.ours.ms, r.fvr.db, r.fvr.ms,
+                          r.fvrJitter.db, r.fvrJitter.ms);
             out << line << std::flush;
             csv << '"' << d.name << "\"," << step;
-            for (const Measure* m : {&r.stock, &r.plain, &r.sub, &r.ours}) csv << ',' << m->db << ',' << m->db2 << ',' << m->ms;
+            for (const Measure* m : {&r.stock, &r.plain, &r.sub, &r.exactStep, &r.ours}) csv << ',' << m->db << ',' << m->db2 << ',' << m->ms;
             csv << ',' << r.fvr.db << ',' << r.fvr.ms << ',' << r.fvrJitter.db << ',' << r.fvrJitter.ms << "\n";
             if (!opt.images.empty() && std::abs(step - 2.0) < 1e-9) {
                 const std::string base = opt.images + "/" + std::string(1, char('a' + all.size()));
@@ -317,6 +328,26 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
                               finest / at2->ours.ms, d.name.c_str(), at2->ours.db, curve.back().first, finest, vsStock);
             summaries.push_back(line);
             out << line << "\n";
+        }
+        // The whole ray's profile: the same frame with an isovalue above the data (every brick
+        // passed in one step: the brick walk and VTK's frame alone), as drawn, and stock VTK's
+        // march at 2 mm for scale.
+        {
+            double range[2];
+            d.image->GetScalarRange(range);
+            Dataset empty = d;
+            empty.iso = {range[1] + 1};
+            setIso(s, empty, false, 2.0);
+            const double skipped = s.render(opt.frames).ms;
+            setIso(s, d, false, 2.0);
+            const double drawn = s.render(opt.frames).ms;
+            setIso(s, empty, true, 2.0);
+            const double stockEmpty = s.render(opt.frames).ms;
+            std::snprintf(line, sizeof line,
+                          "whole-ray profile (ms/frame): bricks only (isovalue above the data) %.0f, as drawn %.0f (cells and shading %.0f); "
+                          "stock VTK's 2 mm march through the same empty volume %.0f\n",
+                          skipped, drawn, drawn - skipped, stockEmpty);
+            out << line;
         }
         // Shadows from the drill: cost at 2 mm, refined isosurface and FVR.
         {
@@ -407,7 +438,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             aim(s, d);
             s.renderer()->GetActiveCamera()->Zoom(1.8); // the calvarium fills the view
             s.renderer()->ResetCameraClippingRange();
-            setIso(s, d, false, opt.referenceStep, true, false);
+            setIso(s, d, false, opt.isoReferenceStep, true, false);
             const Frame ref = s.render(1);
             setIso(s, d, false, 1.0);
             const Frame f1 = s.render(opt.frames);

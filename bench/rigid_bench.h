@@ -18,7 +18,12 @@ struct RigidStudyOptions {
     int size = 1000;                                    ///< viewport edge (pixels)
     std::string caseDir;                                ///< the default case (its CT); empty: analytic only
     std::vector<double> steps = {0.25, 0.5, 1, 2, 4};   ///< mm
-    double referenceStep = 0.05;                        ///< mm
+    double referenceStep = 0.05;                        ///< mm: stock VTK's isosurface and FVR references
+    /// mm: our converged isosurface reference (a plain refined march with half-voxel sub-steps).
+    /// Not finer by default: on Mesa llvmpipe a fragment's loops share one budget of 65,535
+    /// iterations, and our per-step march (more loops a step than stock VTK's) ends rays early
+    /// below about 0.1 mm on the default CT's longest rays (the top of the skull cut off at 0.05 mm).
+    double isoReferenceStep = 0.2;
     int frames = 3;                                     ///< timed frames per configuration (median)
     bool analytic = true;                               ///< also the sphere and the Menger sponge
     bool staircaseOnly = false;                         ///< only the slice-staircase section (needs caseDir)

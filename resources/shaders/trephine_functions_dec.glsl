@@ -236,14 +236,17 @@ float trephine_cubicAt(vec4 c, float s) { return ((c.w * s + c.z) * s + c.y) * s
 
 // The cubic of the trilinear field of the cell whose corner 0 is `cell`, along p(u) = p0 + u d
 // (index space, p0 relative to `cell`). The caller takes p0 where the ray enters the cell and d
-// to where it leaves (u in [0, 1]), so the coefficients stay of the order of the values.
-vec4 trephine_cellCubic(ivec3 cell, vec3 p0, vec3 d)
+// to where it leaves (u in [0, 1]), so the coefficients stay of the order of the values. `range`:
+// the corners' smallest and largest value (the trilinear field lies between them).
+vec4 trephine_cellCubic(ivec3 cell, vec3 p0, vec3 d, out vec2 range)
 {
   vec4 r = vec4(0.0);
+  range = vec2(1e30, -1e30);
   for (int c = 0; c < 8; ++c)
   {
     ivec3 o = ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
     float v = trephine_voxel(cell + o);
+    range = vec2(min(range.x, v), max(range.y, v));
     // Per axis the weight is (bit ? x : 1 - x), linear in s: a + b s.
     vec3 a = mix(vec3(1.0) - p0, p0, vec3(o));
     vec3 b = mix(-d, d, vec3(o));
@@ -321,6 +324,61 @@ bool trephine_cubicRoot(vec4 c, float side, float s0, float s1, out float sHit)
   return false;
 }
 
+// Exact crossings along the segment a0 -> b0 (texture coordinates): walk the cells it crosses
+// (3D DDA in voxel index space) and solve each cell's cubic for the first crossing of either
+// isovalue around the current interval; a cell whose corners all lie inside the interval cannot
+// hold one (the trilinear field lies between its corners' values) and is passed at once.
+void trephine_exactWalk(vec3 a0, vec3 b0, inout int initialIndex, float normValues[TREPHINE_NISO + 2])
+{
+  vec3 A = a0 * trephine_volumeDims - 0.5;
+  vec3 D = b0 * trephine_volumeDims - 0.5 - A;
+  ivec3 hiCell = ivec3(trephine_volumeDims) - 2;
+  ivec3 cell = clamp(ivec3(floor(A)), ivec3(0), hiCell);
+  ivec3 stepDir = ivec3(sign(D));
+  vec3 tNext, tDelta;
+  for (int k = 0; k < 3; ++k)
+  {
+    if (D[k] > 1e-12) { tNext[k] = (float(cell[k] + 1) - A[k]) / D[k]; tDelta[k] = 1.0 / D[k]; }
+    else if (D[k] < -1e-12) { tNext[k] = (float(cell[k]) - A[k]) / D[k]; tDelta[k] = -1.0 / D[k]; }
+    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
+  }
+  float s = 0.0;
+  for (int guard = 0; guard < 96; ++guard)
+  {
+    float sExit = max(s, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+    // The cubic over this cell's stretch of the step only (u in [0, 1]: s to sExit).
+    float len = max(sExit - s, 1e-12);
+    vec2 corners;
+    vec4 cub = trephine_cellCubic(cell, A + s * D - vec3(cell), len * D, corners);
+    float sCell = s;
+    int i0 = clamp(initialIndex, 0, TREPHINE_NISO);
+    bool inside = corners.x > normValues[i0] && corners.y < normValues[i0 + 1];
+    for (int k = 0; k < TREPHINE_NISO && !inside; ++k)
+    {
+      int idx = clamp(initialIndex, 0, TREPHINE_NISO);
+      float up = normValues[idx + 1], lo = normValues[idx];
+      float sUp, sLo;
+      float u0 = (s - sCell) / len;
+      bool hu = trephine_cubicRoot(cub - vec4(up, 0.0, 0.0, 0.0), -1.0, u0, 1.0, sUp);
+      bool hl = trephine_cubicRoot(cub - vec4(lo, 0.0, 0.0, 0.0), 1.0, u0, 1.0, sLo);
+      if (!hu && !hl) break;
+      float iso;
+      int next;
+      if (hu && (!hl || sUp <= sLo)) { s = sCell + sUp * len; iso = up; next = idx + 1; }
+      else { s = sCell + sLo * len; iso = lo; next = idx - 1; }
+      trephine_compositeCrossing(mix(a0, b0, s), iso);
+      initialIndex = next;
+      if (g_fragColor.a > g_opacityThreshold) break;
+    }
+    if (g_fragColor.a > g_opacityThreshold || sExit >= 1.0) break;
+    s = sExit;
+    int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
+    cell[axis] += stepDir[axis];
+    if (cell[axis] < 0 || cell[axis] > hiCell[axis]) break;
+    tNext[axis] += tDelta[axis];
+  }
+}
+
 // One step of the refined isosurface: the segment from a0 (value va0) to b0 (value vb0), texture
 // coordinates. Crossings of the isovalues (normValues, the current interval `initialIndex`) are
 // found — exactly cell by cell, or in sub-steps, where the bricks say one may lie — refined and
@@ -338,52 +396,7 @@ void trephine_isoSegment(vec3 a0, float va0, vec3 b0, float vb0, inout int initi
           crossing = trephine_mayCross(b0, normValues[i0], normValues[i0 + 1]);
         if (crossing && trephine_exactCells == 1)
         {
-        // Exact: walk the cells this step crosses (3D DDA in voxel index space) and solve each
-        // cell's cubic for the first crossing of either isovalue around the current interval.
-        vec3 A = a0 * trephine_volumeDims - 0.5;
-        vec3 D = b0 * trephine_volumeDims - 0.5 - A;
-        ivec3 hiCell = ivec3(trephine_volumeDims) - 2;
-        ivec3 cell = clamp(ivec3(floor(A)), ivec3(0), hiCell);
-        ivec3 stepDir = ivec3(sign(D));
-        vec3 tNext, tDelta;
-        for (int k = 0; k < 3; ++k)
-        {
-          if (D[k] > 1e-12) { tNext[k] = (float(cell[k] + 1) - A[k]) / D[k]; tDelta[k] = 1.0 / D[k]; }
-          else if (D[k] < -1e-12) { tNext[k] = (float(cell[k]) - A[k]) / D[k]; tDelta[k] = -1.0 / D[k]; }
-          else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
-        }
-        float s = 0.0;
-        for (int guard = 0; guard < 96; ++guard)
-        {
-          float sExit = max(s, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
-          // The cubic over this cell's stretch of the step only (u in [0, 1]: s to sExit).
-          float len = max(sExit - s, 1e-12);
-          vec4 cub = trephine_cellCubic(cell, A + s * D - vec3(cell), len * D);
-          float sCell = s;
-          for (int k = 0; k < TREPHINE_NISO; ++k)
-          {
-            int idx = clamp(initialIndex, 0, TREPHINE_NISO);
-            float up = normValues[idx + 1], lo = normValues[idx];
-            float sUp, sLo;
-            float u0 = (s - sCell) / len;
-            bool hu = trephine_cubicRoot(cub - vec4(up, 0.0, 0.0, 0.0), -1.0, u0, 1.0, sUp);
-            bool hl = trephine_cubicRoot(cub - vec4(lo, 0.0, 0.0, 0.0), 1.0, u0, 1.0, sLo);
-            if (!hu && !hl) break;
-            float iso;
-            int next;
-            if (hu && (!hl || sUp <= sLo)) { s = sCell + sUp * len; iso = up; next = idx + 1; }
-            else { s = sCell + sLo * len; iso = lo; next = idx - 1; }
-            trephine_compositeCrossing(mix(a0, b0, s), iso);
-            initialIndex = next;
-            if (g_fragColor.a > g_opacityThreshold) break;
-          }
-          if (g_fragColor.a > g_opacityThreshold || sExit >= 1.0) break;
-          s = sExit;
-          int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
-          cell[axis] += stepDir[axis];
-          if (cell[axis] < 0 || cell[axis] > hiCell[axis]) break;
-          tNext[axis] += tDelta[axis];
-        }
+          trephine_exactWalk(a0, b0, initialIndex, normValues);
         }
         else if (crossing)
         {
@@ -413,4 +426,84 @@ void trephine_isoSegment(vec3 a0, float va0, vec3 b0, float vb0, inout int initi
         }
         }
       }
+}
+
+// The fine level of the whole-ray traversal: a 3D DDA over the bricks (4³ voxels) from p0 to p1
+// (texture coordinates); a brick whose value range (its cells' corners, not dilated) lies inside
+// the current isovalue interval holds no crossing and is passed in one step, the others are
+// walked cell by cell (trephine_exactWalk).
+void trephine_brickWalk(vec3 p0, vec3 p1, inout int initialIndex, float normValues[TREPHINE_NISO + 2])
+{
+  vec3 A = p0 * trephine_volumeDims - 0.5;
+  vec3 D = p1 * trephine_volumeDims - 0.5 - A;
+  const float B = 4.0; // voxels per brick edge (kBrickSize)
+  ivec3 nb = ivec3(trephine_brickDims);
+  ivec3 brick = clamp(ivec3(floor(A / B)), ivec3(0), nb - 1);
+  ivec3 stepDir = ivec3(sign(D));
+  vec3 tNext, tDelta;
+  for (int k = 0; k < 3; ++k)
+  {
+    if (D[k] > 1e-12) { tNext[k] = (B * float(brick[k] + 1) - A[k]) / D[k]; tDelta[k] = B / D[k]; }
+    else if (D[k] < -1e-12) { tNext[k] = (B * float(brick[k]) - A[k]) / D[k]; tDelta[k] = -B / D[k]; }
+    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
+  }
+  vec2 r = in_scalarsRange[0];
+  float u = 0.0;
+  for (int guard = 0; guard < 4096; ++guard)
+  {
+    float uExit = max(u, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+    vec2 mm = (texelFetch(trephine_rawBricks, brick, 0).rg - vec2(r.x)) / (r.y - r.x);
+    int i0 = clamp(initialIndex, 0, TREPHINE_NISO);
+    if (mm.y >= normValues[i0 + 1] || mm.x <= normValues[i0])
+    {
+      trephine_exactWalk(mix(p0, p1, u), mix(p0, p1, uExit), initialIndex, normValues);
+      if (g_fragColor.a > g_opacityThreshold) break;
+    }
+    if (uExit >= 1.0) break;
+    u = uExit;
+    int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
+    brick[axis] += stepDir[axis];
+    if (brick[axis] < 0 || brick[axis] >= nb[axis]) break;
+    tNext[axis] += tDelta[axis];
+  }
+}
+// The whole ray at once (exact crossings, `trephine_wholeRay`): a 3D DDA over the macro bricks
+// (4³ bricks, 16³ voxels) from p0 to p1 (texture coordinates); a macro brick whose range lies
+// inside the current isovalue interval is passed in one step, the others are walked brick by
+// brick (trephine_brickWalk) and cell by cell. Independent of the sample distance: what the
+// per-step march finds only where its steps land, this finds everywhere.
+void trephine_isoRay(vec3 p0, vec3 p1, inout int initialIndex, float normValues[TREPHINE_NISO + 2])
+{
+  vec3 A = p0 * trephine_volumeDims - 0.5;
+  vec3 D = p1 * trephine_volumeDims - 0.5 - A;
+  const float B = 16.0; // voxels per macro-brick edge (kBrickSize x MacroSize)
+  ivec3 nb = ivec3(trephine_macroDims);
+  ivec3 brick = clamp(ivec3(floor(A / B)), ivec3(0), nb - 1);
+  ivec3 stepDir = ivec3(sign(D));
+  vec3 tNext, tDelta;
+  for (int k = 0; k < 3; ++k)
+  {
+    if (D[k] > 1e-12) { tNext[k] = (B * float(brick[k] + 1) - A[k]) / D[k]; tDelta[k] = B / D[k]; }
+    else if (D[k] < -1e-12) { tNext[k] = (B * float(brick[k]) - A[k]) / D[k]; tDelta[k] = -B / D[k]; }
+    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
+  }
+  vec2 r = in_scalarsRange[0];
+  float u = 0.0;
+  for (int guard = 0; guard < 4096; ++guard)
+  {
+    float uExit = max(u, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+    vec2 mm = (texelFetch(trephine_macroBricks, brick, 0).rg - vec2(r.x)) / (r.y - r.x);
+    int i0 = clamp(initialIndex, 0, TREPHINE_NISO);
+    if (mm.y >= normValues[i0 + 1] || mm.x <= normValues[i0])
+    {
+      trephine_brickWalk(mix(p0, p1, u), mix(p0, p1, uExit), initialIndex, normValues);
+      if (g_fragColor.a > g_opacityThreshold) break;
+    }
+    if (uExit >= 1.0) break;
+    u = uExit;
+    int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
+    brick[axis] += stepDir[axis];
+    if (brick[axis] < 0 || brick[axis] >= nb[axis]) break;
+    tNext[axis] += tDelta[axis];
+  }
 }

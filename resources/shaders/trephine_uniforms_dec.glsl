@@ -17,6 +17,11 @@ uniform sampler3D trephine_bricks;       // per brick (dilated by one): min, max
 uniform vec3 trephine_brickScale;        // texture coordinate -> brick texture coordinate
 uniform vec3 trephine_brickOffset;
 uniform int trephine_exactCells;         // 1: flagged steps solved exactly cell by cell (no sub-steps)
+uniform int trephine_wholeRay;           // 1: exact crossings along the whole ray through the brick grid
+uniform sampler3D trephine_rawBricks;    // per brick (not dilated): min, max raw scalar over its cells' corners
+uniform vec3 trephine_brickDims;         // bricks per axis
+uniform sampler3D trephine_macroBricks;  // per macro brick (4³ bricks): min, max raw scalar of its bricks
+uniform vec3 trephine_macroDims;         // macro bricks per axis
 uniform vec3 trephine_volumeDims;        // voxels per axis of the (single-block) volume texture
 uniform int trephine_styles;             // 1: lit-sphere styles shade the samples (stylefx)
 uniform sampler3D trephine_styleMaps;    // the styles' sphere maps, one per layer (premultiplied RGBA, row 0 on top)

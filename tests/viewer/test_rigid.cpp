@@ -4,6 +4,7 @@
 // Runs on Mesa llvmpipe under Xvfb (scripts/test).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -170,13 +171,17 @@ TEST(RigidMapper, ExactCrossingsFindALensThinnerThanAFiftiethOfAVoxelAtAnyStep) 
     s.setInput(lensVolume(404));
     s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
     s.lookAt({10, -100, 45}, {32, 32, 32}, {0, 0, 1});
+    for (bool wholeRay : {false, true})
     for (double step : {0.7, 2.3, 5.0}) {
         s.setSampleDistance(step);
+        s.mapper()->SetBrickTraversal(wholeRay);
         s.mapper()->ExactCrossingsOn();
         const Frame exact = s.render();
+        EXPECT_EQ(s.mapper()->GetLastRenderWholeRay(), wholeRay);
         s.mapper()->ExactCrossingsOff();
         const Frame sub = s.render();
-        if (step == 2.3) {
+        EXPECT_FALSE(s.mapper()->GetLastRenderWholeRay()) << "the whole-ray traversal is a form of exact crossings";
+        if (step == 2.3 && !wholeRay) {
             keep(exact, "rigid_lens_exact");
             keep(sub, "rigid_lens_substeps");
         }
@@ -188,8 +193,8 @@ TEST(RigidMapper, ExactCrossingsFindALensThinnerThanAFiftiethOfAVoxelAtAnyStep) 
                 if (z >= 1.0f) continue;
                 worst = std::max(worst, std::abs(unproject(s.renderer(), x + 0.5, y + 0.5, z)[1] - 32.0));
             }
-        std::printf("lens 0.039 voxel thick, step %.1f voxels: coverage exact %.4f, sub-steps %.4f; exact depth off the plane by <= %.4f voxel\n",
-                    step, centreCoverage(exact), centreCoverage(sub), worst);
+        std::printf("lens 0.039 voxel thick, step %.1f voxels: coverage exact (%s) %.4f, sub-steps %.4f; exact depth off the plane by <= %.4f voxel\n",
+                    step, wholeRay ? "whole ray" : "per step", centreCoverage(exact), centreCoverage(sub), worst);
         EXPECT_GT(centreCoverage(exact), 0.999) << "step " << step;
         EXPECT_LT(worst, 0.05) << "step " << step;
         EXPECT_LT(centreCoverage(sub), 0.5) << "half-voxel sub-steps should miss most of so thin a lens (step " << step << ")";
@@ -202,15 +207,106 @@ TEST(RigidMapper, ExactCrossingsFindNothingOnAFieldThatOnlyTouchesTheIsovalue) {
     s.setInput(lensVolume(400));
     s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
     s.lookAt({10, -100, 45}, {32, 32, 32}, {0, 0, 1});
-    for (double step : {0.7, 2.3}) {
-        s.setSampleDistance(step);
-        const Frame f = s.render();
-        EXPECT_LT(centreCoverage(f), 0.001) << "step " << step;
+    for (bool wholeRay : {false, true}) {
+        s.setInput(lensVolume(400));
+        s.mapper()->SetBrickTraversal(wholeRay);
+        for (double step : {0.7, 2.3}) {
+            s.setSampleDistance(step);
+            const Frame f = s.render();
+            EXPECT_EQ(s.mapper()->GetLastRenderWholeRay(), wholeRay);
+            EXPECT_LT(centreCoverage(f), 0.001) << "step " << step << (wholeRay ? ", whole ray" : ", per step");
+        }
+        // A peak one unit above is crossed (the test can fail the other way).
+        s.setInput(lensVolume(401));
+        const Frame g = s.render();
+        EXPECT_GT(centreCoverage(g), 0.999) << (wholeRay ? "whole ray" : "per step");
     }
-    // A peak one unit above is crossed (the test can fail the other way).
-    s.setInput(lensVolume(401));
-    const Frame g = s.render();
-    EXPECT_GT(centreCoverage(g), 0.999);
+}
+
+// The whole-ray brick traversal against the per-step exact march: the same crossings, found
+// without a sample distance. On a rippled sphere and a Menger sponge (edges, holes, thin walls
+// seen at grazing angles) the picture does not change with the step (bit for bit), and it is the
+// per-step exact march at a fine step (whose steps can then skip nothing the bricks flag).
+TEST(RigidMapper, TheWholeRayTraversalIsTheExactMarchWithoutItsSampleDistance) {
+    struct Case {
+        const char* name;
+        vtkSmartPointer<vtkImageData> volume;
+        double iso;
+        std::array<double, 3> direction; // from the volume's centre to the eye
+    };
+    const std::vector<Case> cases = {
+        {"rippled sphere", sphereVolume(64, 26, {32, 32, 32}, 0.6), 400, {-0.12, -1.0, 0.13}},
+        {"Menger sponge", mengerVolume(3, 2), 0, {0.8, -1.0, 0.7}},
+    };
+    for (const Case& c : cases) {
+        Scene s(200, 200);
+        s.setInput(c.volume);
+        s.setIsosurfaces({c.iso}, {{0.9, 0.85, 0.75}});
+        double centre[3], b[6];
+        c.volume->GetCenter(centre);
+        c.volume->GetBounds(b);
+        const double dist = 2.2 * std::max({b[1] - b[0], b[3] - b[2], b[5] - b[4]});
+        const double n = std::sqrt(c.direction[0] * c.direction[0] + c.direction[1] * c.direction[1] + c.direction[2] * c.direction[2]);
+        s.lookAt({centre[0] + dist * c.direction[0] / n, centre[1] + dist * c.direction[1] / n, centre[2] + dist * c.direction[2] / n},
+                 {centre[0], centre[1], centre[2]}, {0, 0, 1});
+        s.mapper()->BrickTraversalOn();
+        s.setSampleDistance(4.0);
+        const Frame coarse = s.render();
+        ASSERT_TRUE(s.mapper()->GetLastRenderWholeRay()) << c.name;
+        s.setSampleDistance(0.5);
+        const Frame fine = s.render();
+        // Not bit for bit: the ray's entry is VTK's first sample less its step (rounding).
+        int changed = 0;
+        double worstStep = 0;
+        for (std::size_t i = 0; i < coarse.depth.size(); ++i) {
+            const double d = std::abs(double(coarse.depth[i]) - double(fine.depth[i]));
+            worstStep = std::max(worstStep, d);
+            changed += d > 0 || coarse.rgb[3 * i] != fine.rgb[3 * i] || coarse.rgb[3 * i + 1] != fine.rgb[3 * i + 1] ||
+                       coarse.rgb[3 * i + 2] != fine.rgb[3 * i + 2];
+        }
+        std::printf("%s: whole ray at a 4 vs 0.5 voxel sample distance: %.1f dB, %d of %zu pixels differ, window depth by <= %.2g\n",
+                    c.name, psnr(coarse, fine), changed, coarse.depth.size(), worstStep);
+        EXPECT_GE(psnr(coarse, fine), 80.0) << c.name;
+        EXPECT_LT(worstStep, 1e-5) << c.name;
+        s.mapper()->BrickTraversalOff();
+        s.setSampleDistance(0.25);
+        const Frame march = s.render();
+        ASSERT_FALSE(s.mapper()->GetLastRenderWholeRay());
+        int both = 0, onlyOne = 0, apart = 0;
+        double worstDepth = 0, worseOff = 0;
+        for (std::size_t i = 0; i < march.depth.size(); ++i) {
+            const bool a = coarse.depth[i] < 1.0f, b = march.depth[i] < 1.0f;
+            if (a && b) {
+                ++both;
+                if (coarse.depth[i] == march.depth[i]) continue;
+                const double x = double(i % std::size_t(march.width)) + 0.5, y = double(i / std::size_t(march.width)) + 0.5;
+                const auto p = unproject(s.renderer(), x, y, coarse.depth[i]), q = unproject(s.renderer(), x, y, march.depth[i]);
+                const double d = std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+                worstDepth = std::max(worstDepth, d);
+                if (d > 0.02) {
+                    // Grazing rays at the silhouette: the hit's place along the ray is ill-conditioned
+                    // there. On the sphere, which one lies on the surface?
+                    ++apart;
+                    if (c.iso != 0)
+                        worseOff = std::max(worseOff, std::abs(std::hypot(p[0] - 32, p[1] - 32, p[2] - 32) - 26) -
+                                                          std::abs(std::hypot(q[0] - 32, q[1] - 32, q[2] - 32) - 26));
+                }
+            } else if (a != b) {
+                ++onlyOne;
+            }
+        }
+        const double db = psnr(coarse, march);
+        std::printf("%s: whole ray vs per-step exact at 0.25 voxel: %.1f dB, %d pixels hit by both (within %.2g voxel; %d more than 0.02 apart, "
+                    "the whole ray's hit further off the surface by <= %.4f voxel there), %d by one only\n",
+                    c.name, db, both, worstDepth, apart, worseOff, onlyOne);
+        keep(coarse, (std::string("rigid_whole_ray_") + (c.iso == 0 ? "menger" : "sphere")).c_str());
+        EXPECT_GT(both, 5000) << c.name;
+        EXPECT_GE(db, 45.0) << c.name;
+        EXPECT_LE(onlyOne, both / 1000) << c.name;
+        EXPECT_LE(apart, both / 100) << c.name << ": hits more than 0.02 voxel apart";
+        // (The trilinear isosurface itself lies up to 0.15 voxel off the analytic sphere.)
+        EXPECT_LT(worseOff, 0.02) << c.name << ": where they part, the whole ray's hit is as near the surface";
+    }
 }
 
 TEST(RigidMapper, WoodgrainIsLowForTheRefinedSurfaceAndHighForStockVtk) {
@@ -438,10 +534,15 @@ TEST(RigidMapper, ASurfaceWithinTheRaysLastPartialStepIsFound) {
             for (int x = 50; x < 110; ++x, ++n) hit += f.depth[std::size_t(y) * std::size_t(f.width) + std::size_t(x)] < 1.0f;
         return double(hit) / n;
     };
+    s.mapper()->BrickTraversalOff(); // the tail is the per-step march's (the whole ray has none)
     s.mapper()->IsoTailOff();
     const double off = coverage();
     s.mapper()->IsoTailOn();
     const double on = coverage();
+    s.mapper()->BrickTraversalOn();
+    s.mapper()->IsoTailOff();
+    const double whole = coverage();
+    EXPECT_GE(whole, 1.0) << "the whole-ray traversal ends where the ray does";
     std::printf("surface 0.3 voxel above the far face at a 4 mm step: %.1f %% of pixels hit without the tail, %.1f %% with it\n",
                 100 * off, 100 * on);
     EXPECT_LT(off, 0.5) << "the case the tail is for (else the test proves nothing)";

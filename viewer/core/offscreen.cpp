@@ -183,6 +183,7 @@ RgbImage renderView(const Image& image, ViewKind view, const RenderOptions& opts
             volume->mapper()->SetSubStepping(*opts.subStepVoxels > 0);
             if (*opts.subStepVoxels > 0) volume->mapper()->SetSubStepVoxels(*opts.subStepVoxels);
         }
+        if (opts.wholeRay) volume->mapper()->SetBrickTraversal(*opts.wholeRay);
         volume->mapper()->SetShadowMode(opts.shadows);
         if (opts.drill) {
             const auto burrs = standardBurrs();

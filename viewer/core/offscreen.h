@@ -56,6 +56,7 @@ struct RenderOptions {
     std::optional<double> jitter;                  ///< steps (default: 1 in FVR, 0 for isosurfaces)
     std::optional<double> imageSampleDistance;     ///< the volume at 1/v of the pixels, scaled up (default 1)
     std::optional<double> subStepVoxels;           ///< isosurfaces: sub-step length (≤ 0: off; default: the mapper's 0.5)
+    std::optional<bool> wholeRay;                  ///< isosurfaces: exact whole-ray brick traversal (default: the mapper's, on)
     /// Show this burr (index into standardBurrs()) 4 mm outside the selected trajectory's entry,
     /// along its axis (or above the top of the head without a plan), casting its shadow; the
     /// camera then looks at it.

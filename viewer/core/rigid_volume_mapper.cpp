@@ -135,7 +135,7 @@ RigidVolumeMapper::~RigidVolumeMapper() = default;
 void RigidVolumeMapper::PrintSelf(ostream& os, vtkIndent indent) {
     Superclass::PrintSelf(os, indent);
     os << indent << "Refinement: " << Refinement << " (" << RefinementIterations << " iterations)\n"
-       << indent << "ExactCrossings: " << ExactCrossings << "\n"
+       << indent << "ExactCrossings: " << ExactCrossings << " (whole-ray brick traversal " << BrickTraversal << ")\n"
        << indent << "Jitter: " << Jitter << "\n"
        << indent << "WriteDepth: " << WriteDepth << "\n"
        << indent << "ShadowMode: " << ShadowMode << " (soft offset " << SoftShadowOffset << " texels, strength "
@@ -271,7 +271,11 @@ void RigidVolumeMapper::ReleaseGraphicsResources(vtkWindow* window) {
     if (ShadowFbo) ShadowFbo->ReleaseGraphicsResources(window);
     if (ShadowVao) ShadowVao->ReleaseGraphicsResources();
     if (BrickTexture) BrickTexture->ReleaseGraphicsResources(window);
+    if (RawBrickTexture) RawBrickTexture->ReleaseGraphicsResources(window);
+    if (MacroTexture) MacroTexture->ReleaseGraphicsResources(window);
     BrickTexture = nullptr;
+    RawBrickTexture = nullptr;
+    MacroTexture = nullptr;
     BricksDirty = true;
     ShadowDepth = nullptr;
     ShadowColour = nullptr;
@@ -326,26 +330,55 @@ void RigidVolumeMapper::BuildBricks(const int* box) {
                 BrickDilated[bidx(bx, by, bz)] = mn;
                 BrickDilated[bidx(bx, by, bz) + 1] = mx;
             }
+    // The coarse level of the whole-ray traversal: MacroSize³ bricks per macro brick, each with
+    // the range of its bricks (not dilated), where any of them changed.
+    const int M = MacroSize;
+    int nm[3];
+    for (int k = 0; k < 3; ++k) nm[k] = (nb[k] + M - 1) / M;
+    if (all || MacroDims[0] != nm[0] || MacroDims[1] != nm[1] || MacroDims[2] != nm[2]) {
+        for (int k = 0; k < 3; ++k) MacroDims[k] = nm[k], lo[k] = 0, hi[k] = nb[k] - 1;
+        MacroRaw.assign(std::size_t(2) * nm[0] * nm[1] * nm[2], 0.0f);
+    }
+    for (int mz = lo[2] / M; mz <= hi[2] / M; ++mz)
+        for (int my = lo[1] / M; my <= hi[1] / M; ++my)
+            for (int mx = lo[0] / M; mx <= hi[0] / M; ++mx) {
+                float mn = std::numeric_limits<float>::max(), mxv = -mn;
+                for (int z = mz * M; z < std::min(nb[2], (mz + 1) * M); ++z)
+                    for (int y = my * M; y < std::min(nb[1], (my + 1) * M); ++y)
+                        for (int x = mx * M; x < std::min(nb[0], (mx + 1) * M); ++x) {
+                            mn = std::min(mn, BrickRaw[bidx(x, y, z)]);
+                            mxv = std::max(mxv, BrickRaw[bidx(x, y, z) + 1]);
+                        }
+                const std::size_t m = 2 * ((std::size_t(mz) * nm[1] + std::size_t(my)) * nm[0] + std::size_t(mx));
+                MacroRaw[m] = mn;
+                MacroRaw[m + 1] = mxv;
+            }
     BricksDirty = true;
 }
 
 void RigidVolumeMapper::UploadBricks(vtkOpenGLRenderWindow* rw) {
-    if (!BrickTexture) {
-        BrickTexture = vtkSmartPointer<vtkTextureObject>::New();
-        BrickTexture->SetContext(rw);
-    }
-    BrickTexture->SetWrapS(vtkTextureObject::ClampToEdge);
-    BrickTexture->SetWrapT(vtkTextureObject::ClampToEdge);
-    BrickTexture->SetWrapR(vtkTextureObject::ClampToEdge);
-    BrickTexture->SetMinificationFilter(vtkTextureObject::Nearest);
-    BrickTexture->SetMagnificationFilter(vtkTextureObject::Nearest);
-    if (BrickDilated.empty()) {
-        const float none[2] = {0, 0};
-        BrickTexture->Create3DFromRaw(1, 1, 1, 2, VTK_FLOAT, const_cast<float*>(none));
-    } else {
-        BrickTexture->Create3DFromRaw(unsigned(BrickDims[0]), unsigned(BrickDims[1]), unsigned(BrickDims[2]), 2, VTK_FLOAT,
-                                      BrickDilated.data());
-    }
+    // The dilated bricks (per-step lookups), the raw ones and their macro bricks (the whole-ray
+    // traversal's two levels).
+    const auto upload = [&](vtkSmartPointer<vtkTextureObject>& tex, const std::vector<float>& data, const int* dims) {
+        if (!tex) {
+            tex = vtkSmartPointer<vtkTextureObject>::New();
+            tex->SetContext(rw);
+        }
+        tex->SetWrapS(vtkTextureObject::ClampToEdge);
+        tex->SetWrapT(vtkTextureObject::ClampToEdge);
+        tex->SetWrapR(vtkTextureObject::ClampToEdge);
+        tex->SetMinificationFilter(vtkTextureObject::Nearest);
+        tex->SetMagnificationFilter(vtkTextureObject::Nearest);
+        if (data.empty()) {
+            const float none[2] = {0, 0};
+            tex->Create3DFromRaw(1, 1, 1, 2, VTK_FLOAT, const_cast<float*>(none));
+        } else {
+            tex->Create3DFromRaw(unsigned(dims[0]), unsigned(dims[1]), unsigned(dims[2]), 2, VTK_FLOAT, const_cast<float*>(data.data()));
+        }
+    };
+    upload(BrickTexture, BrickDilated, BrickDims);
+    upload(RawBrickTexture, BrickRaw, BrickDims);
+    upload(MacroTexture, MacroRaw, MacroDims);
     BricksDirty = false;
 }
 
@@ -544,14 +577,18 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
         // Dilate by as many bricks as a step spans, so a step cannot leave what one lookup covers.
         const int dilation = std::max(1, int(std::ceil(stepVoxels / double(BrickSize) - 1e-9)));
         useBricks = dilation <= 4;
+        // The whole-ray traversal reads the raw bricks whatever the step (the dilated ones are
+        // then built at most 4 wide, unused beyond).
+        const bool need = useBricks || (ExactCrossings && BrickTraversal);
+        const int build = std::min(dilation, 4);
         const vtkMTimeType t = std::max(image->GetMTime(), image->GetPointData()->GetScalars()->GetMTime());
-        if (useBricks && (BrickDilated.empty() || t > BrickBuiltFor || dilation != BrickDilation)) {
-            BrickDilation = dilation;
+        if (need && (BrickDilated.empty() || t > BrickBuiltFor || build != BrickDilation)) {
+            BrickDilation = build;
             BuildBricks(nullptr);
             BrickBuiltFor = t;
         }
     }
-    if (!BrickTexture || BricksDirty) UploadBricks(rw);
+    if (!BrickTexture || !RawBrickTexture || !MacroTexture || BricksDirty) UploadBricks(rw);
     const int* dims = image ? image->GetDimensions() : nullptr;
     float brickScale[3] = {1, 1, 1}, brickOffset[3] = {0, 0, 0};
     if (dims && BrickDims[0] > 0)
@@ -572,6 +609,8 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
         }
     }
     const bool exact = iso && SubStepping && ExactCrossings && singleBlock;
+    const bool wholeRay = exact && BrickTraversal && !GetCropping() && !BrickRaw.empty();
+    LastRenderWholeRay = wholeRay;
     const float volumeDims[3] = {dims ? float(dims[0]) : 1.0f, dims ? float(dims[1]) : 1.0f, dims ? float(dims[2]) : 1.0f};
 
     const bool writeDepth = iso && WriteDepth;
@@ -590,6 +629,11 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     fu->SetUniform3f("trephine_brickScale", brickScale);
     fu->SetUniform3f("trephine_brickOffset", brickOffset);
     fu->SetUniformi("trephine_exactCells", exact ? 1 : 0);
+    fu->SetUniformi("trephine_wholeRay", wholeRay ? 1 : 0);
+    const float brickDims[3] = {float(BrickDims[0]), float(BrickDims[1]), float(BrickDims[2])};
+    fu->SetUniform3f("trephine_brickDims", brickDims);
+    const float macroDims[3] = {float(MacroDims[0]), float(MacroDims[1]), float(MacroDims[2])};
+    fu->SetUniform3f("trephine_macroDims", macroDims);
     fu->SetUniformi("trephine_singleBlock", singleBlock ? 1 : 0);
     fu->SetUniformi("trephine_isoTail", IsoTail ? 1 : 0);
     fu->SetUniform3f("trephine_volumeDims", volumeDims);
@@ -597,6 +641,10 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     fu->SetUniformi("trephine_shadowMap", ShadowDepth->GetTextureUnit());
     BrickTexture->Activate();
     fu->SetUniformi("trephine_bricks", BrickTexture->GetTextureUnit());
+    RawBrickTexture->Activate();
+    fu->SetUniformi("trephine_rawBricks", RawBrickTexture->GetTextureUnit());
+    MacroTexture->Activate();
+    fu->SetUniformi("trephine_macroBricks", MacroTexture->GetTextureUnit());
     SetStyleUniforms(ren, vol, styles);
 
     vtkOpenGLState* ost = rw->GetState();
@@ -618,6 +666,8 @@ void RigidVolumeMapper::GPURender(vtkRenderer* ren, vtkVolume* vol) {
     StyleTable->Deactivate();
     StyleMaps->Deactivate();
     BrickTexture->Deactivate();
+    RawBrickTexture->Deactivate();
+    MacroTexture->Deactivate();
     ShadowDepth->Deactivate();
 }
 

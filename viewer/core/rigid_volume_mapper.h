@@ -100,6 +100,21 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     vtkBooleanMacro(ExactCrossings, bool);
     ///@}
     ///@{
+    /// Whole-ray brick traversal for exact crossings (default on): instead of VTK's march, each
+    /// ray is walked once through the brick grid (a 3D DDA over 16³-voxel macro bricks, and in
+    /// those that may hold a crossing over their 4³-voxel bricks, each with the range of its
+    /// cells' corners, not dilated); a brick whose range lies inside the current
+    /// isovalue interval is passed in one step, the others are walked cell by cell with the
+    /// exact cubic. The picture no longer depends on the sample distance (nor on jitter), and the
+    /// cost follows the bricks a ray crosses and the cells near the surface, not the step count.
+    /// Needs ExactCrossings in effect and no cropping (VTK's per-sample cropping regions).
+    vtkSetMacro(BrickTraversal, bool);
+    vtkGetMacro(BrickTraversal, bool);
+    vtkBooleanMacro(BrickTraversal, bool);
+    /// Whether the last render walked whole rays through the bricks.
+    bool GetLastRenderWholeRay() const { return LastRenderWholeRay; }
+    ///@}
+    ///@{
     /// The refined isosurface searches the ray's last partial step too, from the last whole step
     /// to where the ray ends (default on); off: VTK's loop as it is, which ends at the last
     /// whole step (surfaces in between are lost: silhouettes at the volume's far faces).
@@ -202,13 +217,18 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     bool SubStepping = true;
     bool ExactCrossings = true;
     bool IsoTail = true;
+    bool BrickTraversal = true;
+    bool LastRenderWholeRay = false;
     double SubStepVoxels = 0.5;
     static constexpr int BrickSize = 4;
     int BrickDilation = 1; // in bricks: covers one step
     std::vector<float> BrickRaw, BrickDilated; // (min, max) per brick
     int BrickDims[3] = {0, 0, 0};
     vtkMTimeType BrickBuiltFor = 0;
-    vtkSmartPointer<vtkTextureObject> BrickTexture;
+    vtkSmartPointer<vtkTextureObject> BrickTexture, RawBrickTexture, MacroTexture;
+    static constexpr int MacroSize = 4;  // bricks per macro-brick edge (16 voxels)
+    std::vector<float> MacroRaw;         // (min, max) per macro brick
+    int MacroDims[3] = {0, 0, 0};
     bool BricksDirty = true;
     int RefinementIterations = 4;
     double Jitter = 0.0;
