@@ -26,13 +26,15 @@ int main(int argc, char** argv) {
         else if (a == "--svg") o.svg = next();
         else if (a == "--images") o.images = next();
         else if (a == "--staircase-only") o.staircaseOnly = true;
+        else if (a == "--no-staircase") o.staircase = false;
+        else if (a == "--no-sweeps") o.sweeps = false;
         else if (a == "--steps") {
             o.steps.clear();
             std::stringstream s(next());
             for (std::string t; std::getline(s, t, ',');) o.steps.push_back(std::atof(t.c_str()));
         } else {
             std::cerr << "usage: bench_rigid [--quick] [--size N] [--case DIR] [--no-analytic] [--frames N] "
-                         "[--steps a,b,...] [--reference MM] [--iso-reference MM] [--csv FILE] [--svg FILE] [--images DIR] [--staircase-only]\n";
+                         "[--steps a,b,...] [--reference MM] [--iso-reference MM] [--csv FILE] [--svg FILE] [--images DIR] [--staircase-only] [--no-staircase] [--no-sweeps]\n";
             return 2;
         }
     }

@@ -272,7 +272,8 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             }
             rows.push_back(r);
         }
-        // Refinement iterations at 2 mm.
+        // Refinement iterations and sub-step lengths at 2 mm (the per-step march's knobs).
+        if (opt.sweeps) {
         out << "refinement iterations at 2 mm (dB / ms):";
         for (int it : {-1, 0, 1, 2, 4, 8}) {
             setIso(s, d, false, 2.0, true, false); // iterations refine the sub-steps' crossings
@@ -290,6 +291,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             out << line;
         }
         out << "\n";
+        }
         // Speed-up at equal quality: stock VTK's time to reach our 2 mm PSNR, over our 2 mm time.
         const auto at2 = std::find_if(rows.begin(), rows.end(), [](const Row& r) { return std::abs(r.step - 2.0) < 1e-9; });
         if (at2 != rows.end()) {
@@ -302,7 +304,7 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
                 return c;
             };
             double t = stockTimeAt(curve, at2->ours.db), t2 = stockTimeAt(withDb2(curve), at2->ours.db2);
-            for (double finer : {0.125, 0.1}) {
+            for (double finer : {0.125, 0.1, 0.075}) {
                 if (t > 0 && t2 > 0) break;
                 setIso(s, d, true, finer);
                 curve.emplace_back(finer, measure(s, refIso, opt.frames, nullptr, &refStock));
@@ -411,9 +413,11 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
 
     // The slice staircase: the default CT from above the vertex (the trainer's view of the
     // calvarium, whose surface lies nearly along the 1.5 mm slices), as scanned and refined
-    // across slices; the staircase measure is the woodgrain energy (luminance less its 5×5 box
-    // blur, over the surface): the rings' edges are the high frequencies a smooth skull lacks.
-    if (!opt.caseDir.empty()) {
+    // across slices; the staircase measure is the part of the shading's residual locked to the
+    // scanned slices' phase (viewer::rigid::sliceLockedEnergy): rings and steps recur at the same
+    // height between two slices, sutures and texture do not. (The woodgrain energy used before
+    // counted all fine detail and barely told the filters apart.)
+    if (!opt.caseDir.empty() && opt.staircase) {
         if (opt.staircaseOnly) out << "Slice staircase study, " << opt.size << "x" << opt.size << " (bench_rigid --staircase-only)\n";
         const PatientCase pc = PatientCase::open(opt.caseDir);
         const Image& ct = pc.ct();
@@ -428,10 +432,12 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
                                          {"B-spline x" + fx, viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::BSpline))},
                                          {"shape-based x" + fx, viewer::toVtkImage(refineSlices(ct, factor, SliceKernel::ShapeBased, 400.0))}};
         out << "\n== slice staircase: default CT from above the vertex (" << ct.geometry().spacing.z << " mm slices, "
-            << ct.geometry().spacing.x << " mm pixels; refined " << factor << "x across slices) ==\n"
-            << "filter | staircase (woodgrain) at 1 mm / 2 mm | ms/frame at 1 mm / 2 mm | dB at 2 mm vs its own converged reference\n";
-        double base1 = 0, baseMs1 = 0;
+            << ct.geometry().spacing.x << " mm pixels; refined " << factor << "x across slices; exact whole ray) ==\n"
+            << "staircase: the luminance residual locked to the scanned slices' phase (sliceLockedEnergy; all residual = woodgrain-like, for scale)\n"
+            << "filter                     | slice-locked (x less) | all residual | ms/frame (+%) | dB vs its own converged reference\n";
+        double base = 0, baseMs = 0;
         char line[512];
+        const double dz = ct.geometry().spacing.z; // the scanned slices, whatever the variant's spacing
         for (std::size_t v = 0; v < variants.size(); ++v) {
             Dataset d{variants[v].name, variants[v].image, {400}, {0.0, -0.45, 1.0}};
             s.setInput(d.image);
@@ -441,19 +447,17 @@ int runRigidStudy(const RigidStudyOptions& opt, std::ostream& out) {
             setIso(s, d, false, opt.isoReferenceStep, true, false);
             const Frame ref = s.render(1);
             setIso(s, d, false, 1.0);
-            const Frame f1 = s.render(opt.frames);
-            setIso(s, d, false, 2.0);
-            const Frame f2 = s.render(opt.frames);
-            const double w1 = viewer::rigid::woodgrain(f1), w2 = viewer::rigid::woodgrain(f2);
-            if (v == 0) base1 = w1, baseMs1 = f1.ms;
-            std::snprintf(line, sizeof line, "%-26s | %7.3f / %7.3f (%.1fx less) | %6.0f / %6.0f (%+.0f %%) | %.1f\n", d.name.c_str(), w1, w2,
-                          base1 / std::max(1e-12, w1), f1.ms, f2.ms, 100.0 * (f1.ms - baseMs1) / baseMs1, viewer::rigid::psnr(f2, ref));
+            const Frame f = s.render(opt.frames);
+            double all = 0;
+            const double locked = viewer::rigid::sliceLockedEnergy(f, s.renderer(), dz, &all);
+            if (v == 0) base = locked, baseMs = f.ms;
+            std::snprintf(line, sizeof line, "%-26s | %8.4f (%5.1fx)     | %8.3f     | %6.0f (%+4.0f %%) | %.1f\n", d.name.c_str(), locked,
+                          base / std::max(1e-12, locked), all, f.ms, 100.0 * (f.ms - baseMs) / baseMs, viewer::rigid::psnr(f, ref));
             out << line << std::flush;
-            if (!opt.images.empty())
-                viewer::rigid::writePng(f1, opt.images + "/staircase_" + std::to_string(v) + "_1mm.png");
-            if (variants[v].name.rfind("B-spline", 0) == 0) {
-                std::snprintf(line, sizeof line, "slice staircase (default CT, top view, 1 mm step): %.1fx less with the B-spline x%d, %+.0f %% frame time",
-                              base1 / std::max(1e-12, w1), factor, 100.0 * (f1.ms - baseMs1) / baseMs1);
+            if (!opt.images.empty()) viewer::rigid::writePng(f, opt.images + "/staircase_" + std::to_string(v) + ".png");
+            if (variants[v].name.rfind("B-spline", 0) == 0 || variants[v].name.rfind("shape-based", 0) == 0) {
+                std::snprintf(line, sizeof line, "slice staircase (default CT, top view): %.1fx less with %s, %+.0f %% frame time",
+                              base / std::max(1e-12, locked), variants[v].name.c_str(), 100.0 * (f.ms - baseMs) / baseMs);
                 summaries.push_back(line);
             }
         }

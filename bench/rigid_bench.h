@@ -27,6 +27,8 @@ struct RigidStudyOptions {
     int frames = 3;                                     ///< timed frames per configuration (median)
     bool analytic = true;                               ///< also the sphere and the Menger sponge
     bool staircaseOnly = false;                         ///< only the slice-staircase section (needs caseDir)
+    bool staircase = true;                              ///< the slice-staircase section at all
+    bool sweeps = true;                                 ///< the per-step march's refinement and sub-step sweeps
     std::string csv, svg, images;                       ///< optional outputs (images: a folder of PNGs)
 };
 

@@ -309,6 +309,45 @@ TEST(RigidMapper, TheWholeRayTraversalIsTheExactMarchWithoutItsSampleDistance) {
     }
 }
 
+// The staircase measure of bench rigid (sliceLockedEnergy) on a surface whose truth is known: a
+// plane tilted 10° to the slices, its edge (0.6 mm) sharper than a slice as bone's is in CT, scanned at 1.5
+// mm slices (trilinear across them: terraces) and at 0.25 mm (smooth). The measure must see the
+// terraces and not the smooth plane.
+TEST(RigidMapper, TheSliceLockedEnergySeesTheStaircaseOfThickSlicesAndNotASmoothSurface) {
+    const auto scanned = [](double dz) {
+        const int nz = int(std::lround(30.0 / dz)) + 1;
+        auto im = vtkSmartPointer<vtkImageData>::New();
+        im->SetDimensions(64, 64, nz);
+        im->SetSpacing(1, 1, dz);
+        im->SetOrigin(0, 0, 0);
+        im->AllocateScalars(VTK_SHORT, 1);
+        const double slope = std::tan(10.0 * 3.14159265358979 / 180.0);
+        for (int k = 0; k < nz; ++k)
+            for (int y = 0; y < 64; ++y)
+                for (int x = 0; x < 64; ++x) {
+                    const double h = 10.0 + slope * x; // the plane's height (mm)
+                    const double v = std::clamp(400.0 + 4000.0 * (h - k * dz), -1000.0, 1500.0); // a 0.6 mm edge band
+                    *static_cast<short*>(im->GetScalarPointer(x, y, k)) = short(std::lround(v));
+                }
+        return im;
+    };
+    double locked[2], total[2];
+    int i = 0;
+    for (double dz : {1.5, 0.25}) {
+        Scene s(240, 240);
+        s.setInput(scanned(dz));
+        s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
+        s.lookAt({32, 20, 90}, {32, 32, 15}, {0, 1, 0});
+        const Frame f = s.render();
+        keep(f, dz > 1 ? "rigid_staircase_thick_slices" : "rigid_staircase_thin_slices");
+        locked[i] = sliceLockedEnergy(f, s.renderer(), 1.5, &total[i]);
+        std::printf("tilted plane scanned at %.2f mm slices: slice-locked energy %.4f of %.4f in all\n", dz, locked[i], total[i]);
+        ++i;
+    }
+    EXPECT_GT(locked[0], 4 * locked[1]) << "the terraces of thick slices are what the measure sees";
+    EXPECT_GT(locked[0], 0.25 * total[0]) << "on the terraced plane most of the residual is locked to the slices";
+}
+
 TEST(RigidMapper, WoodgrainIsLowForTheRefinedSurfaceAndHighForStockVtk) {
     const std::array<double, 3> c{32, 32, 32};
     Scene s(200, 200);

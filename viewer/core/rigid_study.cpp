@@ -305,4 +305,56 @@ double woodgrain(const Frame& f) {
     return count ? 1e4 * sum / double(count) : 0.0;
 }
 
+double sliceLockedEnergy(const Frame& f, vtkRenderer* ren, double sliceSpacing, double* total) {
+    if (!(sliceSpacing > 0)) throw Error("sliceLockedEnergy: slice spacing " + std::to_string(sliceSpacing) + " is not positive");
+    const int w = f.width, h = f.height, r = 5;
+    std::vector<double> lum(std::size_t(w) * std::size_t(h));
+    for (std::size_t i = 0; i < lum.size(); ++i)
+        lum[i] = 0.299 * f.rgb[3 * i] + 0.587 * f.rgb[3 * i + 1] + 0.114 * f.rgb[3 * i + 2];
+    // Box sums by a summed-area table.
+    std::vector<double> sat(std::size_t(w + 1) * std::size_t(h + 1), 0.0);
+    std::vector<int> hits(std::size_t(w + 1) * std::size_t(h + 1), 0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = std::size_t(y + 1) * std::size_t(w + 1) + std::size_t(x + 1);
+            const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+            sat[i] = lum[p] + sat[i - 1] + sat[i - std::size_t(w + 1)] - sat[i - std::size_t(w + 1) - 1];
+            hits[i] = (f.depth[p] < 1.0f ? 1 : 0) + hits[i - 1] + hits[i - std::size_t(w + 1)] - hits[i - std::size_t(w + 1) - 1];
+        }
+    const auto box = [&](const auto& t, int x0, int y0, int x1, int y1) { // inclusive pixel box
+        const std::size_t W = std::size_t(w + 1);
+        return t[std::size_t(y1 + 1) * W + std::size_t(x1 + 1)] - t[std::size_t(y0) * W + std::size_t(x1 + 1)] -
+               t[std::size_t(y1 + 1) * W + std::size_t(x0)] + t[std::size_t(y0) * W + std::size_t(x0)];
+    };
+    constexpr int kBins = 12;
+    double binSum[kBins] = {}, all = 0;
+    long long binCount[kBins] = {}, n = 0;
+    const int side = 2 * r + 1;
+    for (int y = r; y < h - r; ++y)
+        for (int x = r; x < w - r; ++x) {
+            if (box(hits, x - r, y - r, x + r, y + r) != side * side) continue; // the whole window on the surface
+            const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+            const double d = lum[p] - box(sat, x - r, y - r, x + r, y + r) / double(side * side);
+            ren->SetDisplayPoint(x + 0.5, y + 0.5, f.depth[p]);
+            ren->DisplayToWorld();
+            const double* wp = ren->GetWorldPoint();
+            const double z = wp[2] / wp[3];
+            double phase = z / sliceSpacing - std::floor(z / sliceSpacing);
+            const int b = std::clamp(int(phase * kBins), 0, kBins - 1);
+            binSum[b] += d;
+            ++binCount[b];
+            all += d * d;
+            ++n;
+        }
+    if (total) *total = n ? 1e4 * all / double(n) : 0.0;
+    if (!n) return 0.0;
+    double locked = 0;
+    for (int b = 0; b < kBins; ++b)
+        if (binCount[b]) {
+            const double m = binSum[b] / double(binCount[b]);
+            locked += double(binCount[b]) * m * m;
+        }
+    return 1e4 * locked / double(n);
+}
+
 } // namespace trephine::viewer::rigid

@@ -91,5 +91,13 @@ double psnr(const Frame& a, const Frame& b);
 /// pixels whose 7×7 neighbourhood is all surface (not black background), ×10⁴. Low on a smooth, well
 /// sampled surface; the stock isosurface's rings at large steps raise it.
 double woodgrain(const Frame& f);
+/// The slice staircase's share of the picture: the luminance less its 11×11 box blur (smooth
+/// shading removed, bands and edges kept) over surface pixels, binned by each pixel's phase
+/// between the scanned slices (frac(z / sliceSpacing) of its world z from the depth buffer,
+/// 12 bins); the energy of the per-bin means (×10⁴). What the slices imprint on the surface
+/// (rings, steps: all at the same phases) adds up; detail unrelated to the slices (sutures,
+/// texture, noise) averages out. `total` (optional): the whole residual energy, for scale. The
+/// frame must have been rendered by `ren` (its camera) with world z along the slices' axis.
+double sliceLockedEnergy(const Frame& f, vtkRenderer* ren, double sliceSpacing, double* total = nullptr);
 
 } // namespace trephine::viewer::rigid
