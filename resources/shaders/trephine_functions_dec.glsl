@@ -324,6 +324,34 @@ bool trephine_cubicRoot(vec4 c, float side, float s0, float s1, out float sHit)
   return false;
 }
 
+// A 3D DDA (Amanatides & Woo) over a grid of n cells B voxels wide (voxel index space) along
+// q(u) = A + u D, u in [0, 1]: the cells, the crossings of their faces (tNext) and the face
+// spacing (tDelta) per axis. Shared by the cells, the bricks and the macro bricks.
+void trephine_ddaStart(vec3 A, vec3 D, float B, ivec3 n, out ivec3 cell, out ivec3 stepDir, out vec3 tNext, out vec3 tDelta)
+{
+  cell = clamp(ivec3(floor(A / B)), ivec3(0), n - 1);
+  stepDir = ivec3(sign(D));
+  for (int k = 0; k < 3; ++k)
+  {
+    if (D[k] > 1e-12) { tNext[k] = (B * float(cell[k] + 1) - A[k]) / D[k]; tDelta[k] = B / D[k]; }
+    else if (D[k] < -1e-12) { tNext[k] = (B * float(cell[k]) - A[k]) / D[k]; tDelta[k] = -B / D[k]; }
+    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
+  }
+}
+
+// Where the ray leaves the current cell (u, at most 1).
+float trephine_ddaExit(float u, vec3 tNext) { return max(u, min(min(tNext.x, tNext.y), min(tNext.z, 1.0))); }
+
+// Into the next cell; false when that leaves the grid.
+bool trephine_ddaNext(inout ivec3 cell, ivec3 stepDir, inout vec3 tNext, vec3 tDelta, ivec3 n)
+{
+  int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
+  cell[axis] += stepDir[axis];
+  if (cell[axis] < 0 || cell[axis] >= n[axis]) return false;
+  tNext[axis] += tDelta[axis];
+  return true;
+}
+
 // Exact crossings along the segment a0 -> b0 (texture coordinates): walk the cells it crosses
 // (3D DDA in voxel index space) and solve each cell's cubic for the first crossing of either
 // isovalue around the current interval; a cell whose corners all lie inside the interval cannot
@@ -332,20 +360,14 @@ void trephine_exactWalk(vec3 a0, vec3 b0, inout int initialIndex, float normValu
 {
   vec3 A = a0 * trephine_volumeDims - 0.5;
   vec3 D = b0 * trephine_volumeDims - 0.5 - A;
-  ivec3 hiCell = ivec3(trephine_volumeDims) - 2;
-  ivec3 cell = clamp(ivec3(floor(A)), ivec3(0), hiCell);
-  ivec3 stepDir = ivec3(sign(D));
+  ivec3 nCells = ivec3(trephine_volumeDims) - 1;
+  ivec3 cell, stepDir;
   vec3 tNext, tDelta;
-  for (int k = 0; k < 3; ++k)
-  {
-    if (D[k] > 1e-12) { tNext[k] = (float(cell[k] + 1) - A[k]) / D[k]; tDelta[k] = 1.0 / D[k]; }
-    else if (D[k] < -1e-12) { tNext[k] = (float(cell[k]) - A[k]) / D[k]; tDelta[k] = -1.0 / D[k]; }
-    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
-  }
+  trephine_ddaStart(A, D, 1.0, nCells, cell, stepDir, tNext, tDelta);
   float s = 0.0;
   for (int guard = 0; guard < 96; ++guard)
   {
-    float sExit = max(s, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+    float sExit = trephine_ddaExit(s, tNext);
     // The cubic over this cell's stretch of the step only (u in [0, 1]: s to sExit).
     float len = max(sExit - s, 1e-12);
     vec2 corners;
@@ -372,10 +394,7 @@ void trephine_exactWalk(vec3 a0, vec3 b0, inout int initialIndex, float normValu
     }
     if (g_fragColor.a > g_opacityThreshold || sExit >= 1.0) break;
     s = sExit;
-    int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
-    cell[axis] += stepDir[axis];
-    if (cell[axis] < 0 || cell[axis] > hiCell[axis]) break;
-    tNext[axis] += tDelta[axis];
+    if (!trephine_ddaNext(cell, stepDir, tNext, tDelta, nCells)) break;
   }
 }
 
@@ -436,22 +455,15 @@ void trephine_brickWalk(vec3 p0, vec3 p1, inout int initialIndex, float normValu
 {
   vec3 A = p0 * trephine_volumeDims - 0.5;
   vec3 D = p1 * trephine_volumeDims - 0.5 - A;
-  const float B = 4.0; // voxels per brick edge (kBrickSize)
   ivec3 nb = ivec3(trephine_brickDims);
-  ivec3 brick = clamp(ivec3(floor(A / B)), ivec3(0), nb - 1);
-  ivec3 stepDir = ivec3(sign(D));
+  ivec3 brick, stepDir;
   vec3 tNext, tDelta;
-  for (int k = 0; k < 3; ++k)
-  {
-    if (D[k] > 1e-12) { tNext[k] = (B * float(brick[k] + 1) - A[k]) / D[k]; tDelta[k] = B / D[k]; }
-    else if (D[k] < -1e-12) { tNext[k] = (B * float(brick[k]) - A[k]) / D[k]; tDelta[k] = -B / D[k]; }
-    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
-  }
+  trephine_ddaStart(A, D, 4.0, nb, brick, stepDir, tNext, tDelta); // voxels per brick edge (kBrickSize)
   vec2 r = in_scalarsRange[0];
   float u = 0.0;
   for (int guard = 0; guard < 4096; ++guard)
   {
-    float uExit = max(u, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+    float uExit = trephine_ddaExit(u, tNext);
     vec2 mm = (texelFetch(trephine_rawBricks, brick, 0).rg - vec2(r.x)) / (r.y - r.x);
     int i0 = clamp(initialIndex, 0, TREPHINE_NISO);
     if (mm.y >= normValues[i0 + 1] || mm.x <= normValues[i0])
@@ -461,12 +473,10 @@ void trephine_brickWalk(vec3 p0, vec3 p1, inout int initialIndex, float normValu
     }
     if (uExit >= 1.0) break;
     u = uExit;
-    int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
-    brick[axis] += stepDir[axis];
-    if (brick[axis] < 0 || brick[axis] >= nb[axis]) break;
-    tNext[axis] += tDelta[axis];
+    if (!trephine_ddaNext(brick, stepDir, tNext, tDelta, nb)) break;
   }
 }
+
 // The whole ray at once (exact crossings, `trephine_wholeRay`): a 3D DDA over the macro bricks
 // (4³ bricks, 16³ voxels) from p0 to p1 (texture coordinates); a macro brick whose range lies
 // inside the current isovalue interval is passed in one step, the others are walked brick by
@@ -476,22 +486,15 @@ void trephine_isoRay(vec3 p0, vec3 p1, inout int initialIndex, float normValues[
 {
   vec3 A = p0 * trephine_volumeDims - 0.5;
   vec3 D = p1 * trephine_volumeDims - 0.5 - A;
-  const float B = 16.0; // voxels per macro-brick edge (kBrickSize x MacroSize)
   ivec3 nb = ivec3(trephine_macroDims);
-  ivec3 brick = clamp(ivec3(floor(A / B)), ivec3(0), nb - 1);
-  ivec3 stepDir = ivec3(sign(D));
+  ivec3 brick, stepDir;
   vec3 tNext, tDelta;
-  for (int k = 0; k < 3; ++k)
-  {
-    if (D[k] > 1e-12) { tNext[k] = (B * float(brick[k] + 1) - A[k]) / D[k]; tDelta[k] = B / D[k]; }
-    else if (D[k] < -1e-12) { tNext[k] = (B * float(brick[k]) - A[k]) / D[k]; tDelta[k] = -B / D[k]; }
-    else { tNext[k] = 2.0; tDelta[k] = 2.0; stepDir[k] = 0; }
-  }
+  trephine_ddaStart(A, D, 16.0, nb, brick, stepDir, tNext, tDelta); // voxels per macro-brick edge (kBrickSize x MacroSize)
   vec2 r = in_scalarsRange[0];
   float u = 0.0;
   for (int guard = 0; guard < 4096; ++guard)
   {
-    float uExit = max(u, min(min(tNext.x, tNext.y), min(tNext.z, 1.0)));
+    float uExit = trephine_ddaExit(u, tNext);
     vec2 mm = (texelFetch(trephine_macroBricks, brick, 0).rg - vec2(r.x)) / (r.y - r.x);
     int i0 = clamp(initialIndex, 0, TREPHINE_NISO);
     if (mm.y >= normValues[i0 + 1] || mm.x <= normValues[i0])
@@ -501,9 +504,6 @@ void trephine_isoRay(vec3 p0, vec3 p1, inout int initialIndex, float normValues[
     }
     if (uExit >= 1.0) break;
     u = uExit;
-    int axis = tNext.x <= tNext.y && tNext.x <= tNext.z ? 0 : (tNext.y <= tNext.z ? 1 : 2);
-    brick[axis] += stepDir[axis];
-    if (brick[axis] < 0 || brick[axis] >= nb[axis]) break;
-    tNext[axis] += tDelta[axis];
+    if (!trephine_ddaNext(brick, stepDir, tNext, tDelta, nb)) break;
   }
 }
