@@ -275,7 +275,7 @@ GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands
         const double currentMs = predictedMs(demands, m_current);
         // …and a step up to a setting that overran the budget in the last kOverrunMemory frames
         // waits too (what the feedback alone would flip back and forth on).
-        const bool overranLately = heldBack(best.point);
+        const bool overranLately = heldBack(best.point, budget);
         if (currentMs <= budget && best.predictedMs > currentMs && (best.predictedMs > (1.0 - m_hysteresis) * budget || overranLately)) {
             GovernorChoice keep = best;
             keep.point = m_current;
@@ -297,6 +297,7 @@ GovernorChoice QualityGovernor::next(const std::vector<ComponentDemand>& demands
     }
     m_current = best.point;
     m_currentComponents = comps;
+    m_lastBudgetMs = budget;
     ++m_frame;
     return best;
 }
@@ -310,11 +311,12 @@ void QualityGovernor::observeFrame(const GovernorChoice& ran, double measuredMs)
     // frame, down by the cheap one's) has no second frames at all.
     if (measuredMs > ran.budgetMs) {
         if (ran.point == m_lastObserved) {
-            m_overrun[ran.point] = m_frame;
+            m_overrun[ran.point] = {m_frame, measuredMs};
         } else {
             const auto f = m_firstOverrun.find(ran.point);
-            if (f != m_firstOverrun.end() && m_frame - f->second < kOverrunMemory) m_overrun[ran.point] = m_frame;
-            m_firstOverrun[ran.point] = m_frame;
+            if (f != m_firstOverrun.end() && m_frame - f->second.frame < kOverrunMemory)
+                m_overrun[ran.point] = {m_frame, std::min(measuredMs, f->second.ms)}; // both frames took at least this
+            m_firstOverrun[ran.point] = {m_frame, measuredMs};
         }
     }
     m_lastObserved = ran.point;

@@ -139,9 +139,12 @@ class QualityGovernor {
 
     /// Measured over predicted cost, ≥ 0.05 (1 until a frame is observed).
     double costScale() const { return m_scale; }
-    /// Forgets the feedback (scale 1) and the progressive state.
+    /// Forgets the feedback (scale 1, the overrun memory) and the progressive state.
     void resetFeedback() {
         m_scale = 1.0;
+        m_overrun.clear();
+        m_firstOverrun.clear();
+        m_lastObserved.clear();
         interacted();
     }
     void setFeedbackGain(double g) { m_gain = g; } ///< 0 … 1, default 0.5 per frame
@@ -152,10 +155,13 @@ class QualityGovernor {
     /// between two settings would never show its overrun on a second frame).
     void setHysteresis(double h) { m_hysteresis = h; }
     static constexpr long kOverrunMemory = 30;
-    /// True while a step up to `point` waits because it overran the budget lately.
-    bool heldBack(const std::vector<int>& point) const {
+    /// True while a step up to `point` waits because it overran the budget lately: a frame of it
+    /// within the last kOverrunMemory frames took longer than `budgetMs` (default: the budget of
+    /// the last choice). An overrun of a smaller budget than today's does not hold it back.
+    bool heldBack(const std::vector<int>& point, double budgetMs = -1) const {
         const auto o = m_overrun.find(point);
-        return o != m_overrun.end() && m_frame - o->second < kOverrunMemory;
+        if (budgetMs < 0) budgetMs = m_lastBudgetMs;
+        return o != m_overrun.end() && m_frame - o->second.frame < kOverrunMemory && o->second.ms > budgetMs;
     }
     void setStillDelayS(double s) { m_stillDelayS = s; } ///< default 0.25 s
 
@@ -171,8 +177,13 @@ class QualityGovernor {
     double m_still = 0; // seconds still
     int m_stillFrames = 0;
     std::vector<int> m_current; // the last choice's points (for hysteresis)
-    std::map<std::vector<int>, long> m_overrun; // choices that overran the budget → the frame they did
-    std::map<std::vector<int>, long> m_firstOverrun; // first frames (after another choice) that overran → when
+    struct Overrun {
+        long frame = 0;
+        double ms = 0; // the frame's measured time
+    };
+    std::map<std::vector<int>, Overrun> m_overrun;      // choices that overran the budget → when, how long
+    std::map<std::vector<int>, Overrun> m_firstOverrun; // first frames (after another choice) that overran
+    double m_lastBudgetMs = std::numeric_limits<double>::infinity();
     std::vector<int> m_lastObserved;            // the previous observed frame's choice
     long m_frame = 0;
     std::vector<std::string> m_currentComponents;

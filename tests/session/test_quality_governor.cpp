@@ -341,6 +341,41 @@ TEST(QualityGovernor, ASettingWhoseFirstFramesOverranTwiceIsHeldBackThoughTheCho
     EXPECT_EQ(framesOnB, 20) << "the choice went back to the setting that overran";
 }
 
+// The memory is of an overrun of the budget of its day: a setting that took 60 ms against a 42 ms
+// budget is not held back from a 100 ms budget, and forgetting the feedback forgets it (the GUI
+// suite failed in CI on this: settings that overran a 60 Hz budget in earlier tests, under load,
+// were held back from the 1 s budget the test then set).
+TEST(QualityGovernor, AnOverrunHoldsBackOnlyFromBudgetsItExceededAndIsForgottenWithTheFeedback) {
+    QualityGovernor g;
+    g.setInterpolation(0);
+    g.setTables({knownFront()});
+    g.setHysteresis(0);
+    g.setFeedbackGain(0); // the tables alone
+    g.setBudgetMs(42);
+    const std::vector<ComponentDemand> frame{{"skull.iso", 1000, 1}};
+    GovernorChoice c = g.next(frame);
+    ASSERT_EQ(label(g, c), "c");
+    g.observeFrame(c, 60);
+    c = g.next(frame);
+    g.observeFrame(c, 60); // a second frame of c over the budget: held back
+    EXPECT_TRUE(g.heldBack(c.point, 42));
+    EXPECT_TRUE(g.heldBack(c.point, 59));
+    EXPECT_FALSE(g.heldBack(c.point, 61)) << "60 ms fits a 61 ms budget";
+    const std::vector<int> cPoint = c.point;
+    g.setBudgetMs(20); // b now
+    c = g.next(frame);
+    ASSERT_EQ(label(g, c), "b");
+    g.setBudgetMs(42);
+    c = g.next(frame);
+    EXPECT_EQ(label(g, c), "b") << "c overran 42 ms lately: the step up waits";
+    g.setBudgetMs(70); // c (40 ms by the table, 60 measured) fits 70: its overrun of 42 is no reason to stay on b
+    c = g.next(frame);
+    EXPECT_EQ(label(g, c), "c");
+    EXPECT_TRUE(g.heldBack(cPoint, 42));
+    g.resetFeedback();
+    EXPECT_FALSE(g.heldBack(cPoint, 42)) << "forgotten with the feedback";
+}
+
 // Between measured sample distances: a budget between two measured costs buys a setting between
 // them (cost ~ a + b/step, error linear in log step), never worse than the measured one below it,
 // and the interpolated settings' cost and error lie between their neighbours'.
