@@ -99,25 +99,19 @@ std::vector<Candidate> fvrCandidates(bool quick) {
     return c;
 }
 
-// Isosurfaces: the exact whole-ray traversal (no sample distance: one candidate per image sample
-// distance), and for comparison the per-step march with exact crossings in the flagged steps
-// (sub-stepping on) and refinement alone (cheaper, coarser crossings), at full resolution. Each
-// says whole_ray, so a cached table means what it measured. The reference is the whole ray at
-// full resolution: what every per-step setting converges to as its step shrinks (measured:
-// 75 dB between the two at a quarter-voxel step on analytic volumes), found exactly.
+// Isosurfaces: refined with sub-steps at each step and image sample distance, and refined alone
+// (cheaper, coarser crossings) at full resolution from 1.5 mm.
 std::vector<Candidate> isoCandidates(bool quick) {
     std::vector<Candidate> c;
-    const std::vector<double> steps = quick ? std::vector<double>{2} : std::vector<double>{1, 2, 4};
+    const std::vector<double> steps = quick ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{0.25, 0.5, 1, 1.5, 2, 3, 4};
+    const std::vector<double> isds = quick ? std::vector<double>{1, 2} : std::vector<double>{1, 1.5};
     for (double s : steps) {
-        c.push_back({mmLabel(s) + " refined, exact crossings per step",
-                     {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0.5}, {"whole_ray", 0}, {"jitter", 0}, {"image_sample", 1}}});
-        if (s >= 2)
-            c.push_back({mmLabel(s) + " refined", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0}, {"whole_ray", 0}, {"jitter", 0}, {"image_sample", 1}}});
+        for (double isd : isds)
+            c.push_back({mmLabel(s) + " refined, sub-steps 0.5 vox" + isdLabel(isd),
+                         {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0.5}, {"jitter", 0}, {"image_sample", isd}}});
+        if (s >= 1.5) // finer, refinement alone is dominated by sub-steps (measured: 47.6 dB at 1.1 s vs 70 dB at 0.38 s)
+            c.push_back({mmLabel(s) + " refined", {{"sample_mm", s}, {"refine", 1}, {"substep_vox", 0}, {"jitter", 0}, {"image_sample", 1}}});
     }
-    // Last: the cheapest (the frame's overhead is measured with the last candidate).
-    for (double isd : quick ? std::vector<double>{1.5, 2, 3} : std::vector<double>{1.25, 1.5, 2, 3})
-        c.push_back({"exact, whole ray" + isdLabel(isd),
-                     {{"sample_mm", 1}, {"refine", 1}, {"substep_vox", 0.5}, {"whole_ray", 1}, {"jitter", 0}, {"image_sample", isd}}});
     return c;
 }
 
@@ -180,24 +174,16 @@ std::vector<TradeTable> calibrateSkull(const Image& ct, const viewer::VolumePres
     };
     std::vector<TradeTable> out;
     for (const auto& [mode, cands] : modes) {
-        // The isosurface's reference is the exact whole ray (its step is moot). A per-step march
-        // makes a poor one on Mesa llvmpipe below about 0.2 mm: a fragment's loops share one
-        // budget of 65,535 iterations there, and the longest rays end early (the default CT's
-        // skull top is cut off at 0.05 mm in bench rigid). Earlier the pane's per-step isosurface
-        // also changed as a whole below 0.2 mm (22 dB at 0.1 mm against 0.2 mm); whether that was
-        // the same limit is not established.
+        // The isosurface's reference at 0.2 mm: below that the 3D pane's isosurface changes
+        // brightness as a whole (22 dB against 0.2 mm at 0.1 mm, every coarser step agreeing
+        // with 0.2 mm to 40-70 dB), a VTK-side effect not yet understood.
         const bool iso = mode == viewer::VolumeMode::Isosurface;
-        const double refStep = iso ? 1.0 : (o.quick ? 0.2 : 0.1);
+        const double refStep = iso ? (o.quick ? 0.25 : 0.2) : (o.quick ? 0.2 : 0.1);
         TradeTable t;
         t.component = skullComponent(mode);
         t.pixels = double(o.width) * o.height;
         char src[256];
-        if (iso)
-            std::snprintf(src, sizeof src, "calibrated on %s, %d×%d, %s, reference the exact whole ray", device.c_str(), o.width, o.height,
-                          today().c_str());
-        else
-            std::snprintf(src, sizeof src, "calibrated on %s, %d×%d, %s, reference %.2f mm", device.c_str(), o.width, o.height,
-                          today().c_str(), refStep);
+        std::snprintf(src, sizeof src, "calibrated on %s, %d×%d, %s, reference %.2f mm", device.c_str(), o.width, o.height, today().c_str(), refStep);
         t.source = src;
         rig.scene->setMode(mode);
         // The converged reference: the finest step, no jitter (refined with sub-steps for isosurfaces).
@@ -205,9 +191,8 @@ std::vector<TradeTable> calibrateSkull(const Image& ct, const viewer::VolumePres
         if (iso) {
             refKnobs["refine"] = 1;
             refKnobs["substep_vox"] = 0.5;
-            refKnobs["whole_ray"] = 1; // exact, whatever the step
         }
-        step(std::string(t.component) + ": converged reference" + (iso ? std::string(" (exact, whole ray)") : " at " + mmLabel(refStep)));
+        step(std::string(t.component) + ": converged reference at " + mmLabel(refStep));
         applyKnobs(*rig.scene, refKnobs);
         double refMs = 0;
         const viewer::RgbImage ref = rig.render(&refMs);
@@ -258,8 +243,7 @@ std::vector<TradeTable> calibrateSkull(const Image& ct, const viewer::VolumePres
             t.fixedMs = std::clamp(c1 - (c4 - c1) / 3.0, 0.0, c1);
         }
         // The reference is the top of the front: the still view refines to it.
-        t.points.push_back({(iso ? std::string("exact, whole ray") : mmLabel(refStep)) + " (converged reference)", refKnobs, refMs,
-                            std::numeric_limits<double>::infinity()});
+        t.points.push_back({mmLabel(refStep) + " (converged reference)", refKnobs, refMs, std::numeric_limits<double>::infinity()});
         out.push_back(std::move(t));
     }
     if (o.progress) o.progress(1.0, "done");

@@ -133,11 +133,8 @@ TEST(QualityTables, TheShippedDefaultsHoldBothSkullModesWithARealFront) {
         ASSERT_NE(tab, nullptr) << c;
         const auto front = session::paretoFront(*tab);
         EXPECT_GE(front.size(), 4u) << c;
-        // Finer is dearer and better along the front (the measured trade, not a flat table). The
-        // isosurface's trade is the narrower since its converged reference is the exact whole ray
-        // (67 ms at 192×144 here, against 1/3 resolution's 25 ms): 2×, where it was 3× while the
-        // reference was a 0.2 mm march.
-        EXPECT_GT(tab->points[std::size_t(front.back())].costMs, 2 * tab->points[std::size_t(front.front())].costMs) << c;
+        // Finer is dearer and better along the front (the measured trade, not a flat table).
+        EXPECT_GT(tab->points[std::size_t(front.back())].costMs, 3 * tab->points[std::size_t(front.front())].costMs) << c;
         EXPECT_GT(std::min(tab->points[std::size_t(front.back())].errorDb, tab->convergedDb),
                   tab->points[std::size_t(front.front())].errorDb + 15) << c;
     }

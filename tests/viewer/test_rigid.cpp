@@ -338,6 +338,7 @@ TEST(RigidMapper, TheSliceLockedEnergySeesTheStaircaseOfThickSlicesAndNotASmooth
         s.setInput(scanned(dz));
         s.setIsosurfaces({400}, {{0.9, 0.85, 0.75}});
         s.lookAt({32, 20, 90}, {32, 32, 15}, {0, 1, 0});
+        s.mapper()->BrickTraversalOn();
         const Frame f = s.render();
         keep(f, dz > 1 ? "rigid_staircase_thick_slices" : "rigid_staircase_thin_slices");
         locked[i] = sliceLockedEnergy(f, s.renderer(), 1.5, &total[i]);

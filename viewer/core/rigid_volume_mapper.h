@@ -100,7 +100,8 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     vtkBooleanMacro(ExactCrossings, bool);
     ///@}
     ///@{
-    /// Whole-ray brick traversal for exact crossings (default on): instead of VTK's march, each
+    /// Whole-ray brick traversal for exact crossings (default off for now; bench rigid and the
+    /// tests turn it on): instead of VTK's march, each
     /// ray is walked once through the brick grid (a 3D DDA over 16³-voxel macro bricks, and in
     /// those that may hold a crossing over their 4³-voxel bricks, each with the range of its
     /// cells' corners, not dilated); a brick whose range lies inside the current
@@ -217,7 +218,7 @@ class RigidVolumeMapper : public vtkOpenGLGPUVolumeRayCastMapper {
     bool SubStepping = true;
     bool ExactCrossings = true;
     bool IsoTail = true;
-    bool BrickTraversal = true;
+    bool BrickTraversal = false;
     bool LastRenderWholeRay = false;
     double SubStepVoxels = 0.5;
     static constexpr int BrickSize = 4;
